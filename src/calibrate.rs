@@ -1,0 +1,616 @@
+//! Calibration: the gyro objective as an optimiser [`Problem`] in scaled coordinates,
+//! Levenberg-Marquardt on its residual form, the identifiability report, and
+//! [`calibrate`], which runs any method and gathers what `params.json` holds.
+//!
+//! Coordinates: every method sees `x = (Q - Q_nominal) / h` with `h` the box half-widths
+//! (DESIGN §3: 0.1 on each P entry, 2 deg/s on each bias), so the box is `[-1, 1]^12`
+//! and the origin is the nominal model `P = I, b = 0` (ALGORITHMS.md, MOA).
+
+use crate::model::{ErrorModel, NQ, Q_NAMES};
+use crate::objective::Objective;
+use crate::optim::lm::{levenberg_marquardt, LeastSquares, LmOptions, Regularisation};
+use crate::optim::{self, HistoryPoint, Method, Problem, State, Termination};
+use nalgebra::{DMatrix, SymmetricEigen};
+use serde::Serialize;
+use std::time::Instant;
+
+/// Box half-widths around the nominal model.
+///
+/// Invariant (after [`Bounds::check`]): both half-widths are finite and positive.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Bounds {
+    /// Half-width on each P entry (unitless), default 0.1.
+    pub p_half: f64,
+    /// Half-width on each bias, rad/s (default 2 deg/s).
+    pub bias_half_rad_s: f64,
+}
+
+impl Default for Bounds {
+    fn default() -> Self {
+        Self {
+            p_half: 0.1,
+            bias_half_rad_s: 2f64.to_radians(),
+        }
+    }
+}
+
+impl Bounds {
+    /// Reject non-positive or non-finite half-widths.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("--p-half-width", self.p_half),
+            ("--bias-half-width", self.bias_half_rad_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be a finite number > 0, got {v}"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The 12 half-widths h (P entries, then biases).
+    pub fn half_widths(&self) -> [f64; NQ] {
+        core::array::from_fn(|k| {
+            if k < 9 {
+                self.p_half
+            } else {
+                self.bias_half_rad_s
+            }
+        })
+    }
+
+    /// Q of scaled coordinates x: `Q = Q_nominal + x ⊙ h`.
+    pub fn q_of(&self, x: &[f64]) -> [f64; NQ] {
+        let nom = ErrorModel::nominal().to_q();
+        let h = self.half_widths();
+        core::array::from_fn(|k| nom[k] + x[k] * h[k])
+    }
+
+    /// Scaled coordinates of Q: `x = (Q - Q_nominal) / h`.
+    pub fn x_of(&self, q: &[f64; NQ]) -> Vec<f64> {
+        let nom = ErrorModel::nominal().to_q();
+        let h = self.half_widths();
+        (0..NQ).map(|k| (q[k] - nom[k]) / h[k]).collect()
+    }
+}
+
+/// The gyro objective as a box-bounded problem over scaled coordinates `[-1, 1]^12`.
+pub struct GyroProblem<'a> {
+    obj: &'a Objective,
+    bounds: Bounds,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    reference: Option<Vec<f64>>,
+}
+
+impl<'a> GyroProblem<'a> {
+    /// The problem of `obj` within `bounds`; `reference` is IMOA's Q_ref (eq. 8) in
+    /// scaled coordinates, if any.
+    pub fn new(obj: &'a Objective, bounds: Bounds, reference: Option<Vec<f64>>) -> Self {
+        Self {
+            obj,
+            bounds,
+            lower: vec![-1.0; NQ],
+            upper: vec![1.0; NQ],
+            reference,
+        }
+    }
+}
+
+impl Problem for GyroProblem<'_> {
+    fn dim(&self) -> usize {
+        NQ
+    }
+    fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+    fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+    /// J(Q) in rad; quality = mean cos θ (IMOA's β, the working reading of eq. 6).
+    fn eval_batch(&self, xs: &[Vec<f64>], values: &mut [f64], quality: Option<&mut [f64]>) -> bool {
+        let qs: Vec<[f64; NQ]> = xs.iter().map(|x| self.bounds.q_of(x)).collect();
+        let has_q = quality.is_some();
+        self.obj.eval_batch(&qs, values, quality);
+        has_q
+    }
+    fn reference(&self) -> Option<Vec<f64>> {
+        self.reference.clone()
+    }
+}
+
+/// Scale of the two initial-attitude nuisance unknowns in LM's coordinates, rad (1 deg).
+const ATT_SCALE: f64 = 0.017453292519943295;
+
+/// The residual form of the objective in scaled coordinates (12 Q coordinates, plus two
+/// initial-attitude angles in degrees when `nuisance`).
+struct GyroLeastSquares<'a> {
+    obj: &'a Objective,
+    bounds: Bounds,
+    nuisance: bool,
+}
+
+impl GyroLeastSquares<'_> {
+    fn split(&self, x: &[f64]) -> ([f64; NQ], [f64; 2]) {
+        let q = self.bounds.q_of(&x[..NQ]);
+        let a = if self.nuisance {
+            [x[NQ] * ATT_SCALE, x[NQ + 1] * ATT_SCALE]
+        } else {
+            [0.0, 0.0]
+        };
+        (q, a)
+    }
+}
+
+impl LeastSquares for GyroLeastSquares<'_> {
+    fn n_params(&self) -> usize {
+        if self.nuisance {
+            NQ + 2
+        } else {
+            NQ
+        }
+    }
+    fn residuals(&self, x: &[f64]) -> Vec<f64> {
+        let (q, a) = self.split(x);
+        self.obj.residuals(&q, &a)
+    }
+    fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+        let (q, a) = self.split(x);
+        let (r, mut j) = self.obj.residuals_jacobian(&q, &a, self.nuisance);
+        let h = self.bounds.half_widths();
+        for k in 0..j.ncols() {
+            let s = if k < NQ { h[k] } else { ATT_SCALE };
+            j.column_mut(k).scale_mut(s);
+        }
+        (r, j)
+    }
+}
+
+/// How LM avoids the unidentifiable directions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LmMode {
+    /// Step only in the identifiable subspace (default).
+    #[default]
+    Subspace,
+    /// Damp toward the nominal model with a small prior.
+    Prior,
+}
+
+/// Options of [`calibrate`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct CalibOptions {
+    /// The method.
+    pub method: CalibMethod,
+    /// Population size of the metaheuristics (default 50).
+    pub pop: usize,
+    /// Iterations of the metaheuristics (default 500).
+    pub iters: u64,
+    /// Optional evaluation budget.
+    pub max_evals: Option<u64>,
+    /// Seed of the metaheuristics.
+    pub seed: u64,
+    /// The box.
+    pub bounds: Bounds,
+    /// LM's regularisation.
+    pub lm_mode: LmMode,
+    /// LM also estimates the initial roll and pitch (two nuisance unknowns).
+    pub lm_attitude: bool,
+    /// IMOA's Q_ref (eq. 8): the LM estimate (true, the paper's least-squares estimate)
+    /// or the current global best (false).
+    pub imoa_lm_reference: bool,
+    /// IMOA's eq. 6 form.
+    pub eq6: optim::Eq6Form,
+    /// Relative singular-value threshold of the identifiability report.
+    pub rel_threshold: f64,
+}
+
+impl Default for CalibOptions {
+    fn default() -> Self {
+        Self {
+            method: CalibMethod::Imoa,
+            pop: 50,
+            iters: 500,
+            max_evals: None,
+            seed: 1,
+            bounds: Bounds::default(),
+            lm_mode: LmMode::Subspace,
+            lm_attitude: true,
+            imoa_lm_reference: true,
+            eq6: optim::Eq6Form::Working,
+            rel_threshold: IDENT_REL_THRESHOLD,
+        }
+    }
+}
+
+/// The calibration methods of `gyrocomp calibrate`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, Serialize)]
+pub enum CalibMethod {
+    /// Particle swarm.
+    #[value(name = "pso")]
+    #[serde(rename = "pso")]
+    Pso,
+    /// Meerkat optimisation.
+    #[value(name = "moa")]
+    #[serde(rename = "moa")]
+    Moa,
+    /// The paper's improved MOA.
+    #[value(name = "imoa")]
+    #[serde(rename = "imoa")]
+    Imoa,
+    /// Levenberg-Marquardt from the nominal model.
+    #[value(name = "lm")]
+    #[serde(rename = "lm")]
+    Lm,
+    /// IMOA, then LM from its result.
+    #[value(name = "imoa+lm")]
+    #[serde(rename = "imoa+lm")]
+    ImoaLm,
+}
+
+impl CalibMethod {
+    /// Every method, in report order.
+    pub const ALL: [CalibMethod; 5] = [
+        CalibMethod::Pso,
+        CalibMethod::Moa,
+        CalibMethod::Imoa,
+        CalibMethod::Lm,
+        CalibMethod::ImoaLm,
+    ];
+    /// The name used on the command line and in files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            CalibMethod::Pso => "pso",
+            CalibMethod::Moa => "moa",
+            CalibMethod::Imoa => "imoa",
+            CalibMethod::Lm => "lm",
+            CalibMethod::ImoaLm => "imoa+lm",
+        }
+    }
+    /// True for the methods that draw random numbers.
+    pub fn is_stochastic(&self) -> bool {
+        !matches!(self, CalibMethod::Lm)
+    }
+}
+
+/// Default relative singular-value threshold: a direction of the scaled residual
+/// Jacobian is identifiable when `σ_i > 1e-3 σ_max`.
+pub const IDENT_REL_THRESHOLD: f64 = 1e-3;
+
+/// Which combinations of Q the log determines (singular values of the scaled residual
+/// Jacobian at the solution) and how well.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Identifiability {
+    /// Singular values of the residual Jacobian in scaled coordinates, descending.
+    pub singular_values: Vec<f64>,
+    /// The relative threshold used.
+    pub rel_threshold: f64,
+    /// Number of identifiable directions (of 12).
+    pub identifiable: usize,
+    /// Parameters more than half of whose axis lies in the unidentifiable subspace.
+    pub poorly_determined: Vec<String>,
+    /// Per parameter: the fraction (0-1) of its axis inside the identifiable subspace.
+    pub visibility: Vec<f64>,
+    /// Standard errors in natural units (P unitless, bias rad/s), from
+    /// `σ² (JᵀJ)⁺` on the identifiable subspace, `None` for poorly determined ones.
+    /// Epochs are treated as independent, which is optimistic when filter windows
+    /// overlap.
+    pub standard_errors: Vec<Option<f64>>,
+    /// Residual RMS per component (rad), the σ of the covariance.
+    pub residual_rms: f64,
+    /// True if the initial roll/pitch were treated as unknown (projected out).
+    pub with_attitude_nuisance: bool,
+}
+
+/// The identifiability of Q on a log at the candidate `q` (initial attitude offset
+/// `att`); with `nuisance`, the two attitude columns are projected out first.
+pub fn identifiability(
+    obj: &Objective,
+    q: &[f64; NQ],
+    att: &[f64; 2],
+    bounds: &Bounds,
+    nuisance: bool,
+    rel_threshold: f64,
+) -> Identifiability {
+    let (r, mut j) = obj.residuals_jacobian(q, att, nuisance);
+    let h = bounds.half_widths();
+    for k in 0..NQ {
+        j.column_mut(k).scale_mut(h[k]);
+    }
+    let mut jq = j.columns(0, NQ).into_owned();
+    if nuisance {
+        let ja = j.columns(NQ, 2).into_owned();
+        // project out the attitude columns: (I - Ja Ja^+) Jq
+        let ata = ja.transpose() * &ja;
+        if let Some(inv) = ata.try_inverse() {
+            jq -= &ja * (inv * (ja.transpose() * &jq));
+        }
+    }
+    let a = jq.transpose() * &jq;
+    let eig = SymmetricEigen::new(a);
+    let mut order: Vec<usize> = (0..NQ).collect();
+    order.sort_by(|&x, &y| eig.eigenvalues[y].total_cmp(&eig.eigenvalues[x]));
+    let sv: Vec<f64> = order
+        .iter()
+        .map(|&i| eig.eigenvalues[i].max(0.0).sqrt())
+        .collect();
+    let smax = sv[0];
+    let ident: Vec<usize> = order
+        .iter()
+        .copied()
+        .filter(|&i| eig.eigenvalues[i].max(0.0).sqrt() > rel_threshold * smax && smax > 0.0)
+        .collect();
+    let m = r.len();
+    let dof = m.saturating_sub(ident.len()).max(1);
+    let sigma2 = r.iter().map(|v| v * v).sum::<f64>() / dof as f64;
+    let visibility: Vec<f64> = (0..NQ)
+        .map(|k| {
+            ident
+                .iter()
+                .map(|&i| eig.eigenvectors[(k, i)].powi(2))
+                .sum::<f64>()
+        })
+        .collect();
+    let standard_errors = (0..NQ)
+        .map(|k| {
+            if visibility[k] < 0.5 {
+                return None;
+            }
+            let var: f64 = ident
+                .iter()
+                .map(|&i| eig.eigenvectors[(k, i)].powi(2) / eig.eigenvalues[i])
+                .sum::<f64>()
+                * sigma2;
+            Some(var.sqrt() * h[k])
+        })
+        .collect();
+    Identifiability {
+        singular_values: sv,
+        rel_threshold,
+        identifiable: ident.len(),
+        poorly_determined: (0..NQ)
+            .filter(|&k| visibility[k] < 0.5)
+            .map(|k| Q_NAMES[k].to_string())
+            .collect(),
+        visibility,
+        standard_errors,
+        residual_rms: (sigma2 * dof as f64 / m.max(1) as f64).sqrt(),
+        with_attitude_nuisance: nuisance,
+    }
+}
+
+/// The outcome of an LM run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LmOutcome {
+    /// The estimate.
+    pub q: [f64; NQ],
+    /// The estimated initial-attitude offset (rad, about body x and y).
+    pub att: [f64; 2],
+    /// Iterations.
+    pub iterations: usize,
+    /// Residual evaluations (a Jacobian counts as one).
+    pub evaluations: u64,
+    /// Cost ½|r|² after each iteration.
+    pub history: Vec<f64>,
+}
+
+/// Levenberg-Marquardt on the residual form from `q_start` (see [`LmMode`]).
+pub fn lm_refine(obj: &Objective, q_start: &[f64; NQ], opts: &CalibOptions) -> LmOutcome {
+    let ls = GyroLeastSquares {
+        obj,
+        bounds: opts.bounds,
+        nuisance: opts.lm_attitude,
+    };
+    let mut x0 = opts.bounds.x_of(q_start);
+    if opts.lm_attitude {
+        x0.extend([0.0, 0.0]);
+    }
+    let regularisation = match opts.lm_mode {
+        LmMode::Subspace => Regularisation::Subspace {
+            rel_threshold: opts.rel_threshold,
+        },
+        LmMode::Prior => Regularisation::Prior {
+            // Small against the data: one scaled unit (a full box half-width) costs
+            // as much as a residual of 1e-4 rad per epoch component.
+            weight: 1e-4 * (3.0 * obj.epochs().len() as f64).sqrt(),
+            center: vec![0.0; x0.len()],
+        },
+    };
+    let res = levenberg_marquardt(
+        &ls,
+        &x0,
+        &LmOptions {
+            regularisation,
+            ..Default::default()
+        },
+    );
+    let (q, att) = ls.split(&res.x);
+    LmOutcome {
+        q,
+        att,
+        iterations: res.iterations,
+        evaluations: res.evaluations,
+        history: res.history,
+    }
+}
+
+/// Everything a calibration produces (the content of `params.json`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Calibration {
+    /// The method.
+    pub method: CalibMethod,
+    /// The seed.
+    pub seed: u64,
+    /// The estimated model.
+    pub model: ErrorModel,
+    /// J at the nominal model, rad.
+    pub objective_initial: f64,
+    /// J at the estimate, rad.
+    pub objective: f64,
+    /// Objective evaluations (metaheuristics) plus residual evaluations (LM).
+    pub evaluations: u64,
+    /// Iterations (metaheuristic iterations plus LM iterations).
+    pub iterations: u64,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+    /// The box.
+    pub bounds: Bounds,
+    /// The identifiability at the estimate.
+    pub identifiability: Identifiability,
+    /// Best J (rad) and evaluations after each iteration.
+    pub history: Vec<HistoryPoint>,
+    /// Estimated initial-attitude offset (rad), LM methods with attitude only.
+    pub attitude_offset: [f64; 2],
+}
+
+/// Run one calibration method on an objective. `observer` sees the metaheuristic's state
+/// after every iteration (for progress bars).
+pub fn calibrate(
+    obj: &Objective,
+    opts: &CalibOptions,
+    mut observer: Option<&mut dyn FnMut(&State)>,
+) -> Result<Calibration, optim::ParamError> {
+    opts.bounds
+        .check()
+        .map_err(|_| optim::ParamError::OutOfRange {
+            name: "bounds",
+            value: opts.bounds.p_half.min(opts.bounds.bias_half_rad_s),
+            range: "(0, inf)",
+        })?;
+    let start = Instant::now();
+    let nominal = ErrorModel::nominal().to_q();
+    let j0 = obj.eval(&nominal);
+    let mut history = Vec::new();
+    let mut evaluations = 0u64;
+    let mut iterations = 0u64;
+    let mut att = [0.0, 0.0];
+    let q = match opts.method {
+        CalibMethod::Pso | CalibMethod::Moa | CalibMethod::Imoa | CalibMethod::ImoaLm => {
+            let method = match opts.method {
+                CalibMethod::Pso => Method::Pso,
+                CalibMethod::Moa => Method::Moa,
+                _ => Method::Imoa,
+            };
+            let reference = if method == Method::Imoa && opts.imoa_lm_reference {
+                let lm = lm_refine(obj, &nominal, opts);
+                evaluations += lm.evaluations;
+                Some(opts.bounds.x_of(&lm.q))
+            } else {
+                None
+            };
+            let res = run_meta(obj, opts, method, reference, observer.take())?;
+            evaluations += res.evaluations;
+            iterations += res.iterations;
+            history = res.history.clone();
+            let mut q = opts.bounds.q_of(&res.best_x);
+            if opts.method == CalibMethod::ImoaLm {
+                let lm = lm_refine(obj, &q, opts);
+                evaluations += lm.evaluations;
+                iterations += lm.iterations as u64;
+                // LM's estimate replaces IMOA's: it minimises the residual form, whose
+                // minimum is the exact stationary point the metaheuristic approaches.
+                q = lm.q;
+                att = lm.att;
+            }
+            q
+        }
+        CalibMethod::Lm => {
+            let lm = lm_refine(obj, &nominal, opts);
+            evaluations += lm.evaluations;
+            iterations += lm.iterations as u64;
+            att = lm.att;
+            lm.q
+        }
+    };
+    let objective = if att == [0.0, 0.0] {
+        obj.eval(&q)
+    } else {
+        obj.eval_with_attitude(&q, &att)
+    };
+    if matches!(opts.method, CalibMethod::Lm | CalibMethod::ImoaLm) {
+        history.push(HistoryPoint {
+            iter: iterations,
+            evals: evaluations,
+            best_f: objective,
+        });
+    }
+    let nuisance = att != [0.0, 0.0] || (opts.lm_attitude && opts.method == CalibMethod::Lm);
+    let identifiability =
+        identifiability(obj, &q, &att, &opts.bounds, nuisance, opts.rel_threshold);
+    Ok(Calibration {
+        method: opts.method,
+        seed: opts.seed,
+        model: ErrorModel::from_q(&q),
+        objective_initial: j0,
+        objective,
+        evaluations,
+        iterations,
+        elapsed_s: start.elapsed().as_secs_f64(),
+        bounds: opts.bounds,
+        identifiability,
+        history,
+        attitude_offset: att,
+    })
+}
+
+fn run_meta(
+    obj: &Objective,
+    opts: &CalibOptions,
+    method: Method,
+    reference: Option<Vec<f64>>,
+    observer: Option<&mut dyn FnMut(&State)>,
+) -> Result<optim::OptimResult, optim::ParamError> {
+    let problem = GyroProblem::new(obj, opts.bounds, reference);
+    let mut term = Termination::iters(opts.iters);
+    if let Some(e) = opts.max_evals {
+        term = term.with_max_evals(e);
+    }
+    match method {
+        Method::Imoa => {
+            let params = optim::ImoaParams::default()
+                .with_pop(opts.pop)
+                .with_eq6(opts.eq6)
+                .check()?;
+            Ok(optim::run(
+                optim::Imoa::new(params),
+                &problem,
+                term,
+                opts.seed,
+                observer,
+            ))
+        }
+        m => optim::optimise(m, &problem, opts.pop, term, opts.seed, observer),
+    }
+}
+
+impl Calibration {
+    /// The `params.json` document (DESIGN §7).
+    pub fn to_json(&self) -> serde_json::Value {
+        let m = self.model.to_json();
+        let deg = |v: f64| v.to_degrees();
+        serde_json::json!({
+            "method": self.method.name(),
+            "seed": self.seed,
+            "P": m.p,
+            "bias_rad_s": m.bias_rad_s,
+            "bias_deg_h": m.bias_deg_h,
+            "q": m.q,
+            "objective_initial_deg": deg(self.objective_initial),
+            "objective_deg": deg(self.objective),
+            "evaluations": self.evaluations,
+            "iterations": self.iterations,
+            "elapsed_s": self.elapsed_s,
+            "bounds": {
+                "p_half_width": self.bounds.p_half,
+                "bias_half_width_rad_s": self.bounds.bias_half_rad_s,
+                "bias_half_width_deg_s": self.bounds.bias_half_rad_s.to_degrees(),
+                "coordinates": "x = (Q - Q_nominal) / half_width, box [-1, 1]^12",
+            },
+            "initial_attitude_offset_deg": [deg(self.attitude_offset[0]), deg(self.attitude_offset[1])],
+            "identifiability": self.identifiability,
+            "history": self.history.iter().map(|h| serde_json::json!({
+                "iter": h.iter, "evals": h.evals, "best_deg": deg(h.best_f)
+            })).collect::<Vec<_>>(),
+        })
+    }
+}

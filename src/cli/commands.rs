@@ -1,0 +1,238 @@
+//! What each command does.
+
+use super::args::*;
+use super::progress::Progress;
+use super::{BadInput, Command};
+use crate::calibrate::{calibrate, CalibMethod, Calibration};
+use crate::imu::{read_csv, write_atomic, write_csv, ImuLog};
+use crate::model::ErrorModel;
+use crate::objective::Objective;
+use crate::survey::{survey, SurveyOptions};
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// Run one command.
+pub fn run(cmd: Command) -> Result<()> {
+    match cmd {
+        Command::Simulate(a) => simulate(a),
+        Command::Objective(a) => objective(a),
+        Command::Calibrate(a) => calibrate_cmd(a),
+        Command::Compensate(a) => compensate(a),
+        Command::Survey(a) => survey_cmd(a),
+        Command::Experiment(a) => crate::experiment::cli::experiment(a),
+        Command::Demo(a) => crate::experiment::cli::demo(a),
+        Command::Bench(a) => crate::experiment::bench::bench(a),
+    }
+}
+
+/// Read a log with the user's reading options.
+pub fn load_log(a: &LogArgs) -> Result<ImuLog> {
+    Ok(read_csv(&a.log, &a.read_options())?)
+}
+
+/// Read a model file, or the nominal model.
+pub fn load_model(p: Option<&Path>) -> Result<ErrorModel> {
+    match p {
+        None => Ok(ErrorModel::nominal()),
+        Some(p) => Ok(ErrorModel::load(p)?),
+    }
+}
+
+/// Run `f` inside a rayon pool of `threads` workers (or the global pool).
+pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(BadInput("--threads must be at least 1".into()).into()),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .context("starting the worker threads")?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+fn simulate(a: SimulateArgs) -> Result<()> {
+    let out = a
+        .out
+        .clone()
+        .ok_or_else(|| BadInput("--out DIR is required".into()))?;
+    let mut scenario = a.scenario.clone();
+    if let Some(t) = &a.truth {
+        let text = std::fs::read_to_string(t)
+            .map_err(|e| BadInput(format!("{}: cannot read: {e}", t.display())))?;
+        let sensor = crate::sim::Sensor::from_truth_json(&text)
+            .map_err(|e| BadInput(format!("{}: {e}", t.display())))?;
+        scenario.tool_mut().sensor = Some(sensor);
+    }
+    let sim = scenario.simulate(a.seed)?;
+    sim.write(&out)?;
+    eprintln!(
+        "simulated {} ({} samples, {:.1} s at {:.1} Hz, seed {}) -> {}",
+        scenario.name(),
+        sim.log.len(),
+        sim.log.duration(),
+        sim.log.rate_hz(),
+        a.seed,
+        out.display()
+    );
+    Ok(())
+}
+
+fn build_objective(log: &ImuLog, o: &ObjectiveArgs) -> Result<Objective> {
+    Ok(Objective::new(log, &o.options())?)
+}
+
+fn objective(a: ObjectiveCmd) -> Result<()> {
+    let log = load_log(&a.log)?;
+    let model = load_model(a.params.as_deref())?;
+    let obj = build_objective(&log, &a.objective)?;
+    let j = obj.eval(&model.to_q()).to_degrees();
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({ "objective_deg": j, "epochs": obj.epochs().len() })
+        );
+    }
+    eprintln!(
+        "{}: J = {j:.6} deg over {} epochs ({} samples)",
+        log.name(),
+        obj.epochs().len(),
+        log.len()
+    );
+    Ok(())
+}
+
+fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
+    let log = load_log(&a.log)?;
+    let obj = build_objective(&log, &a.objective)?;
+    let opts = a.optim.calib_options(a.method, a.seed);
+    opts.bounds.check().map_err(BadInput)?;
+    let iters = if a.method == CalibMethod::Lm {
+        0
+    } else {
+        opts.iters
+    };
+    let cal: Calibration = with_threads(a.optim.threads, || {
+        let mut bar = Progress::new(iters.max(1), a.method.name());
+        let mut obs = |s: &crate::optim::State| bar.set(s.iter);
+        let r = calibrate(&obj, &opts, Some(&mut obs));
+        bar.finish();
+        r
+    })??;
+    let mut doc = cal.to_json();
+    doc["log"] = serde_json::json!(log.name());
+    doc["objective_options"] = objective_options_json(&a.objective);
+    let text = serde_json::to_vec_pretty(&doc)?;
+    write_atomic(&a.out, &text).with_context(|| format!("{}: cannot write", a.out.display()))?;
+    if a.json {
+        println!("{}", String::from_utf8_lossy(&text));
+    }
+    summarise(&cal, &log);
+    eprintln!("wrote {}", a.out.display());
+    Ok(())
+}
+
+/// The objective options as JSON (recorded in params.json).
+pub fn objective_options_json(o: &ObjectiveArgs) -> serde_json::Value {
+    serde_json::json!({
+        "epoch_every": o.epoch_every,
+        "accel_window_s": o.accel_window,
+        "static_only": o.static_only,
+        "aggregate": o.aggregate,
+        "align_window_s": o.align_window,
+        "latitude_deg": o.latitude,
+    })
+}
+
+/// Print a calibration's summary on stderr, with the identifiability warning.
+pub fn summarise(cal: &Calibration, log: &ImuLog) {
+    let id = &cal.identifiability;
+    eprintln!(
+        "{} on {}: J {:.4} -> {:.4} deg, {} evaluations, {} iterations, {:.3} s",
+        cal.method.name(),
+        log.name(),
+        cal.objective_initial.to_degrees(),
+        cal.objective.to_degrees(),
+        cal.evaluations,
+        cal.iterations,
+        cal.elapsed_s
+    );
+    let p = cal.model.p_rows();
+    let b = cal.model.bias_deg_h();
+    for r in 0..3 {
+        eprintln!(
+            "  P[{r}] = [{:+.6} {:+.6} {:+.6}]   b[{r}] = {:+.3} deg/h",
+            p[r][0], p[r][1], p[r][2], b[r]
+        );
+    }
+    if id.identifiable < 12 {
+        eprintln!(
+            "warning: this log identifies only {} of the 12 parameter directions (singular values \
+             below {:.0e} of the largest are unidentifiable); poorly determined: {}. \
+             Those entries stay near their start and are not estimates; a multi-axis log \
+             (gyrocomp simulate multiaxis) identifies all 12.",
+            id.identifiable,
+            id.rel_threshold,
+            if id.poorly_determined.is_empty() {
+                "none singly (only combinations)".to_string()
+            } else {
+                id.poorly_determined.join(", ")
+            }
+        );
+    } else {
+        eprintln!("  all 12 parameter directions are identifiable on this log");
+    }
+}
+
+fn compensate(a: CompensateCmd) -> Result<()> {
+    let mut log = load_log(&a.log)?;
+    let model = ErrorModel::load(&a.params)?;
+    model.compensate_all(&mut log.gyro);
+    write_csv(&a.out, &log)?;
+    eprintln!("compensated {} samples -> {}", log.len(), a.out.display());
+    Ok(())
+}
+
+fn survey_cmd(a: SurveyCmd) -> Result<()> {
+    if !(a.every > 0.0 && a.every.is_finite()) {
+        return Err(BadInput(format!("--every must be > 0 s, got {}", a.every)).into());
+    }
+    if !(a.accel_window >= 0.0 && a.accel_window.is_finite()) {
+        return Err(BadInput(format!(
+            "--accel-window must be >= 0 s, got {}",
+            a.accel_window
+        ))
+        .into());
+    }
+    let log = load_log(&a.log)?;
+    let model = load_model(a.params.as_deref())?;
+    let opts = SurveyOptions {
+        every_s: a.every,
+        accel_window_s: a.accel_window,
+        align: crate::attitude::AlignOptions {
+            window_s: a.align_window,
+            use_mag: true,
+        },
+        latitude_deg: a.latitude,
+    };
+    let st = survey(&log, &model, &opts);
+    write_atomic(&a.out, crate::survey::to_csv(&st).as_bytes())
+        .with_context(|| format!("{}: cannot write", a.out.display()))?;
+    let inc_g: Vec<f64> = st.iter().map(|s| s.inc_gyro_deg).collect();
+    let inc_a: Vec<f64> = st.iter().map(|s| s.inc_accel_deg).collect();
+    eprintln!(
+        "{} stations every {} s; gyro vs accelerometer inclination: RMS {:.3} deg, max {:.3} deg -> {}",
+        st.len(),
+        a.every,
+        crate::survey::rms_diff(&inc_g, &inc_a),
+        inc_g
+            .iter()
+            .zip(&inc_a)
+            .map(|(g, a)| (g - a).abs())
+            .fold(0.0, f64::max),
+        a.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,219 @@
+//! Errors reading and writing IMU logs.
+
+use std::path::PathBuf;
+
+/// An error reading or writing an IMU log. Every variant names the file; parse errors
+/// name the line (1-based, the header is line 1) and the column.
+///
+/// All variants except [`ImuError::Io`] and [`ImuError::InvalidLog`] (a caller's bug on
+/// writing) are problems with the content of the user's file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ImuError {
+    /// The file could not be read or written (message from the operating system).
+    #[error("{}: {msg}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What failed, e.g. `cannot read: No such file or directory (os error 2)`.
+        msg: String,
+    },
+
+    /// The file is empty (or holds only blank lines): there is no header row.
+    #[error("{file}: empty file: no header row (expected e.g. `t,gx,gy,gz,ax,ay,az`)")]
+    Empty {
+        /// The file.
+        file: String,
+    },
+
+    /// A required column is missing from the header.
+    #[error(
+        "{file}: line 1: missing required column `{column}` ({what}); accepted names \
+         (case-insensitive): {accepted}; found columns: {found}"
+    )]
+    MissingColumn {
+        /// The file.
+        file: String,
+        /// Canonical name of the missing column, e.g. `gx`.
+        column: String,
+        /// What the column holds, e.g. `gyro x`.
+        what: String,
+        /// The accepted names, comma-separated.
+        accepted: String,
+        /// The header's columns, comma-separated.
+        found: String,
+    },
+
+    /// Two header columns give the same quantity, so the reader cannot choose.
+    #[error(
+        "{file}: line 1: columns `{first}` and `{second}` both give {what}; remove or rename one"
+    )]
+    DuplicateColumn {
+        /// The file.
+        file: String,
+        /// The quantity, e.g. `gyro x` or `time (s)`.
+        what: String,
+        /// The first column's header.
+        first: String,
+        /// The second column's header.
+        second: String,
+    },
+
+    /// A unit in a column's name contradicts an explicit unit option.
+    #[error(
+        "{file}: line 1: column `{column}` is in {header_unit} by its name, but {flag} was given"
+    )]
+    UnitConflict {
+        /// The file.
+        file: String,
+        /// The column's header.
+        column: String,
+        /// The unit the name declares, e.g. `rad/s`.
+        header_unit: String,
+        /// The option given, e.g. `--gyro-unit deg/s`.
+        flag: String,
+    },
+
+    /// A cell is not a number (or is empty).
+    #[error("{file}: line {line}, column `{column}`: not a number: {value:?}")]
+    NotNumeric {
+        /// The file.
+        file: String,
+        /// Line, 1-based (the header is line 1).
+        line: u64,
+        /// The column's header.
+        column: String,
+        /// The cell's text (trimmed, possibly shortened).
+        value: String,
+    },
+
+    /// A cell is NaN or infinite (including numbers too large for f64).
+    #[error("{file}: line {line}, column `{column}`: value is not finite: {value:?}")]
+    NotFinite {
+        /// The file.
+        file: String,
+        /// Line, 1-based (the header is line 1).
+        line: u64,
+        /// The column's header.
+        column: String,
+        /// The cell's text (trimmed, possibly shortened).
+        value: String,
+    },
+
+    /// A row has a different number of fields than the header.
+    #[error("{file}: line {line}: {found} fields, but the header has {expected}")]
+    FieldCount {
+        /// The file.
+        file: String,
+        /// Line, 1-based (the header is line 1).
+        line: u64,
+        /// Number of header columns.
+        expected: usize,
+        /// Number of fields in this row.
+        found: usize,
+    },
+
+    /// The time does not strictly increase from one row to the next.
+    #[error(
+        "{file}: line {line}, column `{column}`: time does not increase: {value} after {prev} \
+         (on the previous row)"
+    )]
+    NonIncreasingTime {
+        /// The file.
+        file: String,
+        /// Line of the offending row, 1-based (the header is line 1).
+        line: u64,
+        /// The time column's header.
+        column: String,
+        /// The previous row's value, in the column's own unit.
+        prev: f64,
+        /// This row's value, in the column's own unit.
+        value: f64,
+    },
+
+    /// Fewer samples than [`crate::imu::MIN_SAMPLES`].
+    #[error("{file}: only {found} samples; at least {min} are needed")]
+    TooFewSamples {
+        /// The file.
+        file: String,
+        /// Number of samples read.
+        found: usize,
+        /// The minimum.
+        min: usize,
+    },
+
+    /// The file has no time column in seconds and no sample rate was given.
+    #[error("{file}: {reason}; give the sample rate with --rate-hz")]
+    RateRequired {
+        /// The file.
+        file: String,
+        /// Why, e.g. `no time column (accepted: t, time, ...)`.
+        reason: String,
+    },
+
+    /// The declared sample rate is not a finite number > 0.
+    #[error("{file}: invalid sample rate {rate} Hz (--rate-hz): it must be a finite number > 0")]
+    InvalidRate {
+        /// The file.
+        file: String,
+        /// The rate given.
+        rate: f64,
+    },
+
+    /// The accelerometer norm is far from g everywhere (median outside [0.5 g, 2 g]):
+    /// most likely a wrong unit.
+    #[error(
+        "{file}: the accelerometer norm is far from g everywhere: median {median:.4} m/s^2 \
+         ({median_g:.4} g), expected 0.5 g to 2 g; {hint}",
+        median_g = median / crate::imu::G0
+    )]
+    AccelNotGravity {
+        /// The file.
+        file: String,
+        /// Median accelerometer norm after unit conversion, m/s^2.
+        median: f64,
+        /// What to try, e.g. `the values look like g: try --accel-unit g`.
+        hint: String,
+    },
+
+    /// A gyro rate far beyond any MEMS gyro's range: most likely deg/s read as rad/s.
+    #[error(
+        "{file}: line {line}, column `{column}`: gyro rate {max} rad/s (after unit \
+         conversion) is beyond any MEMS gyro range (limit {limit} rad/s, about 2900 deg/s); \
+         {hint}"
+    )]
+    GyroOutOfRange {
+        /// The file.
+        file: String,
+        /// Line of the largest |rate|, 1-based (the header is line 1).
+        line: u64,
+        /// The column holding it.
+        column: String,
+        /// The largest |rate| found (signed), after unit conversion, rad/s.
+        max: f64,
+        /// The limit, rad/s.
+        limit: f64,
+        /// What to try, e.g. `the values look like deg/s: try --gyro-unit deg/s`.
+        hint: String,
+    },
+
+    /// The CSV text itself is malformed.
+    #[error("{file}: line {line}: CSV error: {msg}")]
+    Csv {
+        /// The file.
+        file: String,
+        /// Line, 1-based (the header is line 1).
+        line: u64,
+        /// The parser's message.
+        msg: String,
+    },
+
+    /// A log given to the writer breaks the [`crate::imu::ImuLog`] invariants (lengths
+    /// differ, a value is not finite); nothing was written.
+    #[error("{file}: refusing to write an invalid log: {reason}")]
+    InvalidLog {
+        /// The file that was to be written.
+        file: String,
+        /// What is wrong.
+        reason: String,
+    },
+}

@@ -1,0 +1,292 @@
+//! The gyro error model of the paper (eqs. 1-4): raw output `w_raw = (I + S) w + b + noise`,
+//! compensation `w = P (w_raw - b)` with `P = (I + S)^-1`, and the 12-vector
+//! `Q = [P11 P12 P13 P21 P22 P23 P31 P32 P33 bx by bz]` (row-major P, bias in rad/s).
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Number of error parameters in Q (paper eq. 4).
+pub const NQ: usize = 12;
+
+/// Names of the 12 entries of Q, in order (paper eq. 4).
+pub const Q_NAMES: [&str; NQ] = [
+    "P11", "P12", "P13", "P21", "P22", "P23", "P31", "P32", "P33", "bx", "by", "bz",
+];
+
+/// Deterministic gyro error model: compensation matrix `P` and bias `b` (rad/s).
+///
+/// Invariant: compensation is `w = P (w_raw - b)` (paper eq. 2); the nominal model is
+/// `P = I, b = 0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorModel {
+    /// Compensation matrix P = (I + S)^-1 (paper eq. 3).
+    pub p: Matrix3<f64>,
+    /// Bias b in rad/s, in gyro (body) axes.
+    pub bias: Vector3<f64>,
+}
+
+impl Default for ErrorModel {
+    fn default() -> Self {
+        Self::nominal()
+    }
+}
+
+impl ErrorModel {
+    /// The nominal model: P = I, b = 0 (no compensation).
+    pub fn nominal() -> Self {
+        Self {
+            p: Matrix3::identity(),
+            bias: Vector3::zeros(),
+        }
+    }
+
+    /// The model from the paper's 12-vector Q (eq. 4).
+    pub fn from_q(q: &[f64; NQ]) -> Self {
+        Self {
+            p: Matrix3::new(q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8]),
+            bias: Vector3::new(q[9], q[10], q[11]),
+        }
+    }
+
+    /// The model from a slice of length 12; `None` if the length is wrong.
+    pub fn from_slice(q: &[f64]) -> Option<Self> {
+        let a: [f64; NQ] = q.try_into().ok()?;
+        Some(Self::from_q(&a))
+    }
+
+    /// The paper's 12-vector Q (eq. 4): row-major P, then bias in rad/s.
+    pub fn to_q(&self) -> [f64; NQ] {
+        let p = &self.p;
+        [
+            p[(0, 0)],
+            p[(0, 1)],
+            p[(0, 2)],
+            p[(1, 0)],
+            p[(1, 1)],
+            p[(1, 2)],
+            p[(2, 0)],
+            p[(2, 1)],
+            p[(2, 2)],
+            self.bias.x,
+            self.bias.y,
+            self.bias.z,
+        ]
+    }
+
+    /// The compensation model of a sensor with scale/cross-coupling matrix S and bias b:
+    /// `P = (I + S)^-1` (paper eq. 2). `None` if `I + S` is singular.
+    pub fn from_sensor(s: &Matrix3<f64>, bias: &Vector3<f64>) -> Option<Self> {
+        let p = (Matrix3::identity() + s).try_inverse()?;
+        Some(Self { p, bias: *bias })
+    }
+
+    /// The sensor's scale/cross-coupling matrix `S = P^-1 - I`; `None` if P is singular.
+    pub fn sensor_s(&self) -> Option<Matrix3<f64>> {
+        Some(self.p.try_inverse()? - Matrix3::identity())
+    }
+
+    /// Compensated rate `P (w_raw - b)` (paper eq. 2).
+    #[inline]
+    pub fn compensate(&self, w_raw: &Vector3<f64>) -> Vector3<f64> {
+        self.p * (w_raw - self.bias)
+    }
+
+    /// Raw (error-laden) rate a sensor with this model outputs for a true rate `w`,
+    /// without noise: `P^-1 w + b` (paper eq. 1). `None` if P is singular.
+    pub fn corrupt(&self, w: &Vector3<f64>) -> Option<Vector3<f64>> {
+        Some(self.p.try_inverse()? * w + self.bias)
+    }
+
+    /// Compensate every sample of a rate series in place.
+    pub fn compensate_all(&self, gyro: &mut [[f64; 3]]) {
+        for w in gyro.iter_mut() {
+            let c = self.compensate(&Vector3::from(*w));
+            *w = [c.x, c.y, c.z];
+        }
+    }
+
+    /// Bias in deg/h (the unit gyro data sheets use).
+    pub fn bias_deg_h(&self) -> [f64; 3] {
+        let k = 180.0 / std::f64::consts::PI * 3600.0;
+        [self.bias.x * k, self.bias.y * k, self.bias.z * k]
+    }
+
+    /// Rows of P as nested arrays (the JSON form).
+    pub fn p_rows(&self) -> [[f64; 3]; 3] {
+        let p = &self.p;
+        [
+            [p[(0, 0)], p[(0, 1)], p[(0, 2)]],
+            [p[(1, 0)], p[(1, 1)], p[(1, 2)]],
+            [p[(2, 0)], p[(2, 1)], p[(2, 2)]],
+        ]
+    }
+
+    /// The JSON form written into `params.json` and `truth.json`: `P`, `bias_rad_s`,
+    /// `bias_deg_h`, `q`.
+    pub fn to_json(&self) -> ModelJson {
+        ModelJson {
+            p: Some(self.p_rows()),
+            bias_rad_s: Some([self.bias.x, self.bias.y, self.bias.z]),
+            bias_deg_h: Some(self.bias_deg_h()),
+            q: Some(self.to_q().to_vec()),
+        }
+    }
+
+    /// Read the model from any JSON object holding `P` and `bias_rad_s`, or `q`; other
+    /// fields are ignored (so both `truth.json` and a `calibrate` result work).
+    pub fn from_json_str(text: &str) -> Result<Self, ModelError> {
+        let j: ModelJson = serde_json::from_str(text).map_err(|e| ModelError::Json {
+            line: e.line(),
+            column: e.column(),
+            msg: e.to_string(),
+        })?;
+        j.model()
+    }
+
+    /// Read the model from a JSON file (see [`ErrorModel::from_json_str`]).
+    pub fn load(path: &Path) -> Result<Self, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            path: path.display().to_string(),
+            msg: e.to_string(),
+        })?;
+        Self::from_json_str(&text).map_err(|e| e.in_file(path))
+    }
+
+    /// True if every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.to_q().iter().all(|v| v.is_finite())
+    }
+}
+
+/// The JSON shape of an error model. Any of `P`+`bias_rad_s` or `q` identifies the model.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct ModelJson {
+    /// Compensation matrix, rows.
+    #[serde(rename = "P", default, skip_serializing_if = "Option::is_none")]
+    pub p: Option<[[f64; 3]; 3]>,
+    /// Bias, rad/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_rad_s: Option<[f64; 3]>,
+    /// Bias, deg/h (informative; ignored on reading).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_deg_h: Option<[f64; 3]>,
+    /// The 12-vector Q.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q: Option<Vec<f64>>,
+}
+
+impl ModelJson {
+    /// The model this JSON describes: `P` and `bias_rad_s` win over `q`.
+    pub fn model(&self) -> Result<ErrorModel, ModelError> {
+        let m = match (&self.p, &self.bias_rad_s, &self.q) {
+            (Some(p), Some(b), _) => ErrorModel {
+                p: Matrix3::from_fn(|r, c| p[r][c]),
+                bias: Vector3::new(b[0], b[1], b[2]),
+            },
+            (_, _, Some(q)) => ErrorModel::from_slice(q).ok_or(ModelError::Shape(format!(
+                "`q` must have 12 entries, found {}",
+                q.len()
+            )))?,
+            _ => {
+                return Err(ModelError::Shape(
+                    "expected an object with `P` (3x3) and `bias_rad_s` (3), or `q` (12)".into(),
+                ))
+            }
+        };
+        if !m.is_finite() {
+            return Err(ModelError::Shape("model entries must be finite".into()));
+        }
+        Ok(m)
+    }
+}
+
+/// Errors reading an error model.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The file could not be read.
+    #[error("{path}: {msg}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        msg: String,
+    },
+    /// The JSON did not parse or had the wrong types.
+    #[error("line {line}, column {column}: {msg}")]
+    Json {
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What went wrong.
+        msg: String,
+    },
+    /// The JSON parsed but does not describe a model.
+    #[error("{0}")]
+    Shape(String),
+    /// One of the above, in a named file.
+    #[error("{path}: {inner}")]
+    InFile {
+        /// The file.
+        path: String,
+        /// The error inside it.
+        inner: Box<ModelError>,
+    },
+}
+
+impl ModelError {
+    fn in_file(self, path: &Path) -> Self {
+        match self {
+            e @ ModelError::Io { .. } => e,
+            e => ModelError::InFile {
+                path: path.display().to_string(),
+                inner: Box::new(e),
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn q_round_trip_and_order() {
+        let q: [f64; NQ] = core::array::from_fn(|i| i as f64 * 0.1 + 1.0);
+        let m = ErrorModel::from_q(&q);
+        assert_eq!(m.to_q(), q);
+        assert_eq!(m.p[(0, 1)], q[1]);
+        assert_eq!(m.p[(1, 0)], q[3]);
+        assert_eq!(m.bias.z, q[11]);
+    }
+
+    #[test]
+    fn compensation_inverts_corruption() {
+        let s = Matrix3::new(
+            0.01, 0.003, -0.002, -0.004, -0.015, 0.005, 0.001, 0.002, 0.02,
+        );
+        let b = Vector3::new(0.001, -0.002, 0.003);
+        let m = ErrorModel::from_sensor(&s, &b).unwrap();
+        let w = Vector3::new(0.3, -1.2, 3.1);
+        let raw = (Matrix3::identity() + s) * w + b;
+        assert!((m.compensate(&raw) - w).norm() < 1e-14);
+        assert!((m.corrupt(&w).unwrap() - raw).norm() < 1e-14);
+        assert!((m.sensor_s().unwrap() - s).norm() < 1e-14);
+    }
+
+    #[test]
+    fn json_round_trip_and_alternatives() {
+        let m = ErrorModel::from_q(&[
+            1.01, 0.002, 0.0, 0.0, 0.99, 0.0, 0.0, 0.0, 1.0, 1e-3, 0.0, -2e-3,
+        ]);
+        let text = serde_json::to_string(&m.to_json()).unwrap();
+        assert_eq!(ErrorModel::from_json_str(&text).unwrap(), m);
+        // q alone, with unrelated fields
+        let q = serde_json::json!({"q": m.to_q(), "scenario": {"rate": 30}});
+        assert_eq!(ErrorModel::from_json_str(&q.to_string()).unwrap(), m);
+        assert!(ErrorModel::from_json_str("{\"q\": [1,2]}").is_err());
+        assert!(ErrorModel::from_json_str("{}").is_err());
+        assert!(ErrorModel::from_json_str("{\"q\": [1,2").is_err());
+    }
+}

@@ -1,0 +1,250 @@
+//! Levenberg-Marquardt for nonlinear least squares `min ½ |r(x)|²`, with an exact
+//! Jacobian supplied by the problem, restricted to the identifiable subspace or damped
+//! toward a prior so it does not wander along directions the data cannot see
+//! (ALGORITHMS.md, LM).
+//!
+//! Step (Marquardt 1963, in the eigenbasis of the Gauss-Newton matrix `JᵀJ = V Λ Vᵀ`):
+//! `δ = -Σ_{i ∈ I} v_i (v_iᵀ Jᵀ r) / (λ_i + μ)`, where `I` is every direction for
+//! [`Regularisation::Prior`] (with `JᵀJ + w² I` and the prior's gradient added) and only
+//! the identifiable ones `λ_i > (rel · σ_max)²` for [`Regularisation::Subspace`]. A step
+//! is accepted when the cost falls; then `μ ← μ/3`, else `μ ← 4μ` and retry.
+
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
+
+/// A least-squares problem with an exact Jacobian.
+pub trait LeastSquares {
+    /// Number of unknowns.
+    fn n_params(&self) -> usize;
+    /// The residual vector r(x).
+    fn residuals(&self, x: &[f64]) -> Vec<f64>;
+    /// r(x) and its Jacobian ∂r/∂x (rows: residuals, columns: unknowns).
+    fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>);
+}
+
+/// How LM keeps away from unidentifiable directions.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Regularisation {
+    /// Step only in the directions with singular value above `rel_threshold · σ_max`.
+    Subspace {
+        /// Relative singular-value threshold.
+        rel_threshold: f64,
+    },
+    /// Add the prior residuals `weight · (x - center)`, damping toward `center`.
+    Prior {
+        /// Weight of the prior residuals.
+        weight: f64,
+        /// The prior's centre (e.g. the nominal model).
+        center: Vec<f64>,
+    },
+}
+
+/// Options of [`levenberg_marquardt`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LmOptions {
+    /// Most iterations (Jacobian evaluations).
+    pub max_iters: usize,
+    /// Stop when the relative cost decrease of an accepted step is below this.
+    pub ftol: f64,
+    /// Stop when the step norm is below this (in the problem's coordinates).
+    pub xtol: f64,
+    /// The regularisation.
+    pub regularisation: Regularisation,
+}
+
+impl Default for LmOptions {
+    fn default() -> Self {
+        Self {
+            max_iters: 50,
+            ftol: 1e-12,
+            xtol: 1e-10,
+            regularisation: Regularisation::Subspace {
+                rel_threshold: 1e-3,
+            },
+        }
+    }
+}
+
+/// The outcome of [`levenberg_marquardt`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LmResult {
+    /// The solution.
+    pub x: Vec<f64>,
+    /// `½ |r(x)|²` at the solution (data part only, without a prior).
+    pub cost: f64,
+    /// Iterations (Jacobian evaluations).
+    pub iterations: usize,
+    /// Residual evaluations (each Jacobian evaluation counts as one too).
+    pub evaluations: u64,
+    /// Cost after each iteration.
+    pub history: Vec<f64>,
+    /// True if a tolerance was met (not the iteration limit).
+    pub converged: bool,
+}
+
+fn half_sq(r: &[f64]) -> f64 {
+    0.5 * r.iter().map(|v| v * v).sum::<f64>()
+}
+
+/// Minimise `½ |r(x)|²` from `x0` (see the module docs for the step).
+pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
+    problem: &P,
+    x0: &[f64],
+    opts: &LmOptions,
+) -> LmResult {
+    let p = problem.n_params();
+    assert_eq!(x0.len(), p, "x0 has the problem's dimension");
+    let prior_cost = |x: &[f64]| match &opts.regularisation {
+        Regularisation::Prior { weight, center } => {
+            0.5 * weight
+                * weight
+                * x.iter()
+                    .zip(center)
+                    .map(|(a, c)| (a - c) * (a - c))
+                    .sum::<f64>()
+        }
+        _ => 0.0,
+    };
+    let mut x = x0.to_vec();
+    let (mut r, mut jac) = problem.residuals_jacobian(&x);
+    let mut evals = 1u64;
+    let mut cost = half_sq(&r) + prior_cost(&x);
+    let mut mu = -1.0;
+    let mut history = Vec::new();
+    let mut converged = false;
+    let mut iters = 0;
+    while iters < opts.max_iters {
+        iters += 1;
+        let jt = jac.transpose();
+        let mut a = &jt * &jac;
+        let mut g = &jt * DVector::from_column_slice(&r);
+        if let Regularisation::Prior { weight, center } = &opts.regularisation {
+            for k in 0..p {
+                a[(k, k)] += weight * weight;
+                g[k] += weight * weight * (x[k] - center[k]);
+            }
+        }
+        let eig = SymmetricEigen::new(a);
+        let lmax = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
+        let keep: Vec<usize> = (0..p)
+            .filter(|&i| match &opts.regularisation {
+                Regularisation::Subspace { rel_threshold } => {
+                    eig.eigenvalues[i] > rel_threshold * rel_threshold * lmax
+                }
+                Regularisation::Prior { .. } => eig.eigenvalues[i] > 0.0,
+            })
+            .collect();
+        if mu < 0.0 {
+            mu = 1e-3 * lmax.max(1e-300);
+        }
+        let proj: Vec<f64> = keep
+            .iter()
+            .map(|&i| eig.eigenvectors.column(i).dot(&g))
+            .collect();
+        let mut accepted = false;
+        for _ in 0..30 {
+            let mut step = DVector::zeros(p);
+            for (j, &i) in keep.iter().enumerate() {
+                step -= eig.eigenvectors.column(i) * (proj[j] / (eig.eigenvalues[i] + mu));
+            }
+            let xn: Vec<f64> = x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
+            let rn = problem.residuals(&xn);
+            evals += 1;
+            let cn = half_sq(&rn) + prior_cost(&xn);
+            if cn.is_finite() && cn <= cost {
+                let rel = (cost - cn) / cost.max(1e-300);
+                let small_step = step.norm() < opts.xtol;
+                x = xn;
+                cost = cn;
+                mu = (mu / 3.0).max(1e-15 * lmax);
+                accepted = true;
+                if rel < opts.ftol || small_step {
+                    converged = true;
+                }
+                break;
+            }
+            mu *= 4.0;
+        }
+        history.push(cost);
+        if !accepted || converged {
+            converged = true;
+            break;
+        }
+        let rj = problem.residuals_jacobian(&x);
+        evals += 1;
+        r = rj.0;
+        jac = rj.1;
+    }
+    let data_cost = half_sq(&problem.residuals(&x));
+    evals += 1;
+    LmResult {
+        cost: data_cost,
+        x,
+        iterations: iters,
+        evaluations: evals,
+        history,
+        converged,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Exponential fit y = a exp(b t) + c, plus an unidentifiable direction d (absent from
+    /// the model): LM must fit a, b, c and leave d where it started.
+    struct ExpFit {
+        t: Vec<f64>,
+        y: Vec<f64>,
+    }
+    impl LeastSquares for ExpFit {
+        fn n_params(&self) -> usize {
+            4
+        }
+        fn residuals(&self, x: &[f64]) -> Vec<f64> {
+            self.t
+                .iter()
+                .zip(&self.y)
+                .map(|(t, y)| x[0] * (x[1] * t).exp() + x[2] - y)
+                .collect()
+        }
+        fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+            let r = self.residuals(x);
+            let j = DMatrix::from_fn(self.t.len(), 4, |i, k| {
+                let t = self.t[i];
+                match k {
+                    0 => (x[1] * t).exp(),
+                    1 => x[0] * t * (x[1] * t).exp(),
+                    2 => 1.0,
+                    _ => 0.0,
+                }
+            });
+            (r, j)
+        }
+    }
+
+    #[test]
+    fn fits_exactly_and_leaves_unseen_directions_alone() {
+        let t: Vec<f64> = (0..50).map(|k| k as f64 * 0.1).collect();
+        let y = t.iter().map(|t| 2.0 * (-0.7 * t).exp() + 0.3).collect();
+        let p = ExpFit { t, y };
+        let res = levenberg_marquardt(&p, &[1.0, -0.1, 0.0, 0.42], &LmOptions::default());
+        assert!((res.x[0] - 2.0).abs() < 1e-8, "{:?}", res.x);
+        assert!((res.x[1] + 0.7).abs() < 1e-8);
+        assert!((res.x[2] - 0.3).abs() < 1e-8);
+        assert_eq!(res.x[3], 0.42);
+        assert!(res.cost < 1e-20 && res.converged);
+        let prior = LmOptions {
+            regularisation: Regularisation::Prior {
+                weight: 1e-6,
+                center: vec![0.0; 4],
+            },
+            ..Default::default()
+        };
+        let res = levenberg_marquardt(&p, &[1.0, -0.1, 0.0, 0.42], &prior);
+        assert!((res.x[0] - 2.0).abs() < 1e-5, "{:?}", res.x);
+        assert!(
+            res.x[3].abs() < 0.42,
+            "prior pulls the unseen direction home"
+        );
+    }
+}

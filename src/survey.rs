@@ -1,0 +1,161 @@
+//! Surveys: inclination, gravity toolface and magnetic azimuth every N seconds, from the
+//! accelerometer and from the (compensated) gyro-propagated attitude (DESIGN §4).
+
+use crate::attitude::{
+    earth_rate_ned, gravity_in_body, gravity_toolface, inclination, initial_alignment,
+    magnetic_azimuth, propagate, AlignOptions,
+};
+use crate::imu::ImuLog;
+use crate::model::ErrorModel;
+use nalgebra::Vector3;
+
+/// Options of a survey.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurveyOptions {
+    /// Survey interval, s (default 30, as in the paper).
+    pub every_s: f64,
+    /// Moving-average window of the accelerometer (and magnetometer) at each station, s.
+    pub accel_window_s: f64,
+    /// Initial alignment.
+    pub align: AlignOptions,
+    /// Latitude for the Earth-rate correction, deg.
+    pub latitude_deg: Option<f64>,
+}
+
+impl Default for SurveyOptions {
+    fn default() -> Self {
+        Self {
+            every_s: 30.0,
+            accel_window_s: 1.0,
+            align: AlignOptions::default(),
+            latitude_deg: None,
+        }
+    }
+}
+
+/// One survey station.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Station {
+    /// Time since the log's start, s.
+    pub t_s: f64,
+    /// Sample index of the station.
+    pub sample: usize,
+    /// Inclination from the (filtered) accelerometer, deg.
+    pub inc_accel_deg: f64,
+    /// Inclination from the gyro-propagated attitude, deg.
+    pub inc_gyro_deg: f64,
+    /// Gravity toolface from the gyro-propagated attitude, deg.
+    pub gtf_gyro_deg: f64,
+    /// Magnetic azimuth from accelerometer and magnetometer, deg (when the log has one).
+    pub azi_mag_deg: Option<f64>,
+}
+
+/// Survey stations at `t0, t0 + every, ...` (every station whose time is in the log):
+/// accelerometer inclination, gyro inclination and toolface with `model` applied.
+pub fn survey(log: &ImuLog, model: &ErrorModel, opts: &SurveyOptions) -> Vec<Station> {
+    let q0 = initial_alignment(log, &opts.align);
+    let earth = opts.latitude_deg.map(earth_rate_ned);
+    let att = propagate(log, model, &q0, earth.as_ref());
+    let rate = log.rate_hz();
+    let half = (opts.accel_window_s * rate / 2.0).round() as usize;
+    let t0 = log.t[0];
+    let mut out = Vec::new();
+    let mut k = 0usize;
+    let mut station = 0usize;
+    loop {
+        let ts = t0 + station as f64 * opts.every_s;
+        if ts > log.t[log.len() - 1] + 1e-9 {
+            break;
+        }
+        while k + 1 < log.len() && (log.t[k + 1] - ts).abs() <= (log.t[k] - ts).abs() {
+            k += 1;
+        }
+        let lo = k.saturating_sub(half);
+        let hi = (k + half).min(log.len() - 1);
+        let mut f = Vector3::zeros();
+        for a in &log.accel[lo..=hi] {
+            f += Vector3::from(*a);
+        }
+        let g_acc = -f;
+        let g_gyro = gravity_in_body(&att[k]);
+        let azi = log.mag.as_ref().map(|m| {
+            let mut b = Vector3::zeros();
+            for v in &m[lo..=hi] {
+                b += Vector3::from(*v);
+            }
+            magnetic_azimuth(&g_acc, &b).to_degrees()
+        });
+        out.push(Station {
+            t_s: log.t[k] - t0,
+            sample: k,
+            inc_accel_deg: inclination(&g_acc).to_degrees(),
+            inc_gyro_deg: inclination(&g_gyro).to_degrees(),
+            gtf_gyro_deg: gravity_toolface(&g_gyro).to_degrees(),
+            azi_mag_deg: azi,
+        });
+        station += 1;
+        if opts.every_s <= 0.0 {
+            break;
+        }
+    }
+    out
+}
+
+/// The survey as CSV text: `t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg[,azi_mag_deg]`.
+pub fn to_csv(stations: &[Station]) -> String {
+    let mag = stations.iter().any(|s| s.azi_mag_deg.is_some());
+    let mut s = String::from("t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg");
+    if mag {
+        s.push_str(",azi_mag_deg");
+    }
+    s.push('\n');
+    for st in stations {
+        s.push_str(&format!(
+            "{},{},{},{}",
+            st.t_s, st.inc_accel_deg, st.inc_gyro_deg, st.gtf_gyro_deg
+        ));
+        if mag {
+            s.push_str(&format!(",{}", st.azi_mag_deg.unwrap_or(f64::NAN)));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// RMS of `a - b` over paired values.
+pub fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len()).max(1) as f64;
+    (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / n).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stations_every_30_s_and_bias_tilts_the_gyro() {
+        // static level tool for 6 min at 100 Hz, gyro bias 0.01 deg/s on x: the gyro
+        // inclination grows as 0.01 deg/s * t, the accelerometer stays at 0.
+        let n = 36000;
+        let b = 0.01f64.to_radians();
+        let log = ImuLog {
+            t: (0..n).map(|k| k as f64 * 0.01).collect(),
+            gyro: vec![[b, 0.0, 0.0]; n],
+            accel: vec![[0.0, 0.0, -9.80665]; n],
+            ..Default::default()
+        };
+        let st = survey(&log, &ErrorModel::nominal(), &SurveyOptions::default());
+        assert_eq!(st.len(), 12); // 0, 30, ..., 330 s (the log ends at 359.99 s)
+        for s in &st {
+            assert!(s.inc_accel_deg.abs() < 1e-12);
+            assert!((s.inc_gyro_deg - 0.01 * s.t_s).abs() < 1e-9, "{s:?}");
+        }
+        let mut m = ErrorModel::nominal();
+        m.bias.x = b;
+        let st = survey(&log, &m, &SurveyOptions::default());
+        assert!(st.iter().all(|s| s.inc_gyro_deg.abs() < 1e-9));
+        let csv = to_csv(&st);
+        assert!(csv.starts_with("t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg\n"));
+        assert_eq!(csv.lines().count(), 13);
+    }
+}
