@@ -1,1 +1,82 @@
-fn main() {}
+//! Criterion benchmarks: one objective evaluation of 50 candidates on the 5000-sample
+//! turntable log; PSO, MOA and IMOA at 50 x 500 on it; LM on the 40 s multi-axis log.
+//! Run with `cargo bench` (results in target/criterion).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use gyrocomp::calibrate::{calibrate, CalibMethod, CalibOptions};
+use gyrocomp::experiment::bench::population;
+use gyrocomp::objective::{Objective, ObjectiveOptions};
+use gyrocomp::sim::{multiaxis, turntable};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn objective(c: &mut Criterion) {
+    let log = turntable::simulate(&turntable::TurntableParams::default(), 1)
+        .expect("default turntable")
+        .log;
+    let qs = population(50);
+    let mut out = vec![0.0; qs.len()];
+    let mut g = c.benchmark_group("objective_50_candidates_5000_samples");
+    for (name, opts) in [
+        (
+            "every_sample_unfiltered",
+            ObjectiveOptions {
+                epoch_every: Some(1),
+                accel_window_s: 0.0,
+                ..Default::default()
+            },
+        ),
+        ("defaults_10hz_matched_filter", ObjectiveOptions::default()),
+    ] {
+        let obj = Objective::new(&log, &opts).expect("objective");
+        g.bench_function(name, |b| {
+            b.iter(|| obj.eval_batch(black_box(&qs), &mut out, None))
+        });
+    }
+    g.finish();
+}
+
+fn optimisers(c: &mut Criterion) {
+    let log = turntable::simulate(&turntable::TurntableParams::default(), 1)
+        .expect("default turntable")
+        .log;
+    let obj = Objective::new(
+        &log,
+        &ObjectiveOptions {
+            epoch_every: Some(1),
+            accel_window_s: 0.0,
+            ..Default::default()
+        },
+    )
+    .expect("objective");
+    let mut g = c.benchmark_group("calibrate_turntable_50x500");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    for method in [CalibMethod::Pso, CalibMethod::Moa, CalibMethod::Imoa] {
+        let opts = CalibOptions {
+            method,
+            imoa_lm_reference: false,
+            ..Default::default()
+        };
+        g.bench_function(method.name(), |b| {
+            b.iter(|| calibrate(&obj, &opts, None).expect("calibrate"))
+        });
+    }
+    g.finish();
+}
+
+fn lm(c: &mut Criterion) {
+    let log = multiaxis::simulate(&multiaxis::MultiaxisParams::default(), 1)
+        .expect("default multiaxis")
+        .log;
+    let obj = Objective::new(&log, &ObjectiveOptions::default()).expect("objective");
+    let opts = CalibOptions {
+        method: CalibMethod::Lm,
+        ..Default::default()
+    };
+    c.bench_function("lm_multiaxis_40s", |b| {
+        b.iter(|| calibrate(&obj, &opts, None).expect("calibrate"))
+    });
+}
+
+criterion_group!(benches, objective, optimisers, lm);
+criterion_main!(benches);

@@ -4,33 +4,43 @@
 //!
 //! Per sample and lane: `θ = P (ω_raw dt) - (P b) dt` (paper eq. 2 times dt), the exact
 //! rotation increment `exp(θ/2) = (cos(φ/2), sin(φ/2)/φ θ)` with `φ = |θ|`, and the
-//! Hamilton product `q ⊗ exp(θ/2)`. For `φ ≤ 1/2` (≥ 860 deg/s at 30 Hz) the sine and
-//! cosine come from their Taylor series in `u = (φ/2)²` up to `u⁶`; the series alternate
-//! with decreasing terms, so the truncation error is below the first omitted term,
-//! `u⁷/14! ≤ (1/16)⁷/14! < 5e-20` for the cosine and `u⁷/15! < 3e-21` for `sin(h)/h`,
-//! far below one ulp. Lanes with `φ > 1/2` fall back to libm. No fused multiply-add is
-//! used (Rust never contracts), so every instruction set gives bit-identical results,
-//! and a candidate's result does not depend on its lane neighbours.
+//! Hamilton product `q ⊗ exp(θ/2)`. For `φ ≤ 0.2` rad per sample (1146 deg/s at 100 Hz,
+//! 344 deg/s at 30 Hz) the sine and cosine come from their Taylor series in
+//! `u = (φ/2)² ≤ 0.01` up to `u⁴`; the series alternate with decreasing terms, so the
+//! truncation error is below the first omitted term, `u⁵/10! < 3e-17` for the cosine
+//! and `u⁵/11! < 3e-18` for `sin(h)/h`, under one ulp. Lanes with `φ > 0.2` fall back to
+//! libm. Products and sums use IEEE fused multiply-add (`f64::mul_add`, correctly
+//! rounded in hardware or in libm), so every instruction set gives bit-identical
+//! results, and a candidate's result never depends on its lane neighbours.
 //!
-//! Epoch angles use a vectorisable `atan` (Cephes' rational approximation with its
-//! three-interval range reduction, < 2 ulp), accumulated per lane.
+//! Epoch angles (`atan2` with one division and a series, [`atan2_pos`]) are taken in a
+//! separate pass over blocks of buffered epochs, so their divider latency does not stall
+//! the rotation chain.
 
 use crate::model::NQ;
 use crate::objective::{Aggregate, Objective};
 use rayon::prelude::*;
 
+/// Largest `φ²` (rad²) the series serve: `φ ≤ 0.2` rad per sample (1146 deg/s at 100 Hz).
+pub const SERIES_MAX_PHI2: f64 = 0.04;
+
 /// Candidates per SIMD chunk.
-pub const LANES: usize = 8;
+pub const LANES: usize = 16;
 
 type L = [f64; LANES];
 
 /// Evaluate a population (see [`Objective::eval_batch`]).
 pub fn eval_batch(obj: &Objective, qs: &[[f64; NQ]], out: &mut [f64], quality: Option<&mut [f64]>) {
     assert_eq!(qs.len(), out.len(), "one output per candidate");
-    let chunks: Vec<(L, L)> = qs
-        .par_chunks(LANES)
-        .map(|c| eval_chunk_dispatch(obj, c))
-        .collect();
+    let chunks: Vec<(L, L)> = if quality.is_some() {
+        qs.par_chunks(LANES)
+            .map(|c| eval_chunk_dispatch::<true>(obj, c))
+            .collect()
+    } else {
+        qs.par_chunks(LANES)
+            .map(|c| eval_chunk_dispatch::<false>(obj, c))
+            .collect()
+    };
     let m = obj.epochs.len() as f64;
     let mut qual = quality;
     for (ci, (sum, cos)) in chunks.iter().enumerate() {
@@ -51,38 +61,38 @@ pub fn eval_batch(obj: &Objective, qs: &[[f64; NQ]], out: &mut [f64], quality: O
 }
 
 /// Evaluate one chunk, choosing the widest instruction set the CPU has at run time.
-fn eval_chunk_dispatch(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
+fn eval_chunk_dispatch<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx512f") {
+        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { eval_chunk_avx512(obj, c) };
+            return unsafe { eval_chunk_avx512::<Q>(obj, c) };
         }
-        if std::is_x86_feature_detected!("avx2") {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { eval_chunk_avx2(obj, c) };
+            return unsafe { eval_chunk_avx2::<Q>(obj, c) };
         }
     }
-    eval_chunk(obj, c)
+    eval_chunk::<Q>(obj, c)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn eval_chunk_avx512(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
-    eval_chunk(obj, c)
+#[target_feature(enable = "avx512f,fma")]
+unsafe fn eval_chunk_avx512<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
+    eval_chunk::<Q>(obj, c)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn eval_chunk_avx2(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
-    eval_chunk(obj, c)
+#[target_feature(enable = "avx2,fma")]
+unsafe fn eval_chunk_avx2<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
+    eval_chunk::<Q>(obj, c)
 }
 
 /// Evaluate one chunk on the instruction set the crate was compiled for (the portable
 /// path, also what the dispatch tests compare against).
 #[cfg(test)]
 pub(crate) fn eval_chunk_portable(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
-    eval_chunk(obj, c)
+    eval_chunk::<true>(obj, c)
 }
 
 #[inline(always)]
@@ -92,10 +102,10 @@ fn splat(v: f64) -> L {
 
 /// The per-chunk pass: returns per lane (sum of θ or θ², sum of cos θ).
 #[inline(always)]
-fn eval_chunk(obj: &Objective, cands: &[[f64; NQ]]) -> (L, L) {
+fn eval_chunk<const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> (L, L) {
     // structure of arrays: P entries and c = P b per lane; idle lanes hold the nominal model
     let mut p = [splat(0.0); 9];
-    let mut cb = [splat(0.0); 3];
+    let mut ncb = [splat(0.0); 3];
     for l in 0..LANES {
         let q = cands
             .get(l)
@@ -105,7 +115,7 @@ fn eval_chunk(obj: &Objective, cands: &[[f64; NQ]]) -> (L, L) {
             p[k][l] = q[k];
         }
         for r in 0..3 {
-            cb[r][l] = q[3 * r] * q[9] + q[3 * r + 1] * q[10] + q[3 * r + 2] * q[11];
+            ncb[r][l] = -(q[3 * r] * q[9] + q[3 * r + 1] * q[10] + q[3 * r + 2] * q[11]);
         }
     }
     let q0 = obj.initial_attitude();
@@ -123,6 +133,8 @@ fn eval_chunk(obj: &Objective, cands: &[[f64; NQ]]) -> (L, L) {
     let mut acc = splat(0.0);
     let mut acc_cos = splat(0.0);
     let mut epoch = 0usize;
+    let mut block = [(splat(0.0), splat(0.0)); BLOCK];
+    let mut nblock = 0usize;
     let rms = obj.aggregate == Aggregate::Rms;
     let filtered = obj.filtered;
     let down_n = obj.down_n.as_deref();
@@ -156,16 +168,21 @@ fn eval_chunk(obj: &Objective, cands: &[[f64; NQ]]) -> (L, L) {
                 };
                 let gr = obj.epochs[epoch].g_ref;
                 epoch += 1;
+                // |G × g|² and G · g go to the block; angles are taken in a separate,
+                // pipelined pass (their sqrt/div latency would otherwise stall the
+                // rotation chain)
+                let slot = &mut block[nblock];
                 for l in 0..LANES {
-                    // cross = G × g, dot = G · g
-                    let cx = wz[l] * gr[1] - wy[l] * gr[2];
-                    let cy = wx[l] * gr[2] - wz[l] * gr[0];
-                    let cz = wy[l] * gr[0] - wx[l] * gr[1];
-                    let sn = (cx * cx + cy * cy + cz * cz).sqrt();
-                    let dt = gr[0] * wx[l] + gr[1] * wy[l] + gr[2] * wz[l];
-                    let th = atan2_pos(sn, dt);
-                    acc[l] += if rms { th * th } else { th };
-                    acc_cos[l] += dt / (sn * sn + dt * dt).sqrt();
+                    let cx = fma(wz[l], gr[1], -(wy[l] * gr[2]));
+                    let cy = fma(wx[l], gr[2], -(wz[l] * gr[0]));
+                    let cz = fma(wy[l], gr[0], -(wx[l] * gr[1]));
+                    slot.0[l] = fma(cx, cx, fma(cy, cy, cz * cz));
+                    slot.1[l] = fma(gr[0], wx[l], fma(gr[1], wy[l], gr[2] * wz[l]));
+                }
+                nblock += 1;
+                if nblock == BLOCK {
+                    angle_pass::<QUALITY>(&block[..nblock], rms, !filtered, &mut acc, &mut acc_cos);
+                    nblock = 0;
                 }
             }
         }
@@ -176,10 +193,22 @@ fn eval_chunk(obj: &Objective, cands: &[[f64; NQ]]) -> (L, L) {
         let mut tz = splat(0.0);
         let mut phi2 = splat(0.0);
         for l in 0..LANES {
-            tx[l] = p[0][l] * rx + p[1][l] * ry + p[2][l] * rz - cb[0][l] * dt;
-            ty[l] = p[3][l] * rx + p[4][l] * ry + p[5][l] * rz - cb[1][l] * dt;
-            tz[l] = p[6][l] * rx + p[7][l] * ry + p[8][l] * rz - cb[2][l] * dt;
-            phi2[l] = tx[l] * tx[l] + ty[l] * ty[l] + tz[l] * tz[l];
+            tx[l] = fma(
+                p[0][l],
+                rx,
+                fma(p[1][l], ry, fma(p[2][l], rz, ncb[0][l] * dt)),
+            );
+            ty[l] = fma(
+                p[3][l],
+                rx,
+                fma(p[4][l], ry, fma(p[5][l], rz, ncb[1][l] * dt)),
+            );
+            tz[l] = fma(
+                p[6][l],
+                rx,
+                fma(p[7][l], ry, fma(p[8][l], rz, ncb[2][l] * dt)),
+            );
+            phi2[l] = fma(tx[l], tx[l], fma(ty[l], ty[l], tz[l] * tz[l]));
         }
         let (mut c, mut sc) = (splat(0.0), splat(0.0));
         let mut big = false;
@@ -187,11 +216,11 @@ fn eval_chunk(obj: &Objective, cands: &[[f64; NQ]]) -> (L, L) {
             let (cl, sl) = half_angle_series(phi2[l]);
             c[l] = cl;
             sc[l] = sl;
-            big |= phi2[l] > 0.25;
+            big |= phi2[l] > SERIES_MAX_PHI2;
         }
         if big {
             for l in 0..LANES {
-                if phi2[l] > 0.25 {
+                if phi2[l] > SERIES_MAX_PHI2 {
                     let phi = phi2[l].sqrt();
                     c[l] = (0.5 * phi).cos();
                     sc[l] = (0.5 * phi).sin() / phi;
@@ -201,13 +230,99 @@ fn eval_chunk(obj: &Objective, cands: &[[f64; NQ]]) -> (L, L) {
         for l in 0..LANES {
             let (dw, dx, dy, dz) = (c[l], sc[l] * tx[l], sc[l] * ty[l], sc[l] * tz[l]);
             let (w, x, y, z) = (qw[l], qx[l], qy[l], qz[l]);
-            qw[l] = w * dw - x * dx - y * dy - z * dz;
-            qx[l] = w * dx + x * dw + y * dz - z * dy;
-            qy[l] = w * dy - x * dz + y * dw + z * dx;
-            qz[l] = w * dz + x * dy - y * dx + z * dw;
+            qw[l] = fma(w, dw, -fma(x, dx, fma(y, dy, z * dz)));
+            qx[l] = fma(w, dx, fma(x, dw, fma(y, dz, -(z * dy))));
+            qy[l] = fma(w, dy, fma(-x, dz, fma(y, dw, z * dx)));
+            qz[l] = fma(w, dz, fma(x, dy, fma(-y, dx, z * dw)));
         }
     }
+    angle_pass::<QUALITY>(&block[..nblock], rms, !filtered, &mut acc, &mut acc_cos);
     (acc, acc_cos)
+}
+
+/// Epochs buffered before an angle pass.
+const BLOCK: usize = 64;
+
+/// Accumulate θ (or θ²) and cos θ of buffered epochs `(|G × g|², G · g)` per lane.
+///
+/// With `unit` (unfiltered epochs: `|G| = 1` and `|g| = |q|² = 1` to rounding), lanes
+/// with `G · g > 0` and `|G × g|² ≤ 1/16` (θ ≤ 14.5°) take `θ = asin |G × g|` from its
+/// series (no division); the others, and every lane when any needs it, take
+/// [`atan2_pos`] and are selected per lane, so a lane's value never depends on its
+/// neighbours.
+#[inline(always)]
+fn angle_pass<const QUALITY: bool>(
+    block: &[(L, L)],
+    rms: bool,
+    unit: bool,
+    acc: &mut L,
+    acc_cos: &mut L,
+) {
+    for (s2, d) in block {
+        let mut sn = splat(0.0);
+        let mut th = splat(0.0);
+        let mut all_fast = unit;
+        for l in 0..LANES {
+            sn[l] = s2[l].sqrt();
+            let fast = d[l] > 0.0 && s2[l] <= ASIN_MAX_S2;
+            th[l] = asin_series(sn[l], s2[l]);
+            all_fast &= fast;
+        }
+        if !all_fast {
+            for l in 0..LANES {
+                let fast = unit && d[l] > 0.0 && s2[l] <= ASIN_MAX_S2;
+                if !fast {
+                    th[l] = atan2_pos(sn[l], d[l]);
+                }
+            }
+        }
+        for l in 0..LANES {
+            acc[l] = if rms {
+                fma(th[l], th[l], acc[l])
+            } else {
+                acc[l] + th[l]
+            };
+            if QUALITY {
+                acc_cos[l] += d[l] / fma(sn[l], sn[l], d[l] * d[l]).sqrt();
+            }
+        }
+    }
+}
+
+/// Largest `|G × g|²` served by [`asin_series`] (θ ≤ 14.5°).
+const ASIN_MAX_S2: f64 = 0.0625;
+
+/// `asin x` for `0 ≤ x ≤ 1/4` (`x2 = x²`): `Σ c_k x^(2k+1)`,
+/// `c_k = (2k)! / (4^k (k!)² (2k+1))`, to `k = 12`; the terms decrease geometrically
+/// (ratio < x² ≤ 1/16), so the truncation error is below `2 c_13 x^27 < 1e-18 x`.
+#[inline(always)]
+pub fn asin_series(x: f64, x2: f64) -> f64 {
+    const C: [f64; 13] = asin_coefficients();
+    let mut p = C[12];
+    for k in (0..12).rev() {
+        p = fma(p, x2, C[k]);
+    }
+    x * p
+}
+
+const fn asin_coefficients() -> [f64; 13] {
+    let mut c = [0.0; 13];
+    let mut k = 0;
+    // c_k = prod_{j=1..k} (2j-1)/(2j) / (2k+1)
+    let mut ratio = 1.0;
+    while k < 13 {
+        c[k] = ratio / (2 * k + 1) as f64;
+        ratio *= (2 * k + 1) as f64 / (2 * k + 2) as f64;
+        k += 1;
+    }
+    c
+}
+
+/// `a * b + c` with one rounding (IEEE fused multiply-add: the same result on every
+/// instruction set, in hardware or in libm).
+#[inline(always)]
+fn fma(a: f64, b: f64, c: f64) -> f64 {
+    a.mul_add(b, c)
 }
 
 #[inline(always)]
@@ -223,9 +338,9 @@ fn sub(a: &L, b: &L) -> L {
 fn down_in_body(w: &L, x: &L, y: &L, z: &L) -> (L, L, L) {
     let (mut gx, mut gy, mut gz) = (splat(0.0), splat(0.0), splat(0.0));
     for l in 0..LANES {
-        gx[l] = (x[l] * z[l] - w[l] * y[l]) * 2.0;
-        gy[l] = (y[l] * z[l] + w[l] * x[l]) * 2.0;
-        gz[l] = w[l] * w[l] - x[l] * x[l] - y[l] * y[l] + z[l] * z[l];
+        gx[l] = fma(x[l], z[l], -(w[l] * y[l])) * 2.0;
+        gy[l] = fma(y[l], z[l], w[l] * x[l]) * 2.0;
+        gz[l] = fma(w[l], w[l], fma(z[l], z[l], -fma(x[l], x[l], y[l] * y[l])));
     }
     (gx, gy, gz)
 }
@@ -254,37 +369,45 @@ fn to_body(w: &L, x: &L, y: &L, z: &L, v: &[f64; 3]) -> (L, L, L) {
 #[inline(always)]
 pub fn half_angle_series(phi2: f64) -> (f64, f64) {
     let u = 0.25 * phi2;
-    // cos h = Σ (-u)^k / (2k)!
-    let c = 1.0
-        - u * (1.0 / 2.0
-            - u * (1.0 / 24.0
-                - u * (1.0 / 720.0
-                    - u * (1.0 / 40320.0 - u * (1.0 / 3628800.0 - u * (1.0 / 479001600.0))))));
-    // sin h / h = Σ (-u)^k / (2k+1)!, and sin(h)/φ = (sin h / h) / 2
-    let s = 1.0
-        - u * (1.0 / 6.0
-            - u * (1.0 / 120.0
-                - u * (1.0 / 5040.0
-                    - u * (1.0 / 362880.0 - u * (1.0 / 39916800.0 - u * (1.0 / 6227020800.0))))));
+    // cos h = Σ (-u)^k / (2k)! to u⁴ (Horner, fused multiply-add)
+    let mut c = 1.0 / 40320.0;
+    for k in [-1.0 / 720.0, 1.0 / 24.0, -0.5, 1.0] {
+        c = fma(c, u, k);
+    }
+    // sin h / h = Σ (-u)^k / (2k+1)! to u⁴, and sin(h)/φ = (sin h / h) / 2
+    let mut s = 1.0 / 362880.0;
+    for k in [-1.0 / 5040.0, 1.0 / 120.0, -1.0 / 6.0, 1.0] {
+        s = fma(s, u, k);
+    }
     (c, 0.5 * s)
 }
 
-/// `atan2(y, x)` for `y ≥ 0` without branches (vectorisable): Cephes `atan` with range
-/// reduction to `|z| ≤ 0.66`, and `π - atan(y/|x|)` for `x < 0`.
+/// `atan2(y, x)` for `y ≥ 0` without branches (vectorisable) and with a single
+/// division: reduce `z = y/|x|` to `|r| ≤ tan(π/8)` by `atan z = π/4 + atan((z-1)/(z+1))`
+/// or `π/2 - atan(1/z)` (one quotient of selected terms), then the Taylor series
+/// `atan r = Σ (-1)^k r^(2k+1)/(2k+1)` to `r^41`: alternating with decreasing terms, its
+/// truncation error is below `tan(π/8)^43/43 < 8e-19`, far under one ulp of the result.
+/// `x < 0` maps to `π - atan(y/|x|)`.
 #[inline(always)]
 pub fn atan2_pos(y: f64, x: f64) -> f64 {
-    const T3P8: f64 = 2.414_213_562_373_095;
-    const MOREBITS: f64 = 6.123_233_995_736_766e-17;
+    const T3P8: f64 = 2.414_213_562_373_095; // tan(3π/8)
+    const TP8: f64 = 0.414_213_562_373_095_1; // tan(π/8)
     let ax = x.abs();
-    let z = y / ax; // +inf when x == 0 (y > 0): handled by the reduction
-    let big = z > T3P8;
-    let mid = !big && z > 0.66;
-    let xr = if big {
-        -1.0 / z
+    let big = y > T3P8 * ax;
+    let mid = !big && y > TP8 * ax;
+    let num = if big {
+        -ax
     } else if mid {
-        (z - 1.0) / (z + 1.0)
+        y - ax
     } else {
-        z
+        y
+    };
+    let den = if big {
+        y
+    } else if mid {
+        y + ax
+    } else {
+        ax
     };
     let base = if big {
         std::f64::consts::FRAC_PI_2
@@ -293,28 +416,14 @@ pub fn atan2_pos(y: f64, x: f64) -> f64 {
     } else {
         0.0
     };
-    let more = if big {
-        MOREBITS
-    } else if mid {
-        0.5 * MOREBITS
-    } else {
-        0.0
-    };
-    let zz = xr * xr;
-    let pn = (((-8.750_608_600_031_904e-1 * zz - 1.615_753_718_733_365e1) * zz
-        - 7.500_855_792_314_705e1)
-        * zz
-        - 1.228_866_684_490_136e2)
-        * zz
-        - 6.485_021_904_942_025e1;
-    let pd = ((((zz + 2.485_846_490_142_306e1) * zz + 1.650_270_098_316_988e2) * zz
-        + 4.328_810_604_912_903e2)
-        * zz
-        + 4.853_903_996_359_137e2)
-        * zz
-        + 1.945_506_571_482_614e2;
-    let a = base + (xr * (zz * pn / pd) + xr) + more;
-    let a = if y == 0.0 && ax == 0.0 { 0.0 } else { a };
+    let r = if den == 0.0 { 0.0 } else { num / den };
+    let z = r * r;
+    let mut p = -1.0 / 41.0;
+    for k in (0..20).rev() {
+        let c = if k % 2 == 0 { 1.0 } else { -1.0 } / (2 * k + 1) as f64;
+        p = fma(p, z, c);
+    }
+    let a = fma(r, p, base);
     if x < 0.0 {
         std::f64::consts::PI - a
     } else {
@@ -331,7 +440,7 @@ mod tests {
     fn series_matches_libm() {
         let mut worst: f64 = 0.0;
         for k in 0..=20000 {
-            let phi = 0.5 * k as f64 / 20000.0;
+            let phi = 0.2 * k as f64 / 20000.0;
             let (c, s) = half_angle_series(phi * phi);
             let ce = (0.5 * phi).cos();
             let se = if phi > 0.0 {
@@ -340,6 +449,17 @@ mod tests {
                 0.5
             };
             worst = worst.max((c - ce).abs()).max((s - se).abs());
+        }
+        assert!(worst < 3e-16, "{worst}");
+    }
+
+    #[test]
+    fn asin_series_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for k in 1..=20000 {
+            let x = 0.25 * k as f64 / 20000.0;
+            let e = x.asin();
+            worst = worst.max((asin_series(x, x * x) - e).abs() / e);
         }
         assert!(worst < 3e-16, "{worst}");
     }
@@ -374,7 +494,7 @@ mod tests {
             })
             .collect();
         for c in qs.chunks(LANES) {
-            let a = eval_chunk_dispatch(&obj, c);
+            let a = eval_chunk_dispatch::<true>(&obj, c);
             let b = eval_chunk_portable(&obj, c);
             assert_eq!(a, b);
         }

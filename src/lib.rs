@@ -12,5 +12,6 @@ pub mod kernel;
 pub mod model;
 pub mod objective;
 pub mod optim;
+pub mod report;
 pub mod sim;
 pub mod survey;

@@ -49,6 +49,11 @@ pub struct ObjectiveOptions {
     pub align: AlignOptions,
     /// Latitude for the Earth-rate correction, deg; `None` = off (as in the paper).
     pub latitude_deg: Option<f64>,
+    /// Weighting of the residual form (least squares only; J is the paper's plain
+    /// mean): `Some(floor)` weights epoch m by `1 / max(σ_m, floor)` (σ_m the reference's
+    /// standard error, floor in rad, standing for the gyro's own noise), normalised to
+    /// an RMS weight of 1; `None` weights all epochs equally.
+    pub residual_floor_rad: Option<f64>,
 }
 
 impl Default for ObjectiveOptions {
@@ -60,9 +65,13 @@ impl Default for ObjectiveOptions {
             aggregate: Aggregate::Mean,
             align: AlignOptions::default(),
             latitude_deg: None,
+            residual_floor_rad: Some(DEFAULT_RESIDUAL_FLOOR_DEG.to_radians()),
         }
     }
 }
+
+/// Default floor of the residual weighting, deg (about the gyro noise over a minute).
+pub const DEFAULT_RESIDUAL_FLOOR_DEG: f64 = 0.05;
 
 /// Errors building an objective.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -87,6 +96,9 @@ pub struct Epoch {
     pub hi: usize,
     /// Unit reference gravity direction from the accelerometer, tool frame.
     pub g_ref: [f64; 3],
+    /// Standard error of `g_ref` (rad) from the accelerometer's scatter around the
+    /// epoch (vibration, shocks), assuming independent samples.
+    pub std_err: f64,
 }
 
 /// The objective J(Q) of one log, precomputed for fast repeated evaluation.
@@ -103,6 +115,8 @@ pub struct Objective {
     pub(crate) filtered: bool,
     pub(crate) aggregate: Aggregate,
     q0: UnitQuaternion<f64>,
+    /// Per-epoch weights of the residual form (RMS 1).
+    weights: Vec<f64>,
     /// Per sample: number of windows starting (low 16 bits) and ending (high 16 bits).
     pub(crate) events: Vec<u32>,
     /// The most windows open at once (ring capacity of the fast path).
@@ -157,13 +171,18 @@ impl Objective {
             ((rate / 2.0).round() as usize).max(1)
         };
         let norms: Vec<f64> = log.accel.iter().map(|a| Vector3::from(*a).norm()).collect();
-        let g_local = median(&norms);
+        let centres: Vec<usize> = (0..n).step_by(every).collect();
+        let stats: Vec<(f64, f64)> = centres
+            .iter()
+            .map(|&e| window_stats(&norms, e, shalf))
+            .collect();
+        let g_local = local_gravity(&stats);
         let mut epochs = Vec::new();
-        let mut e = 0;
-        while e < n {
+        for (&e, &(m, sd)) in centres.iter().zip(&stats) {
             let lo = e.saturating_sub(half);
             let hi = (e + half).min(n - 1);
-            let keep = !opts.static_only || is_static(&norms, e, shalf, g_local);
+            let keep =
+                !opts.static_only || ((m - g_local).abs() < 0.02 * g_local && sd < 0.01 * g_local);
             if keep {
                 let mut f = Vector3::zeros();
                 for a in &log.accel[lo..=hi] {
@@ -173,15 +192,16 @@ impl Objective {
                 let gn = g.norm();
                 if gn > 0.0 {
                     let u = g / gn;
+                    let se = direction_standard_error(&log.accel, e, shalf, hi + 1 - lo);
                     epochs.push(Epoch {
                         sample: e,
                         lo,
                         hi,
                         g_ref: [u.x, u.y, u.z],
+                        std_err: se,
                     });
                 }
             }
-            e += every;
         }
         if epochs.is_empty() {
             let why = if opts.static_only {
@@ -223,7 +243,16 @@ impl Objective {
                 })
                 .collect()
         });
+        let weights = match opts.residual_floor_rad {
+            None => vec![1.0; epochs.len()],
+            Some(f) => {
+                let w: Vec<f64> = epochs.iter().map(|e| 1.0 / e.std_err.max(f)).collect();
+                let rms = (w.iter().map(|x| x * x).sum::<f64>() / w.len() as f64).sqrt();
+                w.iter().map(|x| x / rms).collect()
+            }
+        };
         Ok(Self {
+            weights,
             steps,
             epochs,
             down_n,
@@ -332,7 +361,12 @@ impl Objective {
         crate::kernel::eval_batch(self, qs, out, quality);
     }
 
-    /// Residuals (3 per epoch: `G_m × ĝ_m`, ĝ unit) and their exact Jacobian (dual
+    /// The per-epoch weights of the residual form (RMS 1).
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Weighted residuals (3 per epoch: `w_m G_m × ĝ_m`, ĝ unit) and their exact Jacobian (dual
     /// numbers), with respect to Q and, when `nuisance` is true, also to two small
     /// rotations (rad) of the initial attitude about the body x and y axes (columns 12
     /// and 13; the initial roll and pitch estimated jointly, ALGORITHMS.md LM).
@@ -356,10 +390,11 @@ impl Objective {
         let mut jac = DMatrix::zeros(3 * m, ncol);
         for (i, (ep, g)) in self.epochs.iter().zip(sums.iter()).enumerate() {
             let res = cross_unit(&ep.g_ref, g);
+            let w = self.weights[i];
             for (c, v) in res.iter().enumerate() {
-                r.push(v.v);
+                r.push(v.v * w);
                 for k in 0..ncol {
-                    jac[(3 * i + c, k)] = v.d[k];
+                    jac[(3 * i + c, k)] = v.d[k] * w;
                 }
             }
         }
@@ -372,7 +407,8 @@ impl Objective {
         self.epochs
             .iter()
             .zip(sums.iter())
-            .flat_map(|(ep, g)| cross_unit(&ep.g_ref, g))
+            .zip(&self.weights)
+            .flat_map(|((ep, g), w)| cross_unit(&ep.g_ref, g).map(|v| v * *w))
             .collect()
     }
 
@@ -436,15 +472,47 @@ fn median(v: &[f64]) -> f64 {
     s[s.len() / 2]
 }
 
-/// Quasi-static: over `[e-h, e+h]`, the mean accelerometer norm is within 2 % of the
-/// log's median norm (local g) and the norm's standard deviation is below 1 % of it.
-fn is_static(norms: &[f64], e: usize, h: usize, g: f64) -> bool {
+/// Mean and standard deviation of `v` over `[e-h, e+h]` (clipped).
+fn window_stats(v: &[f64], e: usize, h: usize) -> (f64, f64) {
     let lo = e.saturating_sub(h);
-    let hi = (e + h).min(norms.len() - 1);
-    let w = &norms[lo..=hi];
+    let hi = (e + h).min(v.len() - 1);
+    let w = &v[lo..=hi];
     let m = w.iter().sum::<f64>() / w.len() as f64;
     let var = w.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / w.len() as f64;
-    (m - g).abs() < 0.02 * g && var.sqrt() < 0.01 * g
+    (m, var.sqrt())
+}
+
+/// Local gravity: the median window-mean accelerometer norm among the quietest fifth of
+/// the windows (the log's plain median is inflated by vibration).
+fn local_gravity(stats: &[(f64, f64)]) -> f64 {
+    let mut sds: Vec<f64> = stats.iter().map(|s| s.1).collect();
+    sds.sort_by(|a, b| a.total_cmp(b));
+    let cut = sds[(sds.len() - 1) / 5];
+    let quiet: Vec<f64> = stats.iter().filter(|s| s.1 <= cut).map(|s| s.0).collect();
+    median(&quiet)
+}
+
+/// Standard error (rad) of the mean accelerometer direction over `count` samples, from
+/// the scatter of the components over `[e-h, e+h]`: `sqrt(Σ var_c / count) / |mean|`.
+fn direction_standard_error(accel: &[[f64; 3]], e: usize, h: usize, count: usize) -> f64 {
+    let lo = e.saturating_sub(h);
+    let hi = (e + h).min(accel.len() - 1);
+    let w = &accel[lo..=hi];
+    let k = w.len() as f64;
+    let mut mean = [0.0; 3];
+    for a in w {
+        for c in 0..3 {
+            mean[c] += a[c] / k;
+        }
+    }
+    let mut var = 0.0;
+    for a in w {
+        for c in 0..3 {
+            var += (a[c] - mean[c]).powi(2) / k;
+        }
+    }
+    let norm = (mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2]).sqrt();
+    (var / count as f64).sqrt() / norm.max(1e-12)
 }
 
 #[cfg(test)]

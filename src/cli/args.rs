@@ -61,6 +61,10 @@ pub struct ObjectiveArgs {
     /// Latitude for the Earth-rate correction, deg [default: off, as in the paper].
     #[arg(long, allow_negative_numbers = true)]
     pub latitude: Option<f64>,
+    /// Least squares (LM) weights each epoch by 1/max(reference standard error, FLOOR),
+    /// FLOOR in deg; 0 = equal weights. The paper's J (PSO, MOA, IMOA) is unweighted.
+    #[arg(long, default_value_t = crate::objective::DEFAULT_RESIDUAL_FLOOR_DEG)]
+    pub residual_floor: f64,
 }
 
 impl ObjectiveArgs {
@@ -76,6 +80,8 @@ impl ObjectiveArgs {
                 use_mag: !self.no_mag,
             },
             latitude_deg: self.latitude,
+            residual_floor_rad: (self.residual_floor > 0.0)
+                .then(|| self.residual_floor.to_radians()),
         }
     }
 }

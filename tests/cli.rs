@@ -1,0 +1,324 @@
+//! The command-line contract (DESIGN §8): what users and scripts rely on.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gyrocomp"))
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("gyrocomp runs")
+}
+
+fn ok(args: &[&str]) -> Output {
+    let o = run(args);
+    assert!(
+        o.status.success(),
+        "gyrocomp {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().expect("temp dir")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).expect("read json")).expect("parse json")
+}
+
+fn simulate(dir: &Path, scenario: &str, seed: u64, extra: &[&str]) -> PathBuf {
+    let out = dir.join(format!("{scenario}-{seed}"));
+    let seed = seed.to_string();
+    let mut args = vec!["simulate", scenario, "--out", s(&out), "--seed", &seed];
+    args.extend_from_slice(extra);
+    ok(&args);
+    out
+}
+
+fn q_of(v: &Value) -> Vec<f64> {
+    v["q"]
+        .as_array()
+        .expect("q")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+#[test]
+fn every_command_has_help() {
+    for c in [
+        "simulate",
+        "objective",
+        "calibrate",
+        "compensate",
+        "survey",
+        "experiment",
+        "demo",
+        "bench",
+    ] {
+        let o = ok(&[c, "--help"]);
+        assert!(String::from_utf8_lossy(&o.stdout).contains("Usage"), "{c}");
+    }
+}
+
+#[test]
+fn multiaxis_lm_recovers_every_entry_and_turntable_is_rank_deficient() {
+    let d = tmp();
+    let ma = simulate(d.path(), "multiaxis", 3, &[]);
+    let out = d.path().join("ma.json");
+    ok(&[
+        "calibrate",
+        s(&ma.join("imu.csv")),
+        "--method",
+        "lm",
+        "--out",
+        s(&out),
+    ]);
+    let p = json(&out);
+    let truth = json(&ma.join("truth.json"));
+    for (k, (a, b)) in q_of(&p).iter().zip(q_of(&truth)).enumerate() {
+        assert!((a - b).abs() < 2e-3, "q[{k}]: {a} vs {b}");
+    }
+    assert_eq!(p["identifiability"]["identifiable"], 12);
+    for key in [
+        "method",
+        "seed",
+        "P",
+        "bias_rad_s",
+        "bias_deg_h",
+        "q",
+        "objective_initial_deg",
+        "objective_deg",
+        "evaluations",
+        "iterations",
+        "elapsed_s",
+        "bounds",
+        "identifiability",
+        "history",
+    ] {
+        assert!(!p[key].is_null(), "params.json lacks {key}");
+    }
+
+    let tt = simulate(d.path(), "turntable", 1, &[]);
+    let out = d.path().join("tt.json");
+    let o = ok(&[
+        "calibrate",
+        s(&tt.join("imu.csv")),
+        "--method",
+        "lm",
+        "--out",
+        s(&out),
+    ]);
+    let p = json(&out);
+    let ident = p["identifiability"]["identifiable"].as_u64().unwrap();
+    assert!(ident <= 3, "turntable identifiable {ident}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("warning: this log identifies only"));
+}
+
+#[test]
+fn metaheuristics_improve_reproduce_and_ignore_thread_count() {
+    let d = tmp();
+    let tt = simulate(d.path(), "turntable", 2, &["--samples", "1500"]);
+    let log = tt.join("imu.csv");
+    for m in ["pso", "moa", "imoa"] {
+        let a = d.path().join(format!("{m}-a.json"));
+        let b = d.path().join(format!("{m}-b.json"));
+        let common = ["--method", m, "--pop", "20", "--iters", "25", "--seed", "7"];
+        let mut args = vec!["calibrate", s(&log), "--out", s(&a), "--threads", "1"];
+        args.extend_from_slice(&common);
+        ok(&args);
+        let mut args = vec!["calibrate", s(&log), "--out", s(&b), "--threads", "2"];
+        args.extend_from_slice(&common);
+        ok(&args);
+        let (pa, pb) = (json(&a), json(&b));
+        assert_eq!(q_of(&pa), q_of(&pb), "{m}: same seed, other thread count");
+        assert!(
+            pa["objective_deg"].as_f64().unwrap() < pa["objective_initial_deg"].as_f64().unwrap(),
+            "{m} improves the objective"
+        );
+        assert_eq!(pa["history"].as_array().unwrap().len(), 26); // iteration 0 and 25 more
+    }
+}
+
+#[test]
+fn objective_json_and_truth_beats_nominal() {
+    let d = tmp();
+    let tt = simulate(d.path(), "turntable", 4, &[]);
+    let log = tt.join("imu.csv");
+    let j = |extra: &[&str]| {
+        let mut args = vec![
+            "objective",
+            s(&log),
+            "--json",
+            "--epoch-every",
+            "1",
+            "--accel-window",
+            "0",
+        ];
+        args.extend_from_slice(extra);
+        let o = ok(&args);
+        let v: Value = serde_json::from_slice(&o.stdout).expect("one JSON object on stdout");
+        v["objective_deg"].as_f64().expect("objective_deg")
+    };
+    let nominal = j(&[]);
+    let truth = j(&["--params", s(&tt.join("truth.json"))]);
+    assert!(truth < 0.2 * nominal, "truth {truth} vs nominal {nominal}");
+}
+
+#[test]
+fn survey_and_compensate() {
+    let d = tmp();
+    let dr = simulate(
+        d.path(),
+        "drilling",
+        1,
+        &["--duration-s", "120", "--connection-at-s", "60"],
+    );
+    let log = dr.join("imu.csv");
+    let sv = d.path().join("survey.csv");
+    ok(&["survey", s(&log), "--every", "30", "--out", s(&sv)]);
+    let text = std::fs::read_to_string(&sv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg")
+    );
+    assert_eq!(lines.count(), 5); // 0, 30, 60, 90, 120 s
+    let comp = d.path().join("comp.csv");
+    ok(&[
+        "compensate",
+        s(&log),
+        "--params",
+        s(&dr.join("truth.json")),
+        "--out",
+        s(&comp),
+    ]);
+    // the compensated log surveyed raw equals the raw log surveyed with the model
+    let a = d.path().join("a.csv");
+    let b = d.path().join("b.csv");
+    ok(&["survey", s(&comp), "--out", s(&a)]);
+    ok(&[
+        "survey",
+        s(&log),
+        "--params",
+        s(&dr.join("truth.json")),
+        "--out",
+        s(&b),
+    ]);
+    let col = |p: &Path| -> Vec<f64> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+            .collect()
+    };
+    for (x, y) in col(&a).iter().zip(col(&b)) {
+        assert!((x - y).abs() < 1e-9);
+    }
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn good_rows(n: usize) -> String {
+    let mut t = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..n {
+        t.push_str(&format!(
+            "{},0.001,-0.002,0.01,0.01,-0.02,-9.80665\n",
+            k as f64 * 0.01
+        ));
+    }
+    t
+}
+
+#[test]
+fn bad_input_exits_2_naming_file_line_and_column_and_writes_nothing() {
+    let d = tmp();
+    let good = good_rows(100);
+    // replace a cell of data row `row` (line row + 2) in column `col`
+    let edit = |row: usize, col: usize, v: &str| -> String {
+        let mut lines: Vec<String> = good.lines().map(String::from).collect();
+        let mut cells: Vec<String> = lines[row + 1].split(',').map(String::from).collect();
+        cells[col] = v.to_string();
+        lines[row + 1] = cells.join(",");
+        lines.join("\n") + "\n"
+    };
+    let mut cases: Vec<(&str, String, Vec<&str>)> = vec![
+        ("missing.csv", good.replace("gz,", "gq,"), vec!["gz"]),
+        ("text.csv", edit(2, 1, "abc"), vec!["line 4", "gx"]),
+        ("nan.csv", edit(5, 2, "NaN"), vec!["line 7", "gy"]),
+        ("time.csv", edit(5, 0, "0.03"), vec!["line 7", "`t`"]),
+        ("empty.csv", String::new(), vec!["empty.csv"]),
+        ("short.csv", good_rows(5), vec!["short.csv"]),
+        ("g.csv", good.replace("-9.80665", "-1.0"), vec!["accel"]),
+    ];
+    let mut deg = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..100 {
+        deg.push_str(&format!("{},0.5,-0.3,180.0,0,0,-9.8\n", k as f64 * 0.01));
+    }
+    cases.push(("degs.csv", deg, vec!["deg/s"]));
+    for (name, text, needles) in cases {
+        let p = write(d.path(), name, &text);
+        let out = d.path().join(format!("{name}.json"));
+        let o = run(&["calibrate", s(&p), "--method", "lm", "--out", s(&out)]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(name), "{name}: message names the file: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: message mentions {n}: {err}");
+        }
+        assert!(!out.exists(), "{name}: nothing written");
+        assert!(std::fs::read_dir(d.path()).unwrap().all(|e| !e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .contains(".tmp.")));
+    }
+    // a valid 100-sample log is accepted
+    let p = write(d.path(), "ok.csv", &good);
+    ok(&["objective", s(&p), "--json"]);
+    // bad options are bad usage too
+    let o = run(&["objective", s(&p), "--epoch-every", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = run(&["calibrate", s(&p), "--method", "nope", "--out", "x.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    let bad_params = write(d.path(), "bad.json", "{\"q\": [1, 2, 3]}");
+    let o = run(&["objective", s(&p), "--params", s(&bad_params)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bad.json"));
+}
+
+#[test]
+fn the_real_log_loads_with_its_units() {
+    let real =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/imucal_ferraris/session.csv");
+    if !real.exists() {
+        panic!("the real log is expected at {}", real.display());
+    }
+    let o = ok(&[
+        "objective",
+        s(&real),
+        "--gyro-unit",
+        "deg/s",
+        "--rate-hz",
+        "102.4",
+        "--json",
+    ]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["objective_deg"].as_f64().unwrap() > 0.0);
+    // read as rad/s it is rejected: far beyond any MEMS range
+    let o = run(&["objective", s(&real), "--rate-hz", "102.4"]);
+    assert_eq!(o.status.code(), Some(2));
+}
