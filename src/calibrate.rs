@@ -7,7 +7,7 @@
 //! and the origin is the nominal model `P = I, b = 0` (ALGORITHMS.md, MOA).
 
 use crate::model::{ErrorModel, NQ, Q_NAMES};
-use crate::objective::Objective;
+use crate::objective::{Objective, NNUIS};
 use crate::optim::lm::{levenberg_marquardt, LeastSquares, LmOptions, Regularisation};
 use crate::optim::{self, HistoryPoint, Method, Problem, State, Termination};
 use nalgebra::{DMatrix, SymmetricEigen};
@@ -119,36 +119,44 @@ impl Problem for GyroProblem<'_> {
     }
 }
 
-/// Scale of the two initial-attitude nuisance unknowns in LM's coordinates, rad (1 deg).
-const ATT_SCALE: f64 = 0.017453292519943295;
+/// Scale of the nuisance unknowns in LM's coordinates, rad (1 deg).
+const NUIS_SCALE: f64 = 0.017453292519943295;
 
-/// The residual form of the objective in scaled coordinates (12 Q coordinates, plus two
-/// initial-attitude angles in degrees when `nuisance`).
+/// The nuisance unknowns LM estimates with Q: indices into the [`NNUIS`]-vector
+/// (0, 1: initial attitude about body x, y; 2, 3, 4: reference offset along body x, y, z).
+pub fn active_nuisance(opts: &CalibOptions) -> Vec<usize> {
+    let mut v = Vec::new();
+    if opts.lm_attitude {
+        v.extend([0, 1]);
+    }
+    if opts.lm_reference_offset {
+        v.extend([2, 3, 4]);
+    }
+    v
+}
+
+/// The residual form of the objective in scaled coordinates (12 Q coordinates, plus the
+/// active nuisance unknowns in degrees).
 struct GyroLeastSquares<'a> {
     obj: &'a Objective,
     bounds: Bounds,
-    nuisance: bool,
+    active: Vec<usize>,
 }
 
 impl GyroLeastSquares<'_> {
-    fn split(&self, x: &[f64]) -> ([f64; NQ], [f64; 2]) {
+    fn split(&self, x: &[f64]) -> ([f64; NQ], [f64; NNUIS]) {
         let q = self.bounds.q_of(&x[..NQ]);
-        let a = if self.nuisance {
-            [x[NQ] * ATT_SCALE, x[NQ + 1] * ATT_SCALE]
-        } else {
-            [0.0, 0.0]
-        };
+        let mut a = [0.0; NNUIS];
+        for (j, &k) in self.active.iter().enumerate() {
+            a[k] = x[NQ + j] * NUIS_SCALE;
+        }
         (q, a)
     }
 }
 
 impl LeastSquares for GyroLeastSquares<'_> {
     fn n_params(&self) -> usize {
-        if self.nuisance {
-            NQ + 2
-        } else {
-            NQ
-        }
+        NQ + self.active.len()
     }
     fn residuals(&self, x: &[f64]) -> Vec<f64> {
         let (q, a) = self.split(x);
@@ -156,11 +164,14 @@ impl LeastSquares for GyroLeastSquares<'_> {
     }
     fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
         let (q, a) = self.split(x);
-        let (r, mut j) = self.obj.residuals_jacobian(&q, &a, self.nuisance);
+        let (r, full) = self.obj.residuals_jacobian(&q, &a, !self.active.is_empty());
         let h = self.bounds.half_widths();
-        for k in 0..j.ncols() {
-            let s = if k < NQ { h[k] } else { ATT_SCALE };
-            j.column_mut(k).scale_mut(s);
+        let mut j = DMatrix::zeros(full.nrows(), self.n_params());
+        for k in 0..NQ {
+            j.set_column(k, &(full.column(k) * h[k]));
+        }
+        for (c, &k) in self.active.iter().enumerate() {
+            j.set_column(NQ + c, &(full.column(NQ + k) * NUIS_SCALE));
         }
         (r, j)
     }
@@ -194,8 +205,14 @@ pub struct CalibOptions {
     pub bounds: Bounds,
     /// LM's regularisation.
     pub lm_mode: LmMode,
-    /// LM also estimates the initial roll and pitch (two nuisance unknowns).
+    /// LM also estimates the nuisance unknowns (initial roll and pitch, and the
+    /// reference's body-frame offset from the accelerometer bias).
     pub lm_attitude: bool,
+    /// LM also estimates a constant body-frame offset of the reference direction (the
+    /// accelerometer bias). Off by default: on a level turntable it is confounded with
+    /// the gyro's cross-axis errors (both leave a constant body-frame tilt), so freeing
+    /// it there hides what the paper's experiment can identify.
+    pub lm_reference_offset: bool,
     /// IMOA's Q_ref (eq. 8): the LM estimate (true, the paper's least-squares estimate)
     /// or the current global best (false).
     pub imoa_lm_reference: bool,
@@ -216,6 +233,7 @@ impl Default for CalibOptions {
             bounds: Bounds::default(),
             lm_mode: LmMode::Subspace,
             lm_attitude: true,
+            lm_reference_offset: false,
             imoa_lm_reference: true,
             eq6: optim::Eq6Form::Working,
             rel_threshold: IDENT_REL_THRESHOLD,
@@ -273,9 +291,18 @@ impl CalibMethod {
     }
 }
 
-/// Default relative singular-value threshold: a direction of the scaled residual
-/// Jacobian is identifiable when `σ_i > 1e-3 σ_max`.
-pub const IDENT_REL_THRESHOLD: f64 = 1e-3;
+/// Default relative singular-value threshold of the identifiability report: a direction
+/// of the scaled residual Jacobian is identifiable when `σ_i > 0.03 σ_max`. Measured on
+/// the default simulations (`gyrocomp calibrate --method lm`): the level turntable has
+/// σ/σ_max = 1, 1, then 0.022 (a z-scale direction seen only through the accelerometer
+/// bias's misalignment) and below 5e-4; the multi-axis log's smallest is 0.095; the
+/// drilling log 1, 0.97, 0.25, 0.052, then 0.006. So 0.03 reports 2, 12 and 4, the
+/// counts the physics predicts (DESIGN §5).
+pub const IDENT_REL_THRESHOLD: f64 = 0.03;
+
+/// Relative singular-value threshold of LM's subspace steps (`σ_i > 1e-3 σ_max`): looser
+/// than the report's, so weakly determined directions still get fitted.
+pub const LM_REL_THRESHOLD: f64 = 1e-3;
 
 /// Which combinations of Q the log determines (singular values of the scaled residual
 /// Jacobian at the solution) and how well.
@@ -298,20 +325,23 @@ pub struct Identifiability {
     pub standard_errors: Vec<Option<f64>>,
     /// Residual RMS per component (rad), the σ of the covariance.
     pub residual_rms: f64,
-    /// True if the initial roll/pitch were treated as unknown (projected out).
-    pub with_attitude_nuisance: bool,
+    /// True if the nuisance unknowns (initial roll/pitch, reference offset) were
+    /// treated as unknown and projected out.
+    pub with_nuisance: bool,
 }
 
-/// The identifiability of Q on a log at the candidate `q` (initial attitude offset
-/// `att`); with `nuisance`, the two attitude columns are projected out first.
+/// The identifiability of Q on a log at the candidate `q` (nuisance values `att`); with
+/// `nuisance`, the nuisance columns are projected out first (what the log determines
+/// about Q when those are unknown too).
 pub fn identifiability(
     obj: &Objective,
     q: &[f64; NQ],
-    att: &[f64; 2],
+    att: &[f64; NNUIS],
     bounds: &Bounds,
-    nuisance: bool,
+    active: &[usize],
     rel_threshold: f64,
 ) -> Identifiability {
+    let nuisance = !active.is_empty();
     let (r, mut j) = obj.residuals_jacobian(q, att, nuisance);
     let h = bounds.half_widths();
     for k in 0..NQ {
@@ -319,11 +349,23 @@ pub fn identifiability(
     }
     let mut jq = j.columns(0, NQ).into_owned();
     if nuisance {
-        let ja = j.columns(NQ, 2).into_owned();
-        // project out the attitude columns: (I - Ja Ja^+) Jq
-        let ata = ja.transpose() * &ja;
-        if let Some(inv) = ata.try_inverse() {
-            jq -= &ja * (inv * (ja.transpose() * &jq));
+        let mut ja = DMatrix::zeros(j.nrows(), active.len());
+        for (c, &k) in active.iter().enumerate() {
+            ja.set_column(c, &(j.column(NQ + k) * NUIS_SCALE));
+        }
+        // project out the nuisance columns: (I - Ja Ja⁺) Jq, with a pseudo-inverse (a
+        // nuisance the log cannot see, e.g. the reference offset along gravity, is a
+        // zero column)
+        let svd = ja.clone().svd(true, false);
+        if let Some(u) = svd.u {
+            let smax = svd.singular_values.max();
+            for (k, sv) in svd.singular_values.iter().enumerate() {
+                if *sv > 1e-9 * smax && smax > 0.0 {
+                    let uk = u.column(k).into_owned();
+                    let proj = uk.transpose() * &jq;
+                    jq -= &uk * proj;
+                }
+            }
         }
     }
     let a = jq.transpose() * &jq;
@@ -375,7 +417,7 @@ pub fn identifiability(
         visibility,
         standard_errors,
         residual_rms: (sigma2 * dof as f64 / m.max(1) as f64).sqrt(),
-        with_attitude_nuisance: nuisance,
+        with_nuisance: nuisance,
     }
 }
 
@@ -384,8 +426,9 @@ pub fn identifiability(
 pub struct LmOutcome {
     /// The estimate.
     pub q: [f64; NQ],
-    /// The estimated initial-attitude offset (rad, about body x and y).
-    pub att: [f64; 2],
+    /// The estimated nuisance values (rad): initial attitude about body x, y; reference
+    /// offset along body x, y, z.
+    pub att: [f64; NNUIS],
     /// Iterations.
     pub iterations: usize,
     /// Residual evaluations (a Jacobian counts as one).
@@ -399,15 +442,13 @@ pub fn lm_refine(obj: &Objective, q_start: &[f64; NQ], opts: &CalibOptions) -> L
     let ls = GyroLeastSquares {
         obj,
         bounds: opts.bounds,
-        nuisance: opts.lm_attitude,
+        active: active_nuisance(opts),
     };
     let mut x0 = opts.bounds.x_of(q_start);
-    if opts.lm_attitude {
-        x0.extend([0.0, 0.0]);
-    }
+    x0.extend(vec![0.0; ls.active.len()]);
     let regularisation = match opts.lm_mode {
         LmMode::Subspace => Regularisation::Subspace {
-            rel_threshold: opts.rel_threshold,
+            rel_threshold: LM_REL_THRESHOLD,
         },
         LmMode::Prior => Regularisation::Prior {
             // Small against the data: one scaled unit (a full box half-width) costs
@@ -459,8 +500,9 @@ pub struct Calibration {
     pub identifiability: Identifiability,
     /// Best J (rad) and evaluations after each iteration.
     pub history: Vec<HistoryPoint>,
-    /// Estimated initial-attitude offset (rad), LM methods with attitude only.
-    pub attitude_offset: [f64; 2],
+    /// Estimated nuisance values (rad; LM methods only): initial attitude offset about
+    /// body x, y, then the reference direction's offset along body x, y, z.
+    pub nuisance: [f64; NNUIS],
 }
 
 /// Run one calibration method on an objective. `observer` sees the metaheuristic's state
@@ -483,7 +525,7 @@ pub fn calibrate(
     let mut history = Vec::new();
     let mut evaluations = 0u64;
     let mut iterations = 0u64;
-    let mut att = [0.0, 0.0];
+    let mut att = [0.0; NNUIS];
     let q = match opts.method {
         CalibMethod::Pso | CalibMethod::Moa | CalibMethod::Imoa | CalibMethod::ImoaLm => {
             let method = match opts.method {
@@ -502,17 +544,7 @@ pub fn calibrate(
             evaluations += res.evaluations;
             iterations += res.iterations;
             history = res.history.clone();
-            let mut q = opts.bounds.q_of(&res.best_x);
-            if opts.method == CalibMethod::ImoaLm {
-                let lm = lm_refine(obj, &q, opts);
-                evaluations += lm.evaluations;
-                iterations += lm.iterations as u64;
-                // LM's estimate replaces IMOA's: it minimises the residual form, whose
-                // minimum is the exact stationary point the metaheuristic approaches.
-                q = lm.q;
-                att = lm.att;
-            }
-            q
+            opts.bounds.q_of(&res.best_x)
         }
         CalibMethod::Lm => {
             let lm = lm_refine(obj, &nominal, opts);
@@ -522,21 +554,41 @@ pub fn calibrate(
             lm.q
         }
     };
-    let objective = if att == [0.0, 0.0] {
+    if opts.method == CalibMethod::ImoaLm {
+        let imoa = Calibration {
+            method: CalibMethod::Imoa,
+            seed: opts.seed,
+            model: ErrorModel::from_q(&q),
+            objective_initial: j0,
+            objective: f64::NAN,
+            evaluations,
+            iterations,
+            elapsed_s: start.elapsed().as_secs_f64(),
+            bounds: opts.bounds,
+            identifiability: identifiability(obj, &q, &att, &opts.bounds, &[], opts.rel_threshold),
+            history,
+            nuisance: att,
+        };
+        return Ok(refine_with_lm(obj, &imoa, opts));
+    }
+    let objective = if att == [0.0; NNUIS] {
         obj.eval(&q)
     } else {
-        obj.eval_with_attitude(&q, &att)
+        obj.eval_with_nuisance(&q, &att)
     };
-    if matches!(opts.method, CalibMethod::Lm | CalibMethod::ImoaLm) {
+    if opts.method == CalibMethod::Lm {
         history.push(HistoryPoint {
             iter: iterations,
             evals: evaluations,
             best_f: objective,
         });
     }
-    let nuisance = att != [0.0, 0.0] || (opts.lm_attitude && opts.method == CalibMethod::Lm);
-    let identifiability =
-        identifiability(obj, &q, &att, &opts.bounds, nuisance, opts.rel_threshold);
+    let active = if opts.method == CalibMethod::Lm {
+        active_nuisance(opts)
+    } else {
+        Vec::new()
+    };
+    let identifiability = identifiability(obj, &q, &att, &opts.bounds, &active, opts.rel_threshold);
     Ok(Calibration {
         method: opts.method,
         seed: opts.seed,
@@ -549,7 +601,7 @@ pub fn calibrate(
         bounds: opts.bounds,
         identifiability,
         history,
-        attitude_offset: att,
+        nuisance: att,
     })
 }
 
@@ -606,11 +658,52 @@ impl Calibration {
                 "bias_half_width_deg_s": self.bounds.bias_half_rad_s.to_degrees(),
                 "coordinates": "x = (Q - Q_nominal) / half_width, box [-1, 1]^12",
             },
-            "initial_attitude_offset_deg": [deg(self.attitude_offset[0]), deg(self.attitude_offset[1])],
+            "initial_attitude_offset_deg": [deg(self.nuisance[0]), deg(self.nuisance[1])],
+            "reference_offset_mg": [self.nuisance[2] * 1e3, self.nuisance[3] * 1e3, self.nuisance[4] * 1e3],
             "identifiability": self.identifiability,
             "history": self.history.iter().map(|h| serde_json::json!({
                 "iter": h.iter, "evals": h.evals, "best_deg": deg(h.best_f)
             })).collect::<Vec<_>>(),
         })
+    }
+}
+
+/// IMOA+LM from a finished IMOA calibration: LM from IMOA's estimate. Evaluations,
+/// iterations and time add up, the history gets LM's final point, and the
+/// identifiability is taken at the refined estimate (`calibrate` with `imoa+lm` is IMOA
+/// followed by exactly this).
+pub fn refine_with_lm(obj: &Objective, imoa: &Calibration, opts: &CalibOptions) -> Calibration {
+    let start = Instant::now();
+    let lm = lm_refine(obj, &imoa.model.to_q(), opts);
+    let evaluations = imoa.evaluations + lm.evaluations;
+    let iterations = imoa.iterations + lm.iterations as u64;
+    let objective = obj.eval_with_nuisance(&lm.q, &lm.att);
+    let mut history = imoa.history.clone();
+    history.push(HistoryPoint {
+        iter: iterations,
+        evals: evaluations,
+        best_f: objective,
+    });
+    let identifiability = identifiability(
+        obj,
+        &lm.q,
+        &lm.att,
+        &opts.bounds,
+        &active_nuisance(opts),
+        opts.rel_threshold,
+    );
+    Calibration {
+        method: CalibMethod::ImoaLm,
+        seed: imoa.seed,
+        model: ErrorModel::from_q(&lm.q),
+        objective_initial: imoa.objective_initial,
+        objective,
+        evaluations,
+        iterations,
+        elapsed_s: imoa.elapsed_s + start.elapsed().as_secs_f64(),
+        bounds: opts.bounds,
+        identifiability,
+        history,
+        nuisance: lm.att,
     }
 }

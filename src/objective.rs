@@ -22,6 +22,10 @@ use crate::imu::ImuLog;
 use crate::model::NQ;
 use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 
+/// Number of nuisance unknowns of the residual form: initial roll/pitch offsets (2) and
+/// the reference direction's body-frame offset (3).
+pub const NNUIS: usize = 5;
+
 /// How per-epoch angles are aggregated into J.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -366,30 +370,41 @@ impl Objective {
         &self.weights
     }
 
-    /// Weighted residuals (3 per epoch: `w_m G_m × ĝ_m`, ĝ unit) and their exact Jacobian (dual
-    /// numbers), with respect to Q and, when `nuisance` is true, also to two small
-    /// rotations (rad) of the initial attitude about the body x and y axes (columns 12
-    /// and 13; the initial roll and pitch estimated jointly, ALGORITHMS.md LM).
+    /// Weighted residuals (3 per epoch: `w_m (G_m + δ) × ĝ_m`, ĝ unit) and their exact
+    /// Jacobian (dual numbers), with respect to Q and, when `nuisance` is true, also to
+    /// the [`NNUIS`] nuisance unknowns `n` (columns 12..17): two small rotations (rad) of
+    /// the initial attitude about body x and y (the initial roll and pitch estimated
+    /// jointly, ALGORITHMS.md LM), and a constant body-frame offset `δ` of the reference
+    /// direction (rad; the accelerometer bias over g, which otherwise masquerades as gyro
+    /// errors: on a level turntable it makes the z scale look visible).
     pub fn residuals_jacobian(
         &self,
         q: &[f64; NQ],
-        att: &[f64; 2],
+        n: &[f64; NNUIS],
         nuisance: bool,
     ) -> (Vec<f64>, DMatrix<f64>) {
-        let qd: [Dual<14>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
-        let a0 = if nuisance {
-            [Dual::var(att[0], 12), Dual::var(att[1], 13)]
-        } else {
-            [Dual::cst(att[0]), Dual::cst(att[1])]
-        };
-        let q0 = self.perturbed_q0(a0);
+        const ND: usize = NQ + NNUIS;
+        let qd: [Dual<ND>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
+        let nd: [Dual<ND>; NNUIS] = core::array::from_fn(|k| {
+            if nuisance {
+                Dual::var(n[k], NQ + k)
+            } else {
+                Dual::cst(n[k])
+            }
+        });
+        let q0 = self.perturbed_q0([nd[0], nd[1]]);
         let sums = self.epoch_sums(&qd, q0);
         let m = self.epochs.len();
-        let ncol = if nuisance { 14 } else { 12 };
+        let ncol = if nuisance { ND } else { NQ };
         let mut r = Vec::with_capacity(3 * m);
         let mut jac = DMatrix::zeros(3 * m, ncol);
         for (i, (ep, g)) in self.epochs.iter().zip(sums.iter()).enumerate() {
-            let res = cross_unit(&ep.g_ref, g);
+            let gr = [
+                nd[2] + ep.g_ref[0],
+                nd[3] + ep.g_ref[1],
+                nd[4] + ep.g_ref[2],
+            ];
+            let res = cross_unit_ref(&gr, g);
             let w = self.weights[i];
             for (c, v) in res.iter().enumerate() {
                 r.push(v.v * w);
@@ -401,26 +416,33 @@ impl Objective {
         (r, jac)
     }
 
-    /// Residuals (3 per epoch) of one candidate with initial-attitude perturbation `att`.
-    pub fn residuals(&self, q: &[f64; NQ], att: &[f64; 2]) -> Vec<f64> {
-        let sums = self.epoch_sums(q, self.perturbed_q0([att[0], att[1]]));
+    /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.
+    pub fn residuals(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> Vec<f64> {
+        let sums = self.epoch_sums(q, self.perturbed_q0([n[0], n[1]]));
         self.epochs
             .iter()
             .zip(sums.iter())
             .zip(&self.weights)
-            .flat_map(|((ep, g), w)| cross_unit(&ep.g_ref, g).map(|v| v * *w))
+            .flat_map(|((ep, g), w)| {
+                let gr = [n[2] + ep.g_ref[0], n[3] + ep.g_ref[1], n[4] + ep.g_ref[2]];
+                cross_unit_ref(&gr, g).map(|v| v * *w)
+            })
             .collect()
     }
 
-    /// J (rad) of one candidate with initial-attitude perturbation `att` (straightforward
-    /// path).
-    pub fn eval_with_attitude(&self, q: &[f64; NQ], att: &[f64; 2]) -> f64 {
-        let sums = self.epoch_sums(q, self.perturbed_q0([att[0], att[1]]));
+    /// J (rad) of one candidate with nuisance values `n` (straightforward path): the
+    /// angles between the offset references `G_m + δ` and the propagated gravity.
+    pub fn eval_with_nuisance(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> f64 {
+        let sums = self.epoch_sums(q, self.perturbed_q0([n[0], n[1]]));
         let th: Vec<f64> = self
             .epochs
             .iter()
             .zip(sums.iter())
-            .map(|(ep, g)| angle(&ep.g_ref, g))
+            .map(|(ep, g)| {
+                let v = Vector3::new(n[2] + ep.g_ref[0], n[3] + ep.g_ref[1], n[4] + ep.g_ref[2])
+                    .normalize();
+                angle(&[v.x, v.y, v.z], g)
+            })
             .collect();
         aggregate(self.aggregate, &th)
     }
@@ -450,6 +472,18 @@ fn cross<T: Real>(a: &[f64; 3], b: &[T; 3]) -> [T; 3] {
     ]
 }
 
+/// `a × b / |b|` with a reference `a` that carries derivatives too.
+fn cross_unit_ref<T: Real>(a: &[T; 3], b: &[T; 3]) -> [T; 3] {
+    let n = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
+    let inv = T::cst(1.0) / n;
+    [
+        (b[2] * a[1] - b[1] * a[2]) * inv,
+        (b[0] * a[2] - b[2] * a[0]) * inv,
+        (b[1] * a[0] - b[0] * a[1]) * inv,
+    ]
+}
+
+#[allow(dead_code)]
 fn cross_unit<T: Real>(a: &[f64; 3], b: &[T; 3]) -> [T; 3] {
     let n = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
     let inv = T::cst(1.0) / n;
@@ -707,10 +741,10 @@ mod tests {
         q[1] = 0.01;
         q[4] = 1.02;
         q[10] = 2e-3;
-        let att = [1e-3, -2e-3];
+        let att = [1e-3, -2e-3, 3e-4, -1e-4, 2e-4];
         let (r, jac) = obj.residuals_jacobian(&q, &att, true);
         assert_eq!(r, obj.residuals(&q, &att));
-        for k in 0..14 {
+        for k in 0..NQ + NNUIS {
             let h = 1e-6;
             let (mut qp, mut qm, mut ap, mut am) = (q, q, att, att);
             if k < 12 {

@@ -119,7 +119,7 @@ fn multiaxis_lm_recovers_every_entry_and_turntable_is_rank_deficient() {
     ]);
     let p = json(&out);
     let ident = p["identifiability"]["identifiable"].as_u64().unwrap();
-    assert!(ident <= 3, "turntable identifiable {ident}");
+    assert_eq!(ident, 2, "turntable identifiable {ident}");
     assert!(String::from_utf8_lossy(&o.stderr).contains("warning: this log identifies only"));
 }
 

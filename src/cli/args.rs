@@ -165,6 +165,10 @@ pub struct OptimArgs {
     /// Do not estimate the initial roll and pitch jointly in LM.
     #[arg(long)]
     pub lm_fixed_attitude: bool,
+    /// LM also estimates a constant body-frame offset of the accelerometer reference
+    /// (its bias); confounded with the gyro's cross-axis errors on a level turntable.
+    #[arg(long)]
+    pub lm_reference_offset: bool,
     /// IMOA's reference estimate Q_ref (paper eq. 8): the least-squares (LM) estimate,
     /// or the current global best.
     #[arg(long, value_enum, default_value = "lm")]
@@ -207,6 +211,7 @@ impl OptimArgs {
             bounds: self.bounds.bounds(),
             lm_mode: self.lm_mode,
             lm_attitude: !self.lm_fixed_attitude,
+            lm_reference_offset: self.lm_reference_offset,
             imoa_lm_reference: self.imoa_reference == ImoaReference::Lm,
             eq6: match self.eq6 {
                 Eq6Arg::Working => Eq6Form::Working,

@@ -171,7 +171,8 @@ pub fn summarise(cal: &Calibration, log: &ImuLog) {
         eprintln!(
             "warning: this log identifies only {} of the 12 parameter directions (singular values \
              below {:.0e} of the largest are unidentifiable); poorly determined: {}. \
-             Those entries stay near their start and are not estimates; a multi-axis log \
+             The log does not determine them: LM leaves them at the nominal model, and a \
+             metaheuristic's values for them are arbitrary. A multi-axis log \
              (gyrocomp simulate multiaxis) identifies all 12.",
             id.identifiable,
             id.rel_threshold,

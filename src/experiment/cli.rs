@@ -45,9 +45,8 @@ pub fn experiment(a: ExperimentCmd) -> Result<()> {
     check_optim(&a.optim, a.runs)?;
     let meta = Meta::now();
     let s = settings(&a.optim, a.runs, a.seed);
-    match a.kind {
-        ExperimentKind::Real => real::check_data(&a.data)?,
-        _ => {}
+    if a.kind == ExperimentKind::Real {
+        real::check_data(&a.data)?;
     }
     create_dir(&a.out)?;
     with_threads(a.optim.threads, || -> Result<()> {

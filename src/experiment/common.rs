@@ -206,3 +206,63 @@ pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
 pub fn embed(alt: &str, stem: &str) -> String {
     format!("![{alt}]({stem}.svg)\n\n(PNG: [{stem}.png]({stem}.png))\n\n")
 }
+
+/// The identifiability reported by the first run of method `m`, if it ran.
+pub fn identifiability_of(
+    all: &[MethodRuns],
+    m: CalibMethod,
+) -> Option<crate::calibrate::Identifiability> {
+    all.iter()
+        .find(|x| x.method == m)
+        .and_then(|x| x.runs.first())
+        .map(|c| c.identifiability.clone())
+}
+
+/// Singular values as a short comma-separated list.
+pub fn sv_list(sv: &[f64]) -> String {
+    sv.iter()
+        .map(|s| format!("{s:.2e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The headline identifiability (IMOA's calibration: Q alone, the view of every
+/// metaheuristic) and, when LM ran with its nuisance unknowns, LM's view, as markdown.
+/// Returns (headline count, text).
+pub fn identifiability_text(all: &[MethodRuns]) -> (usize, String) {
+    let head = identifiability_of(all, CalibMethod::Imoa)
+        .or_else(|| identifiability_of(all, CalibMethod::Pso))
+        .or_else(|| identifiability_of(all, CalibMethod::Lm));
+    let lm = identifiability_of(all, CalibMethod::Lm);
+    let mut s = String::new();
+    let n = head.as_ref().map(|i| i.identifiable).unwrap_or(0);
+    if let Some(i) = &head {
+        s.push_str(&format!(
+            "**This log determines {} of the 12 parameter directions** (Q alone, as the \
+             metaheuristics see it: singular values of the scaled residual Jacobian at IMOA's \
+             estimate, relative threshold {:.0e}: {}; poorly determined: {}).",
+            i.identifiable,
+            i.rel_threshold,
+            sv_list(&i.singular_values),
+            if i.poorly_determined.is_empty() {
+                "none singly".to_string()
+            } else {
+                i.poorly_determined.join(", ")
+            }
+        ));
+    }
+    if let Some(l) = lm.filter(|l| l.with_nuisance) {
+        s.push_str(&format!(
+            " LM also estimates nuisance unknowns (the initial roll and pitch, and a constant \
+             body-frame offset of the reference direction, i.e. an accelerometer bias); with \
+             those projected out it counts {} of 12 (singular values {}). Whatever looks like \
+             an attitude or accelerometer error cannot be credited to the gyro: compare the \
+             largest singular value of the two lists. The count is relative to the largest \
+             remaining one, so when the strong directions are projected out, weak ones pass \
+             the threshold.",
+            l.identifiable,
+            sv_list(&l.singular_values)
+        ));
+    }
+    (n, s)
+}

@@ -15,7 +15,7 @@ use std::time::Instant;
 /// Iterations of the metaheuristics on the turntable in the demo.
 pub const TURNTABLE_ITERS: u64 = 300;
 /// Iterations of the metaheuristics on the drilling log in the demo.
-pub const DRILLING_ITERS: u64 = 200;
+pub const DRILLING_ITERS: u64 = 300;
 /// Iterations of IMOA on the real log in the demo.
 pub const REAL_ITERS: u64 = 200;
 /// At most this many IMOA seeds on the real log in the demo.

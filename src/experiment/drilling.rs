@@ -469,39 +469,22 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
         raw1.len(),
         rayon::current_num_threads(),
     );
-    let ident_lm = all
-        .iter()
-        .find(|m| m.method == CalibMethod::Lm)
-        .and_then(|m| m.runs.first())
-        .map(|c| c.identifiability.clone());
+    let (_, ident_text) = common::identifiability_text(&all);
+    let ident_lm = common::identifiability_of(&all, CalibMethod::Lm);
     let _ = write!(
         md,
         "## Parameters against the truth\n\n\
-         Identifiability: this log determines **{} of the 12** parameter directions at LM's \
-         estimate (singular values {}; poorly determined: {}), {} at the truth. The \
-         parameter error (scaled units, 1 = one box half-width) is split along the \
-         identifiable subspace at the truth: only the first part can be judged, the second is \
-         invisible to the objective.\n\n{}\n\
+         Identifiability: {ident_text} At the truth, {} directions pass the same threshold \
+         (Q alone):\n\n{}\n\
+         The parameter error (scaled units, 1 = one box half-width) is split along that \
+         subspace at the truth: only the first part can be judged, the second is invisible to \
+         the objective.\n\n{}\n\
          p: two-sided Wilcoxon rank-sum of IMOA against the method, over the runs ({}).\n\n",
-        ident_lm.as_ref().map(|i| i.identifiable).unwrap_or(0),
-        ident_lm
-            .as_ref()
-            .map(|i| i
-                .singular_values
-                .iter()
-                .map(|s| format!("{s:.2e}"))
-                .collect::<Vec<_>>()
-                .join(", "))
-            .unwrap_or_default(),
-        ident_lm
-            .as_ref()
-            .map(|i| if i.poorly_determined.is_empty() {
-                "none singly".to_string()
-            } else {
-                i.poorly_determined.join(", ")
-            })
-            .unwrap_or_default(),
         sub.rank(),
+        sub.describe()
+            .iter()
+            .map(|d| format!("- {d}\n"))
+            .collect::<String>(),
         ptab.to_markdown(),
         if cfg.settings.runs < 8 {
             "exact permutation distribution, fewer than 8 runs"

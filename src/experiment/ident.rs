@@ -91,10 +91,10 @@ pub fn subspace_at(
     bounds: &Bounds,
     rel_threshold: f64,
 ) -> Subspace {
-    let (_, mut j) = obj.residuals_jacobian(q, &[0.0, 0.0], false);
+    let (_, mut j) = obj.residuals_jacobian(q, &[0.0; crate::objective::NNUIS], false);
     let h = bounds.half_widths();
-    for k in 0..NQ {
-        j.column_mut(k).scale_mut(h[k]);
+    for (k, hk) in h.iter().enumerate() {
+        j.column_mut(k).scale_mut(*hk);
     }
     let eig = SymmetricEigen::new(j.transpose() * &j);
     let mut order: Vec<usize> = (0..NQ).collect();

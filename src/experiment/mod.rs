@@ -16,3 +16,6 @@ pub mod real;
 pub mod runs;
 pub mod stats;
 pub mod turntable;
+
+#[cfg(test)]
+mod smoke;

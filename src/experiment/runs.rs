@@ -6,14 +6,10 @@
 //! wall times do: runs share the worker threads, so a run's time is its time under that
 //! load (with 2 runs on 2 cores, roughly its single-core time).
 
-use crate::calibrate::{
-    calibrate, identifiability, lm_refine, CalibMethod, CalibOptions, Calibration,
-};
+use crate::calibrate::{calibrate, CalibMethod, CalibOptions, Calibration};
 use crate::cli::args::OptimArgs;
 use crate::cli::progress::Progress;
-use crate::model::ErrorModel;
 use crate::objective::Objective;
-use crate::optim::HistoryPoint;
 use anyhow::Result;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -268,45 +264,9 @@ pub fn run_all(obj: &Objective, s: &Settings, tracker: &Tracker) -> Result<Vec<M
     Ok(out)
 }
 
-/// IMOA+LM from a finished IMOA calibration: LM from IMOA's estimate, with the same
-/// bookkeeping as [`calibrate`] for `imoa+lm` (evaluations and iterations add up, the
-/// history gets LM's final point, identifiability at the refined estimate; the time is
-/// IMOA's plus LM's).
+/// IMOA+LM from a finished IMOA calibration (see [`crate::calibrate::refine_with_lm`]).
 pub fn refine_with_lm(obj: &Objective, imoa: &Calibration, opts: &CalibOptions) -> Calibration {
-    let start = std::time::Instant::now();
-    let q0 = imoa.model.to_q();
-    let lm = lm_refine(obj, &q0, opts);
-    let (q, att) = (lm.q, lm.att);
-    let evaluations = imoa.evaluations + lm.evaluations;
-    let iterations = imoa.iterations + lm.iterations as u64;
-    let objective = if att == [0.0, 0.0] {
-        obj.eval(&q)
-    } else {
-        obj.eval_with_attitude(&q, &att)
-    };
-    let mut history = imoa.history.clone();
-    history.push(HistoryPoint {
-        iter: iterations,
-        evals: evaluations,
-        best_f: objective,
-    });
-    let nuisance = att != [0.0, 0.0];
-    let identifiability =
-        identifiability(obj, &q, &att, &opts.bounds, nuisance, opts.rel_threshold);
-    Calibration {
-        method: CalibMethod::ImoaLm,
-        seed: imoa.seed,
-        model: ErrorModel::from_q(&q),
-        objective_initial: imoa.objective_initial,
-        objective,
-        evaluations,
-        iterations,
-        elapsed_s: imoa.elapsed_s + start.elapsed().as_secs_f64(),
-        bounds: opts.bounds,
-        identifiability,
-        history,
-        attitude_offset: att,
-    }
+    crate::calibrate::refine_with_lm(obj, imoa, opts)
 }
 
 /// The default optimiser options (exactly the command line's defaults).

@@ -110,13 +110,8 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
     let raw_rate = rate_rms(&sim, &true_rates, &nominal);
     let true_rate = rate_rms(&sim, &true_rates, &truth);
     let truth_split = sub.split(&bounds.x_of(&q_true));
-    let lm_ident = all
-        .iter()
-        .find(|m| m.method == CalibMethod::Lm)
-        .and_then(|m| m.runs.first())
-        .or_else(|| all.first().and_then(|m| m.runs.first()))
-        .map(|c| c.identifiability.clone());
-    let identifiable = lm_ident.as_ref().map(|i| i.identifiable).unwrap_or(0);
+    let (identifiable, ident_text) = common::identifiability_text(&all);
+    let lm_ident = common::identifiability_of(&all, CalibMethod::Lm);
 
     // ---- table
     let imoa_j: Vec<f64> = method_values(&all, &metrics, CalibMethod::Imoa, |r| r.objective_deg);
@@ -302,33 +297,26 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
     let _ = write!(
         md,
         "## Identifiability: {identifiable} of 12\n\n\
-         **This log determines only {identifiable} of the 12 parameter directions** \
-         (singular values of the scaled residual Jacobian at LM's estimate, relative threshold \
-         {thr:.0e}: {}). Gravity does not see a rotation about itself: with z vertical and a \
-         constant rate about z, what changes the objective is what tilts the z axis, i.e. the \
-         compensated x and y rates; the z scale factor, the z bias and most other combinations \
-         leave J unchanged or nearly so, and whatever a method reports for them is its starting \
-         point or its random walk, not an estimate.\n\n\
+         {ident_text} Gravity does not see a rotation about itself: with z vertical and \
+         a constant rate about z, what changes the objective is what tilts the z axis, i.e. \
+         the compensated x and y rates; the z scale factor, the z bias and most other \
+         combinations leave J unchanged or nearly so, and whatever a method reports for them \
+         is its starting point or its random walk, not an estimate.\n\n\
          At the truth, {} directions pass the threshold, {} of them within a factor 10 of the \
          largest (the others are second-order couplings, e.g. through the small tilt that the \
          x/y errors build up):\n\n{}\n\
          On a constant-rate turntable a bias and a cross-coupling times the table rate \
          produce the same constant body rate (compensated x rate ≈ P13 Ω - bx), so bx cannot \
          be told from P13, nor by from P23: the two strong directions are these combinations. \
+         And spinning at Ω, a constant body x/y rate error ε settles into a constant \
+         body-frame tilt of the propagated gravity (ε/Ω), which is exactly what an \
+         accelerometer bias does to the reference: once the accelerometer bias is unknown too \
+         (LM's nuisance unknowns), even these two directions are lost. \
          Directions far weaker than the largest are determined mostly by the noise (angle \
          random walk): compare the z rate error in the table.\n\n\
          The parameter error below is split along this subspace (scaled units: 1 = one box \
          half-width; the raw row gives the truth's own offset from the nominal model in each \
          part, i.e. what there is to find).\n\n",
-        lm_ident
-            .as_ref()
-            .map(|i| i
-                .singular_values
-                .iter()
-                .map(|s| format!("{s:.2e}"))
-                .collect::<Vec<_>>()
-                .join(", "))
-            .unwrap_or_default(),
         sub.rank(),
         sub.strong(),
         sub.describe()

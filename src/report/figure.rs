@@ -452,7 +452,7 @@ fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
         }
     }
     if bold.len() < 2 {
-        bold.extend(light.drain(..));
+        bold.append(&mut light);
         bold.sort_by(f64::total_cmp);
     }
     (bold, light)
