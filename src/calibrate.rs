@@ -167,8 +167,8 @@ impl LeastSquares for GyroLeastSquares<'_> {
         let (r, full) = self.obj.residuals_jacobian(&q, &a, !self.active.is_empty());
         let h = self.bounds.half_widths();
         let mut j = DMatrix::zeros(full.nrows(), self.n_params());
-        for k in 0..NQ {
-            j.set_column(k, &(full.column(k) * h[k]));
+        for (k, hk) in h.iter().enumerate() {
+            j.set_column(k, &(full.column(k) * *hk));
         }
         for (c, &k) in self.active.iter().enumerate() {
             j.set_column(NQ + c, &(full.column(NQ + k) * NUIS_SCALE));
@@ -344,8 +344,8 @@ pub fn identifiability(
     let nuisance = !active.is_empty();
     let (r, mut j) = obj.residuals_jacobian(q, att, nuisance);
     let h = bounds.half_widths();
-    for k in 0..NQ {
-        j.column_mut(k).scale_mut(h[k]);
+    for (k, hk) in h.iter().enumerate() {
+        j.column_mut(k).scale_mut(*hk);
     }
     let mut jq = j.columns(0, NQ).into_owned();
     if nuisance {

@@ -113,11 +113,10 @@ impl<const N: usize> Sub for Dual<N> {
 impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
     #[inline(always)]
+    // the product rule: d(uv) = u' v + u v' (the `+` is intended)
+    #[allow(clippy::suspicious_arithmetic_impl)]
     fn mul(self, o: Self) -> Self {
-        let mut d = [0.0; N];
-        for k in 0..N {
-            d[k] = self.d[k] * o.v + self.v * o.d[k];
-        }
+        let d = core::array::from_fn(|k| self.d[k] * o.v + self.v * o.d[k]);
         Self { v: self.v * o.v, d }
     }
 }
@@ -127,10 +126,7 @@ impl<const N: usize> Div for Dual<N> {
     fn div(self, o: Self) -> Self {
         let inv = 1.0 / o.v;
         let v = self.v / o.v;
-        let mut d = [0.0; N];
-        for k in 0..N {
-            d[k] = (self.d[k] - v * o.d[k]) * inv;
-        }
+        let d = core::array::from_fn(|k| (self.d[k] - v * o.d[k]) * inv);
         Self { v, d }
     }
 }
@@ -205,12 +201,11 @@ impl<const N: usize> Real for Dual<N> {
     fn atan2(self, x: Self) -> Self {
         let v = self.v.atan2(x.v);
         let r2 = self.v * self.v + x.v * x.v;
-        let mut d = [0.0; N];
-        if r2 > 0.0 {
-            for k in 0..N {
-                d[k] = (x.v * self.d[k] - self.v * x.d[k]) / r2;
-            }
-        }
+        let d = if r2 > 0.0 {
+            core::array::from_fn(|k| (x.v * self.d[k] - self.v * x.d[k]) / r2)
+        } else {
+            [0.0; N]
+        };
         Self { v, d }
     }
 }

@@ -18,6 +18,8 @@ pub struct Cli {
 }
 
 /// The commands.
+// The variants hold parsed arguments, built once per process: their size is irrelevant.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Simulate a log with known truth (imu.csv, truth.json, truth_inclination.csv).

@@ -226,43 +226,74 @@ pub fn sv_list(sv: &[f64]) -> String {
         .join(", ")
 }
 
-/// The headline identifiability (IMOA's calibration: Q alone, the view of every
-/// metaheuristic) and, when LM ran with its nuisance unknowns, LM's view, as markdown.
+/// The headline identifiability and its explanation, as markdown: LM's calibration when
+/// LM ran (Q with the nuisance unknowns projected out: what the log determines about the
+/// gyro alone), and the view of the metaheuristics (Q alone, at IMOA's estimate).
 /// Returns (headline count, text).
 pub fn identifiability_text(all: &[MethodRuns]) -> (usize, String) {
-    let head = identifiability_of(all, CalibMethod::Imoa)
-        .or_else(|| identifiability_of(all, CalibMethod::Pso))
-        .or_else(|| identifiability_of(all, CalibMethod::Lm));
     let lm = identifiability_of(all, CalibMethod::Lm);
+    let meta = identifiability_of(all, CalibMethod::Imoa)
+        .or_else(|| identifiability_of(all, CalibMethod::Pso));
+    let poorly = |i: &crate::calibrate::Identifiability| {
+        if i.poorly_determined.is_empty() {
+            "none singly".to_string()
+        } else {
+            i.poorly_determined.join(", ")
+        }
+    };
     let mut s = String::new();
+    let head = lm.clone().or_else(|| meta.clone());
     let n = head.as_ref().map(|i| i.identifiable).unwrap_or(0);
-    if let Some(i) = &head {
+    if let Some(l) = &lm {
         s.push_str(&format!(
-            "**This log determines {} of the 12 parameter directions** (Q alone, as the \
-             metaheuristics see it: singular values of the scaled residual Jacobian at IMOA's \
-             estimate, relative threshold {:.0e}: {}; poorly determined: {}).",
-            i.identifiable,
-            i.rel_threshold,
-            sv_list(&i.singular_values),
-            if i.poorly_determined.is_empty() {
-                "none singly".to_string()
+            "**This log determines {} of the 12 parameter directions** (LM's calibration: \
+             singular values of the scaled residual Jacobian at its estimate{}, relative \
+             threshold {:.0e}: {}; poorly determined: {}).",
+            l.identifiable,
+            if l.with_nuisance {
+                ", with its nuisance unknowns (initial roll and pitch, and a constant \
+                 body-frame offset of the reference, i.e. an accelerometer bias) projected out"
             } else {
-                i.poorly_determined.join(", ")
-            }
+                ""
+            },
+            l.rel_threshold,
+            sv_list(&l.singular_values),
+            poorly(l),
         ));
     }
-    if let Some(l) = lm.filter(|l| l.with_nuisance) {
+    if let Some(i) = &meta {
         s.push_str(&format!(
-            " LM also estimates nuisance unknowns (the initial roll and pitch, and a constant \
-             body-frame offset of the reference direction, i.e. an accelerometer bias); with \
-             those projected out it counts {} of 12 (singular values {}). Whatever looks like \
-             an attitude or accelerometer error cannot be credited to the gyro: compare the \
-             largest singular value of the two lists. The count is relative to the largest \
-             remaining one, so when the strong directions are projected out, weak ones pass \
-             the threshold.",
-            l.identifiable,
-            sv_list(&l.singular_values)
+            " {} (Q alone, as the metaheuristics see it, at IMOA's estimate): {} of 12 \
+             (singular values {}; poorly determined: {}).",
+            if lm.is_some() {
+                "Without the nuisance unknowns"
+            } else {
+                "**Identifiable directions**"
+            },
+            i.identifiable,
+            sv_list(&i.singular_values),
+            poorly(i),
         ));
+        if let Some(l) = lm.as_ref().filter(|l| l.with_nuisance) {
+            let (a, b) = (
+                i.singular_values.first().copied().unwrap_or(0.0),
+                l.singular_values.first().copied().unwrap_or(0.0),
+            );
+            if b < 0.1 * a {
+                s.push_str(&format!(
+                    " With the nuisance unknowns free, the largest singular value drops from \
+                     {a:.2e} to {b:.2e}: the strongest gyro directions of this log look \
+                     exactly like an attitude or accelerometer error and cannot be credited to \
+                     the gyro (the count is relative to the largest remaining value, so weak \
+                     directions then pass the threshold)."
+                ));
+            } else {
+                s.push_str(&format!(
+                    " The strongest directions survive the nuisance unknowns (largest singular \
+                     value {a:.2e} without, {b:.2e} with them)."
+                ));
+            }
+        }
     }
     (n, s)
 }

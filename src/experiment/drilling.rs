@@ -281,6 +281,7 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
         String::new(),
     ]);
     let mut stats_json = Vec::new();
+    let mut means: Vec<(CalibMethod, f64, f64, f64, Option<f64>)> = Vec::new();
     for (mr, ms) in all.iter().zip(&metrics) {
         let m = mr.method;
         let rm = over_runs(mr, |i| ms[i].rmse_deg);
@@ -364,6 +365,7 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
             pcell(p_r),
             pcell(p_j),
         ]);
+        means.push((m, rm.mean, ho.mean, t.mean, p_r.map(|p| p.p)));
         stats_json.push(serde_json::json!({
             "method": m.name(),
             "rmse_deg": common::summary_json(&rm),
@@ -500,6 +502,7 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
             "normal approximation with tie correction"
         },
     );
+    md.push_str(&reading(&means, raw_rmse, raw_max, raw2_rmse, tru_rmse));
     md.push_str("## Figures\n\n");
     md.push_str(&common::embed(
         "Figure 3: the drilling log",
@@ -545,6 +548,69 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
         table,
         elapsed_s: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The "Reading" section: the numbers against the paper's, in words.
+fn reading(
+    means: &[(CalibMethod, f64, f64, f64, Option<f64>)],
+    raw: f64,
+    raw_max: f64,
+    raw2: f64,
+    floor: f64,
+) -> String {
+    let mut s = String::from("## Reading\n\n");
+    let _ = writeln!(
+        s,
+        "- The simulated raw gyro reaches an inclination RMSE of {raw:.2} deg (peak \
+         {raw_max:.2} deg) over the stations, against the paper's 5.3 deg (peak 9.54 deg): the \
+         scenario reproduces the size of the problem."
+    );
+    let mut order: Vec<&(CalibMethod, f64, f64, f64, Option<f64>)> = means.iter().collect();
+    order.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let _ = writeln!(
+        s,
+        "- Ranking by mean RMSE: {} (true-model floor {floor:.3} deg). The paper's ranking \
+         is IMOA < MOA < PSO (1.2 < 3.3 < 4.6 deg, i.e. 0.23, 0.62, 0.87 of raw).",
+        order
+            .iter()
+            .map(|(m, r, _, _, _)| format!("{} {r:.3} deg ({:.2} of raw)", label(*m), r / raw))
+            .collect::<Vec<_>>()
+            .join(" < ")
+    );
+    let sig: Vec<String> = means
+        .iter()
+        .filter_map(|(m, _, _, _, p)| p.map(|p| format!("{} p = {}", label(*m), report::fmt_p(p))))
+        .collect();
+    if !sig.is_empty() {
+        let _ = writeln!(
+            s,
+            "- IMOA against the others on the RMSE (rank-sum): {}; p < 0.05 marks a difference \
+             the runs support.",
+            sig.join(", ")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "- Held-out log (raw {raw2:.2} deg): {}. Parameters that only fit the first log's \
+         noise do not carry over; those that found the identifiable part of the truth do.",
+        means
+            .iter()
+            .map(|(m, _, h, _, _)| format!("{} {h:.3} deg ({:.2} of raw)", label(*m), h / raw2))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "- Running time per run: {}; the paper reports 12.31 / 7.65 / 6.67 s for PSO / MOA / \
+         IMOA on its own machine and log (IMOA's reward step costs it far more evaluations per \
+         iteration here, see the evaluations column).\n",
+        means
+            .iter()
+            .map(|(m, _, _, t, _)| format!("{} {t:.2} s", label(*m)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    s
 }
 
 /// Figure 3: string rotation (rpm) and accelerometer vibration/shocks vs time.

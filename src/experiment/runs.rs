@@ -100,10 +100,23 @@ impl Settings {
 
     /// Total work units of all runs on a log of `samples` samples.
     pub fn cost(&self, samples: usize) -> u64 {
+        let derive = self.derives_imoa_lm();
         self.methods
             .iter()
-            .map(|&m| self.seeds(m).len() as u64 * run_cost(m, self.optim.iters, samples))
+            .map(|&m| {
+                let per = if derive && m == CalibMethod::ImoaLm {
+                    run_cost(CalibMethod::Lm, 0, samples)
+                } else {
+                    run_cost(m, self.optim.iters, samples)
+                };
+                self.seeds(m).len() as u64 * per
+            })
             .sum()
+    }
+
+    /// True when IMOA+LM runs are derived from IMOA's (both listed).
+    pub fn derives_imoa_lm(&self) -> bool {
+        self.methods.contains(&CalibMethod::Imoa) && self.methods.contains(&CalibMethod::ImoaLm)
     }
 
     /// JSON of the settings (for summary.json).
@@ -198,7 +211,7 @@ pub fn median_index(values: &[f64]) -> usize {
 /// refined by LM ([`refine_with_lm`]): exactly what `calibrate` does for `imoa+lm`, without
 /// running the same IMOA twice.
 pub fn run_all(obj: &Objective, s: &Settings, tracker: &Tracker) -> Result<Vec<MethodRuns>> {
-    let derive = s.methods.contains(&CalibMethod::Imoa) && s.methods.contains(&CalibMethod::ImoaLm);
+    let derive = s.derives_imoa_lm();
     let jobs: Vec<(CalibMethod, u64)> = s
         .methods
         .iter()

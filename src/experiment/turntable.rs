@@ -308,10 +308,9 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
          On a constant-rate turntable a bias and a cross-coupling times the table rate \
          produce the same constant body rate (compensated x rate ≈ P13 Ω - bx), so bx cannot \
          be told from P13, nor by from P23: the two strong directions are these combinations. \
-         And spinning at Ω, a constant body x/y rate error ε settles into a constant \
-         body-frame tilt of the propagated gravity (ε/Ω), which is exactly what an \
-         accelerometer bias does to the reference: once the accelerometer bias is unknown too \
-         (LM's nuisance unknowns), even these two directions are lost. \
+         (Spinning at Ω, a constant body x/y rate error ε also settles into a constant \
+         body-frame tilt ε/Ω of the propagated gravity, which resembles an accelerometer \
+         bias.) \
          Directions far weaker than the largest are determined mostly by the noise (angle \
          random walk): compare the z rate error in the table.\n\n\
          The parameter error below is split along this subspace (scaled units: 1 = one box \
