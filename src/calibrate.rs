@@ -199,6 +199,10 @@ pub struct CalibOptions {
     pub iters: u64,
     /// Optional evaluation budget.
     pub max_evals: Option<u64>,
+    /// Optional target: stop the metaheuristics once J (rad) is at or below it.
+    pub target: Option<f64>,
+    /// Optional wall-time limit of the metaheuristics.
+    pub max_time: Option<std::time::Duration>,
     /// Seed of the metaheuristics.
     pub seed: u64,
     /// The box.
@@ -229,6 +233,8 @@ impl Default for CalibOptions {
             pop: 50,
             iters: 500,
             max_evals: None,
+            target: None,
+            max_time: None,
             seed: 1,
             bounds: Bounds::default(),
             lm_mode: LmMode::Subspace,
@@ -614,6 +620,12 @@ fn run_meta(
 ) -> Result<optim::OptimResult, optim::ParamError> {
     let problem = GyroProblem::new(obj, opts.bounds, reference);
     let mut term = Termination::iters(opts.iters);
+    if let Some(t) = opts.target {
+        term = term.with_target(t);
+    }
+    if let Some(d) = opts.max_time {
+        term = term.with_max_time(d);
+    }
     if let Some(e) = opts.max_evals {
         term = term.with_max_evals(e);
     }

@@ -153,6 +153,12 @@ pub struct OptimArgs {
     /// Stop the metaheuristics after this many objective evaluations.
     #[arg(long)]
     pub max_evals: Option<u64>,
+    /// Stop the metaheuristics once the objective is at or below this, deg.
+    #[arg(long)]
+    pub target_deg: Option<f64>,
+    /// Stop the metaheuristics after this many seconds of wall time.
+    #[arg(long)]
+    pub max_time_s: Option<f64>,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -207,6 +213,11 @@ impl OptimArgs {
             pop: self.pop,
             iters: self.iters,
             max_evals: self.max_evals,
+            target: self.target_deg.map(f64::to_radians),
+            max_time: self
+                .max_time_s
+                .filter(|s| s.is_finite() && *s >= 0.0)
+                .map(std::time::Duration::from_secs_f64),
             seed,
             bounds: self.bounds.bounds(),
             lm_mode: self.lm_mode,

@@ -109,6 +109,14 @@ fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
     let obj = build_objective(&log, &a.objective)?;
     let opts = a.optim.calib_options(a.method, a.seed);
     opts.bounds.check().map_err(BadInput)?;
+    if let Some(t) = a.optim.max_time_s {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(BadInput(format!(
+                "--max-time-s must be a number of seconds >= 0, got {t}"
+            ))
+            .into());
+        }
+    }
     let iters = if a.method == CalibMethod::Lm {
         0
     } else {
