@@ -187,12 +187,16 @@ pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
         } else {
             "IMOA+LM final (median)".to_string()
         };
+        let w = if m == CalibMethod::Lm { 4 } else { 2 };
         by_iter.series.push(
-            Series::line(&name, color(m), vec![(0.0, f), (max_iter, f)]).with_style(Style::Dashed),
+            Series::line(&name, color(m), vec![(0.0, f), (max_iter, f)])
+                .with_style(Style::Dashed)
+                .with_width(w),
         );
         by_eval.series.push(
             Series::line(&name, color(m), vec![(0.0, f), (max_eval.max(e), f)])
-                .with_style(Style::Dashed),
+                .with_style(Style::Dashed)
+                .with_width(w),
         );
     }
     by_iter.legend = LegendPos::UpperRight;
@@ -251,8 +255,9 @@ pub fn identifiability_text(all: &[MethodRuns]) -> (usize, String) {
              threshold {:.0e}: {}; poorly determined: {}).",
             l.identifiable,
             if l.with_nuisance {
-                ", with its nuisance unknowns (initial roll and pitch, and a constant \
-                 body-frame offset of the reference, i.e. an accelerometer bias) projected out"
+                ", with its nuisance unknowns (the initial roll and pitch; with \
+                 `--lm-reference-offset` also a body-frame offset of the reference, i.e. an \
+                 accelerometer bias) projected out"
             } else {
                 ""
             },

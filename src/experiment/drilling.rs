@@ -437,7 +437,7 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
          - The tool: tool seed {} (true P and bias in `summary.json`); calibration log motion \
          seed {}, held-out log motion seed {} (same tool, other motion and noise)\n\
          - Survey every {:.0} s (stations at {:.0}, {:.0}, ... s; {} stations). Gyro \
-         inclination = the tool's survey ([`survey`]: roll/pitch aligned from the first 1 s of \
+         inclination = the tool's survey (`gyrocomp survey`: roll/pitch aligned from the first 1 s of \
          the accelerometer, then the compensated gyro propagated); error = that minus the \
          true inclination from the simulator's attitude at the station sample\n\
          - Objective: DESIGN §5 defaults (mean angle, 1 s matched low-pass, 10 Hz epochs; {} \
@@ -513,9 +513,12 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
         "fig4_inclination_error",
     ));
     md.push_str(
-        "Figure 4: error every 1 s (lines) and at the 30 s stations (dots); for each \
-         stochastic method the run with the median RMSE on the calibration log. Right: the \
-         same without the raw gyro, zoomed.\n\n\
+        "Figure 4: the error at the 30 s survey stations (the raw gyro also every 1 s, \
+         thin); for each stochastic method the run with the median RMSE on the calibration \
+         log. Right: the same without the raw gyro, zoomed. Between stations the gyro \
+         inclination also oscillates with the string rotation (a tilt error fixed in the tool \
+         frame adds to or subtracts from the true 0.3 deg tilt as the tool turns), which is \
+         why single stations scatter.\n\n\
          Outputs: `table.csv` (Table 1 with all statistics), `summary.json` (every run), \
          figures as SVG and PNG.\n",
     );
@@ -716,25 +719,27 @@ fn error_figure(
             ..Default::default()
         };
         for (name, c, m) in &models {
-            if !with_raw && name == "raw gyro" {
+            let raw = name == "raw gyro";
+            if !with_raw && raw {
                 continue;
             }
-            let dense = station_errors(s, m, 1.0);
             let st = station_errors(s, m, cfg.every_s);
-            let style = if name == "true model" {
-                Style::Dashed
+            if raw {
+                // the raw gyro also every 1 s, to show how the error builds up
+                let dense = station_errors(s, m, 1.0);
+                p.series
+                    .push(Series::line("raw gyro, every 1 s", *c, dense).with_width(1));
+                p.series
+                    .push(Series::line("raw gyro, stations", *c, st).with_style(Style::LinePoints));
             } else {
-                Style::Line
-            };
-            let w = if with_raw { 2 } else { 1 };
-            p.series.push(
-                Series::line(name, *c, dense)
-                    .with_style(style)
-                    .with_width(w),
-            );
-            let mut dots = Series::line("", *c, st).with_style(Style::Points);
-            dots.width = 1;
-            p.series.push(dots);
+                let style = if name == "true model" {
+                    Style::Dashed
+                } else {
+                    Style::LinePoints
+                };
+                p.series
+                    .push(Series::line(name, *c, st).with_style(style).with_width(2));
+            }
         }
         p
     };

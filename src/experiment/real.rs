@@ -375,6 +375,8 @@ struct Row {
     checks: Checks,
     /// For IMOA: the spread over runs of the worst turn error and worst static rate.
     spread: Option<(super::stats::Summary, super::stats::Summary)>,
+    /// Calibrated on the corrected accelerometer.
+    corrected: bool,
 }
 
 /// Run the real-log experiment and write its report into `dir`.
@@ -421,6 +423,7 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
         cal: None,
         checks: checks(&log, &sections, &raw),
         spread: None,
+        corrected: false,
     }];
     let mut objectives = Vec::new();
     let mut runs_json = Vec::new();
@@ -488,6 +491,7 @@ pub fn run(cfg: &Config, dir: &Path, tracker: &Tracker, meta: &Meta) -> Result<O
                 cal: Some(c.clone()),
                 checks: checks(&log, &sections, &c.model),
                 spread,
+                corrected: v.corrected,
             });
         }
     }
@@ -867,13 +871,36 @@ fn explain(
                  (the known 360 deg of each turn, a magnetometer, or a turntable rate) is needed."
                     .to_string()
             } else {
-                format!(
-                    "That is how {} reach(es) the 1 % target on turns it never saw, but only with \
-                     a corrected accelerometer: the pose changes are measured by the \
-                     accelerometer's gravity directions, so its errors go straight into the \
-                     scale factors.",
+                let uncorrected: Vec<&Row> = rows
+                    .iter()
+                    .skip(1)
+                    .filter(|r| r.checks.turns_ok() && !r.corrected)
+                    .collect();
+                let mut t = format!(
+                    "That is how {} reach the 1 % target on turns the objective hardly sees. \
+                     The pose changes are measured by the accelerometer's gravity directions, \
+                     so its errors go straight into the scale factors",
                     reached.join("; ")
-                )
+                );
+                if uncorrected.is_empty() {
+                    t.push_str(": on this log only the corrected accelerometer gets there.");
+                } else {
+                    let note: Vec<String> = uncorrected
+                        .iter()
+                        .map(|r| match &r.spread {
+                            Some((ts, _)) => format!(
+                                "{} (its runs average {:.2} % ± {:.2} %)",
+                                r.name, ts.mean, ts.std
+                            ),
+                            None => r.name.clone(),
+                        })
+                        .collect();
+                    t.push_str(&format!(
+                        "; on the raw accelerometer it is reached by {} only.",
+                        note.join("; ")
+                    ));
+                }
+                t
             }
         );
     }

@@ -168,7 +168,7 @@ impl Settings {
             if o.lm_fixed_attitude {
                 "fixed"
             } else {
-                "estimated jointly"
+                "estimated jointly (with the reference offset)"
             },
             format!("{:?}", o.imoa_reference).to_lowercase(),
             format!("{:?}", o.eq6).to_lowercase(),
