@@ -24,28 +24,47 @@ use rayon::prelude::*;
 /// Largest `φ²` (rad²) the series serve: `φ ≤ 0.2` rad per sample (1146 deg/s at 100 Hz).
 pub const SERIES_MAX_PHI2: f64 = 0.04;
 
-/// Candidates per SIMD chunk.
+/// Candidates per SIMD chunk (wide chunks, for large batches).
 pub const LANES: usize = 16;
 
-type L = [f64; LANES];
+/// Candidates per SIMD chunk for batches too small to give every thread a wide chunk.
+pub const NARROW_LANES: usize = 8;
+
+/// Lanes of one chunk (`W` candidates side by side).
+type L<const W: usize> = [f64; W];
 
 /// Evaluate a population (see [`Objective::eval_batch`]).
 pub fn eval_batch(obj: &Objective, qs: &[[f64; NQ]], out: &mut [f64], quality: Option<&mut [f64]>) {
     assert_eq!(qs.len(), out.len(), "one output per candidate");
-    let chunks: Vec<(L, L)> = if quality.is_some() {
-        qs.par_chunks(LANES)
-            .map(|c| eval_chunk_dispatch::<true>(obj, c))
+    // wide chunks when there is enough work for every thread, narrow ones otherwise (a
+    // lane's result does not depend on the chunk width)
+    if qs.len() >= LANES * rayon::current_num_threads() {
+        eval_batch_w::<LANES>(obj, qs, out, quality)
+    } else {
+        eval_batch_w::<NARROW_LANES>(obj, qs, out, quality)
+    }
+}
+
+fn eval_batch_w<const W: usize>(
+    obj: &Objective,
+    qs: &[[f64; NQ]],
+    out: &mut [f64],
+    quality: Option<&mut [f64]>,
+) {
+    let chunks: Vec<(L<W>, L<W>)> = if quality.is_some() {
+        qs.par_chunks(W)
+            .map(|c| eval_chunk_dispatch::<W, true>(obj, c))
             .collect()
     } else {
-        qs.par_chunks(LANES)
-            .map(|c| eval_chunk_dispatch::<false>(obj, c))
+        qs.par_chunks(W)
+            .map(|c| eval_chunk_dispatch::<W, false>(obj, c))
             .collect()
     };
     let m = obj.epochs.len() as f64;
     let mut qual = quality;
     for (ci, (sum, cos)) in chunks.iter().enumerate() {
-        for l in 0..LANES {
-            let i = ci * LANES + l;
+        for l in 0..W {
+            let i = ci * W + l;
             if i >= qs.len() {
                 break;
             }
@@ -61,52 +80,62 @@ pub fn eval_batch(obj: &Objective, qs: &[[f64; NQ]], out: &mut [f64], quality: O
 }
 
 /// Evaluate one chunk, choosing the widest instruction set the CPU has at run time.
-fn eval_chunk_dispatch<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
+fn eval_chunk_dispatch<const W: usize, const Q: bool>(
+    obj: &Objective,
+    c: &[[f64; NQ]],
+) -> (L<W>, L<W>) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { eval_chunk_avx512::<Q>(obj, c) };
+            return unsafe { eval_chunk_avx512::<W, Q>(obj, c) };
         }
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { eval_chunk_avx2::<Q>(obj, c) };
+            return unsafe { eval_chunk_avx2::<W, Q>(obj, c) };
         }
     }
-    eval_chunk::<Q>(obj, c)
+    eval_chunk::<W, Q>(obj, c)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-unsafe fn eval_chunk_avx512<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
-    eval_chunk::<Q>(obj, c)
+unsafe fn eval_chunk_avx512<const W: usize, const Q: bool>(
+    obj: &Objective,
+    c: &[[f64; NQ]],
+) -> (L<W>, L<W>) {
+    eval_chunk::<W, Q>(obj, c)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn eval_chunk_avx2<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
-    eval_chunk::<Q>(obj, c)
+unsafe fn eval_chunk_avx2<const W: usize, const Q: bool>(
+    obj: &Objective,
+    c: &[[f64; NQ]],
+) -> (L<W>, L<W>) {
+    eval_chunk::<W, Q>(obj, c)
 }
 
 /// Evaluate one chunk on the instruction set the crate was compiled for (the portable
 /// path, also what the dispatch tests compare against).
 #[cfg(test)]
-pub(crate) fn eval_chunk_portable(obj: &Objective, c: &[[f64; NQ]]) -> (L, L) {
-    eval_chunk::<true>(obj, c)
-}
-
-#[inline(always)]
-fn splat(v: f64) -> L {
-    [v; LANES]
+pub(crate) fn eval_chunk_portable<const W: usize>(
+    obj: &Objective,
+    c: &[[f64; NQ]],
+) -> (L<W>, L<W>) {
+    eval_chunk::<W, true>(obj, c)
 }
 
 /// The per-chunk pass: returns per lane (sum of θ or θ², sum of cos θ).
 #[inline(always)]
-fn eval_chunk<const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> (L, L) {
+fn eval_chunk<const W: usize, const QUALITY: bool>(
+    obj: &Objective,
+    cands: &[[f64; NQ]],
+) -> (L<W>, L<W>) {
     // structure of arrays: P entries and c = P b per lane; idle lanes hold the nominal model
-    let mut p = [splat(0.0); 9];
-    let mut ncb = [splat(0.0); 3];
-    for l in 0..LANES {
+    let mut p = [[0.0; W]; 9];
+    let mut ncb = [[0.0; W]; 3];
+    for l in 0..W {
         let q = cands
             .get(l)
             .copied()
@@ -119,21 +148,21 @@ fn eval_chunk<const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> (L, 
         }
     }
     let q0 = obj.initial_attitude();
-    let mut qw = splat(q0.w);
-    let mut qx = splat(q0.i);
-    let mut qy = splat(q0.j);
-    let mut qz = splat(q0.k);
+    let mut qw = [q0.w; W];
+    let mut qx = [q0.i; W];
+    let mut qy = [q0.j; W];
+    let mut qz = [q0.k; W];
     // running (prefix) sums of the propagated gravity, for the matched filter
-    let mut sx = splat(0.0);
-    let mut sy = splat(0.0);
-    let mut sz = splat(0.0);
+    let mut sx = [0.0; W];
+    let mut sy = [0.0; W];
+    let mut sz = [0.0; W];
     let cap = obj.max_open.max(1);
-    let mut ring = vec![[splat(0.0); 3]; cap];
+    let mut ring = vec![[[0.0; W]; 3]; cap];
     let (mut head, mut tail) = (0usize, 0usize);
-    let mut acc = splat(0.0);
-    let mut acc_cos = splat(0.0);
+    let mut acc = [0.0; W];
+    let mut acc_cos = [0.0; W];
     let mut epoch = 0usize;
-    let mut block = [(splat(0.0), splat(0.0)); BLOCK];
+    let mut block = [([0.0; W], [0.0; W]); BLOCK];
     let mut nblock = 0usize;
     let rms = obj.aggregate == Aggregate::Rms;
     let filtered = obj.filtered;
@@ -152,7 +181,7 @@ fn eval_chunk<const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> (L, 
                     ring[head % cap] = [sx, sy, sz];
                     head += 1;
                 }
-                for l in 0..LANES {
+                for l in 0..W {
                     sx[l] += gx[l];
                     sy[l] += gy[l];
                     sz[l] += gz[l];
@@ -172,7 +201,7 @@ fn eval_chunk<const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> (L, 
                 // pipelined pass (their sqrt/div latency would otherwise stall the
                 // rotation chain)
                 let slot = &mut block[nblock];
-                for l in 0..LANES {
+                for l in 0..W {
                     let cx = fma(wz[l], gr[1], -(wy[l] * gr[2]));
                     let cy = fma(wx[l], gr[2], -(wz[l] * gr[0]));
                     let cz = fma(wy[l], gr[0], -(wx[l] * gr[1]));
@@ -181,18 +210,24 @@ fn eval_chunk<const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> (L, 
                 }
                 nblock += 1;
                 if nblock == BLOCK {
-                    angle_pass::<QUALITY>(&block[..nblock], rms, !filtered, &mut acc, &mut acc_cos);
+                    angle_pass::<W, QUALITY>(
+                        &block[..nblock],
+                        rms,
+                        !filtered,
+                        &mut acc,
+                        &mut acc_cos,
+                    );
                     nblock = 0;
                 }
             }
         }
         // increment: θ = P (ω_raw dt) - (P b) dt
         let (rx, ry, rz, dt) = (s[0], s[1], s[2], s[3]);
-        let mut tx = splat(0.0);
-        let mut ty = splat(0.0);
-        let mut tz = splat(0.0);
-        let mut phi2 = splat(0.0);
-        for l in 0..LANES {
+        let mut tx = [0.0; W];
+        let mut ty = [0.0; W];
+        let mut tz = [0.0; W];
+        let mut phi2 = [0.0; W];
+        for l in 0..W {
             tx[l] = fma(
                 p[0][l],
                 rx,
@@ -210,16 +245,16 @@ fn eval_chunk<const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> (L, 
             );
             phi2[l] = fma(tx[l], tx[l], fma(ty[l], ty[l], tz[l] * tz[l]));
         }
-        let (mut c, mut sc) = (splat(0.0), splat(0.0));
+        let (mut c, mut sc) = ([0.0; W], [0.0; W]);
         let mut big = false;
-        for l in 0..LANES {
+        for l in 0..W {
             let (cl, sl) = half_angle_series(phi2[l]);
             c[l] = cl;
             sc[l] = sl;
             big |= phi2[l] > SERIES_MAX_PHI2;
         }
         if big {
-            for l in 0..LANES {
+            for l in 0..W {
                 if phi2[l] > SERIES_MAX_PHI2 {
                     let phi = phi2[l].sqrt();
                     c[l] = (0.5 * phi).cos();
@@ -227,7 +262,7 @@ fn eval_chunk<const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> (L, 
                 }
             }
         }
-        for l in 0..LANES {
+        for l in 0..W {
             let (dw, dx, dy, dz) = (c[l], sc[l] * tx[l], sc[l] * ty[l], sc[l] * tz[l]);
             let (w, x, y, z) = (qw[l], qx[l], qy[l], qz[l]);
             qw[l] = fma(w, dw, -fma(x, dx, fma(y, dy, z * dz)));
@@ -236,7 +271,7 @@ fn eval_chunk<const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> (L, 
             qz[l] = fma(w, dz, fma(x, dy, fma(-y, dx, z * dw)));
         }
     }
-    angle_pass::<QUALITY>(&block[..nblock], rms, !filtered, &mut acc, &mut acc_cos);
+    angle_pass::<W, QUALITY>(&block[..nblock], rms, !filtered, &mut acc, &mut acc_cos);
     (acc, acc_cos)
 }
 
@@ -251,32 +286,32 @@ const BLOCK: usize = 64;
 /// [`atan2_pos`] and are selected per lane, so a lane's value never depends on its
 /// neighbours.
 #[inline(always)]
-fn angle_pass<const QUALITY: bool>(
-    block: &[(L, L)],
+fn angle_pass<const W: usize, const QUALITY: bool>(
+    block: &[(L<W>, L<W>)],
     rms: bool,
     unit: bool,
-    acc: &mut L,
-    acc_cos: &mut L,
+    acc: &mut L<W>,
+    acc_cos: &mut L<W>,
 ) {
     for (s2, d) in block {
-        let mut sn = splat(0.0);
-        let mut th = splat(0.0);
+        let mut sn = [0.0; W];
+        let mut th = [0.0; W];
         let mut all_fast = unit;
-        for l in 0..LANES {
+        for l in 0..W {
             sn[l] = s2[l].sqrt();
             let fast = d[l] > 0.0 && s2[l] <= ASIN_MAX_S2;
             th[l] = asin_series(sn[l], s2[l]);
             all_fast &= fast;
         }
         if !all_fast {
-            for l in 0..LANES {
+            for l in 0..W {
                 let fast = unit && d[l] > 0.0 && s2[l] <= ASIN_MAX_S2;
                 if !fast {
                     th[l] = atan2_pos(sn[l], d[l]);
                 }
             }
         }
-        for l in 0..LANES {
+        for l in 0..W {
             acc[l] = if rms {
                 fma(th[l], th[l], acc[l])
             } else {
@@ -326,18 +361,18 @@ fn fma(a: f64, b: f64, c: f64) -> f64 {
 }
 
 #[inline(always)]
-fn sub(a: &L, b: &L) -> L {
+fn sub<const W: usize>(a: &L<W>, b: &L<W>) -> L<W> {
     let mut o = *a;
-    for l in 0..LANES {
+    for l in 0..W {
         o[l] -= b[l];
     }
     o
 }
 
 #[inline(always)]
-fn down_in_body(w: &L, x: &L, y: &L, z: &L) -> (L, L, L) {
-    let (mut gx, mut gy, mut gz) = (splat(0.0), splat(0.0), splat(0.0));
-    for l in 0..LANES {
+fn down_in_body<const W: usize>(w: &L<W>, x: &L<W>, y: &L<W>, z: &L<W>) -> (L<W>, L<W>, L<W>) {
+    let (mut gx, mut gy, mut gz) = ([0.0; W], [0.0; W], [0.0; W]);
+    for l in 0..W {
         gx[l] = fma(x[l], z[l], -(w[l] * y[l])) * 2.0;
         gy[l] = fma(y[l], z[l], w[l] * x[l]) * 2.0;
         gz[l] = fma(w[l], w[l], fma(z[l], z[l], -fma(x[l], x[l], y[l] * y[l])));
@@ -347,9 +382,15 @@ fn down_in_body(w: &L, x: &L, y: &L, z: &L) -> (L, L, L) {
 
 /// `R(q)^T v` per lane (|q| = 1 assumed, as in the straightforward path's `to_body`).
 #[inline(always)]
-fn to_body(w: &L, x: &L, y: &L, z: &L, v: &[f64; 3]) -> (L, L, L) {
-    let (mut gx, mut gy, mut gz) = (splat(0.0), splat(0.0), splat(0.0));
-    for l in 0..LANES {
+fn to_body<const W: usize>(
+    w: &L<W>,
+    x: &L<W>,
+    y: &L<W>,
+    z: &L<W>,
+    v: &[f64; 3],
+) -> (L<W>, L<W>, L<W>) {
+    let (mut gx, mut gy, mut gz) = ([0.0; W], [0.0; W], [0.0; W]);
+    for l in 0..W {
         let q = crate::attitude::Quat {
             w: w[l],
             x: x[l],
@@ -494,9 +535,24 @@ mod tests {
             })
             .collect();
         for c in qs.chunks(LANES) {
-            let a = eval_chunk_dispatch::<true>(&obj, c);
-            let b = eval_chunk_portable(&obj, c);
+            let a = eval_chunk_dispatch::<LANES, true>(&obj, c);
+            let b = eval_chunk_portable::<LANES>(&obj, c);
             assert_eq!(a, b);
+        }
+        // the chunk width does not change a lane's result
+        let wide = eval_chunk_dispatch::<LANES, true>(&obj, &qs[..LANES]);
+        for (h, c) in qs[..LANES].chunks(NARROW_LANES).enumerate() {
+            let narrow = eval_chunk_dispatch::<NARROW_LANES, true>(&obj, c);
+            for l in 0..NARROW_LANES {
+                assert_eq!(
+                    narrow.0[l].to_bits(),
+                    wide.0[h * NARROW_LANES + l].to_bits()
+                );
+                assert_eq!(
+                    narrow.1[l].to_bits(),
+                    wide.1[h * NARROW_LANES + l].to_bits()
+                );
+            }
         }
         let run = |threads| {
             let pool = rayon::ThreadPoolBuilder::new()
