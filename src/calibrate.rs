@@ -348,11 +348,8 @@ pub fn identifiability(
     rel_threshold: f64,
 ) -> Identifiability {
     let nuisance = !active.is_empty();
-    let (r, mut j) = obj.residuals_jacobian(q, att, nuisance);
+    let (r, j) = scaled_jacobian(obj, q, att, nuisance, bounds);
     let h = bounds.half_widths();
-    for (k, hk) in h.iter().enumerate() {
-        j.column_mut(k).scale_mut(*hk);
-    }
     let mut jq = j.columns(0, NQ).into_owned();
     if nuisance {
         let mut ja = DMatrix::zeros(j.nrows(), active.len());
@@ -374,20 +371,8 @@ pub fn identifiability(
             }
         }
     }
-    let a = jq.transpose() * &jq;
-    let eig = SymmetricEigen::new(a);
-    let mut order: Vec<usize> = (0..NQ).collect();
-    order.sort_by(|&x, &y| eig.eigenvalues[y].total_cmp(&eig.eigenvalues[x]));
-    let sv: Vec<f64> = order
-        .iter()
-        .map(|&i| eig.eigenvalues[i].max(0.0).sqrt())
-        .collect();
-    let smax = sv[0];
-    let ident: Vec<usize> = order
-        .iter()
-        .copied()
-        .filter(|&i| eig.eigenvalues[i].max(0.0).sqrt() > rel_threshold * smax && smax > 0.0)
-        .collect();
+    let spec = spectrum(jq.transpose() * &jq, rel_threshold);
+    let ident: Vec<usize> = (0..spec.identifiable).collect();
     let m = r.len();
     let dof = m.saturating_sub(ident.len()).max(1);
     let sigma2 = r.iter().map(|v| v * v).sum::<f64>() / dof as f64;
@@ -395,7 +380,7 @@ pub fn identifiability(
         .map(|k| {
             ident
                 .iter()
-                .map(|&i| eig.eigenvectors[(k, i)].powi(2))
+                .map(|&i| spec.vectors[(k, i)].powi(2))
                 .sum::<f64>()
         })
         .collect();
@@ -406,14 +391,14 @@ pub fn identifiability(
             }
             let var: f64 = ident
                 .iter()
-                .map(|&i| eig.eigenvectors[(k, i)].powi(2) / eig.eigenvalues[i])
+                .map(|&i| spec.vectors[(k, i)].powi(2) / spec.eigenvalues[i])
                 .sum::<f64>()
                 * sigma2;
             Some(var.sqrt() * h[k])
         })
         .collect();
     Identifiability {
-        singular_values: sv,
+        singular_values: spec.singular_values,
         rel_threshold,
         identifiable: ident.len(),
         poorly_determined: (0..NQ)
@@ -424,6 +409,63 @@ pub fn identifiability(
         standard_errors,
         residual_rms: (sigma2 * dof as f64 / m.max(1) as f64).sqrt(),
         with_nuisance: nuisance,
+    }
+}
+
+/// Residuals and Jacobian at `q` with the Q columns scaled by the box half-widths (the
+/// optimisers' coordinates); nuisance columns (when `nuisance`) are left in rad.
+pub fn scaled_jacobian(
+    obj: &Objective,
+    q: &[f64; NQ],
+    n: &[f64; NNUIS],
+    nuisance: bool,
+    bounds: &Bounds,
+) -> (Vec<f64>, DMatrix<f64>) {
+    let (r, mut j) = obj.residuals_jacobian(q, n, nuisance);
+    for (k, hk) in bounds.half_widths().iter().enumerate() {
+        j.column_mut(k).scale_mut(*hk);
+    }
+    (r, j)
+}
+
+/// The spectrum of a Gauss-Newton matrix `JᵀJ`, in descending order.
+///
+/// Invariant: `singular_values[c] = sqrt(max(eigenvalues[c], 0))` is non-increasing in
+/// `c`, column `c` of `vectors` is its unit eigenvector, and the first `identifiable`
+/// columns are those with `σ_c > rel σ_max` (none if `σ_max = 0`).
+pub struct Spectrum {
+    /// Singular values of J, descending.
+    pub singular_values: Vec<f64>,
+    /// Eigenvalues of JᵀJ, in the same order.
+    pub eigenvalues: Vec<f64>,
+    /// Eigenvectors (columns), in the same order.
+    pub vectors: DMatrix<f64>,
+    /// How many directions pass the relative threshold.
+    pub identifiable: usize,
+}
+
+/// Eigen-decompose `JᵀJ` and count the directions with `σ > rel σ_max`.
+pub fn spectrum(jtj: DMatrix<f64>, rel: f64) -> Spectrum {
+    let n = jtj.nrows();
+    let eig = SymmetricEigen::new(jtj);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let eigenvalues: Vec<f64> = order.iter().map(|&i| eig.eigenvalues[i]).collect();
+    let singular_values: Vec<f64> = eigenvalues.iter().map(|e| e.max(0.0).sqrt()).collect();
+    let mut vectors = DMatrix::zeros(n, n);
+    for (c, &i) in order.iter().enumerate() {
+        vectors.set_column(c, &eig.eigenvectors.column(i));
+    }
+    let smax = singular_values.first().copied().unwrap_or(0.0);
+    let identifiable = singular_values
+        .iter()
+        .filter(|&&s| smax > 0.0 && s > rel * smax)
+        .count();
+    Spectrum {
+        singular_values,
+        eigenvalues,
+        vectors,
+        identifiable,
     }
 }
 
@@ -717,5 +759,60 @@ pub fn refine_with_lm(obj: &Objective, imoa: &Calibration, opts: &CalibOptions) 
         identifiability,
         history,
         nuisance: lm.att,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spectrum_sorts_and_counts_against_the_threshold() {
+        // J = diag(0.5, 10, 0.01) in a rotated basis: JᵀJ = R diag(s²) Rᵀ
+        let r = nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 1.1);
+        let d = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(0.25, 100.0, 1e-4));
+        let m = r.matrix() * d * r.matrix().transpose();
+        let s = spectrum(DMatrix::from_column_slice(3, 3, m.as_slice()), 0.03);
+        assert!((s.singular_values[0] - 10.0).abs() < 1e-12);
+        assert!((s.singular_values[1] - 0.5).abs() < 1e-12);
+        assert!((s.singular_values[2] - 0.01).abs() < 1e-9);
+        assert_eq!(s.identifiable, 2); // 0.01 < 0.03 * 10 < 0.5
+                                       // the leading vector is R's second column
+        let v = s.vectors.column(0);
+        let e = r.matrix().column(1);
+        assert!(
+            (v.dot(&nalgebra::DVector::from_column_slice(e.as_slice()))
+                .abs()
+                - 1.0)
+                .abs()
+                < 1e-12
+        );
+        assert_eq!(spectrum(DMatrix::zeros(2, 2), 0.03).identifiable, 0);
+    }
+
+    #[test]
+    fn defaults_and_bounds() {
+        let o = CalibOptions::default();
+        assert_eq!((o.pop, o.iters), (50, 500));
+        assert_eq!(o.bounds.p_half, 0.1);
+        assert!((o.bounds.bias_half_rad_s.to_degrees() - 2.0).abs() < 1e-12);
+        assert!(o.bounds.check().is_ok());
+        assert!(Bounds {
+            p_half: 0.0,
+            ..o.bounds
+        }
+        .check()
+        .is_err());
+        assert!(Bounds {
+            bias_half_rad_s: f64::NAN,
+            ..o.bounds
+        }
+        .check()
+        .is_err());
+        let q = ErrorModel::nominal().to_q();
+        assert!(o.bounds.x_of(&q).iter().all(|v| *v == 0.0));
+        let x: Vec<f64> = (0..NQ).map(|k| k as f64 / 12.0 - 0.5).collect();
+        let back = o.bounds.x_of(&o.bounds.q_of(&x));
+        assert!(x.iter().zip(&back).all(|(a, b)| (a - b).abs() < 1e-12));
     }
 }

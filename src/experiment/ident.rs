@@ -11,7 +11,7 @@
 use crate::calibrate::Bounds;
 use crate::model::{NQ, Q_NAMES};
 use crate::objective::Objective;
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 /// The identifiable subspace of a log at a point.
@@ -91,29 +91,11 @@ pub fn subspace_at(
     bounds: &Bounds,
     rel_threshold: f64,
 ) -> Subspace {
-    let (_, mut j) = obj.residuals_jacobian(q, &[0.0; crate::objective::NNUIS], false);
-    let h = bounds.half_widths();
-    for (k, hk) in h.iter().enumerate() {
-        j.column_mut(k).scale_mut(*hk);
-    }
-    let eig = SymmetricEigen::new(j.transpose() * &j);
-    let mut order: Vec<usize> = (0..NQ).collect();
-    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let sv: Vec<f64> = order
-        .iter()
-        .map(|&i| eig.eigenvalues[i].max(0.0).sqrt())
-        .collect();
-    let smax = sv[0];
-    let keep: Vec<usize> = order
-        .iter()
-        .zip(&sv)
-        .filter(|(_, &s)| smax > 0.0 && s > rel_threshold * smax)
-        .map(|(&i, _)| i)
-        .collect();
-    let mut basis = DMatrix::zeros(NQ, keep.len());
-    for (c, &i) in keep.iter().enumerate() {
-        basis.set_column(c, &eig.eigenvectors.column(i));
-    }
+    let (_, j) =
+        crate::calibrate::scaled_jacobian(obj, q, &[0.0; crate::objective::NNUIS], false, bounds);
+    let spec = crate::calibrate::spectrum(j.transpose() * &j, rel_threshold);
+    let basis = spec.vectors.columns(0, spec.identifiable).into_owned();
+    let sv = spec.singular_values;
     Subspace {
         basis,
         singular_values: sv,
