@@ -790,42 +790,34 @@ fn explain(
             a.bias[0], a.bias[1], a.bias[2], a.scale[0], a.scale[1], a.scale[2],
         );
     }
-    let any_turn = rows.iter().skip(1).any(|r| r.checks.turns_ok());
-    let any_static = rows.iter().skip(1).any(|r| r.checks.statics_ok());
     let vertical: Vec<&(String, TurnGeometry)> = geom
         .iter()
         .filter(|(_, g)| g.axis_gravity_deg < 30.0)
         .collect();
+    // the compensated models (not the raw row) that pass a check
+    let reached_by = |pass: &dyn Fn(&Row) -> bool| -> String {
+        let ok: Vec<&str> = rows
+            .iter()
+            .skip(1)
+            .filter(|r| pass(r))
+            .map(|r| r.name.as_str())
+            .collect();
+        if ok.is_empty() {
+            "not reached by any model".to_string()
+        } else {
+            format!("reached by {}", ok.join("; "))
+        }
+    };
     let _ = writeln!(
         s,
         "- Static target ({} deg/s): {}.",
         STATIC_TOL_DEG_S,
-        if any_static {
-            let ok: Vec<&str> = rows
-                .iter()
-                .skip(1)
-                .filter(|r| r.checks.statics_ok())
-                .map(|r| r.name.as_str())
-                .collect();
-            format!("reached by {}", ok.join("; "))
-        } else {
-            "not reached by any model".to_string()
-        }
+        reached_by(&|r| r.checks.statics_ok())
     );
     let _ = writeln!(
         s,
         "- Turn target (1 % of 360 deg): {}.",
-        if any_turn {
-            let ok: Vec<&str> = rows
-                .iter()
-                .skip(1)
-                .filter(|r| r.checks.turns_ok())
-                .map(|r| r.name.as_str())
-                .collect();
-            format!("reached by {}", ok.join("; "))
-        } else {
-            "not reached by any model".to_string()
-        }
+        reached_by(&|r| r.checks.turns_ok())
     );
     for (name, g) in geom {
         let _ = writeln!(
