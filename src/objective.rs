@@ -483,14 +483,6 @@ fn cross_unit_ref<T: Real>(a: &[T; 3], b: &[T; 3]) -> [T; 3] {
     ]
 }
 
-#[allow(dead_code)]
-fn cross_unit<T: Real>(a: &[f64; 3], b: &[T; 3]) -> [T; 3] {
-    let n = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
-    let inv = T::cst(1.0) / n;
-    let c = cross(a, b);
-    [c[0] * inv, c[1] * inv, c[2] * inv]
-}
-
 /// Aggregate per-epoch angles: mean, or RMS.
 pub fn aggregate(a: Aggregate, theta: &[f64]) -> f64 {
     let m = theta.len().max(1) as f64;
