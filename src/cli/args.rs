@@ -329,7 +329,7 @@ pub struct ExperimentCmd {
     #[command(flatten)]
     pub optim: OptimArgs,
     /// The real log's folder (experiment real).
-    #[arg(long, default_value = "../shared/data/imucal_ferraris")]
+    #[arg(long, default_value = crate::experiment::real::DEFAULT_DATA)]
     pub data: PathBuf,
 }
 
@@ -343,7 +343,7 @@ pub struct DemoCmd {
     #[arg(long, default_value_t = 5)]
     pub runs: usize,
     /// The real log's folder.
-    #[arg(long, default_value = "../shared/data/imucal_ferraris")]
+    #[arg(long, default_value = crate::experiment::real::DEFAULT_DATA)]
     pub data: PathBuf,
 }
 

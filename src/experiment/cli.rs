@@ -45,9 +45,11 @@ pub fn experiment(a: ExperimentCmd) -> Result<()> {
     check_optim(&a.optim, a.runs)?;
     let meta = Meta::now();
     let s = settings(&a.optim, a.runs, a.seed);
-    if a.kind == ExperimentKind::Real {
-        real::check_data(&a.data)?;
-    }
+    let data = if a.kind == ExperimentKind::Real {
+        real::resolve_data(&a.data)?
+    } else {
+        a.data.clone()
+    };
     create_dir(&a.out)?;
     with_threads(a.optim.threads, || -> Result<()> {
         match a.kind {
@@ -77,7 +79,7 @@ pub fn experiment(a: ExperimentCmd) -> Result<()> {
                 eprintln!("drilling: {:.1} s", out.elapsed_s);
             }
             ExperimentKind::Real => {
-                let cfg = real::Config::new(s, a.data.clone());
+                let cfg = real::Config::new(s, data.clone());
                 let tracker = Tracker::new(cfg.cost(), "real log");
                 let out = real::run(&cfg, &a.out, &tracker, &meta)?;
                 tracker.finish();

@@ -40,7 +40,7 @@ pub fn run(a: &DemoCmd) -> Result<()> {
     if a.runs == 0 || a.runs > 100 {
         return Err(BadInput(format!("--runs must be in 1..=100, got {}", a.runs)).into());
     }
-    real::check_data(&a.data)?;
+    let data = real::resolve_data(&a.data)?;
     let start = Instant::now();
     let meta = Meta::now();
     std::fs::create_dir_all(&a.out).map_err(|e| {
@@ -55,7 +55,7 @@ pub fn run(a: &DemoCmd) -> Result<()> {
     let dr = drilling::Config::new(settings(DRILLING_ITERS, a.runs), 1);
     let re = real::Config::new(
         settings(REAL_ITERS, a.runs.min(REAL_MAX_RUNS)),
-        a.data.clone(),
+        data.clone(),
     );
     let total = tt.settings.cost(tt.params.samples) + dr.cost() + re.cost();
     let tracker = Tracker::new(total, "demo");

@@ -92,6 +92,28 @@ impl Section {
     }
 }
 
+/// The data folder to use: `dir` if it holds the two files; else, when `dir` is the
+/// default relative path and the program runs from elsewhere, the same folder beside the
+/// source tree the binary was built from; bad input otherwise.
+pub fn resolve_data(dir: &Path) -> Result<std::path::PathBuf> {
+    let has = |d: &Path| {
+        ["session.csv", "sections.json"]
+            .iter()
+            .all(|f| d.join(f).is_file())
+    };
+    if !has(dir) && dir == Path::new(DEFAULT_DATA) {
+        let built = Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_DATA);
+        if has(&built) {
+            return Ok(built);
+        }
+    }
+    check_data(dir)?;
+    Ok(dir.to_path_buf())
+}
+
+/// The default `--data` folder (relative to the working directory).
+pub const DEFAULT_DATA: &str = "../shared/data/imucal_ferraris";
+
 /// Check the data folder holds the two files (bad input otherwise).
 pub fn check_data(dir: &Path) -> Result<()> {
     for f in ["session.csv", "sections.json"] {
