@@ -603,21 +603,16 @@ pub fn calibrate(
         }
     };
     if opts.method == CalibMethod::ImoaLm {
-        let imoa = Calibration {
-            method: CalibMethod::Imoa,
+        let imoa = Stage {
+            q,
             seed: opts.seed,
-            model: ErrorModel::from_q(&q),
             objective_initial: j0,
-            objective: f64::NAN,
             evaluations,
             iterations,
             elapsed_s: start.elapsed().as_secs_f64(),
-            bounds: opts.bounds,
-            identifiability: identifiability(obj, &q, &att, &opts.bounds, &[], opts.rel_threshold),
             history,
-            nuisance: att,
         };
-        return Ok(refine_with_lm(obj, &imoa, opts));
+        return Ok(refine_stage(obj, imoa, opts));
     }
     let objective = if att == [0.0; NNUIS] {
         obj.eval(&q)
@@ -727,12 +722,37 @@ impl Calibration {
 /// identifiability is taken at the refined estimate (`calibrate` with `imoa+lm` is IMOA
 /// followed by exactly this).
 pub fn refine_with_lm(obj: &Objective, imoa: &Calibration, opts: &CalibOptions) -> Calibration {
+    let stage = Stage {
+        q: imoa.model.to_q(),
+        seed: imoa.seed,
+        objective_initial: imoa.objective_initial,
+        evaluations: imoa.evaluations,
+        iterations: imoa.iterations,
+        elapsed_s: imoa.elapsed_s,
+        history: imoa.history.clone(),
+    };
+    refine_stage(obj, stage, opts)
+}
+
+/// What a metaheuristic stage hands to the LM refinement (no identifiability report:
+/// only the refined estimate gets one).
+struct Stage {
+    q: [f64; NQ],
+    seed: u64,
+    objective_initial: f64,
+    evaluations: u64,
+    iterations: u64,
+    elapsed_s: f64,
+    history: Vec<HistoryPoint>,
+}
+
+fn refine_stage(obj: &Objective, stage: Stage, opts: &CalibOptions) -> Calibration {
     let start = Instant::now();
-    let lm = lm_refine(obj, &imoa.model.to_q(), opts);
-    let evaluations = imoa.evaluations + lm.evaluations;
-    let iterations = imoa.iterations + lm.iterations as u64;
+    let lm = lm_refine(obj, &stage.q, opts);
+    let evaluations = stage.evaluations + lm.evaluations;
+    let iterations = stage.iterations + lm.iterations as u64;
     let objective = obj.eval_with_nuisance(&lm.q, &lm.att);
-    let mut history = imoa.history.clone();
+    let mut history = stage.history;
     history.push(HistoryPoint {
         iter: iterations,
         evals: evaluations,
@@ -748,13 +768,13 @@ pub fn refine_with_lm(obj: &Objective, imoa: &Calibration, opts: &CalibOptions) 
     );
     Calibration {
         method: CalibMethod::ImoaLm,
-        seed: imoa.seed,
+        seed: stage.seed,
         model: ErrorModel::from_q(&lm.q),
-        objective_initial: imoa.objective_initial,
+        objective_initial: stage.objective_initial,
         objective,
         evaluations,
         iterations,
-        elapsed_s: imoa.elapsed_s + start.elapsed().as_secs_f64(),
+        elapsed_s: stage.elapsed_s + start.elapsed().as_secs_f64(),
         bounds: opts.bounds,
         identifiability,
         history,
