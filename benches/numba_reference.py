@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Independent reference implementation of the objective (paper eq. 5, DESIGN.md 5) in
+"""Independent reference implementation of the objective (paper eq. 5, docs/design.md 5) in
 numba-compiled Python: the same propagation as gyrocomp's, one candidate at a time.
 
 Used for two things:

@@ -6,11 +6,10 @@
 //! `gyrocomp` command does: the caller then evaluates its share of each batch.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use gyrocomp::calibrate::{calibrate, CalibMethod, CalibOptions};
+use gyrocomp::calibrate::{calibrate, CalibOptions, ImoaReference, MethodKind, MethodSet};
 use gyrocomp::experiment::bench::population;
 use gyrocomp::objective::{Objective, ObjectiveOptions};
 use gyrocomp::sim::{multiaxis, turntable};
-use gyrocomp::team::Team;
 use std::hint::black_box;
 use std::sync::OnceLock;
 use std::time::Duration;
@@ -51,7 +50,7 @@ fn objective(c: &mut Criterion) {
         });
         if name == "every_sample_unfiltered" {
             // the same batches on a team, as a calibration evaluates them
-            Team::run(&obj, rayon::current_num_threads(), |team| {
+            obj.with_team(rayon::current_num_threads(), |team| {
                 g.bench_function("every_sample_unfiltered_on_a_team", |b| {
                     b.iter(|| team.eval_batch(black_box(&qs), &mut out, None))
                 });
@@ -77,13 +76,14 @@ fn optimisers(c: &mut Criterion) {
     .expect("objective");
     let mut g = c.benchmark_group("calibrate_turntable_50x500");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
-    for method in [CalibMethod::Pso, CalibMethod::Moa, CalibMethod::Imoa] {
+    let mut set = MethodSet::default();
+    set.imoa.reference = ImoaReference::Best;
+    for kind in [MethodKind::Pso, MethodKind::Moa, MethodKind::Imoa] {
         let opts = CalibOptions {
-            method,
-            imoa_lm_reference: false,
+            method: set.method(kind),
             ..Default::default()
         };
-        g.bench_function(method.name(), |b| {
+        g.bench_function(kind.name(), |b| {
             b.iter(|| calibrate(&obj, &opts, None).expect("calibrate"))
         });
     }
@@ -97,7 +97,7 @@ fn lm(c: &mut Criterion) {
         .log;
     let obj = Objective::new(&log, &ObjectiveOptions::default()).expect("objective");
     let opts = CalibOptions {
-        method: CalibMethod::Lm,
+        method: MethodSet::default().method(MethodKind::Lm),
         ..Default::default()
     };
     c.bench_function("lm_multiaxis_40s", |b| {

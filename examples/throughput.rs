@@ -3,20 +3,19 @@
 //! `cargo run --release --example throughput -- THREADS POP REPS [EVERY]` runs REPS
 //! batch evaluations of POP candidates on THREADS threads (for `perf` or `time`), with
 //! an epoch every EVERY samples and no filter (EVERY = 0: the default objective).
-use anyhow::Context;
 use gyrocomp::experiment::bench::{population, throughput};
 use gyrocomp::objective::{Objective, ObjectiveOptions};
 use gyrocomp::sim::turntable;
 
-fn main() -> anyhow::Result<()> {
+fn main() -> Result<(), Box<dyn std::error::Error>> {
     let log = turntable::simulate(&turntable::TurntableParams::default(), 1)?.log;
     let args = std::env::args()
         .skip(1)
         .map(|a| {
             a.parse::<usize>()
-                .with_context(|| format!("not a count: {a}"))
+                .map_err(|e| format!("not a count: {a}: {e}"))
         })
-        .collect::<anyhow::Result<Vec<usize>>>()?;
+        .collect::<Result<Vec<usize>, String>>()?;
     let every = args.get(3).copied().unwrap_or(1);
     let opts = if every == 0 {
         ObjectiveOptions::default()

@@ -1,6 +1,6 @@
 //! Attitude: exact per-sample exponential-map propagation, initial alignment from the
 //! accelerometer (and magnetometer), optional Earth-rate correction, and the MWD angles
-//! (DESIGN.md §2, §4).
+//! (docs/design.md §2, §4).
 //!
 //! Conventions: q_nb rotates body vectors into the NED navigation frame (Hamilton product,
 //! scalar first); sample k's rate acts over `[t_k, t_{k+1}]`:
@@ -258,7 +258,7 @@ pub fn gravity_toolface(g: &Vector3<f64>) -> f64 {
     g.y.atan2(-g.x)
 }
 
-/// Magnetic azimuth (rad, in [0, 2π)) from tool-frame gravity G and field B (DESIGN §4):
+/// Magnetic azimuth (rad, in [0, 2π)) from tool-frame gravity G and field B (docs/design.md §4):
 /// `atan2(|G| (Gx By - Gy Bx), Bz (Gx² + Gy²) - Gz (Gx Bx + Gy By))`.
 pub fn magnetic_azimuth(g: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     let num = g.norm() * (g.x * b.y - g.y * b.x);

@@ -1,25 +1,51 @@
 //! gyrocomp: calibrate the MEMS gyroscope of an MWD tool against the accelerometer's
 //! gravity, and report the well inclination.
 //!
-//! The pipeline (DESIGN.md §1): an IMU log ([`imu::read_csv`], SI units after
+//! The pipeline (docs/design.md): an IMU log ([`imu::read_csv`], SI units after
 //! validation) gives reference epochs, the low-pass accelerometer gravity; the
 //! objective J(Q) ([`objective::Objective`], paper eq. 5) compensates the gyro with a
 //! candidate error model Q ([`model::ErrorModel`], eqs. 1-4), propagates the attitude
 //! and measures the angle to the reference; an optimiser (PSO, MOA, IMOA, LM or IMOA+LM,
-//! [`calibrate::calibrate`]) finds Q and reports which of its directions the log can
-//! identify; [`survey::survey`] turns a model into inclination, toolface and azimuth
-//! every 30 s. [`sim`] makes logs whose truth is known.
+//! [`calibrate::calibrate`] with a [`calibrate::Method`]) finds Q and reports which of its
+//! directions the log can identify; [`survey::survey`] turns a model into inclination,
+//! toolface and azimuth every 30 s. [`sim`] makes logs whose truth is known.
+//!
+//! # The dependency rule
+//!
+//! Four layers, each importing only from the layers below it, never upward:
+//!
+//! ```text
+//! cli  ->  experiment  ->  report  ->  core
+//! ```
+//!
+//! - `cli` (with `main.rs`): parsing, commands, progress bars. The only layer that
+//!   names clap.
+//! - `experiment`: the paper's experiments, the demo, the bench: `compute -> Outcome`
+//!   (plain data), then `report(&Outcome)`.
+//! - `report`: tables, figures, markdown, machine metadata.
+//! - the core, itself ordered (each imports only modules listed before it):
+//!   `dual`, `fsio`, `optim` (no gyro knowledge) / `imu` / `model` / `attitude` /
+//!   `objective` / `calibrate` / `survey` / `sim` / `error` (the one error type, on top
+//!   of the core because it gathers every module's error).
+//!
+//! Inside a folder module, `mod.rs` is the top: its children import each other in the
+//! order its docs list them and never import `mod.rs`. `tests/architecture.rs` reads the
+//! `use crate::` and `super::` paths of every file and checks this rule, and that no
+//! function outside tests is longer than 120 lines.
 //!
 //! ```
-//! use gyrocomp::calibrate::{calibrate, CalibMethod, CalibOptions};
+//! use gyrocomp::calibrate::{calibrate, CalibOptions, MethodKind, MethodSet};
 //! use gyrocomp::objective::{Objective, ObjectiveOptions};
 //! use gyrocomp::sim::multiaxis::{simulate, MultiaxisParams};
 //!
-//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! # fn main() -> Result<(), gyrocomp::Error> {
 //! // a multi-axis log: rotations about x, y and z, so all 12 parameters are identifiable
 //! let sim = simulate(&MultiaxisParams::default(), 1)?;
 //! let obj = Objective::new(&sim.log, &ObjectiveOptions::default())?;
-//! let opts = CalibOptions { method: CalibMethod::Lm, ..Default::default() };
+//! let opts = CalibOptions {
+//!     method: MethodSet::default().method(MethodKind::Lm),
+//!     ..Default::default()
+//! };
 //! let cal = calibrate(&obj, &opts, None)?;
 //! assert_eq!(cal.identifiability.identifiable, 12);
 //! let (est, truth) = (cal.model.to_q(), sim.truth.model().to_q());
@@ -34,14 +60,15 @@ pub mod attitude;
 pub mod calibrate;
 pub mod cli;
 pub mod dual;
+pub mod error;
 pub mod experiment;
+pub mod fsio;
 pub mod imu;
-pub mod kernel;
 pub mod model;
 pub mod objective;
 pub mod optim;
 pub mod report;
 pub mod sim;
-pub mod simd;
 pub mod survey;
-pub mod team;
+
+pub use error::{Error, Kind, Result};

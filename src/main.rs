@@ -1,4 +1,4 @@
-//! The `gyrocomp` command line (DESIGN §8).
+//! The `gyrocomp` command line (docs/design.md §8).
 
 fn main() {
     std::process::exit(gyrocomp::cli::main());

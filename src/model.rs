@@ -18,7 +18,7 @@ pub const Q_NAMES: [&str; NQ] = [
 ///
 /// Invariant: compensation is `w = P (w_raw - b)` (paper eq. 2); the nominal model is
 /// `P = I, b = 0`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ErrorModel {
     /// Compensation matrix P = (I + S)^-1 (paper eq. 3).
     pub p: Matrix3<f64>,

@@ -1,5 +1,5 @@
 //! Surveys: inclination, gravity toolface and magnetic azimuth every N seconds, from the
-//! accelerometer and from the (compensated) gyro-propagated attitude (DESIGN §4).
+//! accelerometer and from the (compensated) gyro-propagated attitude (docs/design.md §4).
 
 use crate::attitude::{
     earth_rate_ned, gravity_in_body, gravity_toolface, inclination, initial_alignment,

@@ -1,4 +1,4 @@
-//! The command-line contract (DESIGN §8): what users and scripts rely on.
+//! The command-line contract (docs/design.md §8): what users and scripts rely on.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};

@@ -1,18 +1,55 @@
 //! Command-line arguments, shared groups first (reading options are the same for every
 //! command that reads a log).
 
+use super::sim_args::ScenarioArgs;
 use crate::attitude::AlignOptions;
-use crate::calibrate::{Bounds, CalibMethod, CalibOptions, LmMode};
+use crate::calibrate::{
+    Bounds, CalibOptions, ImoaReference, LmMode, MethodKind, MethodSet, IDENT_REL_THRESHOLD,
+};
+use crate::experiment::settings::Settings;
 use crate::imu::{AccelUnit, GyroUnit, ReadOptions};
-use crate::objective::{Aggregate, ObjectiveOptions};
-use crate::optim::Eq6Form;
-use clap::Args;
+use crate::objective::{Aggregate, ObjectiveOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
+use crate::optim::{Eq6Form, Termination};
+use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
+
+/// gyrocomp: calibrate the MEMS gyroscope of an MWD tool against the accelerometer's
+/// gravity, and see what it does to the well inclination.
+#[derive(Parser, Debug)]
+#[command(name = "gyrocomp", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+// The variants hold parsed arguments, built once per process: their size is irrelevant.
+#[allow(clippy::large_enum_variant)]
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Simulate a log with known truth (imu.csv, truth.json, truth_inclination.csv).
+    Simulate(SimulateArgs),
+    /// Print the objective J (deg) of a log under a model (nominal by default).
+    Objective(ObjectiveCmd),
+    /// Identify the 12 gyro error parameters of a log (writes params.json).
+    Calibrate(CalibrateCmd),
+    /// Apply a model to a log's gyro (writes a canonical imu.csv).
+    Compensate(CompensateCmd),
+    /// Inclination, toolface (and azimuth) every N seconds, accelerometer vs gyro.
+    Survey(SurveyCmd),
+    /// Run one of the paper's experiments with statistics, figures and a report.
+    Experiment(ExperimentCmd),
+    /// Both experiments and the real log with fewer runs: the built-in showcase.
+    Demo(DemoCmd),
+    /// Measure this machine: ns per sample per candidate, and end-to-end times.
+    Bench(BenchCmd),
+}
 
 /// How to read an IMU log.
 #[derive(Args, Debug, Clone)]
 pub struct LogArgs {
-    /// The IMU log (CSV with a header; DESIGN §7 columns or common aliases).
+    /// The IMU log (CSV with a header; docs/design.md §7 columns or common aliases).
     pub log: PathBuf,
     /// Unit of the gyro columns.
     #[arg(long, value_enum, default_value = "rad/s")]
@@ -37,7 +74,7 @@ impl LogArgs {
     }
 }
 
-/// The objective's options (DESIGN §5).
+/// The objective's options (docs/design.md §5).
 #[derive(Args, Debug, Clone)]
 pub struct ObjectiveArgs {
     /// A reference epoch every N samples [default: the rate / 10, i.e. 10 Hz].
@@ -63,7 +100,7 @@ pub struct ObjectiveArgs {
     pub latitude: Option<f64>,
     /// Least squares (LM) weights each epoch by 1/max(reference standard error, FLOOR),
     /// FLOOR in deg; 0 = equal weights. The paper's J (PSO, MOA, IMOA) is unweighted.
-    #[arg(long, default_value_t = crate::objective::DEFAULT_RESIDUAL_FLOOR_DEG)]
+    #[arg(long, default_value_t = DEFAULT_RESIDUAL_FLOOR_DEG)]
     pub residual_floor: f64,
 }
 
@@ -91,7 +128,7 @@ impl ObjectiveArgs {
 pub struct SimulateArgs {
     /// The scenario and its options.
     #[command(subcommand)]
-    pub scenario: crate::sim::Scenario,
+    pub scenario: ScenarioArgs,
     /// Output folder (created if missing).
     #[arg(long, global = true)]
     pub out: Option<PathBuf>,
@@ -181,9 +218,9 @@ pub struct OptimArgs {
     pub imoa_reference: ImoaReference,
     /// IMOA's eq. 6: the working reading, or the form as printed in the paper.
     #[arg(long, value_enum, default_value = "working")]
-    pub eq6: Eq6Arg,
+    pub eq6: Eq6Form,
     /// Relative singular-value threshold for identifiability.
-    #[arg(long, default_value_t = crate::calibrate::IDENT_REL_THRESHOLD)]
+    #[arg(long, default_value_t = IDENT_REL_THRESHOLD)]
     pub ident_threshold: f64,
     /// Hand each batch to rayon's pool instead of a team of threads that stay awake
     /// between batches (same results; for comparing the two)
@@ -191,49 +228,55 @@ pub struct OptimArgs {
     pub no_team: bool,
 }
 
-/// IMOA's Q_ref.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ImoaReference {
-    /// The least-squares estimate (paper eq. 8).
-    Lm,
-    /// The current global best.
-    Best,
-}
-
-/// IMOA's eq. 6 form.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Eq6Arg {
-    /// (1-β)² e^β cos(2π a) + β X_gb with β = mean cos θ (the stated intent).
-    Working,
-    /// As printed: β = |g_b| / |ĝ_b|, which is 1 for every candidate.
-    Printed,
-}
-
 impl OptimArgs {
-    /// The calibration options for `method` and `seed`.
-    pub fn calib_options(&self, method: CalibMethod, seed: u64) -> CalibOptions {
-        CalibOptions {
-            method,
-            pop: self.pop,
-            iters: self.iters,
+    /// Every method's parameters.
+    pub fn method_set(&self) -> MethodSet {
+        let mut m = MethodSet::default().with_pop(self.pop);
+        m.imoa.params.eq6 = self.eq6;
+        m.imoa.reference = self.imoa_reference;
+        m.lm.mode = self.lm_mode;
+        m.lm.attitude = !self.lm_fixed_attitude;
+        m.lm.reference_offset = self.lm_reference_offset;
+        m.imoa.lm = m.lm;
+        m
+    }
+
+    /// The metaheuristics' budget.
+    pub fn budget(&self) -> Termination {
+        Termination {
+            max_iters: self.iters,
             max_evals: self.max_evals,
             target: self.target_deg.map(f64::to_radians),
             max_time: self
                 .max_time_s
                 .filter(|s| s.is_finite() && *s >= 0.0)
                 .map(std::time::Duration::from_secs_f64),
+        }
+    }
+
+    /// The calibration options for `method` and `seed`.
+    pub fn calib_options(&self, method: MethodKind, seed: u64) -> CalibOptions {
+        CalibOptions {
+            method: self.method_set().method(method),
+            budget: self.budget(),
             seed,
             bounds: self.bounds.bounds(),
-            lm_mode: self.lm_mode,
-            lm_attitude: !self.lm_fixed_attitude,
-            lm_reference_offset: self.lm_reference_offset,
-            imoa_lm_reference: self.imoa_reference == ImoaReference::Lm,
-            eq6: match self.eq6 {
-                Eq6Arg::Working => Eq6Form::Working,
-                Eq6Arg::Printed => Eq6Form::Printed,
-            },
-            rel_threshold: self.ident_threshold,
+            ident_threshold: self.ident_threshold,
             team: !self.no_team,
+        }
+    }
+
+    /// An experiment's settings: every method, `runs` seeds from `first_seed`.
+    pub fn settings(&self, runs: usize, first_seed: u64) -> Settings {
+        Settings {
+            methods: self.method_set(),
+            kinds: MethodKind::ALL.to_vec(),
+            runs,
+            first_seed,
+            budget: self.budget(),
+            bounds: self.bounds.bounds(),
+            ident_threshold: self.ident_threshold,
+            threads: self.threads,
         }
     }
 }
@@ -249,7 +292,7 @@ pub struct CalibrateCmd {
     pub objective: ObjectiveArgs,
     /// The method.
     #[arg(long, value_enum, default_value = "imoa")]
-    pub method: CalibMethod,
+    pub method: MethodKind,
     /// Output params.json.
     #[arg(long)]
     pub out: PathBuf,
@@ -313,6 +356,17 @@ pub enum ExperimentKind {
     Drilling,
     /// The real hand-held log in ../shared/data/imucal_ferraris.
     Real,
+}
+
+impl ExperimentKind {
+    /// The experiment's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ExperimentKind::Turntable => "turntable",
+            ExperimentKind::Drilling => "drilling",
+            ExperimentKind::Real => "real log",
+        }
+    }
 }
 
 /// `gyrocomp experiment`.

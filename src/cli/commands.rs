@@ -1,14 +1,18 @@
 //! What each command does.
 
 use super::args::*;
-use super::progress::Progress;
-use super::{BadInput, Command};
-use crate::calibrate::{calibrate, CalibMethod, Calibration};
-use crate::imu::{read_csv, write_atomic, write_csv, ImuLog};
+use super::progress::{Bar, Progress};
+use crate::calibrate::{calibrate, Calibration, MethodKind};
+use crate::error::{Error, Result};
+use crate::experiment::common::Meta;
+use crate::experiment::runs::Tracker;
+use crate::experiment::{bench, demo, drilling, real, turntable};
+use crate::fsio::write_atomic;
+use crate::imu::{read_csv, write_csv, ImuLog};
 use crate::model::ErrorModel;
 use crate::objective::Objective;
+use crate::sim::{Scenario, Sensor};
 use crate::survey::{survey, SurveyOptions};
-use anyhow::{Context, Result};
 use std::path::Path;
 
 /// Run one command.
@@ -19,9 +23,9 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::Calibrate(a) => calibrate_cmd(a),
         Command::Compensate(a) => compensate(a),
         Command::Survey(a) => survey_cmd(a),
-        Command::Experiment(a) => crate::experiment::cli::experiment(a),
-        Command::Demo(a) => crate::experiment::cli::demo(a),
-        Command::Bench(a) => crate::experiment::bench::bench(a),
+        Command::Experiment(a) => experiment(a),
+        Command::Demo(a) => demo_cmd(a),
+        Command::Bench(a) => bench_cmd(a),
     }
 }
 
@@ -45,12 +49,12 @@ pub fn load_model(p: Option<&Path>) -> Result<ErrorModel> {
 /// 2-core machine it cut PSO 50 x 500 from 0.16-0.23 s to 0.15 s.
 pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
     if threads == Some(0) {
-        return Err(BadInput("--threads must be at least 1".into()).into());
+        return Err(Error::bad_input("--threads must be at least 1"));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
-        .context("starting the worker threads")?;
+        .map_err(|e| Error::Internal(format!("starting the worker threads: {e}")))?;
     Ok(pool.install(f))
 }
 
@@ -58,13 +62,12 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     let out = a
         .out
         .clone()
-        .ok_or_else(|| BadInput("--out DIR is required".into()))?;
-    let mut scenario = a.scenario.clone();
+        .ok_or_else(|| Error::bad_input("--out DIR is required"))?;
+    let mut scenario = Scenario::from(a.scenario.clone());
     if let Some(t) = &a.truth {
-        let text = std::fs::read_to_string(t)
-            .map_err(|e| BadInput(format!("{}: cannot read: {e}", t.display())))?;
-        let sensor = crate::sim::Sensor::from_truth_json(&text)
-            .map_err(|e| BadInput(format!("{}: {e}", t.display())))?;
+        let text = std::fs::read_to_string(t).map_err(|e| Error::io(t, "cannot read", e))?;
+        let sensor = Sensor::from_truth_json(&text)
+            .map_err(|e| Error::bad_input(format!("{}: {e}", t.display())))?;
         scenario.tool_mut().sensor = Some(sensor);
     }
     let sim = scenario.simulate(a.seed)?;
@@ -109,19 +112,18 @@ fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
     let log = load_log(&a.log)?;
     let obj = build_objective(&log, &a.objective)?;
     let opts = a.optim.calib_options(a.method, a.seed);
-    opts.bounds.check().map_err(BadInput)?;
+    opts.check()?;
     if let Some(t) = a.optim.max_time_s {
         if !(t.is_finite() && t >= 0.0) {
-            return Err(BadInput(format!(
+            return Err(Error::bad_input(format!(
                 "--max-time-s must be a number of seconds >= 0, got {t}"
-            ))
-            .into());
+            )));
         }
     }
-    let iters = if a.method == CalibMethod::Lm {
+    let iters = if a.method == MethodKind::Lm {
         0
     } else {
-        opts.iters
+        opts.budget.max_iters
     };
     let cal: Calibration = with_threads(a.optim.threads, || {
         let mut bar = Progress::new(iters.max(1), a.method.name());
@@ -133,8 +135,9 @@ fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
     let mut doc = cal.to_json();
     doc["log"] = serde_json::json!(log.name());
     doc["objective_options"] = objective_options_json(&a.objective);
-    let text = serde_json::to_vec_pretty(&doc)?;
-    write_atomic(&a.out, &text).with_context(|| format!("{}: cannot write", a.out.display()))?;
+    let text = serde_json::to_vec_pretty(&doc)
+        .map_err(|e| Error::Internal(format!("params.json: {e}")))?;
+    write_atomic(&a.out, &text).map_err(|e| Error::io(&a.out, "cannot write", e))?;
     if a.json {
         println!("{}", String::from_utf8_lossy(&text));
     }
@@ -207,14 +210,16 @@ fn compensate(a: CompensateCmd) -> Result<()> {
 
 fn survey_cmd(a: SurveyCmd) -> Result<()> {
     if !(a.every > 0.0 && a.every.is_finite()) {
-        return Err(BadInput(format!("--every must be > 0 s, got {}", a.every)).into());
+        return Err(Error::bad_input(format!(
+            "--every must be > 0 s, got {}",
+            a.every
+        )));
     }
     if !(a.accel_window >= 0.0 && a.accel_window.is_finite()) {
-        return Err(BadInput(format!(
+        return Err(Error::bad_input(format!(
             "--accel-window must be >= 0 s, got {}",
             a.accel_window
-        ))
-        .into());
+        )));
     }
     let log = load_log(&a.log)?;
     let model = load_model(a.params.as_deref())?;
@@ -229,7 +234,7 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
     };
     let st = survey(&log, &model, &opts);
     write_atomic(&a.out, crate::survey::to_csv(&st).as_bytes())
-        .with_context(|| format!("{}: cannot write", a.out.display()))?;
+        .map_err(|e| Error::io(&a.out, "cannot write", e))?;
     let inc_g: Vec<f64> = st.iter().map(|s| s.inc_gyro_deg).collect();
     let inc_a: Vec<f64> = st.iter().map(|s| s.inc_accel_deg).collect();
     eprintln!(
@@ -244,5 +249,91 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
             .fold(0.0, f64::max),
         a.out.display()
     );
+    Ok(())
+}
+
+fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create the output folder", e))
+}
+
+/// `gyrocomp experiment`: compute the outcome, then write its report.
+fn experiment(a: ExperimentCmd) -> Result<()> {
+    let s = a.optim.settings(a.runs, a.seed);
+    s.check()?;
+    let meta = Meta::now();
+    let data = if a.kind == ExperimentKind::Real {
+        real::resolve_data(&a.data)?
+    } else {
+        a.data.clone()
+    };
+    create_dir(&a.out)?;
+    let bar = Bar::new(a.kind.name());
+    with_threads(a.optim.threads, || -> Result<()> {
+        let elapsed = match a.kind {
+            ExperimentKind::Turntable => {
+                let cfg = turntable::Config::new(s, a.seed);
+                let o = turntable::compute(&cfg, &Tracker::new(cfg.cost(), Some(&bar)))?;
+                bar.finish();
+                let t = turntable::report::report(&o, &a.out, &meta)?;
+                eprint!("{}", t.to_text());
+                eprintln!(
+                    "turntable: {} of 12 directions identifiable",
+                    o.identifiable
+                );
+                o.elapsed_s
+            }
+            ExperimentKind::Drilling => {
+                let cfg = drilling::Config::new(s, a.seed);
+                let o = drilling::compute(&cfg, &Tracker::new(cfg.cost(), Some(&bar)))?;
+                bar.finish();
+                let t = drilling::report::report(&o, &a.out, &meta)?;
+                println!("Table 1 (drilling, {} runs per method)", cfg.settings.runs);
+                print!("{}", t.to_text());
+                o.elapsed_s
+            }
+            ExperimentKind::Real => {
+                let cfg = real::Config::new(s, data.clone());
+                let o = real::compute(&cfg, &Tracker::new(cfg.cost(), Some(&bar)))?;
+                bar.finish();
+                let t = real::report::report(&o, &a.out, &meta)?;
+                eprint!("{}", t.to_text());
+                o.elapsed_s
+            }
+        };
+        eprintln!("{}: {elapsed:.1} s", a.kind.name());
+        Ok(())
+    })??;
+    eprintln!("report: {}", a.out.join("report.md").display());
+    Ok(())
+}
+
+/// `gyrocomp demo`.
+fn demo_cmd(a: DemoCmd) -> Result<()> {
+    let cfg = demo::DemoConfig {
+        out: a.out,
+        runs: a.runs,
+        data: a.data,
+    };
+    let bar = Bar::new("demo");
+    let o = with_threads(None, || demo::run(&cfg, Some(&bar)))??;
+    bar.finish();
+    print!("{}", o.text());
+    eprintln!("report: {}", o.report.display());
+    Ok(())
+}
+
+/// `gyrocomp bench`.
+fn bench_cmd(a: BenchCmd) -> Result<()> {
+    let cfg = bench::BenchConfig {
+        pop: a.pop,
+        iters: a.iters,
+    };
+    let o = with_threads(a.threads, || bench::run(&cfg))??;
+    eprint!("{}", o.text());
+    if a.json {
+        let text =
+            serde_json::to_string_pretty(&o).map_err(|e| Error::Internal(format!("bench: {e}")))?;
+        println!("{text}");
+    }
     Ok(())
 }

@@ -1,81 +1,27 @@
-//! The command line (DESIGN §8). Library errors are `thiserror` enums; here they become
-//! `anyhow` errors, and [`exit_code`] maps bad usage and bad input to 2, the rest to 1.
+//! The command line (docs/cli.md): clap parsing, the commands, progress bars. The only
+//! layer that names clap; every error it meets is a [`crate::Error`], whose kind gives the
+//! exit code.
 
 pub mod args;
 pub mod commands;
 pub mod progress;
+pub mod sim_args;
+pub mod values;
 
-use clap::{Parser, Subcommand};
+pub use args::{Cli, Command};
 
-/// gyrocomp: calibrate the MEMS gyroscope of an MWD tool against the accelerometer's
-/// gravity, and see what it does to the well inclination.
-#[derive(Parser, Debug)]
-#[command(name = "gyrocomp", version, about, long_about = None, propagate_version = true)]
-pub struct Cli {
-    /// The command.
-    #[command(subcommand)]
-    pub command: Command,
-}
+use clap::Parser;
 
-/// The commands.
-// The variants hold parsed arguments, built once per process: their size is irrelevant.
-#[allow(clippy::large_enum_variant)]
-#[derive(Subcommand, Debug)]
-pub enum Command {
-    /// Simulate a log with known truth (imu.csv, truth.json, truth_inclination.csv).
-    Simulate(args::SimulateArgs),
-    /// Print the objective J (deg) of a log under a model (nominal by default).
-    Objective(args::ObjectiveCmd),
-    /// Identify the 12 gyro error parameters of a log (writes params.json).
-    Calibrate(args::CalibrateCmd),
-    /// Apply a model to a log's gyro (writes a canonical imu.csv).
-    Compensate(args::CompensateCmd),
-    /// Inclination, toolface (and azimuth) every N seconds, accelerometer vs gyro.
-    Survey(args::SurveyCmd),
-    /// Run one of the paper's experiments with statistics, figures and a report.
-    Experiment(args::ExperimentCmd),
-    /// Both experiments and the real log with fewer runs: the built-in showcase.
-    Demo(args::DemoCmd),
-    /// Measure this machine: ns per sample per candidate, and end-to-end times.
-    Bench(args::BenchCmd),
-}
-
-/// Input the user can fix (bad file, bad option): exit code 2.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct BadInput(pub String);
-
-/// Exit code of an error: 2 for bad usage or bad input, 1 for internal failures.
-pub fn exit_code(e: &anyhow::Error) -> i32 {
-    for cause in e.chain() {
-        if cause.is::<BadInput>()
-            || cause.is::<crate::imu::ImuError>()
-            || cause.is::<crate::model::ModelError>()
-            || cause.is::<crate::objective::ObjectiveError>()
-            || cause.is::<crate::sim::SimError>()
-            || cause.is::<crate::optim::ParamError>()
-        {
-            if let Some(crate::imu::ImuError::Io { .. }) =
-                cause.downcast_ref::<crate::imu::ImuError>()
-            {
-                // unreadable input is the user's; a failed write is ours
-                let msg = cause.to_string();
-                return if msg.contains("cannot write") { 1 } else { 2 };
-            }
-            return 2;
-        }
-    }
-    1
-}
-
-/// Parse the command line and run it.
+/// Parse the command line and run it; the exit code comes from the error's kind
+/// ([`crate::error::Kind::exit_code`]): 0 success, 2 bad input or a file that cannot be
+/// read or written, 1 an internal failure (clap itself exits 2 on bad usage).
 pub fn main() -> i32 {
     let cli = Cli::parse();
     match commands::run(cli.command) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            exit_code(&e)
+            eprintln!("error: {e}");
+            e.kind().exit_code()
         }
     }
 }

@@ -1,6 +1,8 @@
 //! Progress bars on stderr that appear only for runs longer than a second.
 
+use crate::experiment::runs::ProgressSink;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 /// A progress bar that stays hidden for its first second.
@@ -36,6 +38,11 @@ impl Progress {
         self.bar.set_position(pos);
     }
 
+    /// Set the length.
+    pub fn set_len(&mut self, len: u64) {
+        self.bar.set_length(len.max(1));
+    }
+
     /// Advance by one.
     pub fn inc(&mut self) {
         let p = self.bar.position() + 1;
@@ -50,5 +57,36 @@ impl Progress {
     /// Remove the bar.
     pub fn finish(&self) {
         self.bar.finish_and_clear();
+    }
+}
+
+/// A progress bar that experiments report to from their worker threads.
+pub struct Bar(Mutex<Progress>);
+
+impl Bar {
+    /// A hidden bar with a message; its length comes with the first update.
+    pub fn new(msg: &str) -> Self {
+        Bar(Mutex::new(Progress::new(1, msg)))
+    }
+
+    /// Remove the bar.
+    pub fn finish(&self) {
+        if let Ok(b) = self.0.lock() {
+            b.finish();
+        }
+    }
+}
+
+impl ProgressSink for Bar {
+    fn update(&self, done: u64, total: u64) {
+        if let Ok(mut b) = self.0.lock() {
+            b.set_len(total);
+            b.set(done);
+        }
+    }
+    fn message(&self, msg: &str) {
+        if let Ok(b) = self.0.lock() {
+            b.message(msg);
+        }
     }
 }

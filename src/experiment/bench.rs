@@ -2,14 +2,13 @@
 //! per candidate (whole population, all threads) and the end-to-end times of PSO, MOA
 //! and IMOA on the paper's turntable log and of LM on a multi-axis log.
 
-use crate::calibrate::{calibrate, CalibMethod, CalibOptions};
-use crate::cli::args::BenchCmd;
-use crate::cli::commands::with_threads;
+use crate::calibrate::{calibrate, CalibOptions, ImoaReference, MethodKind, MethodSet};
+use crate::error::Result;
 use crate::model::{ErrorModel, NQ};
-use crate::objective::{Objective, ObjectiveOptions};
+use crate::objective::{kernel, Objective, ObjectiveOptions};
+use crate::optim::Termination;
 use crate::sim::{multiaxis, turntable};
-use crate::team::Team;
-use anyhow::Result;
+use serde::Serialize;
 use std::time::Instant;
 
 /// One objective-throughput measurement.
@@ -49,10 +48,10 @@ pub fn throughput(case: &str, obj: &Objective, pop: usize, budget_s: f64) -> Thr
     })
 }
 
-/// [`throughput`] with the batches on a [`Team`] of the pool's size, as a calibration
+/// [`throughput`] with the batches on a [`crate::objective::Team`] of the pool's size, as a calibration
 /// evaluates them.
 pub fn team_throughput(case: &str, obj: &Objective, pop: usize, budget_s: f64) -> Throughput {
-    Team::run(obj, rayon::current_num_threads(), |team| {
+    obj.with_team(rayon::current_num_threads(), |team| {
         timed(case, obj, pop, budget_s, &|qs, out| {
             team.eval_batch(qs, out, None)
         })
@@ -82,12 +81,110 @@ fn timed(case: &str, obj: &Objective, pop: usize, budget_s: f64, eval: BatchEval
     }
 }
 
-/// `gyrocomp bench`.
-pub fn bench(a: BenchCmd) -> Result<()> {
-    with_threads(a.threads, || run(&a))?
+/// What `gyrocomp bench` measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BenchConfig {
+    /// Population size.
+    pub pop: usize,
+    /// Iterations of the end-to-end runs.
+    pub iters: u64,
 }
 
-fn run(a: &BenchCmd) -> Result<()> {
+impl Default for BenchConfig {
+    fn default() -> Self {
+        Self {
+            pop: 50,
+            iters: 500,
+        }
+    }
+}
+
+/// One end-to-end calibration's time.
+#[derive(Clone, Debug, Serialize)]
+pub struct EndToEnd {
+    /// The method.
+    pub method: MethodKind,
+    /// Population (metaheuristics).
+    pub pop: Option<usize>,
+    /// Iterations asked for (metaheuristics) or made (LM).
+    pub iters: u64,
+    /// Samples of the log.
+    pub samples: usize,
+    /// The log's duration, s.
+    pub duration_s: f64,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+    /// Evaluations.
+    pub evaluations: u64,
+    /// Identifiable directions at the estimate.
+    pub identifiable: usize,
+}
+
+/// What `gyrocomp bench` measured on this machine.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchOutcome {
+    /// Worker threads.
+    pub threads: usize,
+    /// Candidates per wide chunk.
+    pub lanes: usize,
+    /// Candidates per register.
+    pub narrow_lanes: usize,
+    /// The kernel's instruction set here.
+    pub instruction_set: &'static str,
+    /// The objective's throughput.
+    pub objective: Vec<Throughput>,
+    /// The end-to-end calibrations.
+    pub end_to_end: Vec<EndToEnd>,
+}
+
+impl BenchOutcome {
+    /// The lines `gyrocomp bench` prints on stderr.
+    pub fn text(&self) -> String {
+        let mut s = format!(
+            "gyrocomp bench: {} worker threads, {} instruction set, {} candidates per wide chunk ({} per register)\n",
+            self.threads, self.instruction_set, self.lanes, self.narrow_lanes
+        );
+        for t in &self.objective {
+            s.push_str(&format!(
+                "objective  {:<58} {:>6} samples x {:>3} candidates: {:>9.3} ms/batch  {:>6.3} ns/sample/candidate\n",
+                t.case,
+                t.samples,
+                t.candidates,
+                t.batch_s * 1e3,
+                t.ns_per_sample_candidate
+            ));
+        }
+        for e in &self.end_to_end {
+            if e.method == MethodKind::Lm {
+                s.push_str(&format!(
+                    "end-to-end lm    on the multi-axis log ({} samples, {:.1} s): {:.1} ms, {} iterations, {} identifiable\n",
+                    e.samples,
+                    e.duration_s,
+                    e.elapsed_s * 1e3,
+                    e.iters,
+                    e.identifiable
+                ));
+            } else {
+                s.push_str(&format!(
+                    "end-to-end {:<5} {}x{} on the turntable ({} samples, every sample): {:>7.3} s, {} evaluations, {:.3} ns/sample/evaluation\n",
+                    e.method.name(),
+                    e.pop.unwrap_or(0),
+                    e.iters,
+                    e.samples,
+                    e.elapsed_s,
+                    e.evaluations,
+                    e.elapsed_s * 1e9 / (e.evaluations as f64 * e.samples as f64)
+                ));
+            }
+        }
+        s
+    }
+}
+
+/// Measure this machine: the objective's throughput on the paper's turntable log, the
+/// metaheuristics end to end on it, and LM on a multi-axis log. Runs on the current
+/// rayon pool (the command line's).
+pub fn run(a: &BenchConfig) -> Result<BenchOutcome> {
     let tt = turntable::simulate(&turntable::TurntableParams::default(), 1)?.log;
     let ma = multiaxis::simulate(&multiaxis::MultiaxisParams::default(), 1)?.log;
     let exact = ObjectiveOptions {
@@ -97,14 +194,6 @@ fn run(a: &BenchCmd) -> Result<()> {
     };
     let obj_exact = Objective::new(&tt, &exact)?;
     let obj_default = Objective::new(&tt, &ObjectiveOptions::default())?;
-    let threads = rayon::current_num_threads();
-    eprintln!(
-        "gyrocomp bench: {} worker threads, {} instruction set, {} candidates per wide chunk ({} per register)",
-        threads,
-        crate::kernel::instruction_set(),
-        crate::kernel::LANES,
-        crate::kernel::NARROW_LANES
-    );
     let mut tp = Vec::new();
     for (case, obj, team) in [
         ("turntable, every sample, no filter", &obj_exact, false),
@@ -119,79 +208,59 @@ fn run(a: &BenchCmd) -> Result<()> {
             false,
         ),
     ] {
-        let t = if team {
+        tp.push(if team {
             team_throughput(case, obj, a.pop, 1.0)
         } else {
             throughput(case, obj, a.pop, 1.0)
-        };
-        eprintln!(
-            "objective  {:<58} {:>6} samples x {:>3} candidates: {:>9.3} ms/batch  {:>6.3} ns/sample/candidate",
-            t.case,
-            t.samples,
-            t.candidates,
-            t.batch_s * 1e3,
-            t.ns_per_sample_candidate
-        );
-        tp.push(t);
+        });
     }
+    let mut set = MethodSet::default().with_pop(a.pop);
+    set.imoa.reference = ImoaReference::Best;
     let mut e2e = Vec::new();
-    for method in [CalibMethod::Pso, CalibMethod::Moa, CalibMethod::Imoa] {
+    for kind in [MethodKind::Pso, MethodKind::Moa, MethodKind::Imoa] {
         let opts = CalibOptions {
-            method,
-            pop: a.pop,
-            iters: a.iters,
-            imoa_lm_reference: false,
+            method: set.method(kind),
+            budget: Termination::iters(a.iters),
             ..Default::default()
         };
         let cal = calibrate(&obj_exact, &opts, None)?;
-        eprintln!(
-            "end-to-end {:<5} {}x{} on the turntable ({} samples, every sample): {:>7.3} s, {} evaluations, {:.3} ns/sample/evaluation",
-            method.name(),
-            a.pop,
-            a.iters,
-            tt.len(),
-            cal.elapsed_s,
-            cal.evaluations,
-            cal.elapsed_s * 1e9 / (cal.evaluations as f64 * tt.len() as f64)
-        );
-        e2e.push(serde_json::json!({
-            "method": method.name(), "pop": a.pop, "iters": a.iters, "samples": tt.len(),
-            "elapsed_s": cal.elapsed_s, "evaluations": cal.evaluations,
-        }));
+        e2e.push(EndToEnd {
+            method: kind,
+            pop: Some(a.pop),
+            iters: a.iters,
+            samples: tt.len(),
+            duration_s: tt.duration(),
+            elapsed_s: cal.elapsed_s,
+            evaluations: cal.evaluations,
+            identifiable: cal.identifiability.identifiable,
+        });
     }
     let obj_ma = Objective::new(&ma, &ObjectiveOptions::default())?;
     let start = Instant::now();
     let lm = calibrate(
         &obj_ma,
         &CalibOptions {
-            method: CalibMethod::Lm,
+            method: set.method(MethodKind::Lm),
             ..Default::default()
         },
         None,
     )?;
-    let lm_s = start.elapsed().as_secs_f64();
-    eprintln!(
-        "end-to-end lm    on the multi-axis log ({} samples, {:.1} s): {:.1} ms, {} iterations, {} identifiable",
-        ma.len(),
-        ma.duration(),
-        lm_s * 1e3,
-        lm.iterations,
-        lm.identifiability.identifiable
-    );
-    e2e.push(serde_json::json!({
-        "method": "lm", "samples": ma.len(), "elapsed_s": lm_s, "iterations": lm.iterations,
-    }));
-    if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({
-                "threads": threads,
-                "lanes": crate::kernel::LANES,
-                "instruction_set": crate::kernel::instruction_set(),
-                "objective": tp,
-                "end_to_end": e2e,
-            }))?
-        );
-    }
-    Ok(())
+    e2e.push(EndToEnd {
+        method: MethodKind::Lm,
+        pop: None,
+        iters: lm.iterations,
+        samples: ma.len(),
+        duration_s: ma.duration(),
+        elapsed_s: start.elapsed().as_secs_f64(),
+        evaluations: lm.evaluations,
+        identifiable: lm.identifiability.identifiable,
+    });
+    Ok(BenchOutcome {
+        threads: rayon::current_num_threads(),
+        lanes: kernel::LANES,
+        narrow_lanes: kernel::NARROW_LANES,
+        instruction_set: kernel::instruction_set(),
+        objective: tp,
+        end_to_end: e2e,
+    })
 }

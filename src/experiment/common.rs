@@ -3,7 +3,7 @@
 
 use super::runs::MethodRuns;
 use super::stats::{rank_sum, summary, RankSum, Summary};
-use crate::calibrate::CalibMethod;
+use crate::calibrate::{Identifiability, MethodKind};
 use crate::report::figure::{colors, LegendPos, Panel, Series, Style};
 use crate::report::{self, Figure, Machine};
 
@@ -50,24 +50,18 @@ impl Meta {
 }
 
 /// The method's name in tables and legends.
-pub fn label(m: CalibMethod) -> &'static str {
-    match m {
-        CalibMethod::Pso => "PSO",
-        CalibMethod::Moa => "MOA",
-        CalibMethod::Imoa => "IMOA",
-        CalibMethod::Lm => "LM",
-        CalibMethod::ImoaLm => "IMOA+LM",
-    }
+pub fn label(m: MethodKind) -> &'static str {
+    m.label()
 }
 
 /// The method's colour in figures.
-pub fn color(m: CalibMethod) -> (u8, u8, u8) {
+pub fn color(m: MethodKind) -> (u8, u8, u8) {
     match m {
-        CalibMethod::Pso => colors::PSO,
-        CalibMethod::Moa => colors::MOA,
-        CalibMethod::Imoa => colors::IMOA,
-        CalibMethod::Lm => colors::LM,
-        CalibMethod::ImoaLm => colors::IMOA_LM,
+        MethodKind::Pso => colors::PSO,
+        MethodKind::Moa => colors::MOA,
+        MethodKind::Imoa => colors::IMOA,
+        MethodKind::Lm => colors::LM,
+        MethodKind::ImoaLm => colors::IMOA_LM,
     }
 }
 
@@ -128,7 +122,7 @@ pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
     for mr in all {
         let m = mr.method;
         match m {
-            CalibMethod::Pso | CalibMethod::Moa | CalibMethod::Imoa => {
+            MethodKind::Pso | MethodKind::Moa | MethodKind::Imoa => {
                 let len = mr.runs.iter().map(|c| c.history.len()).min().unwrap_or(0);
                 if len == 0 {
                     continue;
@@ -172,7 +166,7 @@ pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
                 by_iter.series.push(si);
                 by_eval.series.push(se);
             }
-            CalibMethod::Lm | CalibMethod::ImoaLm => {
+            MethodKind::Lm | MethodKind::ImoaLm => {
                 let f: Vec<f64> = mr.runs.iter().map(|c| c.objective.to_degrees()).collect();
                 let e: Vec<f64> = mr.runs.iter().map(|c| c.evaluations as f64).collect();
                 if !f.is_empty() {
@@ -182,12 +176,12 @@ pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
         }
     }
     for (m, f, e) in finals {
-        let name = if m == CalibMethod::Lm {
+        let name = if m == MethodKind::Lm {
             format!("LM final ({e:.0} residual evaluations)")
         } else {
             "IMOA+LM final (median)".to_string()
         };
-        let w = if m == CalibMethod::Lm { 4 } else { 2 };
+        let w = if m == MethodKind::Lm { 4 } else { 2 };
         by_iter.series.push(
             Series::line(&name, color(m), vec![(0.0, f), (max_iter, f)])
                 .with_style(Style::Dashed)
@@ -212,10 +206,7 @@ pub fn embed(alt: &str, stem: &str) -> String {
 }
 
 /// The identifiability reported by the first run of method `m`, if it ran.
-pub fn identifiability_of(
-    all: &[MethodRuns],
-    m: CalibMethod,
-) -> Option<crate::calibrate::Identifiability> {
+pub fn identifiability_of(all: &[MethodRuns], m: MethodKind) -> Option<Identifiability> {
     all.iter()
         .find(|x| x.method == m)
         .and_then(|x| x.runs.first())
@@ -235,10 +226,10 @@ pub fn sv_list(sv: &[f64]) -> String {
 /// gyro alone), and the view of the metaheuristics (Q alone, at IMOA's estimate).
 /// Returns (headline count, text).
 pub fn identifiability_text(all: &[MethodRuns]) -> (usize, String) {
-    let lm = identifiability_of(all, CalibMethod::Lm);
-    let meta = identifiability_of(all, CalibMethod::Imoa)
-        .or_else(|| identifiability_of(all, CalibMethod::Pso));
-    let poorly = |i: &crate::calibrate::Identifiability| {
+    let lm = identifiability_of(all, MethodKind::Lm);
+    let meta = identifiability_of(all, MethodKind::Imoa)
+        .or_else(|| identifiability_of(all, MethodKind::Pso));
+    let poorly = |i: &Identifiability| {
         if i.poorly_determined.is_empty() {
             "none singly".to_string()
         } else {
@@ -301,4 +292,13 @@ pub fn identifiability_text(all: &[MethodRuns]) -> (usize, String) {
         }
     }
     (n, s)
+}
+
+/// How the rank-sum p-values of `runs` runs per method are computed, in words.
+pub fn rank_sum_method(runs: usize) -> &'static str {
+    if runs < 8 {
+        "exact permutation distribution, fewer than 8 runs"
+    } else {
+        "normal approximation with tie correction"
+    }
 }

@@ -2,14 +2,15 @@
 //! built-in defaults, sized to finish in well under 3 minutes on a 2-core machine.
 
 use super::common::Meta;
-use super::runs::{default_optim, Settings, Tracker};
+use super::runs::{ProgressSink, Tracker};
+use super::settings::Settings;
 use super::{drilling, real, turntable};
-use crate::calibrate::CalibMethod;
-use crate::cli::args::DemoCmd;
-use crate::cli::BadInput;
+use crate::calibrate::MethodSet;
+use crate::error::{Error, Result};
+use crate::optim::Termination;
 use crate::report::{self, Table};
-use anyhow::Result;
 use std::fmt::Write;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Iterations of the metaheuristics on the turntable in the demo.
@@ -23,48 +24,118 @@ pub const REAL_MAX_RUNS: usize = 3;
 /// Population of every metaheuristic in the demo (the paper's).
 pub const POP: usize = 50;
 
-fn settings(iters: u64, runs: usize) -> Settings {
-    let mut optim = default_optim();
-    optim.pop = POP;
-    optim.iters = iters;
-    Settings {
-        optim,
-        runs,
-        first_seed: 1,
-        methods: CalibMethod::ALL.to_vec(),
+/// What the demo runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemoConfig {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Independent seeds per stochastic method (1..=100).
+    pub runs: usize,
+    /// The real log's folder.
+    pub data: PathBuf,
+}
+
+/// What the demo found.
+#[derive(Clone, Debug)]
+pub struct DemoOutcome {
+    /// Table 1 (drilling).
+    pub table1: Table,
+    /// Wall time of each part (turntable, drilling, real log) and in all, s.
+    pub parts_s: [f64; 3],
+    /// Wall time in all, s.
+    pub elapsed_s: f64,
+    /// Runs per stochastic method.
+    pub runs: usize,
+    /// The report.
+    pub report: PathBuf,
+}
+
+impl DemoOutcome {
+    /// What the command prints on stdout: Table 1, the wall times.
+    pub fn text(&self) -> String {
+        let mut summary = Table::new(&["part", "wall time (s)"]);
+        for (name, t) in ["turntable", "drilling", "real log"]
+            .iter()
+            .zip(self.parts_s)
+        {
+            summary.push([name.to_string(), format!("{t:.1}")]);
+        }
+        format!(
+            "Table 1: drilling, gyro inclination error over the 30 s stations ({} runs per \
+             method, {} iterations)\n{}\n{}total: {:.1} s\n",
+            self.runs,
+            DRILLING_ITERS,
+            self.table1.to_text(),
+            summary.to_text(),
+            self.elapsed_s
+        )
     }
 }
 
-/// Run the demo into `a.out`.
-pub fn run(a: &DemoCmd) -> Result<()> {
+fn settings(iters: u64, runs: usize) -> Settings {
+    Settings {
+        methods: MethodSet::default().with_pop(POP),
+        runs,
+        first_seed: 1,
+        budget: Termination::iters(iters),
+        ..Default::default()
+    }
+}
+
+/// Run the demo into `a.out`; `sink` sees the progress.
+pub fn run(a: &DemoConfig, sink: Option<&dyn ProgressSink>) -> Result<DemoOutcome> {
     if a.runs == 0 || a.runs > 100 {
-        return Err(BadInput(format!("--runs must be in 1..=100, got {}", a.runs)).into());
+        return Err(Error::bad_input(format!(
+            "--runs must be in 1..=100, got {}",
+            a.runs
+        )));
     }
     let data = real::resolve_data(&a.data)?;
     let start = Instant::now();
     let meta = Meta::now();
-    std::fs::create_dir_all(&a.out).map_err(|e| {
-        anyhow::anyhow!("{}: cannot create the output folder: {e}", a.out.display())
-    })?;
-    let tt = turntable::Config {
-        settings: settings(TURNTABLE_ITERS, a.runs),
-        params: Default::default(),
-        motion_seed: 1,
-        window_s: 10.0,
-    };
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| Error::io(&a.out, "cannot create the output folder", e))?;
+    let tt = turntable::Config::new(settings(TURNTABLE_ITERS, a.runs), 1);
     let dr = drilling::Config::new(settings(DRILLING_ITERS, a.runs), 1);
-    let re = real::Config::new(
-        settings(REAL_ITERS, a.runs.min(REAL_MAX_RUNS)),
-        data.clone(),
-    );
-    let total = tt.settings.cost(tt.params.samples) + dr.cost() + re.cost();
-    let tracker = Tracker::new(total, "demo");
-    let t_tt = turntable::run(&tt, &a.out.join("turntable"), &tracker, &meta)?;
-    let t_dr = drilling::run(&dr, &a.out.join("drilling"), &tracker, &meta)?;
-    let t_re = real::run(&re, &a.out.join("real"), &tracker, &meta)?;
-    tracker.finish();
+    let re = real::Config::new(settings(REAL_ITERS, a.runs.min(REAL_MAX_RUNS)), data);
+    let tracker = Tracker::new(tt.cost() + dr.cost() + re.cost(), sink);
+    let o_tt = turntable::compute(&tt, &tracker)?;
+    let tab_tt = turntable::report::report(&o_tt, &a.out.join("turntable"), &meta)?;
+    let o_dr = drilling::compute(&dr, &tracker)?;
+    let tab_dr = drilling::report::report(&o_dr, &a.out.join("drilling"), &meta)?;
+    let o_re = real::compute(&re, &tracker)?;
+    let tab_re = real::report::report(&o_re, &a.out.join("real"), &meta)?;
     let elapsed = start.elapsed().as_secs_f64();
+    let parts = [o_tt.elapsed_s, o_dr.elapsed_s, o_re.elapsed_s];
+    let md = markdown(
+        a,
+        &meta,
+        elapsed,
+        parts,
+        o_tt.identifiable,
+        [&tab_dr, &tab_tt, &tab_re],
+    );
+    let path = a.out.join("report.md");
+    report::write_file(&path, md.as_bytes())?;
+    write_summary(&a.out, &meta, elapsed, parts, a.runs)?;
+    Ok(DemoOutcome {
+        table1: tab_dr,
+        parts_s: parts,
+        elapsed_s: elapsed,
+        runs: a.runs,
+        report: path,
+    })
+}
 
+/// The demo's `report.md`: what was run, Table 1, the turntable and the real log.
+fn markdown(
+    a: &DemoConfig,
+    meta: &Meta,
+    elapsed: f64,
+    parts: [f64; 3],
+    identifiable: usize,
+    [dr, tt, re]: [&Table; 3],
+) -> String {
     let mut md = report::header("gyrocomp demo", &meta.command, &meta.machine, &meta.date);
     let _ = write!(
         md,
@@ -83,13 +154,13 @@ pub fn run(a: &DemoCmd) -> Result<()> {
          error, held-out log, parameters against the truth\n\
          - [Experiment 3: real log](real/report.md): turn integrals and static rates, raw vs \
          compensated\n\n",
-        t_tt.elapsed_s,
-        t_dr.elapsed_s,
-        t_re.elapsed_s,
+        parts[0],
+        parts[1],
+        parts[2],
         a.runs,
         a.runs,
         a.runs.min(REAL_MAX_RUNS),
-        t_tt.identifiable,
+        identifiable,
     );
     let _ = write!(
         md,
@@ -100,36 +171,29 @@ pub fn run(a: &DemoCmd) -> Result<()> {
          ![Figure 1](turntable/fig1_convergence.svg)\n\n\
          ## Real log\n\n{}\n\
          ![Figure 6](real/fig6_real_checks.svg)\n",
-        t_dr.table.to_markdown(),
-        t_tt.table.to_markdown(),
-        t_re.table.to_markdown(),
+        dr.to_markdown(),
+        tt.to_markdown(),
+        re.to_markdown(),
     );
-    let path = a.out.join("report.md");
-    report::write_file(&path, md.as_bytes())?;
-    let mut summary = Table::new(&["part", "wall time (s)"]);
-    summary.push(["turntable".to_string(), format!("{:.1}", t_tt.elapsed_s)]);
-    summary.push(["drilling".to_string(), format!("{:.1}", t_dr.elapsed_s)]);
-    summary.push(["real log".to_string(), format!("{:.1}", t_re.elapsed_s)]);
+    md
+}
+
+fn write_summary(
+    out: &Path,
+    meta: &Meta,
+    elapsed: f64,
+    parts: [f64; 3],
+    runs: usize,
+) -> Result<()> {
     report::write_json(
-        &a.out.join("summary.json"),
+        &out.join("summary.json"),
         &serde_json::json!({
             "meta": meta.to_json(),
             "elapsed_s": elapsed,
-            "parts": {"turntable": t_tt.elapsed_s, "drilling": t_dr.elapsed_s, "real": t_re.elapsed_s},
-            "runs": a.runs,
+            "parts": {"turntable": parts[0], "drilling": parts[1], "real": parts[2]},
+            "runs": runs,
             "pop": POP,
             "iters": {"turntable": TURNTABLE_ITERS, "drilling": DRILLING_ITERS, "real": REAL_ITERS},
         }),
-    )?;
-    println!(
-        "Table 1: drilling, gyro inclination error over the 30 s stations ({} runs per method, \
-         {DRILLING_ITERS} iterations)",
-        a.runs
-    );
-    print!("{}", t_dr.table.to_text());
-    println!();
-    print!("{}", summary.to_text());
-    println!("total: {elapsed:.1} s");
-    eprintln!("report: {}", path.display());
-    Ok(())
+    )
 }

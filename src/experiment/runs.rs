@@ -1,66 +1,73 @@
-//! Running every method over independent seeds, in parallel, with a progress bar.
+//! Running every method over independent seeds, in parallel, with progress.
 //!
 //! Each run's seed is fixed before anything is scheduled (`first_seed + r` for run `r`),
 //! and every calibration is bit-for-bit reproducible from its seed whatever the thread
-//! count (ALGORITHMS.md), so the results do not depend on scheduling. Only the measured
+//! count (docs/algorithms.md), so the results do not depend on scheduling. Only the measured
 //! wall times do: runs share the worker threads, so a run's time is its time under that
 //! load (with 2 runs on 2 cores, roughly its single-core time).
 
-use crate::calibrate::{calibrate, CalibMethod, CalibOptions, Calibration};
-use crate::cli::args::OptimArgs;
-use crate::cli::progress::Progress;
+use super::settings::Settings;
+use crate::calibrate::{calibrate, refine_with_lm, Calibration, MethodKind};
+use crate::error::Result;
 use crate::objective::Objective;
-use anyhow::Result;
 use rayon::prelude::*;
+use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
 
-/// A progress bar shared by parallel runs, counting abstract work units.
-pub struct Tracker {
-    bar: Mutex<Progress>,
+/// Where long work reports its progress (the command line draws a bar on stderr).
+pub trait ProgressSink: Sync {
+    /// `done` of `total` work units are finished.
+    fn update(&self, done: u64, total: u64);
+    /// What is being worked on now.
+    fn message(&self, msg: &str);
+}
+
+/// Counts abstract work units of parallel runs and forwards them to a sink.
+pub struct Tracker<'a> {
+    sink: Option<&'a dyn ProgressSink>,
+    total: u64,
     done: AtomicU64,
 }
 
-impl Tracker {
-    /// A bar of `total` work units with a message.
-    pub fn new(total: u64, msg: &str) -> Self {
+impl<'a> Tracker<'a> {
+    /// A tracker of `total` units reporting to `sink` (none: silent).
+    pub fn new(total: u64, sink: Option<&'a dyn ProgressSink>) -> Self {
         Self {
-            bar: Mutex::new(Progress::new(total.max(1), msg)),
+            sink,
+            total: total.max(1),
             done: AtomicU64::new(0),
         }
+    }
+
+    /// A tracker that reports nowhere.
+    pub fn silent() -> Tracker<'static> {
+        Tracker::new(1, None)
     }
 
     /// Add `n` finished units.
     pub fn add(&self, n: u64) {
         let pos = self.done.fetch_add(n, Ordering::Relaxed) + n;
-        if let Ok(mut b) = self.bar.lock() {
-            b.set(pos);
+        if let Some(s) = self.sink {
+            s.update(pos, self.total);
         }
     }
 
-    /// Change the message.
+    /// Say what is being worked on.
     pub fn message(&self, msg: &str) {
-        if let Ok(b) = self.bar.lock() {
-            b.message(msg);
-        }
-    }
-
-    /// Remove the bar.
-    pub fn finish(&self) {
-        if let Ok(b) = self.bar.lock() {
-            b.finish();
+        if let Some(s) = self.sink {
+            s.message(msg);
         }
     }
 }
 
 /// Relative cost of one iteration of each method (objective evaluations per iteration,
 /// measured: PSO ~1 pop, MOA ~1.7 pop, IMOA ~5 pop), for the progress bar.
-fn iter_cost(m: CalibMethod) -> u64 {
+fn iter_cost(m: MethodKind) -> u64 {
     match m {
-        CalibMethod::Pso => 2,
-        CalibMethod::Moa => 3,
-        CalibMethod::Imoa | CalibMethod::ImoaLm => 10,
-        CalibMethod::Lm => 0,
+        MethodKind::Pso => 2,
+        MethodKind::Moa => 3,
+        MethodKind::Imoa | MethodKind::ImoaLm => 10,
+        MethodKind::Lm => 0,
     }
 }
 
@@ -68,120 +75,37 @@ fn iter_cost(m: CalibMethod) -> u64 {
 const LM_COST: u64 = 40;
 
 /// Work units of one run of `m` with `iters` iterations, scaled by the log's size.
-pub fn run_cost(m: CalibMethod, iters: u64, samples: usize) -> u64 {
+pub fn run_cost(m: MethodKind, iters: u64, samples: usize) -> u64 {
     let per = iter_cost(m) * iters
         + match m {
-            CalibMethod::Lm => LM_COST,
-            CalibMethod::Imoa | CalibMethod::ImoaLm => 2 * LM_COST,
+            MethodKind::Lm => LM_COST,
+            MethodKind::Imoa | MethodKind::ImoaLm => 2 * LM_COST,
             _ => 0,
         };
     (per * samples as u64 / 1000).max(1)
 }
 
-/// What to run: methods, seeds and optimiser options.
-#[derive(Clone, Debug)]
-pub struct Settings {
-    /// Optimiser options (population, iterations, box, LM mode ...).
-    pub optim: OptimArgs,
-    /// Runs per stochastic method (LM runs once).
-    pub runs: usize,
-    /// Seed of the first run; run r uses `first_seed + r`.
-    pub first_seed: u64,
-    /// The methods, in report order.
-    pub methods: Vec<CalibMethod>,
-}
-
-impl Settings {
-    /// The seeds of method `m`: `runs` seeds, or one for the deterministic LM.
-    pub fn seeds(&self, m: CalibMethod) -> Vec<u64> {
-        let n = if m.is_stochastic() { self.runs } else { 1 };
-        (0..n as u64).map(|r| self.first_seed + r).collect()
-    }
-
-    /// Total work units of all runs on a log of `samples` samples.
-    pub fn cost(&self, samples: usize) -> u64 {
-        let derive = self.derives_imoa_lm();
-        self.methods
-            .iter()
-            .map(|&m| {
-                let per = if derive && m == CalibMethod::ImoaLm {
-                    run_cost(CalibMethod::Lm, 0, samples)
-                } else {
-                    run_cost(m, self.optim.iters, samples)
-                };
-                self.seeds(m).len() as u64 * per
-            })
-            .sum()
-    }
-
-    /// True when IMOA+LM runs are derived from IMOA's (both listed).
-    pub fn derives_imoa_lm(&self) -> bool {
-        self.methods.contains(&CalibMethod::Imoa) && self.methods.contains(&CalibMethod::ImoaLm)
-    }
-
-    /// JSON of the settings (for summary.json).
-    pub fn to_json(&self) -> serde_json::Value {
-        let o = &self.optim;
-        serde_json::json!({
-            "methods": self.methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
-            "runs_per_stochastic_method": self.runs,
-            "seeds": format!("{}..{}", self.first_seed, self.first_seed + self.runs.max(1) as u64 - 1),
-            "pop": o.pop,
-            "iters": o.iters,
-            "max_evals": o.max_evals,
-            "threads": o.threads,
-            "p_half_width": o.bounds.p_half_width,
-            "bias_half_width_deg_s": o.bounds.bias_half_width,
-            "lm_mode": format!("{:?}", o.lm_mode).to_lowercase(),
-            "lm_attitude": !o.lm_fixed_attitude,
-            "imoa_reference": format!("{:?}", o.imoa_reference).to_lowercase(),
-            "eq6": format!("{:?}", o.eq6).to_lowercase(),
-            "ident_threshold": o.ident_threshold,
-        })
-    }
-
-    /// The settings as markdown bullet points.
-    pub fn describe(&self) -> String {
-        let o = &self.optim;
-        format!(
-            "- Methods: {}; {} run(s) per stochastic method (seeds {}..{}), LM once (deterministic)\n\
-             - Population {}, {} iterations{}; box: ±{} on each P entry, ±{} deg/s on each bias \
-             (scaled coordinates x = (Q - Q_nominal)/half-width)\n\
-             - LM: {} mode, initial roll/pitch {}; IMOA Q_ref (eq. 8): {}; eq. 6: {} reading\n\
-             - Identifiability threshold: singular value > {:.0e} of the largest\n",
-            self.methods
-                .iter()
-                .map(|m| m.name())
-                .collect::<Vec<_>>()
-                .join(", "),
-            self.runs,
-            self.first_seed,
-            self.first_seed + self.runs.max(1) as u64 - 1,
-            o.pop,
-            o.iters,
-            o.max_evals
-                .map(|e| format!(" (at most {e} evaluations)"))
-                .unwrap_or_default(),
-            o.bounds.p_half_width,
-            o.bounds.bias_half_width,
-            format!("{:?}", o.lm_mode).to_lowercase(),
-            if o.lm_fixed_attitude {
-                "fixed"
+/// Total work units of all runs of `s` on a log of `samples` samples.
+pub fn cost(s: &Settings, samples: usize) -> u64 {
+    let derive = s.derives_imoa_lm();
+    s.kinds
+        .iter()
+        .map(|&m| {
+            let per = if derive && m == MethodKind::ImoaLm {
+                run_cost(MethodKind::Lm, 0, samples)
             } else {
-                "estimated jointly (with the reference offset)"
-            },
-            format!("{:?}", o.imoa_reference).to_lowercase(),
-            format!("{:?}", o.eq6).to_lowercase(),
-            o.ident_threshold,
-        )
-    }
+                run_cost(m, s.iters(), samples)
+            };
+            s.seeds(m).len() as u64 * per
+        })
+        .sum()
 }
 
 /// All runs of one method.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize)]
 pub struct MethodRuns {
     /// The method.
-    pub method: CalibMethod,
+    pub method: MethodKind,
     /// One calibration per seed, in seed order.
     pub runs: Vec<Calibration>,
 }
@@ -212,20 +136,20 @@ pub fn median_index(values: &[f64]) -> usize {
 /// running the same IMOA twice.
 pub fn run_all(obj: &Objective, s: &Settings, tracker: &Tracker) -> Result<Vec<MethodRuns>> {
     let derive = s.derives_imoa_lm();
-    let jobs: Vec<(CalibMethod, u64)> = s
-        .methods
+    let jobs: Vec<(MethodKind, u64)> = s
+        .kinds
         .iter()
-        .filter(|&&m| !(derive && m == CalibMethod::ImoaLm))
+        .filter(|&&m| !(derive && m == MethodKind::ImoaLm))
         .flat_map(|&m| s.seeds(m).into_iter().map(move |seed| (m, seed)))
         .collect();
     let samples = obj.samples();
-    let results: Vec<Result<Calibration, crate::optim::ParamError>> = jobs
+    let results: Vec<Result<Calibration, _>> = jobs
         .par_iter()
         .map(|&(m, seed)| {
-            let mut opts = s.optim.calib_options(m, seed);
+            let mut opts = s.options(m, seed);
             // calibrations side by side share the pool: no spinning team each
             opts.team = jobs.len() == 1;
-            let total = run_cost(m, s.optim.iters, samples);
+            let total = run_cost(m, s.iters(), samples);
             let per_iter = iter_cost(m) * samples as u64 / 1000;
             let mut sent = 0u64;
             let mut obs = |_: &crate::optim::State| {
@@ -240,7 +164,7 @@ pub fn run_all(obj: &Objective, s: &Settings, tracker: &Tracker) -> Result<Vec<M
         })
         .collect();
     let mut out: Vec<MethodRuns> = s
-        .methods
+        .kinds
         .iter()
         .map(|&m| MethodRuns {
             method: m,
@@ -249,109 +173,83 @@ pub fn run_all(obj: &Objective, s: &Settings, tracker: &Tracker) -> Result<Vec<M
         .collect();
     for ((m, _), r) in jobs.into_iter().zip(results) {
         let cal = r?;
-        out.iter_mut()
-            .find(|x| x.method == m)
-            .expect("method listed")
-            .runs
-            .push(cal);
+        if let Some(x) = out.iter_mut().find(|x| x.method == m) {
+            x.runs.push(cal);
+        }
     }
     if derive {
-        let imoa = out
-            .iter()
-            .find(|x| x.method == CalibMethod::Imoa)
-            .expect("imoa listed")
-            .runs
-            .clone();
-        let refined: Vec<Calibration> = imoa
-            .par_iter()
-            .map(|c| {
-                let opts = s.optim.calib_options(CalibMethod::ImoaLm, c.seed);
-                let r = refine_with_lm(obj, c, &opts);
-                tracker.add(run_cost(CalibMethod::Lm, 0, samples));
-                r
-            })
-            .collect();
-        out.iter_mut()
-            .find(|x| x.method == CalibMethod::ImoaLm)
-            .expect("imoa+lm listed")
-            .runs = refined;
+        derive_imoa_lm(obj, s, tracker, &mut out);
     }
     Ok(out)
 }
 
-/// IMOA+LM from a finished IMOA calibration (see [`crate::calibrate::refine_with_lm`]).
-pub fn refine_with_lm(obj: &Objective, imoa: &Calibration, opts: &CalibOptions) -> Calibration {
-    crate::calibrate::refine_with_lm(obj, imoa, opts)
-}
-
-/// The default optimiser options (exactly the command line's defaults).
-pub fn default_optim() -> OptimArgs {
-    #[derive(clap::Parser)]
-    struct Wrap {
-        #[command(flatten)]
-        o: OptimArgs,
+/// Fill IMOA+LM's runs from IMOA's, each refined by LM.
+fn derive_imoa_lm(obj: &Objective, s: &Settings, tracker: &Tracker, out: &mut [MethodRuns]) {
+    let Some(imoa) = out.iter().find(|x| x.method == MethodKind::Imoa) else {
+        return;
+    };
+    let samples = obj.samples();
+    let refined: Vec<Calibration> = imoa
+        .runs
+        .par_iter()
+        .map(|c| {
+            let opts = s.options(MethodKind::ImoaLm, c.seed);
+            let r = refine_with_lm(obj, c, &s.methods.lm, &opts);
+            tracker.add(run_cost(MethodKind::Lm, 0, samples));
+            r
+        })
+        .collect();
+    if let Some(x) = out.iter_mut().find(|x| x.method == MethodKind::ImoaLm) {
+        x.runs = refined;
     }
-    use clap::Parser;
-    Wrap::parse_from(["defaults"]).o
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calibrate::CalibOptions;
+    use crate::objective::ObjectiveOptions;
+    use crate::sim::{turntable, TurntableParams};
 
     #[test]
-    fn seeds_costs_and_medians() {
+    fn costs_and_medians() {
         let s = Settings {
-            optim: default_optim(),
             runs: 3,
-            first_seed: 7,
-            methods: CalibMethod::ALL.to_vec(),
+            ..Default::default()
         };
-        assert_eq!(s.optim.pop, 50);
-        assert_eq!(s.seeds(CalibMethod::Imoa), vec![7, 8, 9]);
-        assert_eq!(s.seeds(CalibMethod::Lm), vec![7]);
-        assert!(s.cost(5000) > 0);
-        assert!(run_cost(CalibMethod::Imoa, 100, 5000) > run_cost(CalibMethod::Pso, 100, 5000));
+        assert!(cost(&s, 5000) > 0);
+        assert!(run_cost(MethodKind::Imoa, 100, 5000) > run_cost(MethodKind::Pso, 100, 5000));
         assert_eq!(median_index(&[3.0, 1.0, 2.0]), 2);
         assert_eq!(median_index(&[4.0, 1.0, 2.0, 3.0]), 2);
-        assert!(s.describe().contains("seeds 7..9"));
-        assert_eq!(s.to_json()["pop"], 50);
     }
 
     #[test]
-    fn derived_imoa_lm_equals_calibrate() {
-        use crate::objective::ObjectiveOptions;
-        use crate::sim::{turntable, TurntableParams};
+    fn run_all_equals_calibrate_run_by_run() {
         let p = TurntableParams {
             samples: 600,
             ..Default::default()
         };
         let sim = turntable::simulate(&p, 3).unwrap();
         let obj = Objective::new(&sim.log, &ObjectiveOptions::default()).unwrap();
-        let mut o = default_optim();
-        o.pop = 8;
-        o.iters = 4;
-        let imoa = calibrate(&obj, &o.calib_options(CalibMethod::Imoa, 5), None).unwrap();
-        let opts = o.calib_options(CalibMethod::ImoaLm, 5);
-        let direct = calibrate(&obj, &opts, None).unwrap();
-        let derived = refine_with_lm(&obj, &imoa, &opts);
-        assert_eq!(direct.model, derived.model);
-        assert_eq!(direct.objective, derived.objective);
-        assert_eq!(direct.evaluations, derived.evaluations);
-        assert_eq!(direct.iterations, derived.iterations);
-        assert_eq!(direct.history, derived.history);
-        assert_eq!(direct.identifiability, derived.identifiability);
-        // and run_all gives the same through the parallel path
         let s = Settings {
-            optim: o,
+            methods: crate::calibrate::MethodSet::default().with_pop(8),
+            kinds: vec![MethodKind::Imoa, MethodKind::Lm, MethodKind::ImoaLm],
             runs: 2,
             first_seed: 5,
-            methods: vec![CalibMethod::Imoa, CalibMethod::Lm, CalibMethod::ImoaLm],
+            budget: crate::optim::Termination::iters(4),
+            ..Default::default()
         };
-        let all = run_all(&obj, &s, &Tracker::new(s.cost(obj.samples()), "test")).unwrap();
+        let all = run_all(&obj, &s, &Tracker::silent()).unwrap();
         assert_eq!(all[0].runs.len(), 2);
         assert_eq!(all[1].runs.len(), 1);
-        assert_eq!(all[2].runs[0].model, direct.model);
+        let direct = |k, seed| {
+            let o: CalibOptions = s.options(k, seed);
+            calibrate(&obj, &o, None).unwrap()
+        };
+        let d = direct(MethodKind::ImoaLm, 6);
         assert_eq!(all[2].runs[1].seed, 6);
+        assert_eq!(all[2].runs[1].model, d.model);
+        assert_eq!(all[2].runs[1].history, d.history);
+        assert_eq!(all[0].runs[0].model, direct(MethodKind::Imoa, 5).model);
     }
 }

@@ -1,22 +1,21 @@
-//! Smoke tests of the experiment pipeline: tiny logs, populations and budgets, every
+//! Smoke tests of the experiments' reports: tiny logs, populations and budgets, every
 //! output file written and readable.
 
 use super::common::Meta;
-use super::runs::{default_optim, Settings, Tracker};
+use super::runs::Tracker;
+use super::settings::Settings;
 use super::{drilling, real, turntable};
-use crate::calibrate::CalibMethod;
-use crate::sim::{DrillingParams, TurntableParams};
+use crate::calibrate::MethodSet;
+use crate::optim::Termination;
+use crate::sim::DrillingParams;
 use std::path::Path;
 
 fn tiny(runs: usize) -> Settings {
-    let mut optim = default_optim();
-    optim.pop = 6;
-    optim.iters = 3;
     Settings {
-        optim,
+        methods: MethodSet::default().with_pop(6),
         runs,
-        first_seed: 1,
-        methods: CalibMethod::ALL.to_vec(),
+        budget: Termination::iters(3),
+        ..Default::default()
     }
 }
 
@@ -47,17 +46,12 @@ fn check_outputs(dir: &Path, figs: &[&str]) {
 #[test]
 fn turntable_pipeline() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = turntable::Config {
-        settings: tiny(2),
-        params: TurntableParams {
-            samples: 600,
-            ..Default::default()
-        },
-        motion_seed: 1,
-        window_s: 5.0,
-    };
-    let out = turntable::run(&cfg, dir.path(), &Tracker::new(1, "t"), &meta()).unwrap();
-    assert_eq!(out.table.rows.len(), 7); // raw, 5 methods, truth
+    let mut cfg = turntable::Config::new(tiny(2), 1);
+    cfg.params.samples = 600;
+    cfg.window_s = 5.0;
+    let out = turntable::compute(&cfg, &Tracker::silent()).unwrap();
+    let table = turntable::report::report(&out, dir.path(), &meta()).unwrap();
+    assert_eq!(table.rows.len(), 7); // raw, 5 methods, truth
     check_outputs(dir.path(), &["fig1_convergence", "fig2_gyro_axes"]);
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(md.contains("## Identifiability"));
@@ -76,9 +70,10 @@ fn drilling_pipeline() {
         ..Default::default()
     };
     cfg.every_s = 10.0;
-    let out = drilling::run(&cfg, dir.path(), &Tracker::new(1, "d"), &meta()).unwrap();
-    assert_eq!(out.table.rows.len(), 7);
-    assert_eq!(out.table.rows[0][0], "raw gyro");
+    let out = drilling::compute(&cfg, &Tracker::silent()).unwrap();
+    let table = drilling::report::report(&out, dir.path(), &meta()).unwrap();
+    assert_eq!(table.rows.len(), 7);
+    assert_eq!(table.rows[0][0], "raw gyro");
     check_outputs(dir.path(), &["fig3_drilling_log", "fig4_inclination_error"]);
     let js: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
@@ -96,14 +91,9 @@ fn real_pipeline() {
     }
     let dir = tempfile::tempdir().unwrap();
     let cfg = real::Config::new(tiny(1), data);
-    let out = real::run(&cfg, dir.path(), &Tracker::new(1, "r"), &meta()).unwrap();
-    assert!(out.table.rows.len() >= 5);
+    let out = real::compute(&cfg, &Tracker::silent()).unwrap();
+    assert!(out.rows.len() >= 5);
+    let table = real::report::report(&out, dir.path(), &meta()).unwrap();
+    assert_eq!(table.rows.len(), out.rows.len());
     check_outputs(dir.path(), &["fig5_real_log", "fig6_real_checks"]);
-}
-
-#[test]
-fn bad_real_data_is_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
-    let e = real::check_data(dir.path()).unwrap_err();
-    assert_eq!(crate::cli::exit_code(&e), 2);
 }

@@ -164,7 +164,7 @@ pub enum ImuError {
     #[error(
         "{file}: the accelerometer norm is far from g everywhere: median {median:.4} m/s^2 \
          ({median_g:.4} g), expected 0.5 g to 2 g; {hint}",
-        median_g = median / crate::imu::G0
+        median_g = median / super::log::G0
     )]
     AccelNotGravity {
         /// The file.

@@ -1,138 +1,27 @@
-//! IMU logs: the in-memory log type (SI units), CSV reading with column aliases and unit
-//! flags, validation with file/line/column errors, and atomic CSV writing (DESIGN.md §7).
+//! IMU logs: the in-memory log type (SI units) and its CSV form.
+//!
+//! The parts, each importing only those listed before it: `log` ([`ImuLog`]), `options`
+//! ([`ReadOptions`]), `error` ([`ImuError`]), `columns` (header names, aliases and unit
+//! suffixes), `validate` (whole-log checks: enough samples, gravity, gyro range), `parse`
+//! (the header, the time source and the rows, each cell checked), `write` (the canonical
+//! CSV, written atomically).
+//!
+//! Every error names the file, and for content the line (1-based, the header is line 1)
+//! and the column ([`ImuError`]).
 
-mod csvio;
+mod columns;
 mod error;
+mod log;
+mod options;
+mod parse;
+mod validate;
+mod write;
 
-pub use csvio::{read_csv, read_csv_str, write_atomic, write_csv};
 pub use error::ImuError;
+pub use log::{ImuLog, G0, MIN_SAMPLES};
+pub use options::{AccelUnit, GyroUnit, ReadOptions};
+pub use parse::{read_csv, read_csv_str};
+pub use write::write_csv;
 
-use std::path::PathBuf;
-
-/// Standard gravity, m/s^2 (DESIGN.md §2).
-pub const G0: f64 = 9.80665;
-
-/// An IMU log in SI units.
-///
-/// Invariants (checked by the reader, assumed by every consumer): all vectors have the
-/// same length `n >= MIN_SAMPLES`; `t` is strictly increasing and finite; every value is
-/// finite; `gyro` in rad/s (body rate w.r.t. inertial space, body axes); `accel` is the
-/// specific force in m/s^2 (a static level tool with z down reads (0, 0, -g)).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct ImuLog {
-    /// Sample times, s.
-    pub t: Vec<f64>,
-    /// Gyro rates, rad/s.
-    pub gyro: Vec<[f64; 3]>,
-    /// Accelerometer specific force, m/s^2.
-    pub accel: Vec<[f64; 3]>,
-    /// Magnetometer, any consistent unit (optional).
-    pub mag: Option<Vec<[f64; 3]>>,
-    /// Temperature, deg C (optional).
-    pub temp_c: Option<Vec<f64>>,
-    /// Where the log came from (for messages); `None` for in-memory logs.
-    pub source: Option<PathBuf>,
-}
-
-/// The fewest samples a log may have.
-pub const MIN_SAMPLES: usize = 10;
-
-impl ImuLog {
-    /// Number of samples.
-    pub fn len(&self) -> usize {
-        self.t.len()
-    }
-
-    /// True if the log has no samples.
-    pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
-    }
-
-    /// Duration from first to last sample, s.
-    pub fn duration(&self) -> f64 {
-        match (self.t.first(), self.t.last()) {
-            (Some(a), Some(b)) => b - a,
-            _ => 0.0,
-        }
-    }
-
-    /// Mean sample rate, Hz (from the time column).
-    pub fn rate_hz(&self) -> f64 {
-        if self.len() < 2 {
-            return 0.0;
-        }
-        (self.len() - 1) as f64 / self.duration()
-    }
-
-    /// Step `t[k+1] - t[k]` for the sample `k` (the step that sample's rate acts over);
-    /// the last sample reuses the previous step.
-    pub fn dt(&self, k: usize) -> f64 {
-        let n = self.len();
-        if n < 2 {
-            return 0.0;
-        }
-        if k + 1 < n {
-            self.t[k + 1] - self.t[k]
-        } else {
-            self.t[n - 1] - self.t[n - 2]
-        }
-    }
-
-    /// A copy of samples `range` (times kept as they are).
-    pub fn slice(&self, range: std::ops::Range<usize>) -> ImuLog {
-        ImuLog {
-            t: self.t[range.clone()].to_vec(),
-            gyro: self.gyro[range.clone()].to_vec(),
-            accel: self.accel[range.clone()].to_vec(),
-            mag: self.mag.as_ref().map(|m| m[range.clone()].to_vec()),
-            temp_c: self.temp_c.as_ref().map(|m| m[range.clone()].to_vec()),
-            source: self.source.clone(),
-        }
-    }
-
-    /// A short name for messages: the file name, or `<memory>`.
-    pub fn name(&self) -> String {
-        self.source
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_else(|| "<memory>".into())
-    }
-}
-
-/// Unit of the gyro columns in a file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum GyroUnit {
-    /// Radians per second (canonical).
-    #[default]
-    #[value(name = "rad/s")]
-    RadPerS,
-    /// Degrees per second.
-    #[value(name = "deg/s")]
-    DegPerS,
-}
-
-/// Unit of the accelerometer columns in a file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum AccelUnit {
-    /// m/s^2 (canonical).
-    #[default]
-    #[value(name = "m/s2")]
-    MPerS2,
-    /// Multiples of standard gravity.
-    #[value(name = "g")]
-    G,
-}
-
-/// How to read a log: units, and a declared rate for files without a time column in
-/// seconds.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct ReadOptions {
-    /// Unit of the gyro columns.
-    pub gyro_unit: GyroUnit,
-    /// Unit of the accelerometer columns.
-    pub accel_unit: AccelUnit,
-    /// Declared sample rate. Required when the file has no time column; when the time
-    /// column is a sample index (`n_samples`, `sample`, `index`), `t = index / rate`.
-    /// When given with a time column in seconds, it overrides it (`t = row / rate`).
-    pub rate_hz: Option<f64>,
-}
+#[cfg(test)]
+mod tests;

@@ -1,7 +1,7 @@
 //! The optimiser framework (argmin style): an evaluation-counting problem wrapper, the
 //! solver state, the [`Solver`] trait, termination criteria and the [`run`] loop.
 //!
-//! Reproducibility contract (ALGORITHMS.md): a solver draws all its random numbers
+//! Reproducibility contract (docs/algorithms.md): a solver draws all its random numbers
 //! serially from one `ChaCha8Rng` seeded with the run's seed, in a fixed program order,
 //! and evaluates candidates in batches through [`Problem::eval_batch`]. Because a
 //! problem's batch evaluation is a pure function of its inputs, whatever the thread count

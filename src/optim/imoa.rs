@@ -1,5 +1,5 @@
 //! IMOA: the seed paper's improved MOA (Li & Yang, section 2, paper eqs. 6-12), as fixed
-//! in ALGORITHMS.md. It is MOA (see [`super::moa`]) with three moves replaced:
+//! in docs/algorithms.md. It is MOA (see [`super::moa`]) with three moves replaced:
 //! - MOA Eq4 -> paper eq. 6, guided spiral global update;
 //! - MOA Eq5 -> paper eqs. 7-10, dimension-by-dimension reward exchange (eq. 8 the
 //!   reference estimate Q_ref);
@@ -42,7 +42,7 @@ use super::problem::Problem;
 #[serde(rename_all = "snake_case")]
 pub enum Eq6Form {
     /// beta_i = native quality of candidate i (gyro: mean cos of the gravity angles), else
-    /// rank-based; the reading that keeps the paper's stated intent (ALGORITHMS.md).
+    /// rank-based; the reading that keeps the paper's stated intent (docs/algorithms.md).
     #[default]
     Working,
     /// beta as printed, `|g_b| / |g_hat_b|`: for a rotation-propagated gravity vector this

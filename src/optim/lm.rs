@@ -1,7 +1,7 @@
 //! Levenberg-Marquardt for nonlinear least squares `min ½ |r(x)|²`, with an exact
 //! Jacobian supplied by the problem, restricted to the identifiable subspace or damped
 //! toward a prior so it does not wander along directions the data cannot see
-//! (ALGORITHMS.md, LM).
+//! (docs/algorithms.md, LM).
 //!
 //! Step (Marquardt 1963, in the eigenbasis of the Gauss-Newton matrix `JᵀJ = V Λ Vᵀ`):
 //! `δ = -Σ_{i ∈ I} v_i (v_iᵀ Jᵀ r) / (λ_i + μ)`, where `I` is every direction for

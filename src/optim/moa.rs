@@ -1,8 +1,8 @@
 //! MOA: the Meerkat Optimization Algorithm (Xian & Feng 2023, ESWA 120482), as
-//! reconstructed in ALGORITHMS.md (equations Eq1-Eq11 there).
+//! reconstructed in docs/algorithms.md (equations Eq1-Eq11 there).
 //!
 //! Box rule (Eq11, border check and rebirth): every coordinate of a candidate that lies
-//! outside the box (or is not finite) is redrawn as in Eq1. ALGORITHMS.md places Eq11 at
+//! outside the box (or is not finite) is redrawn as in Eq1. docs/algorithms.md places Eq11 at
 //! the end of the iteration; here it is applied to *every* candidate before it is
 //! evaluated (safe moves, Eq7 trial points, Eq9 flights, Eq10 Levy moves), so that the
 //! objective is never called outside the box. Eq1's N(0.5, 0.3) is truncated to [0, 1] by

@@ -1,10 +1,10 @@
 //! PSO baseline: global-best particle swarm with a linearly falling inertia weight
-//! (Shi & Eberhart 1998), as fixed in ALGORITHMS.md.
+//! (Shi & Eberhart 1998), as fixed in docs/algorithms.md.
 //!
 //! Box rule: velocities are clamped to `vmax = vmax_frac * (ub - lb)` per dimension and
 //! positions are clamped to the box (`x = min(max(x, lb), ub)`). When a coordinate is
 //! clamped, that velocity component is set to zero ("absorbing wall", Robinson &
-//! Rahmat-Samii 2004). ALGORITHMS.md leaves the velocity open; keeping it makes particles
+//! Rahmat-Samii 2004). docs/algorithms.md leaves the velocity open; keeping it makes particles
 //! push on into the wall and the swarm stick there: measured on the shifted sphere, D = 30,
 //! pop 50, 500 iterations, 20 seeds, the mean error was 3.0e3 with the velocity kept and
 //! 3.7e2 with it zeroed, median 2.4e3 vs 0.3 (sphere, optimum at the centre: 0.16 vs

@@ -10,7 +10,7 @@
 //!   PSO needs the longer budget at D = 30), MOA and IMOA at 500 iterations exactly 0;
 //!   shifted sphere PSO at 2000 iterations below 1e-6 in 17 of 20 seeds (9 of seeds
 //!   0..10), the other three stagnate near 1.1e3.
-//! - MOA's moves Eq4, Eq7 and Eq9 pull toward the coordinate origin (ALGORITHMS.md): it
+//! - MOA's moves Eq4, Eq7 and Eq9 pull toward the coordinate origin (docs/algorithms.md): it
 //!   reaches exactly 0 on sphere, Rastrigin and Griewank (Ackley 4.4e-16), and is far
 //!   worse once the optimum is shifted: shifted sphere D = 12 after 300 iterations, all
 //!   20 seeds above 4e2; shifted Rastrigin all above 29. IMOA inherits Eq7 and behaves
@@ -22,6 +22,44 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use super::*;
+
+/// The three metaheuristics, for these tests (a calibration picks its method with
+/// `crate::calibrate::Method`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Method {
+    Pso,
+    Moa,
+    Imoa,
+}
+
+impl Method {
+    const ALL: [Method; 3] = [Method::Pso, Method::Moa, Method::Imoa];
+}
+
+/// Run `method` with its default parameters and population `pop` under `termination`.
+fn optimise(
+    method: Method,
+    f: &dyn Problem,
+    pop: usize,
+    termination: Termination,
+    seed: u64,
+    observer: Option<&mut dyn FnMut(&State)>,
+) -> Result<OptimResult, ParamError> {
+    Ok(match method {
+        Method::Pso => {
+            let solver = Pso::new(PsoParams::default().with_pop(pop).check()?);
+            run(solver, f, termination, seed, observer)
+        }
+        Method::Moa => {
+            let solver = Moa::new(MoaParams::default().with_pop(pop).check()?);
+            run(solver, f, termination, seed, observer)
+        }
+        Method::Imoa => {
+            let solver = Imoa::new(ImoaParams::default().with_pop(pop).check()?);
+            run(solver, f, termination, seed, observer)
+        }
+    })
+}
 
 /// Run `method` (default parameters) and return the result.
 fn go(method: Method, f: &dyn Problem, pop: usize, iters: u64, seed: u64) -> OptimResult {
@@ -137,7 +175,7 @@ fn unimodal_accuracy_d12() {
     );
     for m in Method::ALL {
         let e = errors(m, &sphere, 500, 5);
-        assert!(worst(&e) < 1e-6, "{m} sphere D=12: {e:?}");
+        assert!(worst(&e) < 1e-6, "{m:?} sphere D=12: {e:?}");
     }
     let e = errors(Method::Pso, &shifted, 500, 5);
     assert!(worst(&e) < 1e-6, "pso shifted sphere D=12: {e:?}");
@@ -147,7 +185,7 @@ fn unimodal_accuracy_d12() {
         (Method::Imoa, 15.0),
     ] {
         let e = errors(m, &rosen, 500, 5);
-        assert!(worst(&e) < bound, "{m} rosenbrock D=12: {e:?}");
+        assert!(worst(&e) < bound, "{m:?} rosenbrock D=12: {e:?}");
     }
 }
 
@@ -158,7 +196,7 @@ fn unimodal_accuracy_d30() {
     assert!(worst(&e) < 1e-8, "pso sphere D=30: {e:?}");
     for m in [Method::Moa, Method::Imoa] {
         let e = errors(m, &sphere, 500, 3);
-        assert!(worst(&e) < 1e-6, "{m} sphere D=30: {e:?}");
+        assert!(worst(&e) < 1e-6, "{m:?} sphere D=30: {e:?}");
     }
     let e = errors(Method::Pso, &TestFunction::shifted_sphere(30), 2000, 10);
     let hits = e.iter().filter(|&&v| v < 1e-6).count();
@@ -174,14 +212,14 @@ fn multimodal_centred_d12() {
     ] {
         for m in [Method::Moa, Method::Imoa] {
             let e = errors(m, &f, 500, 3);
-            assert!(worst(&e) < 1e-10, "{m} {}: {e:?}", f.name());
+            assert!(worst(&e) < 1e-10, "{m:?} {}: {e:?}", f.name());
         }
     }
     let e = errors(Method::Pso, &TestFunction::ackley(12), 500, 5);
     assert!(worst(&e) < 1e-4, "pso ackley D=12: {e:?}");
 }
 
-/// The known property of MOA (ALGORITHMS.md): exact on centred functions, poor once the
+/// The known property of MOA (docs/algorithms.md): exact on centred functions, poor once the
 /// optimum is shifted away from the origin.
 #[test]
 fn moa_origin_bias_on_shifted_functions() {
@@ -208,8 +246,8 @@ fn same_seed_same_result_different_seed_different() {
         let a = go(m, &f, 30, 60, 42);
         let b = go(m, &f, 30, 60, 42);
         let c = go(m, &f, 30, 60, 43);
-        assert_eq!(fingerprint(&a), fingerprint(&b), "{m}");
-        assert_ne!(fingerprint(&a).0, fingerprint(&c).0, "{m}");
+        assert_eq!(fingerprint(&a), fingerprint(&b), "{m:?}");
+        assert_ne!(fingerprint(&a).0, fingerprint(&c).0, "{m:?}");
     }
 }
 
@@ -228,10 +266,10 @@ fn serial_and_parallel_are_bit_identical() {
     for m in Method::ALL {
         let a = p1.install(|| go(m, &f, 50, 80, 7));
         let b = p2.install(|| go(m, &f, 50, 80, 7));
-        assert_eq!(fingerprint(&a), fingerprint(&b), "{m}");
+        assert_eq!(fingerprint(&a), fingerprint(&b), "{m:?}");
         let a = p1.install(|| go(m, &q, 20, 40, 9));
         let b = p2.install(|| go(m, &q, 20, 40, 9));
-        assert_eq!(fingerprint(&a), fingerprint(&b), "{m} with quality");
+        assert_eq!(fingerprint(&a), fingerprint(&b), "{m:?} with quality");
     }
 }
 
@@ -240,20 +278,20 @@ fn evaluations_are_counted() {
     for m in Method::ALL {
         let p = Probe::new(TestFunction::griewank(12));
         let r = go(m, &p, 20, 37, 3);
-        assert_eq!(r.evaluations, p.count.load(Ordering::Relaxed), "{m}");
+        assert_eq!(r.evaluations, p.count.load(Ordering::Relaxed), "{m:?}");
         assert_eq!(r.iterations, 37);
         assert_eq!(r.stop_reason, StopReason::MaxIters);
         assert_eq!(r.history.len(), 38);
         assert_eq!(r.history.last().unwrap().evals, r.evaluations);
         assert_eq!(r.history[0].iter, 0);
-        assert_eq!(r.history[0].evals, 20, "{m}: initial population");
+        assert_eq!(r.history[0].evals, 20, "{m:?}: initial population");
         for w in r.history.windows(2) {
             assert_eq!(w[1].iter, w[0].iter + 1);
-            assert!(w[1].evals > w[0].evals, "{m}");
-            assert!(w[1].best_f <= w[0].best_f, "{m}: best only improves");
+            assert!(w[1].evals > w[0].evals, "{m:?}");
+            assert!(w[1].best_f <= w[0].best_f, "{m:?}: best only improves");
         }
         assert_eq!(r.best_f, r.history.last().unwrap().best_f);
-        assert_eq!(r.best_f, p.f.value(&r.best_x), "{m}: best_f is f(best_x)");
+        assert_eq!(r.best_f, p.f.value(&r.best_x), "{m:?}: best_f is f(best_x)");
     }
     let r = go(Method::Pso, &TestFunction::sphere(5), 17, 23, 0);
     assert_eq!(r.evaluations, 17 * (23 + 1));
@@ -278,11 +316,11 @@ fn stops_on_max_evals() {
     assert_eq!((r.evaluations, r.iterations), (1_000, 19));
     for m in [Method::Moa, Method::Imoa] {
         let r = optimise(m, &f, 50, t, 0, None).unwrap();
-        assert_eq!(r.stop_reason, StopReason::MaxEvals, "{m}");
+        assert_eq!(r.stop_reason, StopReason::MaxEvals, "{m:?}");
         let before = r.history[r.history.len() - 2].evals;
         assert!(
             before < 1_000 && r.evaluations >= 1_000,
-            "{m}: {before} {}",
+            "{m:?}: {before} {}",
             r.evaluations
         );
     }
@@ -294,11 +332,11 @@ fn stops_on_target() {
     for m in Method::ALL {
         let t = Termination::iters(10_000).with_target(1e-3);
         let r = optimise(m, &f, 30, t, 5, None).unwrap();
-        assert_eq!(r.stop_reason, StopReason::Target, "{m}");
-        assert!(r.best_f <= 1e-3 && r.iterations < 10_000, "{m}");
+        assert_eq!(r.stop_reason, StopReason::Target, "{m:?}");
+        assert!(r.best_f <= 1e-3 && r.iterations < 10_000, "{m:?}");
         assert!(
             r.history[r.history.len() - 2].best_f > 1e-3,
-            "{m}: stopped at once"
+            "{m:?}: stopped at once"
         );
     }
 }
@@ -310,9 +348,9 @@ fn stops_on_time() {
     for m in Method::ALL {
         let t = Termination::iters(1_000_000).with_max_time(Duration::from_millis(30));
         let r = optimise(m, &p, 10, t, 0, None).unwrap();
-        assert_eq!(r.stop_reason, StopReason::MaxTime, "{m}");
-        assert!(r.elapsed >= Duration::from_millis(30), "{m}");
-        assert!(r.elapsed < Duration::from_secs(2), "{m}");
+        assert_eq!(r.stop_reason, StopReason::MaxTime, "{m:?}");
+        assert!(r.elapsed >= Duration::from_millis(30), "{m:?}");
+        assert!(r.elapsed < Duration::from_secs(2), "{m:?}");
     }
 }
 
@@ -343,7 +381,7 @@ fn candidates_stay_in_the_box() {
             };
             let r = optimise(m, p, 20, Termination::iters(100), 11, Some(&mut check)).unwrap();
             assert_eq!(states, 101, "observer sees init and every iteration");
-            assert_eq!(p.outside.load(Ordering::Relaxed), 0, "{m} {}", p.f.name());
+            assert_eq!(p.outside.load(Ordering::Relaxed), 0, "{m:?} {}", p.f.name());
             assert!(r.best_x.iter().zip(&p.lower).all(|(v, l)| v >= l));
         }
     }
@@ -407,13 +445,7 @@ fn imoa_uses_the_reference_estimate() {
 }
 
 #[test]
-fn method_names_round_trip() {
-    for m in Method::ALL {
-        assert_eq!(m.name().parse::<Method>().unwrap(), m);
-        assert_eq!(m.to_string(), m.name());
-    }
-    assert_eq!("IMOA".parse::<Method>().unwrap(), Method::Imoa);
-    assert!("lm".parse::<Method>().is_err());
+fn population_checks_and_zero_iterations() {
     let f = TestFunction::sphere(2);
     assert!(optimise(Method::Moa, &f, 1, Termination::iters(1), 0, None).is_err());
     assert!(optimise(Method::Pso, &f, 1, Termination::iters(1), 0, None).is_ok());
@@ -459,15 +491,20 @@ fn measure_table() {
     println!("|---|---|---|---|---|---|---|---|---|");
     for d in [12, 30] {
         for f in TestFunction::all(d) {
-            for label in ["pso", "moa", "imoa", "imoa (printed eq. 6)"] {
+            for (label, method) in [
+                ("pso", Some(Method::Pso)),
+                ("moa", Some(Method::Moa)),
+                ("imoa", Some(Method::Imoa)),
+                ("imoa (printed eq. 6)", None),
+            ] {
                 let mut errs = Vec::new();
                 let mut at_budget = Vec::new();
                 let mut evals = 0u64;
                 for seed in 0..SEEDS {
                     let term = Termination::iters(ITERS);
-                    let r = match label {
-                        "imoa (printed eq. 6)" => run(Imoa::new(printed), &f, term, seed, None),
-                        _ => optimise(label.parse().unwrap(), &f, POP, term, seed, None).unwrap(),
+                    let r = match method {
+                        None => run(Imoa::new(printed), &f, term, seed, None),
+                        Some(m) => optimise(m, &f, POP, term, seed, None).unwrap(),
                     };
                     errs.push(r.best_f - f.optimum_f());
                     at_budget.push(best_at_evals(&r, budget) - f.optimum_f());

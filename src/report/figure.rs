@@ -2,7 +2,8 @@
 //! plotters, and rendered to PNG from that SVG with resvg (system fonts via fontdb,
 //! DejaVu Sans as the sans-serif family).
 
-use anyhow::{anyhow, Context, Result};
+use super::files::write_file;
+use crate::error::{Error, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor;
@@ -303,14 +304,15 @@ macro_rules! draw_chart {
             mesh.x_labels(9);
         }
         mesh.y_labels(7);
-        mesh.draw().map_err(|e| anyhow!("drawing axes: {e:?}"))?;
+        mesh.draw()
+            .map_err(|e| Error::Internal(format!("drawing axes: {e:?}")))?;
         for (x0, x1, label) in &$p.spans {
             $chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(*x0, $yr.0), (*x1, $yr.1)],
                     RGBColor(120, 120, 200).mix(0.12).filled(),
                 )))
-                .map_err(|e| anyhow!("drawing spans: {e:?}"))?;
+                .map_err(|e| Error::Internal(format!("drawing spans: {e:?}")))?;
             if !label.is_empty() {
                 $chart
                     .draw_series(std::iter::once(Text::new(
@@ -318,7 +320,7 @@ macro_rules! draw_chart {
                         (*x0, $yr.1),
                         (FONT, 13).into_font().color(&RGBColor(60, 60, 120)),
                     )))
-                    .map_err(|e| anyhow!("drawing labels: {e:?}"))?;
+                    .map_err(|e| Error::Internal(format!("drawing labels: {e:?}")))?;
             }
         }
         for (x, label) in &$p.markers {
@@ -330,7 +332,7 @@ macro_rules! draw_chart {
                     4,
                     st,
                 ))
-                .map_err(|e| anyhow!("drawing markers: {e:?}"))?;
+                .map_err(|e| Error::Internal(format!("drawing markers: {e:?}")))?;
             if !label.is_empty() {
                 $chart
                     .draw_series(std::iter::once(Text::new(
@@ -338,7 +340,7 @@ macro_rules! draw_chart {
                         (*x, $yr.1),
                         (FONT, 13).into_font().color(&RGBColor(80, 80, 80)),
                     )))
-                    .map_err(|e| anyhow!("drawing labels: {e:?}"))?;
+                    .map_err(|e| Error::Internal(format!("drawing labels: {e:?}")))?;
             }
         }
         let mut any_label = false;
@@ -360,7 +362,7 @@ macro_rules! draw_chart {
                 if poly.len() >= 3 {
                     $chart
                         .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))
-                        .map_err(|e| anyhow!("drawing band: {e:?}"))?;
+                        .map_err(|e| Error::Internal(format!("drawing band: {e:?}")))?;
                 }
             }
             let style = ShapeStyle::from(&c).stroke_width(s.width);
@@ -370,18 +372,18 @@ macro_rules! draw_chart {
                 if s.style == Style::LinePoints {
                     $chart
                         .draw_series(seg.iter().map(|&p| Circle::new(p, 3, c.filled())))
-                        .map_err(|e| anyhow!("drawing series: {e:?}"))?;
+                        .map_err(|e| Error::Internal(format!("drawing series: {e:?}")))?;
                 }
                 let ann = match s.style {
                     Style::Line | Style::LinePoints => $chart
                         .draw_series(LineSeries::new(seg.clone(), style))
-                        .map_err(|e| anyhow!("drawing series: {e:?}"))?,
+                        .map_err(|e| Error::Internal(format!("drawing series: {e:?}")))?,
                     Style::Dashed => $chart
                         .draw_series(DashedLineSeries::new(seg.clone(), 8, 5, style))
-                        .map_err(|e| anyhow!("drawing series: {e:?}"))?,
+                        .map_err(|e| Error::Internal(format!("drawing series: {e:?}")))?,
                     Style::Points => $chart
                         .draw_series(seg.iter().map(|&p| Circle::new(p, 4, c.filled())))
-                        .map_err(|e| anyhow!("drawing series: {e:?}"))?,
+                        .map_err(|e| Error::Internal(format!("drawing series: {e:?}")))?,
                 };
                 if !labelled && !s.name.is_empty() {
                     labelled = true;
@@ -420,7 +422,7 @@ macro_rules! draw_chart {
                 .background_style(WHITE.mix(0.88))
                 .border_style(RGBColor(160, 160, 160))
                 .draw()
-                .map_err(|e| anyhow!("drawing legend: {e:?}"))?;
+                .map_err(|e| Error::Internal(format!("drawing legend: {e:?}")))?;
         }
     }};
 }
@@ -480,12 +482,12 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
                     .with_key_points(bold)
                     .with_light_points(light),
             )
-            .map_err(|e| anyhow!("building chart: {e:?}"))?;
+            .map_err(|e| Error::Internal(format!("building chart: {e:?}")))?;
         draw_chart!(chart, p, xr, yr);
     } else {
         let mut chart = b
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-            .map_err(|e| anyhow!("building chart: {e:?}"))?;
+            .map_err(|e| Error::Internal(format!("building chart: {e:?}")))?;
         draw_chart!(chart, p, xr, yr);
     }
     Ok(())
@@ -496,7 +498,8 @@ pub fn render_svg(fig: &Figure) -> Result<String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (fig.width, fig.height())).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+        root.fill(&WHITE)
+            .map_err(|e| Error::Internal(format!("{e:?}")))?;
         let (top, body) = root.split_vertically(TITLE_H);
         top.draw_text(
             &fig.title,
@@ -505,14 +508,15 @@ pub fn render_svg(fig: &Figure) -> Result<String> {
             ),
             (fig.width as i32 / 2, TITLE_H as i32 / 2),
         )
-        .map_err(|e| anyhow!("{e:?}"))?;
+        .map_err(|e| Error::Internal(format!("{e:?}")))?;
         let cols = fig.cols.max(1);
         let rows = fig.panels.len().div_ceil(cols).max(1);
         let areas = body.split_evenly((rows, cols));
         for (p, a) in fig.panels.iter().zip(areas.iter()) {
             draw_panel(a, p)?;
         }
-        root.present().map_err(|e| anyhow!("{e:?}"))?;
+        root.present()
+            .map_err(|e| Error::Internal(format!("{e:?}")))?;
     }
     Ok(svg)
 }
@@ -539,17 +543,20 @@ pub fn svg_to_png(svg: &str) -> Result<Vec<u8>> {
         font_family: "DejaVu Sans".into(),
         ..Default::default()
     };
-    let tree = usvg::Tree::from_str(svg, &opt).context("parsing the SVG")?;
+    let tree = usvg::Tree::from_str(svg, &opt)
+        .map_err(|e| Error::Internal(format!("parsing the SVG: {e}")))?;
     let size = tree.size().to_int_size();
     let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
-        .ok_or_else(|| anyhow!("empty figure"))?;
+        .ok_or_else(|| Error::Internal("empty figure".into()))?;
     pixmap.fill(resvg::tiny_skia::Color::WHITE);
     resvg::render(
         &tree,
         resvg::tiny_skia::Transform::default(),
         &mut pixmap.as_mut(),
     );
-    pixmap.encode_png().context("encoding the PNG")
+    pixmap
+        .encode_png()
+        .map_err(|e| Error::Internal(format!("encoding the PNG: {e}")))
 }
 
 /// Write `DIR/STEM.svg` and `DIR/STEM.png`; returns the two paths.
@@ -558,8 +565,8 @@ pub fn save(fig: &Figure, dir: &Path, stem: &str) -> Result<(PathBuf, PathBuf)> 
     let png = svg_to_png(&svg)?;
     let ps = dir.join(format!("{stem}.svg"));
     let pp = dir.join(format!("{stem}.png"));
-    super::write_file(&ps, svg.as_bytes())?;
-    super::write_file(&pp, &png)?;
+    write_file(&ps, svg.as_bytes())?;
+    write_file(&pp, &png)?;
     Ok((ps, pp))
 }
 

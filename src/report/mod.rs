@@ -2,16 +2,15 @@
 //! the SVG with resvg), the machine and the date, and atomic file writing.
 //!
 //! Every file goes through [`write_file`], which writes to a temporary file and renames
-//! it (DESIGN §7), so a crash never leaves a half-written report.
+//! it (docs/design.md §7), so a crash never leaves a half-written report.
 
 pub mod figure;
+pub mod files;
 pub mod table;
 
 pub use figure::{Figure, Panel, Series, Style};
+pub use files::{write_file, write_json};
 pub use table::Table;
-
-use anyhow::{Context, Result};
-use std::path::Path;
 
 /// The machine a report was produced on.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -82,19 +81,6 @@ pub fn format_utc(secs: u64) -> String {
         rem / 3600,
         (rem % 3600) / 60
     )
-}
-
-/// Write `bytes` to `path` atomically (temporary file, then rename).
-pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    crate::imu::write_atomic(path, bytes)
-        .with_context(|| format!("{}: cannot write", path.display()))
-}
-
-/// Write a JSON document (pretty-printed) to `path` atomically.
-pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
-    let mut text = serde_json::to_vec_pretty(value)?;
-    text.push(b'\n');
-    write_file(path, &text)
 }
 
 /// `mean ± std` with `prec` decimals (`mean` alone when there is one value).

@@ -16,96 +16,91 @@
 //! (x 0.9-1.2), the initial toolface, the stick-slip and wobble signals, vibration and
 //! shocks.
 
+use super::error::{check_range, SimError};
+use super::output::{assemble, Parts, Phase, SimOutput};
+use super::rng::{rng, STREAM_MOTION};
+use super::sensor::SensorNoise;
+use super::tool::{MagParams, ToolParams};
 use super::trajectory::{smoothstep, tilted_spin, SlowNoise};
-use super::{
-    args_default, assemble, check_range, rng, MagArgs, Parts, Phase, SensorNoise, SimError,
-    SimOutput, ToolArgs, STREAM_MOTION,
-};
 use crate::imu::G0;
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Exp, StandardNormal};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
 
 /// Parameters of the drilling scenario.
-#[derive(Clone, Debug, PartialEq, clap::Args, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DrillingParams {
     /// Sample rate, Hz
-    #[arg(long, default_value_t = 100.0)]
     pub rate_hz: f64,
     /// Log duration, s
-    #[arg(long, default_value_t = 360.0)]
     pub duration_s: f64,
     /// Initial static interval (alignment), s
-    #[arg(long, default_value_t = 15.0)]
     pub static_start_s: f64,
     /// Mean string rotation, rpm
-    #[arg(long, default_value_t = 60.0)]
     pub rpm: f64,
     /// Stick-slip severity: relative amplitude of the rate oscillation (x 0.6-1.2 over
     /// time; above 1 the string stalls); 0 = smooth rotation
-    #[arg(long, default_value_t = 1.0)]
     pub stick_slip: f64,
     /// Stick-slip period, s
-    #[arg(long, default_value_t = 4.0)]
     pub stick_slip_period_s: f64,
     /// Duration of each spin-up and spin-down ramp, s
-    #[arg(long, default_value_t = 3.0)]
     pub ramp_s: f64,
     /// Nominal start of the connection pause, s (the seed shifts it by up to +-30 s)
-    #[arg(long, default_value_t = 180.0)]
     pub connection_at_s: f64,
     /// Nominal duration of the connection pause, s (the seed scales it by 0.9-1.2);
     /// 0 = no connection
-    #[arg(long, default_value_t = 50.0)]
     pub connection_s: f64,
     /// Mean inclination of the tool axis, deg
-    #[arg(long, default_value_t = 0.3)]
     pub inclination_deg: f64,
     /// Amplitude of the tilt wobble (each horizontal component), deg
-    #[arg(long, default_value_t = 0.15)]
     pub wobble_deg: f64,
     /// Drift of the tilt azimuth while drilling, deg/min
-    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     pub azimuth_drift_deg_min: f64,
     /// Lateral vibration while rotating, RMS per cross axis, g
-    #[arg(long, default_value_t = 0.3)]
     pub vib_lateral_g: f64,
     /// Axial vibration while rotating, RMS, g
-    #[arg(long, default_value_t = 0.15)]
     pub vib_axial_g: f64,
     /// Mean rate of shocks while rotating, per minute
-    #[arg(long, default_value_t = 4.0)]
     pub shocks_per_min: f64,
     /// Typical shock peak, g (each drawn in 0.5-1.5 times this)
-    #[arg(long, default_value_t = 30.0)]
     pub shock_g: f64,
     /// Magnetometer options.
-    #[command(flatten)]
-    pub mag: MagArgs,
+    pub mag: MagParams,
     /// Tool and environment options.
-    #[command(flatten)]
-    pub tool: ToolArgs,
+    pub tool: ToolParams,
 }
 
 impl Default for DrillingParams {
     fn default() -> Self {
-        args_default()
+        Self {
+            rate_hz: 100.0,
+            duration_s: 360.0,
+            static_start_s: 15.0,
+            rpm: 60.0,
+            stick_slip: 1.0,
+            stick_slip_period_s: 4.0,
+            ramp_s: 3.0,
+            connection_at_s: 180.0,
+            connection_s: 50.0,
+            inclination_deg: 0.3,
+            wobble_deg: 0.15,
+            azimuth_drift_deg_min: 30.0,
+            vib_lateral_g: 0.3,
+            vib_axial_g: 0.15,
+            shocks_per_min: 4.0,
+            shock_g: 30.0,
+            mag: Default::default(),
+            tool: Default::default(),
+        }
     }
 }
 
-/// Default noise of the drilling scenario: ARW 0.3 deg/sqrt(h), bias instability 5 deg/h
-/// (tau 100 s), no quantisation, accelerometer 0.005 m/s^2, magnetometer 0.002.
+/// Default noise of the scenario: [`SensorNoise::mwd`].
 pub fn default_noise() -> SensorNoise {
-    SensorNoise {
-        arw_deg_rt_h: 0.3,
-        bias_instability_deg_h: 5.0,
-        bias_tau_s: 100.0,
-        gyro_quant_rad_s: 0.0,
-        accel_noise_m_s2: 0.005,
-        mag_noise: 0.002,
-    }
+    SensorNoise::mwd()
 }
 
 impl DrillingParams {
@@ -198,8 +193,31 @@ pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
     p.validate()?;
     let sensor = p.tool.resolve(default_noise())?;
     let mut mrng = rng(seed, STREAM_MOTION);
+    let env = time_line(p, &mut mrng);
+    let n = (p.duration_s * p.rate_hz).round() as usize + 1;
+    let dt = 1.0 / p.rate_hz;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+    let q = attitudes(p, &env, &t, &mut mrng);
+    let (extra, shocks) = vibration_and_shocks(p, &env, &t, &mut mrng);
+    Ok(assemble(Parts {
+        scenario: "drilling",
+        seed,
+        rate_hz: p.rate_hz,
+        tool: &p.tool,
+        sensor: &sensor,
+        phases: phases(p, env.conn, t[n - 1]),
+        t,
+        q,
+        extra_force: Some(extra),
+        mag_field_n: p.mag.field_n(),
+        shock_times_s: shocks,
+        params: serde_json::to_value(p).expect("params serialise"),
+    }))
+}
 
-    // time line
+/// The rotation envelope: the static start, and the connection pause drawn from the
+/// motion stream (two draws either way, so the stream stays aligned).
+fn time_line(p: &DrillingParams, mrng: &mut ChaCha8Rng) -> Envelope {
     let conn = if p.connection_s > 0.0 {
         let dur = p.connection_s * mrng.gen_range(0.9..1.2);
         let lo = p.static_start_s + 2.0 * p.ramp_s;
@@ -211,19 +229,27 @@ pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
         mrng.gen_range(0.0..1.0);
         None
     };
-    let env = Envelope {
+    Envelope {
         start: p.static_start_s,
         conn,
         ramp: p.ramp_s,
-    };
+    }
+}
 
-    // motion signals
+/// The true attitude at every sample: a tilted string spinning with stick-slip, its
+/// tilt azimuth drifting with the drilling progress.
+fn attitudes(
+    p: &DrillingParams,
+    env: &Envelope,
+    t: &[f64],
+    mrng: &mut ChaCha8Rng,
+) -> Vec<UnitQuaternion<f64>> {
     let spin0 = mrng.gen_range(0.0..TAU);
-    let ss_amp = SlowNoise::new(&mut mrng, 3, 20.0, 90.0);
-    let ss_phase = SlowNoise::new(&mut mrng, 3, 10.0, 40.0);
-    let wob_n = SlowNoise::new(&mut mrng, 3, 15.0, 60.0);
-    let wob_e = SlowNoise::new(&mut mrng, 3, 15.0, 60.0);
-    let az_wander = SlowNoise::new(&mut mrng, 2, 60.0, 200.0);
+    let ss_amp = SlowNoise::new(mrng, 3, 20.0, 90.0);
+    let ss_phase = SlowNoise::new(mrng, 3, 10.0, 40.0);
+    let wob_n = SlowNoise::new(mrng, 3, 15.0, 60.0);
+    let wob_e = SlowNoise::new(mrng, 3, 15.0, 60.0);
+    let az_wander = SlowNoise::new(mrng, 2, 60.0, 200.0);
     let az0 = mrng.gen_range(0.0..TAU);
     let omega_mean = p.rpm * TAU / 60.0;
     let rate = |t: f64| {
@@ -235,19 +261,15 @@ pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
         let phase = TAU * t / p.stick_slip_period_s + 1.5 * ss_phase.at(t);
         omega_mean * e * (1.0 + a * phase.sin()).max(0.0)
     };
-
-    let n = (p.duration_s * p.rate_hz).round() as usize + 1;
-    let dt = 1.0 / p.rate_hz;
-    let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
     // spin angle and drilling progress by midpoint integration (8 sub-steps per sample)
     const SUB: usize = 8;
-    let h = dt / SUB as f64;
+    let h = 1.0 / p.rate_hz / SUB as f64;
     let (mut spin, mut prog) = (spin0, 0.0);
     let inc = p.inclination_deg.to_radians();
     let wob = p.wobble_deg.to_radians();
     let drift = p.azimuth_drift_deg_min.to_radians() / 60.0;
-    let mut q = Vec::with_capacity(n);
-    for &tk in &t {
+    let mut q = Vec::with_capacity(t.len());
+    for &tk in t {
         let az = az0 + drift * prog + 0.5 * az_wander.at(prog);
         let tilt = [
             inc * az.cos() + wob * wob_n.at(prog),
@@ -260,14 +282,26 @@ pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
             prog += env.at(tm) * h;
         }
     }
+    q
+}
 
-    // vibration and shocks (body frame), only while rotating
+/// Vibration (first-order Gauss-Markov, 20 ms) and shocks (Poisson times, half-sine
+/// pulses), body frame, only while rotating; returns the extra specific force and the
+/// shock times.
+fn vibration_and_shocks(
+    p: &DrillingParams,
+    env: &Envelope,
+    t: &[f64],
+    mrng: &mut ChaCha8Rng,
+) -> (Vec<Vector3<f64>>, Vec<f64>) {
+    let n = t.len();
+    let dt = 1.0 / p.rate_hz;
     let rho = (-dt / 0.02_f64).exp();
     let innov = (1.0 - rho * rho).sqrt();
     let sd = Vector3::new(p.vib_lateral_g, p.vib_lateral_g, p.vib_axial_g) * G0;
     let mut v = Vector3::zeros();
     let mut extra = Vec::with_capacity(n);
-    for &tk in &t {
+    for &tk in t {
         let z = Vector3::from_fn(|_, _| mrng.sample::<f64, _>(StandardNormal));
         v = v * rho + z.component_mul(&sd) * innov;
         extra.push(v * env.at(tk));
@@ -275,7 +309,7 @@ pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
     let mut shocks = Vec::new();
     if p.shocks_per_min > 0.0 && p.shock_g > 0.0 {
         let gap = Exp::new(p.shocks_per_min / 60.0).expect("positive rate");
-        let mut ts = gap.sample(&mut mrng);
+        let mut ts = gap.sample(mrng);
         while ts < p.duration_s {
             let amp = p.shock_g * G0 * mrng.gen_range(0.5..1.5);
             let dir_angle = mrng.gen_range(0.0..TAU);
@@ -288,60 +322,34 @@ pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
                 extra[k] += dir * (amp * (PI * frac).sin());
                 shocks.push(t[k]);
             }
-            ts += gap.sample(&mut mrng);
+            ts += gap.sample(mrng);
         }
     }
+    (extra, shocks)
+}
 
-    let mut phases = vec![Phase {
-        kind: "static".into(),
-        t0_s: 0.0,
-        t1_s: p.static_start_s,
-    }];
-    let t_end = t[n - 1];
+/// The scenario's time line: static, rotating, connection, rotating.
+fn phases(p: &DrillingParams, conn: Option<(f64, f64)>, t_end: f64) -> Vec<Phase> {
+    let phase = |kind: &str, t0_s: f64, t1_s: f64| Phase {
+        kind: kind.into(),
+        t0_s,
+        t1_s,
+    };
+    let mut phases = vec![phase("static", 0.0, p.static_start_s)];
     match conn {
         Some((c0, c1)) => {
-            phases.push(Phase {
-                kind: "rotating".into(),
-                t0_s: p.static_start_s,
-                t1_s: c0,
-            });
-            phases.push(Phase {
-                kind: "connection".into(),
-                t0_s: c0,
-                t1_s: c1,
-            });
-            phases.push(Phase {
-                kind: "rotating".into(),
-                t0_s: c1,
-                t1_s: t_end,
-            });
+            phases.push(phase("rotating", p.static_start_s, c0));
+            phases.push(phase("connection", c0, c1));
+            phases.push(phase("rotating", c1, t_end));
         }
-        None => phases.push(Phase {
-            kind: "rotating".into(),
-            t0_s: p.static_start_s,
-            t1_s: t_end,
-        }),
+        None => phases.push(phase("rotating", p.static_start_s, t_end)),
     }
-
-    Ok(assemble(Parts {
-        scenario: "drilling",
-        seed,
-        rate_hz: p.rate_hz,
-        tool: &p.tool,
-        sensor: &sensor,
-        t,
-        q,
-        extra_force: Some(extra),
-        mag_field_n: p.mag.field_n(),
-        phases,
-        shock_times_s: shocks,
-        params: serde_json::to_value(p).expect("params serialise"),
-    }))
+    phases
 }
 
 #[cfg(test)]
 mod tests {
-    use super::super::{peak_and_rmse, sensor::DEG, trajectory};
+    use super::super::{output::peak_and_rmse, sensor::DEG, trajectory};
     use super::*;
     use crate::model::ErrorModel;
 

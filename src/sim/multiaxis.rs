@@ -8,10 +8,12 @@
 //! Each rotation has a smooth rate profile: raised-cosine ramps of `ramp_s` up to
 //! `rot_rate_deg_s`, a plateau, and a ramp down.
 
-use super::{
-    args_default, assemble, check_range, rng, trajectory, Parts, Phase, SensorNoise, SimError,
-    SimOutput, ToolArgs, STREAM_MOTION,
-};
+use super::error::{check_range, SimError};
+use super::output::{assemble, Parts, Phase, SimOutput};
+use super::rng::{rng, STREAM_MOTION};
+use super::sensor::SensorNoise;
+use super::tool::ToolParams;
+use super::trajectory;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -22,48 +24,41 @@ pub const DEFAULT_SEQUENCE: &str =
     "x+90,z+90,z-180,z+90,x-90,y+90,y-180,y+90,x+180,x-180,x-90,x+90";
 
 /// Parameters of the multi-axis scenario.
-#[derive(Clone, Debug, PartialEq, clap::Args, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MultiaxisParams {
     /// Sample rate, Hz
-    #[arg(long, default_value_t = 100.0)]
     pub rate_hz: f64,
     /// Initial static (level, z down) interval, s
-    #[arg(long, default_value_t = 2.0)]
     pub static_start_s: f64,
     /// Static pause after each rotation, s
-    #[arg(long, default_value_t = 1.5)]
     pub pause_s: f64,
     /// Plateau rate of each rotation, deg/s
-    #[arg(long, default_value_t = 90.0)]
     pub rot_rate_deg_s: f64,
     /// Duration of each raised-cosine rate ramp, s
-    #[arg(long, default_value_t = 0.3)]
     pub ramp_s: f64,
     /// Rotations about body axes, comma-separated AXIS SIGN DEGREES, e.g. `x+90,z-180`
-    #[arg(long, default_value = DEFAULT_SEQUENCE)]
     pub sequence: String,
     /// Tool and environment options.
-    #[command(flatten)]
-    pub tool: ToolArgs,
+    pub tool: ToolParams,
 }
 
 impl Default for MultiaxisParams {
     fn default() -> Self {
-        args_default()
+        Self {
+            rate_hz: 100.0,
+            static_start_s: 2.0,
+            pause_s: 1.5,
+            rot_rate_deg_s: 90.0,
+            ramp_s: 0.3,
+            sequence: DEFAULT_SEQUENCE.to_string(),
+            tool: Default::default(),
+        }
     }
 }
 
-/// Default noise of the multi-axis scenario (low): ARW 0.1 deg/sqrt(h), bias instability
-/// 1 deg/h (tau 100 s), no quantisation, accelerometer 0.002 m/s^2, magnetometer 0.001.
+/// Default noise of the scenario: [`SensorNoise::lab`].
 pub fn default_noise() -> SensorNoise {
-    SensorNoise {
-        arw_deg_rt_h: 0.1,
-        bias_instability_deg_h: 1.0,
-        bias_tau_s: 100.0,
-        gyro_quant_rad_s: 0.0,
-        accel_noise_m_s2: 0.002,
-        mag_noise: 0.001,
-    }
+    SensorNoise::lab()
 }
 
 /// One rotation of the sequence: body axis index (0 = x) and signed angle, rad.
@@ -221,7 +216,7 @@ pub fn simulate(p: &MultiaxisParams, seed: u64) -> Result<SimOutput, SimError> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{gravity_body, sensor::DEG};
+    use super::super::{output::gravity_body, sensor::DEG};
     use super::*;
     use crate::model::ErrorModel;
     use nalgebra::{DMatrix, DVector, Matrix3};

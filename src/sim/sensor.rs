@@ -1,4 +1,4 @@
-//! The IMU sensor model (DESIGN.md §6): gyro scale/cross-coupling `S`, bias, bias
+//! The IMU sensor model (docs/design.md §6): gyro scale/cross-coupling `S`, bias, bias
 //! temperature coefficient, angle random walk, first-order Gauss-Markov bias instability,
 //! quantisation; accelerometer bias and white noise; magnetometer white noise.
 //!
@@ -6,7 +6,8 @@
 //! quantisation. The deterministic part is the paper's model (eq. 1); its compensation
 //! model is [`Sensor::error_model`] (`P = (I + S)^-1`).
 
-use super::SimError;
+use super::error::SimError;
+use super::rng::STREAM_TOOL;
 use crate::model::ErrorModel;
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -39,6 +40,46 @@ pub struct SensorNoise {
 }
 
 impl SensorNoise {
+    /// The MEMS grade of an MWD tool (the turntable and drilling scenarios): ARW
+    /// 0.3 deg/sqrt(h), bias instability 5 deg/h (tau 100 s), no quantisation,
+    /// accelerometer 0.005 m/s^2, magnetometer 0.002.
+    pub fn mwd() -> Self {
+        Self {
+            arw_deg_rt_h: 0.3,
+            bias_instability_deg_h: 5.0,
+            bias_tau_s: 100.0,
+            gyro_quant_rad_s: 0.0,
+            accel_noise_m_s2: 0.005,
+            mag_noise: 0.002,
+        }
+    }
+
+    /// A quiet laboratory grade (the multi-axis scenario): ARW 0.1 deg/sqrt(h), bias
+    /// instability 1 deg/h (tau 100 s), no quantisation, accelerometer 0.002 m/s^2,
+    /// magnetometer 0.001.
+    pub fn lab() -> Self {
+        Self {
+            arw_deg_rt_h: 0.1,
+            bias_instability_deg_h: 1.0,
+            bias_tau_s: 100.0,
+            gyro_quant_rad_s: 0.0,
+            accel_noise_m_s2: 0.002,
+            mag_noise: 0.001,
+        }
+    }
+
+    /// No noise at all.
+    pub fn none() -> Self {
+        Self {
+            arw_deg_rt_h: 0.0,
+            bias_instability_deg_h: 0.0,
+            bias_tau_s: 100.0,
+            gyro_quant_rad_s: 0.0,
+            accel_noise_m_s2: 0.0,
+            mag_noise: 0.0,
+        }
+    }
+
     /// Check every field is finite and non-negative (tau positive).
     pub fn validate(&self) -> Result<(), SimError> {
         let fields = [
@@ -110,7 +151,7 @@ impl Sensor {
     /// is used as given.
     pub fn from_tool_seed(tool_seed: u64, noise: SensorNoise) -> Sensor {
         let mut rng = ChaCha8Rng::seed_from_u64(tool_seed);
-        rng.set_stream(super::STREAM_TOOL);
+        rng.set_stream(STREAM_TOOL);
         let mut s = Matrix3::zeros();
         for r in 0..3 {
             for c in 0..3 {
@@ -152,14 +193,7 @@ impl Sensor {
             bias_rad_s: v(j.bias_rad_s),
             temp_coeff_rad_s_per_c: v(j.temp_coeff_rad_s_per_c.unwrap_or_default()),
             accel_bias_m_s2: v(j.accel_bias_m_s2.unwrap_or_default()),
-            noise: j.noise.unwrap_or(SensorNoise {
-                arw_deg_rt_h: 0.0,
-                bias_instability_deg_h: 0.0,
-                bias_tau_s: 100.0,
-                gyro_quant_rad_s: 0.0,
-                accel_noise_m_s2: 0.0,
-                mag_noise: 0.0,
-            }),
+            noise: j.noise.unwrap_or(SensorNoise::none()),
         };
         sensor.validate()?;
         Ok(sensor)
@@ -245,7 +279,7 @@ impl Sensor {
 }
 
 /// Step `t[k+1] - t[k]` (the last sample reuses the previous step), s.
-pub(crate) fn step(t: &[f64], k: usize) -> f64 {
+pub fn step(t: &[f64], k: usize) -> f64 {
     let n = t.len();
     if n < 2 {
         1.0

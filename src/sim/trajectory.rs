@@ -1,7 +1,7 @@
 //! Attitude trajectories: the exact exponential/logarithm maps, true body rates derived
 //! from prescribed attitudes, exact propagation, and smooth bounded random signals.
 //!
-//! Convention (DESIGN.md §4, §6): sample `k`'s rate acts over `[t_k, t_{k+1}]`, so
+//! Convention (docs/design.md §4, §6): sample `k`'s rate acts over `[t_k, t_{k+1}]`, so
 //! `q_{k+1} = q_k * exp(w_k dt_k)` and `w_k = log(q_k^-1 q_{k+1}) / dt_k`; the last
 //! sample repeats the previous rate.
 

@@ -4,56 +4,51 @@
 //! tilt of the table axis towards a random azimuth and `psi0` a random initial heading
 //! (both from `seed`). The true body rate is `(0, 0, Omega)` exactly.
 
-use super::{
-    args_default, assemble, check_range, rng, trajectory, MagArgs, Parts, Phase, SensorNoise,
-    SimError, SimOutput, ToolArgs, STREAM_MOTION,
-};
+use super::error::{check_range, SimError};
+use super::output::{assemble, Parts, Phase, SimOutput};
+use super::rng::{rng, STREAM_MOTION};
+use super::sensor::SensorNoise;
+use super::tool::{MagParams, ToolParams};
+use super::trajectory;
 use crate::imu::MIN_SAMPLES;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
 /// Parameters of the turntable scenario.
-#[derive(Clone, Debug, PartialEq, clap::Args, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TurntableParams {
     /// Sample rate, Hz
-    #[arg(long, default_value_t = 30.0)]
     pub rate_hz: f64,
     /// Number of samples
-    #[arg(long, default_value_t = 5000)]
     pub samples: usize,
     /// Table rate about the tool z axis (vertical, down), deg/s; positive = clockwise
     /// seen from above
-    #[arg(long, default_value_t = 180.0, allow_negative_numbers = true)]
     pub table_rate_deg_s: f64,
     /// Tilt of the table axis from vertical, deg (towards a random azimuth)
-    #[arg(long, default_value_t = 0.0)]
     pub tilt_deg: f64,
     /// Magnetometer options.
-    #[command(flatten)]
-    pub mag: MagArgs,
+    pub mag: MagParams,
     /// Tool and environment options.
-    #[command(flatten)]
-    pub tool: ToolArgs,
+    pub tool: ToolParams,
 }
 
 impl Default for TurntableParams {
     fn default() -> Self {
-        args_default()
+        Self {
+            rate_hz: 30.0,
+            samples: 5000,
+            table_rate_deg_s: 180.0,
+            tilt_deg: 0.0,
+            mag: Default::default(),
+            tool: Default::default(),
+        }
     }
 }
 
-/// Default noise of the turntable scenario: ARW 0.3 deg/sqrt(h), bias instability
-/// 5 deg/h (tau 100 s), no quantisation, accelerometer 0.005 m/s^2, magnetometer 0.002.
+/// Default noise of the scenario: [`SensorNoise::mwd`].
 pub fn default_noise() -> SensorNoise {
-    SensorNoise {
-        arw_deg_rt_h: 0.3,
-        bias_instability_deg_h: 5.0,
-        bias_tau_s: 100.0,
-        gyro_quant_rad_s: 0.0,
-        accel_noise_m_s2: 0.005,
-        mag_noise: 0.002,
-    }
+    SensorNoise::mwd()
 }
 
 impl TurntableParams {

@@ -17,9 +17,9 @@
 //! figures) stays on rayon, and a team is only started by a calibration that has the
 //! machine to itself (`CalibOptions::team`).
 
-use crate::kernel::{self, ChunkSums};
+use super::epochs::Track;
+use super::kernel::{self, ChunkSums};
 use crate::model::NQ;
-use crate::objective::Objective;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -38,7 +38,7 @@ struct Job {
 
 impl Job {
     /// Claim and evaluate chunks until none is left.
-    fn work(&self, obj: &Objective) {
+    fn work(&self, obj: &Track) {
         loop {
             let i = self.next.fetch_add(1, Ordering::Relaxed);
             if i >= self.plan.len() {
@@ -91,7 +91,7 @@ impl Drop for PanicFlag<'_> {
 /// A leader (the calling thread) and helpers that evaluate batches of one objective
 /// (see the module docs). Invariant: the helpers run until [`Team::run`] returns.
 pub struct Team<'a> {
-    obj: &'a Objective,
+    obj: &'a Track,
     shared: Arc<Shared>,
     threads: usize,
 }
@@ -99,7 +99,7 @@ pub struct Team<'a> {
 impl<'a> Team<'a> {
     /// Run `f` with a team of `threads` (the caller and `threads - 1` helpers) on `obj`,
     /// at most one member per core (spinning helpers must not outnumber the cores).
-    pub fn run<R>(obj: &'a Objective, threads: usize, f: impl FnOnce(&Team<'a>) -> R) -> R {
+    pub fn run<R>(obj: &'a Track, threads: usize, f: impl FnOnce(&Team<'a>) -> R) -> R {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let shared = Arc::new(Shared {
             generation: AtomicU64::new(0),
@@ -134,7 +134,7 @@ impl<'a> Team<'a> {
         self.threads
     }
 
-    /// [`Objective::eval_batch`] of the team's objective, on the team.
+    /// [`super::Objective::eval_batch`] of the team's objective, on the team.
     pub fn eval_batch(&self, qs: &[[f64; NQ]], out: &mut [f64], quality: Option<&mut [f64]>) {
         kernel::check_batch(qs, out, quality.as_deref());
         let plan = kernel::chunk_plan(qs.len(), self.threads);
@@ -169,7 +169,7 @@ impl<'a> Team<'a> {
 }
 
 /// A helper's loop: wait for a new batch (or the stop), work on it, repeat.
-fn helper(obj: &Objective, shared: &Shared) {
+fn helper(obj: &Track, shared: &Shared) {
     let _flag = PanicFlag(&shared.poisoned);
     let mut seen = 0u64;
     loop {
@@ -190,7 +190,8 @@ fn helper(obj: &Objective, shared: &Shared) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objective::{tests_support::wobble_log, ObjectiveOptions};
+    use crate::objective::tests_support::wobble_log;
+    use crate::objective::{ObjectiveOptions, Track};
 
     #[test]
     fn team_gives_the_bits_of_rayon_and_of_one_thread() {
@@ -203,7 +204,7 @@ mod tests {
                 ..Default::default()
             },
         ] {
-            let obj = Objective::new(&log, &opts).unwrap();
+            let obj = Track::build(&log, &opts).unwrap();
             for pop in [1, 7, 16, 25, 50] {
                 let qs: Vec<[f64; NQ]> = (0..pop)
                     .map(|i| {
@@ -214,7 +215,7 @@ mod tests {
                     .collect();
                 let mut want = vec![0.0; pop];
                 let mut want_q = vec![0.0; pop];
-                obj.eval_batch(&qs, &mut want, Some(&mut want_q));
+                kernel::eval_batch(&obj, &qs, &mut want, Some(&mut want_q));
                 for threads in [1, 2, 3] {
                     let (got, got_q) = Team::run(&obj, threads, |team| {
                         // several batches in a row, as an optimiser posts them
@@ -230,41 +231,6 @@ mod tests {
                     assert_eq!(bits(&got_q), bits(&want_q), "pop {pop} threads {threads}");
                 }
             }
-        }
-    }
-
-    #[test]
-    fn a_calibration_on_a_team_equals_one_on_rayon() {
-        use crate::calibrate::{calibrate, CalibMethod, CalibOptions};
-        let log = wobble_log(800, 100.0);
-        let obj = Objective::new(&log, &ObjectiveOptions::default()).unwrap();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
-        for method in [CalibMethod::Pso, CalibMethod::Moa, CalibMethod::Imoa] {
-            let run = |team| {
-                let opts = CalibOptions {
-                    method,
-                    pop: 20,
-                    iters: 15,
-                    imoa_lm_reference: false,
-                    team,
-                    ..Default::default()
-                };
-                pool.install(|| calibrate(&obj, &opts, None).unwrap())
-            };
-            let (a, b) = (run(true), run(false));
-            let bits = |c: &crate::calibrate::Calibration| {
-                c.model
-                    .to_q()
-                    .iter()
-                    .map(|v| v.to_bits())
-                    .collect::<Vec<_>>()
-            };
-            assert_eq!(bits(&a), bits(&b), "{method:?}");
-            assert_eq!(a.evaluations, b.evaluations);
-            assert_eq!(a.objective.to_bits(), b.objective.to_bits());
         }
     }
 }

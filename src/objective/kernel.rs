@@ -1,5 +1,5 @@
 //! The fast path of the objective: a population of candidates propagated side by side
-//! in SIMD lanes (structure of arrays, [`crate::simd::Lanes`]), one pass over the log
+//! in SIMD lanes (structure of arrays, [`super::simd::Lanes`]), one pass over the log
 //! per chunk of [`LANES`] candidates, chunks split across threads with rayon.
 //!
 //! Per sample and lane: `θ = P (ω_raw dt) - (P b) dt` (paper eq. 2 times dt) and the
@@ -19,13 +19,14 @@
 //! Epoch angles: unfiltered epochs from the chord, `θ = 2 asin(|G - g|/2)` (a polynomial
 //! without division up to 29 deg, Kahan's `2 atan2(|G - g|, |G + g|)` beyond), taken as
 //! each sample is reached; window sums by [`atan2_pos`] in a separate pass over blocks
-//! of buffered epochs. DESIGN §5 writes the angle as `atan2(|G × g|, G · g)`, which is
+//! of buffered epochs. docs/design.md §5 writes the angle as `atan2(|G × g|, G · g)`, which is
 //! what the straightforward path computes; the chord form is the same angle, as stable,
 //! and agrees with it to 1e-11 relative in J (tested, including angles past 29 deg).
 
+use super::epochs::{Epoch, Track};
+use super::options::Aggregate;
+use super::simd::{Lanes, Pair, Portable};
 use crate::model::NQ;
-use crate::objective::{Aggregate, Epoch, Objective};
-use crate::simd::{Lanes, Pair, Portable};
 use rayon::prelude::*;
 
 /// Largest `φ²` (rad²) the series serve: `φ ≤ 0.2` rad per sample (1146 deg/s at 100 Hz).
@@ -63,8 +64,8 @@ pub fn chunk_plan(k: usize, threads: usize) -> Vec<(usize, usize)> {
     plan
 }
 
-/// Evaluate a population (see [`Objective::eval_batch`]).
-pub fn eval_batch(obj: &Objective, qs: &[[f64; NQ]], out: &mut [f64], quality: Option<&mut [f64]>) {
+/// Evaluate a population (see [`super::Objective::eval_batch`]).
+pub fn eval_batch(obj: &Track, qs: &[[f64; NQ]], out: &mut [f64], quality: Option<&mut [f64]>) {
     check_batch(qs, out, quality.as_deref());
     let plan = chunk_plan(qs.len(), rayon::current_num_threads());
     let with_quality = quality.is_some();
@@ -84,7 +85,7 @@ pub(crate) fn check_batch(qs: &[[f64; NQ]], out: &[f64], quality: Option<&[f64]>
 }
 
 /// One chunk's sums, with or without the quality sums.
-pub(crate) fn eval_chunk_any(obj: &Objective, c: &[[f64; NQ]], quality: bool) -> ChunkSums {
+pub(crate) fn eval_chunk_any(obj: &Track, c: &[[f64; NQ]], quality: bool) -> ChunkSums {
     if quality {
         eval_chunk_dispatch::<true>(obj, c)
     } else {
@@ -94,7 +95,7 @@ pub(crate) fn eval_chunk_any(obj: &Objective, c: &[[f64; NQ]], quality: bool) ->
 
 /// J (and the quality) of every candidate from its chunk's sums.
 pub(crate) fn finish_batch(
-    obj: &Objective,
+    obj: &Track,
     plan: &[(usize, usize)],
     chunks: &[ChunkSums],
     out: &mut [f64],
@@ -132,7 +133,7 @@ pub fn instruction_set() -> &'static str {
 
 /// Evaluate one chunk (at most [`NARROW_LANES`] candidates in one register, else
 /// [`LANES`] in two), choosing the widest instruction set the CPU has at run time.
-fn eval_chunk_dispatch<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> ChunkSums {
+fn eval_chunk_dispatch<const Q: bool>(obj: &Track, c: &[[f64; NQ]]) -> ChunkSums {
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("fma") {
@@ -150,8 +151,8 @@ fn eval_chunk_dispatch<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> Chunk
 /// [`eval_chunk`] in AVX-512 registers.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-unsafe fn eval_chunk_avx512<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> ChunkSums {
-    use crate::simd::Avx512;
+unsafe fn eval_chunk_avx512<const Q: bool>(obj: &Track, c: &[[f64; NQ]]) -> ChunkSums {
+    use super::simd::Avx512;
     if c.len() <= NARROW_LANES {
         eval_chunk::<Avx512, Q>(obj, c)
     } else {
@@ -162,8 +163,8 @@ unsafe fn eval_chunk_avx512<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> 
 /// [`eval_chunk`] in AVX2 registers.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn eval_chunk_avx2<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> ChunkSums {
-    use crate::simd::Avx2;
+unsafe fn eval_chunk_avx2<const Q: bool>(obj: &Track, c: &[[f64; NQ]]) -> ChunkSums {
+    use super::simd::Avx2;
     if c.len() <= NARROW_LANES {
         eval_chunk::<Avx2, Q>(obj, c)
     } else {
@@ -172,7 +173,7 @@ unsafe fn eval_chunk_avx2<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> Ch
 }
 
 /// [`eval_chunk`] in portable lanes (any CPU; what the dispatch tests compare against).
-fn eval_chunk_portable<const Q: bool>(obj: &Objective, c: &[[f64; NQ]]) -> ChunkSums {
+fn eval_chunk_portable<const Q: bool>(obj: &Track, c: &[[f64; NQ]]) -> ChunkSums {
     if c.len() <= NARROW_LANES {
         eval_chunk::<Portable, Q>(obj, c)
     } else {
@@ -305,9 +306,9 @@ impl<V: Lanes> Propagator<V> for QuatLanes<'_, V> {
 
 /// The per-chunk pass: returns per lane (sum of θ or θ², sum of cos θ).
 #[inline(always)]
-fn eval_chunk<V: Lanes, const QUALITY: bool>(obj: &Objective, cands: &[[f64; NQ]]) -> ChunkSums {
+fn eval_chunk<V: Lanes, const QUALITY: bool>(obj: &Track, cands: &[[f64; NQ]]) -> ChunkSums {
     debug_assert!(V::N <= LANES && cands.len() <= V::N);
-    let q0 = obj.initial_attitude();
+    let q0 = obj.q0;
     let (acc, cos) = match obj.down_n.as_deref() {
         None => {
             let d = crate::attitude::Quat::from_unit(&q0).down_in_body();
@@ -362,7 +363,7 @@ fn model_lanes<V: Lanes>(cands: &[[f64; NQ]]) -> ([V; 9], [V; 3]) {
 /// itself).
 #[inline(always)]
 fn propagate<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
-    obj: &Objective,
+    obj: &Track,
     cands: &[[f64; NQ]],
     state: S,
 ) -> (V, V) {
@@ -397,7 +398,7 @@ fn increment<V: Lanes>(p: &[V; 9], ncb: &[V; 3], s: &[f64; 4]) -> ([V; 3], V) {
 /// reached, from the gravity in registers.
 #[inline(always)]
 fn propagate_points<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
-    obj: &Objective,
+    obj: &Track,
     cands: &[[f64; NQ]],
     mut state: S,
     mut acc: Sums<V>,
@@ -423,7 +424,7 @@ fn propagate_points<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
 /// at open windows, and the window sums' angles taken in blocks.
 #[inline(always)]
 fn propagate_windows<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
-    obj: &Objective,
+    obj: &Track,
     cands: &[[f64; NQ]],
     mut state: S,
     mut acc: Sums<V>,
@@ -711,7 +712,8 @@ pub fn atan2_pos(y: f64, x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objective::{tests_support::wobble_log, ObjectiveOptions};
+    use crate::objective::tests_support::wobble_log;
+    use crate::objective::{ObjectiveOptions, Track};
 
     #[test]
     fn series_matches_libm() {
@@ -735,7 +737,7 @@ mod tests {
     /// rounding, the fit error being under 1/20 ulp).
     #[test]
     fn series_match_the_reference() {
-        let table = include_str!("../tests/data/series_reference.csv");
+        let table = include_str!("../../tests/data/series_reference.csv");
         let mut worst = std::collections::HashMap::new();
         for line in table.lines().skip(1) {
             let f: Vec<&str> = line.split(',').collect();
@@ -875,11 +877,11 @@ mod tests {
     fn far_candidates_match_the_reference() {
         let log = wobble_log(2000, 100.0);
         for opts in options() {
-            let obj = Objective::new(&log, &opts).unwrap();
+            let obj = Track::build(&log, &opts).unwrap();
             let qs = &populations()[1];
             let mut out = vec![0.0; qs.len()];
             let mut qual = vec![0.0; qs.len()];
-            obj.eval_batch(qs, &mut out, Some(&mut qual));
+            eval_batch(&obj, qs, &mut out, Some(&mut qual));
             let mut widest: f64 = 0.0;
             for (i, q) in qs.iter().enumerate() {
                 let th = obj.angles(q);
@@ -920,7 +922,7 @@ mod tests {
     fn dispatch_matches_portable_and_threads_do_not_matter() {
         let log = wobble_log(2000, 100.0);
         for opts in options() {
-            let obj = Objective::new(&log, &opts).unwrap();
+            let obj = Track::build(&log, &opts).unwrap();
             for qs in populations() {
                 for c in qs.chunks(LANES) {
                     let a = eval_chunk_dispatch::<true>(&obj, c);
@@ -946,7 +948,7 @@ mod tests {
                         .build()
                         .unwrap();
                     let mut out = vec![0.0; qs.len()];
-                    pool.install(|| obj.eval_batch(&qs, &mut out, None));
+                    pool.install(|| eval_batch(&obj, &qs, &mut out, None));
                     out
                 };
                 let one = run(1);

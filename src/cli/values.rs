@@ -1,0 +1,91 @@
+//! The library's choices as command-line values (`--gyro-unit deg/s`, `--method
+//! imoa+lm`, ...): `clap::ValueEnum` for the library's plain enums, so that the library
+//! itself never names clap.
+
+use crate::calibrate::{ImoaReference, LmMode, MethodKind};
+use crate::imu::{AccelUnit, GyroUnit};
+use crate::objective::Aggregate;
+use crate::optim::Eq6Form;
+use clap::builder::PossibleValue;
+use clap::ValueEnum;
+
+/// `impl ValueEnum for $t` from its variants, each with its name and help line.
+macro_rules! value_enum {
+    ($t:ty { $($v:ident => $name:literal, $help:literal;)+ }) => {
+        impl ValueEnum for $t {
+            fn value_variants<'a>() -> &'a [Self] {
+                &[$(<$t>::$v),+]
+            }
+            fn to_possible_value(&self) -> Option<PossibleValue> {
+                Some(match self {
+                    $(<$t>::$v => PossibleValue::new($name).help($help),)+
+                })
+            }
+        }
+    };
+}
+
+value_enum!(GyroUnit {
+    RadPerS => "rad/s", "radians per second (canonical)";
+    DegPerS => "deg/s", "degrees per second";
+});
+
+value_enum!(AccelUnit {
+    MPerS2 => "m/s2", "m/s^2 (canonical)";
+    G => "g", "multiples of standard gravity";
+});
+
+value_enum!(Aggregate {
+    Mean => "mean", "mean of the epoch angles (docs/design.md §5 default)";
+    Rms => "rms", "root mean square of the epoch angles";
+});
+
+value_enum!(LmMode {
+    Subspace => "subspace", "step only in the identifiable subspace (default)";
+    Prior => "prior", "damp toward the nominal model with a small prior";
+});
+
+value_enum!(ImoaReference {
+    Lm => "lm", "the least-squares (LM) estimate (paper eq. 8)";
+    Best => "best", "the current global best";
+});
+
+value_enum!(Eq6Form {
+    Working => "working", "(1-β)² e^β cos(2π a) + β X_gb with β = mean cos θ (the stated intent)";
+    Printed => "printed", "as printed: β = |g_b| / |ĝ_b|, which is 1 for every candidate";
+});
+
+impl ValueEnum for MethodKind {
+    fn value_variants<'a>() -> &'a [Self] {
+        &MethodKind::ALL
+    }
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.name()).help(self.help()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_value_parses_back() {
+        fn round<T: ValueEnum + PartialEq + std::fmt::Debug>() {
+            for v in T::value_variants() {
+                let name = v.to_possible_value().unwrap().get_name().to_string();
+                assert_eq!(&T::from_str(&name, false).unwrap(), v, "{name}");
+            }
+        }
+        round::<GyroUnit>();
+        round::<AccelUnit>();
+        round::<Aggregate>();
+        round::<LmMode>();
+        round::<ImoaReference>();
+        round::<Eq6Form>();
+        round::<MethodKind>();
+        assert_eq!(
+            MethodKind::from_str("imoa+lm", false).unwrap(),
+            MethodKind::ImoaLm
+        );
+    }
+}

@@ -1,0 +1,642 @@
+//! The real-log experiment's report: the models against the known turns and poses,
+//! the turns against gravity, the static poses, Figures 5 and 6, `report.md` and
+//! `summary.json`.
+
+use super::{ModelRow, Outcome, RATE_HZ, STATIC_TOL_DEG_S, TURN_TOL};
+use crate::calibrate::MethodKind;
+use crate::error::Result;
+use crate::experiment::common::{self, Meta};
+use crate::report::figure::{colors, LegendPos, Panel, Series, Style};
+use crate::report::{self, Figure, Table};
+use std::fmt::Write;
+use std::path::Path;
+
+/// Colours of the (variant, method) rows: LM then IMOA for each variant.
+const ROW_COLORS: [(u8, u8, u8); 8] = [
+    colors::LM,
+    colors::IMOA,
+    colors::IMOA_LM,
+    colors::EXTRA[2],
+    colors::EXTRA[0],
+    colors::EXTRA[3],
+    colors::EXTRA[1],
+    colors::PSO,
+];
+
+/// A model's colour in the figures.
+fn row_color(r: &ModelRow) -> (u8, u8, u8) {
+    match r.source {
+        None => colors::RAW,
+        Some((vi, m)) => ROW_COLORS[(2 * vi + usize::from(m != MethodKind::Lm)) % ROW_COLORS.len()],
+    }
+}
+
+/// The names of the turns, in log order.
+fn turn_names(o: &Outcome) -> Vec<String> {
+    o.sections
+        .iter()
+        .filter(|s| s.is_turn())
+        .map(|s| s.name.clone())
+        .collect()
+}
+
+/// The models against the known truth, as shown (markdown/text) and as data (CSV).
+pub fn tables(o: &Outcome) -> (Table, Table) {
+    let turns = turn_names(o);
+    let mut headers = vec!["model".to_string(), "J (deg)".into()];
+    for t in &turns {
+        headers.push(format!("{t}: ∫ about its axis (deg)"));
+    }
+    headers.extend([
+        "worst turn error".to_string(),
+        "worst off-axis ∫ (deg)".into(),
+        "worst static |mean rate| (deg/s)".into(),
+        "turns within 1 %".into(),
+        "static < 0.05 deg/s".into(),
+    ]);
+    let mut csv_headers = vec!["model".to_string(), "objective_deg".into()];
+    for t in &turns {
+        for ax in ["x", "y", "z"] {
+            csv_headers.push(format!("{t}_int_{ax}_deg"));
+        }
+    }
+    csv_headers.extend([
+        "worst_turn_error_pct".to_string(),
+        "worst_off_axis_deg".into(),
+        "worst_static_deg_s".into(),
+        "turns_ok".into(),
+        "statics_ok".into(),
+    ]);
+    let mut table = Table::new(&headers);
+    let mut csv = Table::new(&csv_headers);
+    for r in &o.rows {
+        table.push(shown_row(o, r));
+        csv.push(csv_row(r));
+    }
+    (table, csv)
+}
+
+fn shown_row(o: &Outcome, r: &ModelRow) -> Vec<String> {
+    let yes = |b: bool| if b { "yes" } else { "no" }.to_string();
+    let j = r
+        .calibration
+        .as_ref()
+        .map(|c| format!("{:.3}", c.objective.to_degrees()))
+        .unwrap_or_else(|| {
+            o.variants
+                .iter()
+                .map(|v| format!("{:.3} ({})", v.objective_raw_deg, v.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        });
+    let mut cells = vec![r.name.clone(), j];
+    for (name, i) in &r.checks.turns {
+        let a = o
+            .sections
+            .iter()
+            .find(|s| &s.name == name)
+            .and_then(|s| s.axis())
+            .unwrap_or(0);
+        cells.push(format!("{:+.1}", i[a]));
+    }
+    let spread = r
+        .spread
+        .as_ref()
+        .map(|(t, _)| format!(" (runs: {:.2} ± {:.2})", t.mean, t.std))
+        .unwrap_or_default();
+    cells.extend([
+        format!("{:.2} %{spread}", 100.0 * r.checks.worst_turn_rel),
+        format!("{:.1}", r.checks.worst_off_axis_deg),
+        format!("{:.4}", r.checks.worst_static_deg_s),
+        yes(r.checks.turns_ok()),
+        yes(r.checks.statics_ok()),
+    ]);
+    cells
+}
+
+fn csv_row(r: &ModelRow) -> Vec<String> {
+    let mut c = vec![
+        r.name.clone(),
+        r.calibration
+            .as_ref()
+            .map(|c| format!("{}", c.objective.to_degrees()))
+            .unwrap_or_default(),
+    ];
+    for (_, i) in &r.checks.turns {
+        c.extend(i.iter().map(|v| format!("{v}")));
+    }
+    c.extend([
+        format!("{}", 100.0 * r.checks.worst_turn_rel),
+        format!("{}", r.checks.worst_off_axis_deg),
+        format!("{}", r.checks.worst_static_deg_s),
+        format!("{}", r.checks.turns_ok()),
+        format!("{}", r.checks.statics_ok()),
+    ]);
+    c
+}
+
+/// Each turn against gravity, raw and best compensated.
+fn turns_table(o: &Outcome) -> Table {
+    let mut t = Table::new(&[
+        "turn",
+        "samples (s)",
+        "rotation axis vs gravity (deg)",
+        "share about the vertical",
+        "gravity in tool frame",
+        "raw ∫ x, y, z (deg)",
+        "best compensated ∫ x, y, z (deg)",
+    ]);
+    let best = o.best_row();
+    let f3 = |v: &[f64; 3]| format!("{:+.1}, {:+.1}, {:+.1}", v[0], v[1], v[2]);
+    for (k, (name, g)) in o.geometry.iter().enumerate() {
+        let Some(s) = o.sections.iter().find(|s| &s.name == name) else {
+            continue;
+        };
+        t.push([
+            name.clone(),
+            format!(
+                "{}–{} ({:.1} s)",
+                s.start,
+                s.end,
+                (s.end - s.start) as f64 / RATE_HZ
+            ),
+            format!("{:.1}", g.axis_gravity_deg),
+            format!("{:.2}", g.vertical_fraction),
+            format!(
+                "({:+.2}, {:+.2}, {:+.2})",
+                g.gravity_body[0], g.gravity_body[1], g.gravity_body[2]
+            ),
+            f3(&o.rows[0].checks.turns[k].1),
+            f3(&best.checks.turns[k].1),
+        ]);
+    }
+    t
+}
+
+/// Each static pose: its accelerometer and its mean rates, raw and best compensated.
+fn static_table(o: &Outcome) -> Table {
+    let mut t = Table::new(&[
+        "pose",
+        "samples",
+        "mean specific force x, y, z (m/s²)",
+        "|f| raw / corrected (m/s²)",
+        "gravity direction error of the raw accelerometer (deg)",
+        "raw mean rate x, y, z (deg/s)",
+        "best compensated x, y, z (deg/s)",
+    ]);
+    let best = o.best_row();
+    for (k, ((name, r), pose)) in o.rows[0].checks.statics.iter().zip(&o.poses).enumerate() {
+        let Some(s) = o.sections.iter().find(|s| &s.name == name) else {
+            continue;
+        };
+        let b = best.checks.statics[k].1;
+        let f = pose.mean;
+        let fc = pose
+            .corrected_norm
+            .map(|c| format!("{c:.3}"))
+            .unwrap_or_else(|| "—".into());
+        let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        t.push([
+            name.clone(),
+            format!("{}–{}", s.start, s.end),
+            format!("{:+.3}, {:+.3}, {:+.3}", f[0], f[1], f[2]),
+            format!("{norm:.3} / {fc}"),
+            format!("{:.2}", pose.direction_error_deg),
+            format!("{:+.4}, {:+.4}, {:+.4}", r[0], r[1], r[2]),
+            format!("{:+.4}, {:+.4}, {:+.4}", b[0], b[1], b[2]),
+        ]);
+    }
+    t
+}
+
+/// Write the report of `o` into `dir` (created if missing); returns the main table.
+pub fn report(o: &Outcome, dir: &Path, meta: &Meta) -> Result<Table> {
+    std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, "cannot create", e))?;
+    let (table, csv) = tables(o);
+    report::figure::save(&log_figure(o), dir, "fig5_real_log")?;
+    report::figure::save(&checks_figure(o), dir, "fig6_real_checks")?;
+    let md = markdown(o, &table, meta);
+    report::write_file(&dir.join("report.md"), md.as_bytes())?;
+    report::write_file(&dir.join("table.csv"), csv.to_csv().as_bytes())?;
+    report::write_json(&dir.join("summary.json"), &summary(o, meta))?;
+    Ok(table)
+}
+
+/// `summary.json`: sections, variants, geometry, every model's checks and every run.
+fn summary(o: &Outcome, meta: &Meta) -> serde_json::Value {
+    let mut calibrations = Vec::new();
+    for (v, all) in o.variants.iter().zip(&o.runs) {
+        for mr in all.iter().filter(|mr| !mr.runs.is_empty()) {
+            let c = &mr.runs[mr.best_run()];
+            calibrations.push(serde_json::json!({
+                "variant": v.name,
+                "method": mr.method.name(),
+                "best_run_seed": c.seed,
+                "runs": mr.runs.iter().map(|c| serde_json::json!({
+                    "seed": c.seed, "objective_deg": c.objective.to_degrees(),
+                    "evaluations": c.evaluations, "elapsed_s": c.elapsed_s,
+                })).collect::<Vec<_>>(),
+                "params": c.to_json(),
+            }));
+        }
+    }
+    serde_json::json!({
+        "experiment": "real",
+        "meta": meta.to_json(),
+        "data": o.config.data.display().to_string(),
+        "samples": o.samples,
+        "rate_hz": RATE_HZ,
+        "sections": o.sections,
+        "settings": o.config.settings.to_json(),
+        "objectives": o.variants.iter().map(|v| serde_json::json!({
+            "variant": v.name, "epochs": v.epochs, "objective_raw_deg": v.objective_raw_deg})).collect::<Vec<_>>(),
+        "turn_geometry": o.geometry.iter().map(|(n, g)| serde_json::json!({"turn": n, "geometry": g})).collect::<Vec<_>>(),
+        "models": o.rows.iter().map(|r| serde_json::json!({
+            "name": r.name, "checks": r.checks,
+            "turns_ok": r.checks.turns_ok(), "statics_ok": r.checks.statics_ok(),
+            "objective_deg": r.calibration.as_ref().map(|c| c.objective.to_degrees()),
+            "identifiable": r.calibration.as_ref().map(|c| c.identifiability.identifiable),
+        })).collect::<Vec<_>>(),
+        "calibrations": calibrations,
+        "elapsed_s": o.elapsed_s,
+    })
+}
+
+/// `report.md`.
+fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
+    let cfg = &o.config;
+    let s = &cfg.settings;
+    let mut md = report::header(
+        "Experiment 3: the real hand-held log (imucal Ferraris session)",
+        &meta.command,
+        &meta.machine,
+        &meta.date,
+    );
+    let _ = write!(
+        md,
+        "## Setup\n\n\
+         - Log: `{}` ({} samples at {RATE_HZ} Hz, {:.1} s; gyro read as deg/s), sections from \
+         `sections.json`: {}\n\
+         - Objective: docs/design.md §5 defaults ({} epochs at 10 Hz over the whole log), and the same \
+         with `--static-only` (quasi-static epochs only: {} epochs). The log is moved by hand, \
+         so the 1 s low-pass accelerometer is not pure gravity while it turns.\n\
+         - LM once per objective; IMOA with {} seed(s) per objective (seeds {}..{}), the run with \
+         the lowest objective reported, pop {}, {} iterations\n\
+         - Targets: every turn within {:.0} % of 360 deg about its axis; every static mean rate \
+         under {} deg/s (Earth rate, ~0.004 deg/s, is left in)\n\n",
+        cfg.data.join("session.csv").display(),
+        o.samples,
+        o.duration_s,
+        o.sections
+            .iter()
+            .map(|s| format!("{} [{}, {})", s.name, s.start, s.end))
+            .collect::<Vec<_>>()
+            .join(", "),
+        o.variants.first().map(|v| v.epochs).unwrap_or(0),
+        o.variants.get(1).map(|v| v.epochs).unwrap_or(0),
+        s.runs,
+        s.first_seed,
+        s.first_seed + s.runs as u64 - 1,
+        s.methods.pop(),
+        s.iters(),
+        100.0 * TURN_TOL,
+        STATIC_TOL_DEG_S,
+    );
+    let _ = write!(
+        md,
+        "## Results\n\n{}\n\
+         J: each model's own objective (the raw row gives J of the nominal model under both \
+         objectives). Turn error: |(|∫| - 360)| / 360 about the turn's axis{}.\n\n",
+        table.to_markdown(),
+        if o.rows.iter().any(|r| r.spread.is_some()) {
+            "; for IMOA also mean ± std over its runs"
+        } else {
+            ""
+        }
+    );
+    let _ = write!(
+        md,
+        "### The turns against gravity\n\n{}\n\
+         Best compensated = `{}` (smallest worst turn error + worst static rate).\n\n",
+        turns_table(o).to_markdown(),
+        o.best_row().name
+    );
+    let _ = write!(
+        md,
+        "### Static poses\n\n{}\n",
+        static_table(o).to_markdown()
+    );
+    md.push_str("### What gravity can and cannot reach\n\n");
+    md.push_str(&explain(o));
+    md.push_str("\n## Figures\n\n");
+    md.push_str(&common::embed("Figure 5: the real log", "fig5_real_log"));
+    md.push_str(&common::embed(
+        "Figure 6: turn and static checks",
+        "fig6_real_checks",
+    ));
+    md.push_str("Outputs: `table.csv`, `summary.json` (with every model's params), figures as SVG and PNG.\n");
+    md
+}
+
+/// The compensated models (not the raw row) that pass a check, in words.
+fn reached_by(rows: &[ModelRow], pass: &dyn Fn(&ModelRow) -> bool) -> String {
+    let ok: Vec<&str> = rows
+        .iter()
+        .skip(1)
+        .filter(|r| pass(r))
+        .map(|r| r.name.as_str())
+        .collect();
+    if ok.is_empty() {
+        "not reached by any model".to_string()
+    } else {
+        format!("reached by {}", ok.join("; "))
+    }
+}
+
+/// The paragraph on which targets gravity can reach, from the numbers.
+fn explain(o: &Outcome) -> String {
+    let rows = &o.rows;
+    let mut s = String::new();
+    if let Some(a) = &o.accel {
+        let worst = o
+            .poses
+            .iter()
+            .map(|p| p.direction_error_deg)
+            .fold(0.0f64, |m, e| m.max(e));
+        let _ = writeln!(
+            s,
+            "- The reference itself is off: this accelerometer is not calibrated. From the \
+             six static poses its biases are ({:+.3}, {:+.3}, {:+.3}) m/s² and its scales \
+             ({:.4}, {:.4}, {:.4}); in the static poses the raw accelerometer's gravity \
+             direction is up to {worst:.2} deg off (table above). The gyro fit has to explain \
+             those direction errors with gyro parameters, which corrupts them: the \
+             \"accel. corrected\" rows repeat the calibration with the accelerometer \
+             corrected per axis from the poses first (`f' = (f - bias) / scale`, the \
+             accelerometer step of a Ferraris calibration; cross-axis terms not corrected).",
+            a.bias[0], a.bias[1], a.bias[2], a.scale[0], a.scale[1], a.scale[2],
+        );
+    }
+    let _ = writeln!(
+        s,
+        "- Static target ({} deg/s): {}.",
+        STATIC_TOL_DEG_S,
+        reached_by(rows, &|r| r.checks.statics_ok())
+    );
+    let _ = writeln!(
+        s,
+        "- Turn target (1 % of 360 deg): {}.",
+        reached_by(rows, &|r| r.checks.turns_ok())
+    );
+    for (name, g) in &o.geometry {
+        let _ = writeln!(
+            s,
+            "- {name}: the rotation axis is {:.1} deg from the gravity line on average \
+             ({:.0} % of the turn's rate is about the vertical). {}",
+            g.axis_gravity_deg,
+            100.0 * g.vertical_fraction,
+            if g.axis_gravity_deg < 30.0 {
+                "This turn is about a near-vertical axis: it hardly moves gravity in the tool \
+                 frame, so the objective cannot see its angle, and the scale factor of this \
+                 axis is not checked by it."
+            } else if g.axis_gravity_deg > 60.0 {
+                "This turn is about a near-horizontal axis: gravity sweeps through the tool \
+                 frame, so the objective sees the turn angle and the axis' scale factor."
+            } else {
+                "This turn is partly visible to gravity."
+            }
+        );
+    }
+    s.push_str(&vertical_turns(o));
+    let raw_off = rows[0].checks.worst_off_axis_deg;
+    let best_off = rows
+        .iter()
+        .skip(1)
+        .map(|r| r.checks.worst_off_axis_deg)
+        .fold(f64::INFINITY, f64::min);
+    if best_off > raw_off {
+        let _ = writeln!(
+            s,
+            "- No model improves the off-axis integrals (truth 0; raw worst {raw_off:.1} deg, \
+             best compensated worst {best_off:.1} deg): the cross-couplings between an axis \
+             turned about the vertical and the other two are the weakest part of this fit.",
+        );
+    }
+    let _ = writeln!(
+        s,
+        "- The hand-held turns also accelerate the tool: during a turn the accelerometer \
+         reads gravity plus the hand's acceleration, which biases the all-epochs objective; \
+         the static-only objective avoids that but then relies on the attitude carried \
+         through the turns by the gyro alone."
+    );
+    s
+}
+
+/// The bullet on turns about a near-vertical axis (none when there are none).
+fn vertical_turns(o: &Outcome) -> String {
+    let rows = &o.rows;
+    let names: Vec<&str> = o
+        .geometry
+        .iter()
+        .filter(|(_, g)| g.axis_gravity_deg < 30.0)
+        .map(|(n, _)| n.as_str())
+        .collect();
+    if names.is_empty() {
+        return String::new();
+    }
+    let reached: Vec<&str> = rows
+        .iter()
+        .skip(1)
+        .filter(|r| r.checks.turns_ok())
+        .map(|r| r.name.as_str())
+        .collect();
+    let tail = if reached.is_empty() {
+        "Here that is not enough to reach the 1 % target; a reference that sees heading \
+         (the known 360 deg of each turn, a magnetometer, or a turntable rate) is needed."
+            .to_string()
+    } else {
+        let uncorrected: Vec<&ModelRow> = rows
+            .iter()
+            .skip(1)
+            .filter(|r| r.checks.turns_ok() && !r.corrected)
+            .collect();
+        let mut t = format!(
+            "That is how {} reach the 1 % target on turns the objective hardly sees. \
+             The pose changes are measured by the accelerometer's gravity directions, \
+             so its errors go straight into the scale factors",
+            reached.join("; ")
+        );
+        if uncorrected.is_empty() {
+            t.push_str(": on this log only the corrected accelerometer gets there.");
+        } else {
+            let note: Vec<String> = uncorrected
+                .iter()
+                .map(|r| match &r.spread {
+                    Some((ts, _)) => format!(
+                        "{} (its runs average {:.2} % ± {:.2} %)",
+                        r.name, ts.mean, ts.std
+                    ),
+                    None => r.name.clone(),
+                })
+                .collect();
+            t.push_str(&format!(
+                "; on the raw accelerometer it is reached by {} only.",
+                note.join("; ")
+            ));
+        }
+        t
+    };
+    format!(
+        "- The turns {} are about a near-vertical axis (that is how a Ferraris session \
+         is recorded: each axis is turned while it points up), so gravity hardly sees their \
+         angle: only their small off-vertical part informs the objective. Gravity can still \
+         fix the scale factors through the pose changes between the static poses: those are \
+         rotations of 90-180 deg about horizontal axes with a static, well-known attitude \
+         before and after, which gravity does see. {tail}\n",
+        names.join(", ")
+    )
+}
+
+/// Figure 5: the real log's gyro and accelerometer with the sections marked.
+fn log_figure(o: &Outcome) -> Figure {
+    let l = &o.log;
+    let axis_colors = [colors::LM, colors::IMOA, colors::PSO];
+    let names = ["x", "y", "z"];
+    let mut p1 = Panel {
+        title: "gyro (raw); shaded: the sections of sections.json".into(),
+        x_label: "time (s)".into(),
+        y_label: "rate (deg/s)".into(),
+        spans: l.spans.clone(),
+        legend: LegendPos::LowerLeft,
+        ..Default::default()
+    };
+    let mut p2 = Panel {
+        title: "accelerometer".into(),
+        x_label: "time (s)".into(),
+        y_label: "specific force (m/s²)".into(),
+        spans: l.spans.clone(),
+        legend: LegendPos::LowerLeft,
+        ..Default::default()
+    };
+    let pts =
+        |v: &[f64]| -> Vec<(f64, f64)> { l.t.iter().copied().zip(v.iter().copied()).collect() };
+    for a in 0..3 {
+        p1.series.push(
+            Series::line(
+                &format!("gyro {}", names[a]),
+                axis_colors[a],
+                pts(&l.gyro_deg_s[a]),
+            )
+            .with_width(1),
+        );
+        p2.series.push(
+            Series::line(
+                &format!("accel {}", names[a]),
+                axis_colors[a],
+                pts(&l.accel[a]),
+            )
+            .with_width(1),
+        );
+    }
+    let mut fig = Figure::new(
+        "Figure 5: the real hand-held log (imucal Ferraris session, 102.4 Hz)",
+        vec![p1, p2],
+    );
+    fig.width = 1200;
+    fig.row_height = 360;
+    fig
+}
+
+/// Figure 6: turn errors and static residual rates of each model, with the targets.
+fn checks_figure(o: &Outcome) -> Figure {
+    let turns: Vec<_> = o.sections.iter().filter(|s| s.is_turn()).collect();
+    let poses: Vec<_> = o.sections.iter().filter(|s| !s.is_turn()).collect();
+    let n = o.rows.len() as f64;
+    let off = |i: usize| (i as f64 - (n - 1.0) / 2.0) * 0.6 / n.max(1.0);
+    let mut p1 = Panel {
+        title: "each turn: |∫ rate about its axis| − 360 deg".into(),
+        x_label: "turn".into(),
+        y_label: "turn error (deg)".into(),
+        x_range: Some((-0.5, turns.len() as f64 + 1.3)),
+        x_ticks: Some(
+            turns
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (i as f64, s.name.clone()))
+                .collect(),
+        ),
+        legend: LegendPos::UpperRight,
+        ..Default::default()
+    };
+    let tol = 360.0 * TURN_TOL;
+    let xr = (-0.5, turns.len() as f64 - 0.5);
+    // the legend sits in the empty room right of the last category
+    p1.series.push(
+        Series::line("±1 % target", colors::TRUTH, vec![(xr.0, tol), (xr.1, tol)])
+            .with_style(Style::Dashed)
+            .with_width(1),
+    );
+    p1.series.push(
+        Series::line("", colors::TRUTH, vec![(xr.0, -tol), (xr.1, -tol)])
+            .with_style(Style::Dashed)
+            .with_width(1),
+    );
+    let mut p2 = Panel {
+        title: "each static pose: largest |mean rate| over the axes (log scale)".into(),
+        x_label: "static pose".into(),
+        y_label: "|mean rate| (deg/s)".into(),
+        log_y: true,
+        x_range: Some((-0.5, poses.len() as f64 + 2.2)),
+        x_ticks: Some(
+            poses
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (i as f64, s.name.clone()))
+                .collect(),
+        ),
+        legend: LegendPos::UpperRight,
+        ..Default::default()
+    };
+    let xr2 = (-0.5, poses.len() as f64 - 0.5);
+    p2.series.push(
+        Series::line(
+            "0.05 deg/s target",
+            colors::TRUTH,
+            vec![(xr2.0, STATIC_TOL_DEG_S), (xr2.1, STATIC_TOL_DEG_S)],
+        )
+        .with_style(Style::Dashed)
+        .with_width(1),
+    );
+    for (i, r) in o.rows.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = turns
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let a = s.axis().unwrap_or(0);
+                (k as f64 + off(i), r.checks.turns[k].1[a].abs() - 360.0)
+            })
+            .collect();
+        p1.series
+            .push(Series::line(&r.name, row_color(r), pts).with_style(Style::Points));
+        let pts: Vec<(f64, f64)> = r
+            .checks
+            .statics
+            .iter()
+            .enumerate()
+            .map(|(k, (_, v))| {
+                (
+                    k as f64 + off(i),
+                    v.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-5),
+                )
+            })
+            .collect();
+        p2.series
+            .push(Series::line(&r.name, row_color(r), pts).with_style(Style::Points));
+    }
+    let mut fig = Figure::new(
+        "Figure 6: real log, raw vs compensated against the known truth",
+        vec![p1, p2],
+    );
+    fig.width = 1200;
+    fig.row_height = 420;
+    fig
+}

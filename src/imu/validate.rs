@@ -1,0 +1,125 @@
+//! Whole-log checks after every row was read: enough samples, an accelerometer that
+//! reads gravity (median norm within [0.5 g, 2 g]: a wrong unit is off by ~G0), and no
+//! gyro rate beyond any MEMS range (|rate| <= 50 rad/s, about 2865 deg/s: more is deg/s
+//! read as rad/s, or raw counts). Each error says what to try.
+
+use super::columns::{classify, Layout, DEG};
+use super::error::ImuError;
+use super::log::{ImuLog, G0, MIN_SAMPLES};
+use super::options::{AccelUnit, ReadOptions};
+
+/// Largest |gyro rate| accepted, rad/s (about 2865 deg/s; beyond any MEMS gyro).
+pub(super) const GYRO_LIMIT_RAD_S: f64 = 50.0;
+
+/// Check a freshly read log; `lines[k]` is the file line of sample `k`.
+pub(super) fn validate(
+    log: &ImuLog,
+    layout: &Layout,
+    lines: &[u64],
+    file: &str,
+    opts: &ReadOptions,
+) -> Result<(), ImuError> {
+    if log.len() < MIN_SAMPLES {
+        return Err(ImuError::TooFewSamples {
+            file: file.into(),
+            found: log.len(),
+            min: MIN_SAMPLES,
+        });
+    }
+    check_accel_norm(log, layout, file, opts)?;
+    check_gyro_range(log, layout, lines, file)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_unstable_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// The median accelerometer norm must be near g.
+fn check_accel_norm(
+    log: &ImuLog,
+    layout: &Layout,
+    file: &str,
+    opts: &ReadOptions,
+) -> Result<(), ImuError> {
+    let norms: Vec<f64> = log
+        .accel
+        .iter()
+        .map(|a| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt())
+        .collect();
+    let med = median(norms);
+    let (lo, hi) = (0.5 * G0, 2.0 * G0);
+    if (lo..=hi).contains(&med) {
+        return Ok(());
+    }
+    let named_unit = layout
+        .accel
+        .iter()
+        .flatten()
+        .any(|c| classify(&c.header).is_some_and(|(_, s)| s.unit.is_some()));
+    let hint = if named_unit {
+        "check the unit in the accelerometer column names, the scale and the columns".to_string()
+    } else if med < lo && (lo..=hi).contains(&(med * G0)) {
+        "the values look like g: try `--accel-unit g`".to_string()
+    } else if med > hi && opts.accel_unit == AccelUnit::G && (lo..=hi).contains(&(med / G0)) {
+        "the values look like m/s^2: try `--accel-unit m/s2`".to_string()
+    } else {
+        "check the accelerometer unit (--accel-unit m/s2|g), scale (raw counts?) and columns"
+            .to_string()
+    };
+    Err(ImuError::AccelNotGravity {
+        file: file.into(),
+        median: med,
+        hint,
+    })
+}
+
+/// Nothing MEMS measures beyond ~2900 deg/s; more is a unit or scale error.
+fn check_gyro_range(
+    log: &ImuLog,
+    layout: &Layout,
+    lines: &[u64],
+    file: &str,
+) -> Result<(), ImuError> {
+    let mut worst: Option<(usize, usize, f64)> = None;
+    for (k, g) in log.gyro.iter().enumerate() {
+        for (a, &v) in g.iter().enumerate() {
+            if v.abs() > GYRO_LIMIT_RAD_S && worst.is_none_or(|(_, _, w)| v.abs() > w.abs()) {
+                worst = Some((k, a, v));
+            }
+        }
+    }
+    let Some((k, a, v)) = worst else {
+        return Ok(());
+    };
+    let Some(col) = layout.gyro[a].as_ref() else {
+        return Ok(());
+    };
+    let raw = v / col.mul;
+    let named_unit = classify(&col.header).is_some_and(|(_, s)| s.unit.is_some());
+    let hint = if col.mul == 1.0 && raw.abs() * DEG <= GYRO_LIMIT_RAD_S {
+        if named_unit {
+            "the values look like deg/s: check the unit in the column name".to_string()
+        } else {
+            "the values look like deg/s: try `--gyro-unit deg/s`".to_string()
+        }
+    } else {
+        "check the gyro unit (--gyro-unit rad/s|deg/s), scale (raw counts?) and columns".to_string()
+    };
+    Err(ImuError::GyroOutOfRange {
+        file: file.into(),
+        line: lines[k],
+        column: col.header.clone(),
+        max: v,
+        limit: GYRO_LIMIT_RAD_S,
+        hint,
+    })
+}

@@ -1,0 +1,250 @@
+//! The log as the objective sees it ([`Track`]): per-sample rotation increments, the
+//! reference epochs with their windows, and the initial attitude.
+//!
+//! For each reference epoch m (a sample index e_m with a window `[lo_m, hi_m]`):
+//! `G_m` = unit direction of the negated mean specific force over the window (low-pass
+//! accelerometer gravity) and its standard error from the accelerometer's scatter
+//! (vibration, shocks). Both evaluation paths ([`super::kernel`], [`super::exact`]) read
+//! only this.
+
+use super::options::{Aggregate, ObjectiveError, ObjectiveOptions};
+use crate::attitude::{earth_rate_ned, initial_alignment};
+use crate::imu::ImuLog;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// One reference epoch: window `[lo, hi]` (inclusive sample indices) around `sample`,
+/// and the unit reference gravity `g_ref` (tool frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Epoch {
+    /// Centre sample.
+    pub sample: usize,
+    /// First sample of the window.
+    pub lo: usize,
+    /// Last sample of the window.
+    pub hi: usize,
+    /// Unit reference gravity direction from the accelerometer, tool frame.
+    pub g_ref: [f64; 3],
+    /// Standard error of `g_ref` (rad) from the accelerometer's scatter around the
+    /// epoch (vibration, shocks), assuming independent samples.
+    pub std_err: f64,
+}
+
+/// Everything an evaluation of J needs, precomputed from one log.
+///
+/// Invariant: `epochs` is non-empty and sorted by `sample`, with `lo` and `hi` both
+/// non-decreasing; `steps[k] = (ω_raw,k dt_k, dt_k)`; `events[k]` counts the windows
+/// opening and closing at sample k; `weights` has one entry per epoch, RMS 1.
+#[derive(Clone, Debug)]
+pub struct Track {
+    /// Per sample: raw rate times the step, and the step (s).
+    pub steps: Vec<[f64; 4]>,
+    /// The reference epochs.
+    pub epochs: Vec<Epoch>,
+    /// Per-sample navigation-frame "down" seen from the Earth-fixed start frame
+    /// (`None` without Earth rate: always (0, 0, 1)).
+    pub down_n: Option<Vec<[f64; 3]>>,
+    /// True when epochs average windows (matched filtering), false for point epochs.
+    pub filtered: bool,
+    /// Mean or RMS.
+    pub aggregate: Aggregate,
+    /// Initial attitude q_nb(t_0).
+    pub q0: UnitQuaternion<f64>,
+    /// Per-epoch weights of the residual form (RMS 1).
+    pub weights: Vec<f64>,
+    /// Per sample: the number of windows starting and ending there.
+    pub events: Vec<[u32; 2]>,
+    /// The most windows open at once (ring capacity of the fast path).
+    pub max_open: usize,
+}
+
+impl Track {
+    /// Build the track of a log: epochs, reference gravity, initial attitude.
+    pub fn build(log: &ImuLog, opts: &ObjectiveOptions) -> Result<Self, ObjectiveError> {
+        opts.check()?;
+        let n = log.len();
+        if n < 2 {
+            return Err(ObjectiveError::NoEpochs(
+                log.name(),
+                "fewer than 2 samples".into(),
+            ));
+        }
+        let epochs = reference_epochs(log, opts)?;
+        let (events, max_open) = window_events(&epochs, n);
+        let steps = (0..n)
+            .map(|k| {
+                let dt = log.dt(k);
+                let w = log.gyro[k];
+                [w[0] * dt, w[1] * dt, w[2] * dt, dt]
+            })
+            .collect();
+        Ok(Self {
+            weights: residual_weights(&epochs, opts.residual_floor_rad),
+            steps,
+            filtered: half_window(log, opts) > 0,
+            epochs,
+            down_n: opts.latitude_deg.map(|lat| earth_down(log, lat)),
+            aggregate: opts.aggregate,
+            q0: initial_alignment(log, &opts.align),
+            events,
+            max_open,
+        })
+    }
+}
+
+/// Half the accelerometer window, samples (0 = unfiltered).
+fn half_window(log: &ImuLog, opts: &ObjectiveOptions) -> usize {
+    (opts.accel_window_s * log.rate_hz() / 2.0).round() as usize
+}
+
+/// The reference epochs: every `epoch_every` samples (default 10 Hz), the window's mean
+/// gravity direction; with `static_only`, only epochs whose accelerometer norm is within
+/// 2 % of local gravity with a scatter under 1 % of it.
+fn reference_epochs(log: &ImuLog, opts: &ObjectiveOptions) -> Result<Vec<Epoch>, ObjectiveError> {
+    let n = log.len();
+    let rate = log.rate_hz();
+    let every = opts
+        .epoch_every
+        .unwrap_or_else(|| ((rate / 10.0).round() as usize).max(1));
+    let half = half_window(log, opts);
+    // static detection window: the filter window, or +-0.5 s when unfiltered
+    let shalf = if half > 0 {
+        half
+    } else {
+        ((rate / 2.0).round() as usize).max(1)
+    };
+    let norms: Vec<f64> = log.accel.iter().map(|a| Vector3::from(*a).norm()).collect();
+    let centres: Vec<usize> = (0..n).step_by(every).collect();
+    let stats: Vec<(f64, f64)> = centres
+        .iter()
+        .map(|&e| window_stats(&norms, e, shalf))
+        .collect();
+    let g_local = local_gravity(&stats);
+    let mut epochs = Vec::new();
+    for (&e, &(m, sd)) in centres.iter().zip(&stats) {
+        let lo = e.saturating_sub(half);
+        let hi = (e + half).min(n - 1);
+        let keep =
+            !opts.static_only || ((m - g_local).abs() < 0.02 * g_local && sd < 0.01 * g_local);
+        if !keep {
+            continue;
+        }
+        let mut f = Vector3::zeros();
+        for a in &log.accel[lo..=hi] {
+            f += Vector3::from(*a);
+        }
+        let g = -f;
+        let gn = g.norm();
+        if gn > 0.0 {
+            let u = g / gn;
+            epochs.push(Epoch {
+                sample: e,
+                lo,
+                hi,
+                g_ref: [u.x, u.y, u.z],
+                std_err: direction_standard_error(&log.accel, e, shalf, hi + 1 - lo),
+            });
+        }
+    }
+    if epochs.is_empty() {
+        let why = if opts.static_only {
+            "no quasi-static epoch found (accelerometer norm near g with low variance); drop --static-only"
+        } else {
+            "the accelerometer is zero throughout"
+        };
+        return Err(ObjectiveError::NoEpochs(log.name(), why.into()));
+    }
+    Ok(epochs)
+}
+
+/// Windows opening and closing at each sample, and the most open at once.
+fn window_events(epochs: &[Epoch], n: usize) -> (Vec<[u32; 2]>, usize) {
+    let mut events = vec![[0u32; 2]; n];
+    for ep in epochs {
+        events[ep.lo][0] += 1;
+        events[ep.hi][1] += 1;
+    }
+    let mut open = 0usize;
+    let mut max_open = 0usize;
+    for &[starting, ending] in &events {
+        open += starting as usize;
+        max_open = max_open.max(open);
+        open -= ending as usize;
+    }
+    (events, max_open)
+}
+
+/// Navigation-frame down seen from the Earth-fixed start frame at every sample:
+/// `q_nb(t) = E(t) ⊗ q_b(t)` with `E(t) = exp(-ω_ie t)` (exact: left and right rates
+/// commute), so `C_n^b e3 = R_bᵀ (E(t)ᵀ e3)`.
+fn earth_down(log: &ImuLog, latitude_deg: f64) -> Vec<[f64; 3]> {
+    let we = earth_rate_ned(latitude_deg);
+    log.t
+        .iter()
+        .map(|&t| {
+            let e = UnitQuaternion::from_scaled_axis(we * (t - log.t[0]));
+            let v = e * Vector3::z();
+            [v.x, v.y, v.z]
+        })
+        .collect()
+}
+
+/// Weights `1 / max(σ_m, floor)` normalised to RMS 1, or all 1 without a floor.
+fn residual_weights(epochs: &[Epoch], floor: Option<f64>) -> Vec<f64> {
+    match floor {
+        None => vec![1.0; epochs.len()],
+        Some(f) => {
+            let w: Vec<f64> = epochs.iter().map(|e| 1.0 / e.std_err.max(f)).collect();
+            let rms = (w.iter().map(|x| x * x).sum::<f64>() / w.len() as f64).sqrt();
+            w.iter().map(|x| x / rms).collect()
+        }
+    }
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(|a, b| a.total_cmp(b));
+    s[s.len() / 2]
+}
+
+/// Mean and standard deviation of `v` over `[e-h, e+h]` (clipped).
+fn window_stats(v: &[f64], e: usize, h: usize) -> (f64, f64) {
+    let lo = e.saturating_sub(h);
+    let hi = (e + h).min(v.len() - 1);
+    let w = &v[lo..=hi];
+    let m = w.iter().sum::<f64>() / w.len() as f64;
+    let var = w.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / w.len() as f64;
+    (m, var.sqrt())
+}
+
+/// Local gravity: the median window-mean accelerometer norm among the quietest fifth of
+/// the windows (the log's plain median is inflated by vibration).
+fn local_gravity(stats: &[(f64, f64)]) -> f64 {
+    let mut sds: Vec<f64> = stats.iter().map(|s| s.1).collect();
+    sds.sort_by(|a, b| a.total_cmp(b));
+    let cut = sds[(sds.len() - 1) / 5];
+    let quiet: Vec<f64> = stats.iter().filter(|s| s.1 <= cut).map(|s| s.0).collect();
+    median(&quiet)
+}
+
+/// Standard error (rad) of the mean accelerometer direction over `count` samples, from
+/// the scatter of the components over `[e-h, e+h]`: `sqrt(Σ var_c / count) / |mean|`.
+fn direction_standard_error(accel: &[[f64; 3]], e: usize, h: usize, count: usize) -> f64 {
+    let lo = e.saturating_sub(h);
+    let hi = (e + h).min(accel.len() - 1);
+    let w = &accel[lo..=hi];
+    let k = w.len() as f64;
+    let mut mean = [0.0; 3];
+    for a in w {
+        for c in 0..3 {
+            mean[c] += a[c] / k;
+        }
+    }
+    let mut var = 0.0;
+    for a in w {
+        for c in 0..3 {
+            var += (a[c] - mean[c]).powi(2) / k;
+        }
+    }
+    let norm = (mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2]).sqrt();
+    (var / count as f64).sqrt() / norm.max(1e-12)
+}

@@ -1,0 +1,194 @@
+//! The straightforward path of the objective, generic over [`Real`]: the exact
+//! exponential map with libm sin/cos per sample. It serves the residual form (three
+//! components of `G_m × ĝ_m` per epoch, whose norm is `sin θ_m`), its exact Jacobian
+//! (dual numbers) and the reference the fast path ([`super::kernel`]) is tested against.
+
+use super::epochs::Track;
+use super::options::Aggregate;
+use crate::attitude::Quat;
+use crate::dual::{Dual, Real};
+use crate::model::NQ;
+use nalgebra::{DMatrix, Vector3};
+
+/// Number of nuisance unknowns of the residual form: initial roll/pitch offsets (2) and
+/// the reference direction's body-frame offset (3).
+pub const NNUIS: usize = 5;
+
+impl Track {
+    /// Window sums of the propagated gravity direction, one per epoch, on the
+    /// straightforward path: exact exponential map (libm sin/cos) per sample, from the
+    /// initial attitude `q0`, with compensation `ω = P (ω_raw - b)` (paper eq. 2).
+    pub fn epoch_sums<T: Real>(&self, q: &[T; NQ], q0: Quat<T>) -> Vec<[T; 3]> {
+        let n = self.steps.len();
+        let mut g = Vec::with_capacity(n);
+        let mut att = q0;
+        let zero = T::cst(0.0);
+        for (k, s) in self.steps.iter().enumerate() {
+            let d = match &self.down_n {
+                None => att.down_in_body(),
+                Some(v) => att.to_body([T::cst(v[k][0]), T::cst(v[k][1]), T::cst(v[k][2])]),
+            };
+            g.push(d);
+            // θ = P (ω_raw dt - b dt)
+            let (rx, ry, rz, dt) = (s[0], s[1], s[2], s[3]);
+            let ux = q[9] * (-dt) + rx;
+            let uy = q[10] * (-dt) + ry;
+            let uz = q[11] * (-dt) + rz;
+            let th = [
+                q[0] * ux + q[1] * uy + q[2] * uz,
+                q[3] * ux + q[4] * uy + q[5] * uz,
+                q[6] * ux + q[7] * uy + q[8] * uz,
+            ];
+            att = att.mul(&Quat::exp_rotvec(th));
+        }
+        self.epochs
+            .iter()
+            .map(|ep| {
+                let mut acc = [zero; 3];
+                for v in &g[ep.lo..=ep.hi] {
+                    acc[0] += v[0];
+                    acc[1] += v[1];
+                    acc[2] += v[2];
+                }
+                acc
+            })
+            .collect()
+    }
+
+    /// Per-epoch angles θ_m (rad) of one candidate Q, on the straightforward path.
+    pub fn angles(&self, q: &[f64; NQ]) -> Vec<f64> {
+        let sums = self.epoch_sums(q, Quat::from_unit(&self.q0));
+        self.epochs
+            .iter()
+            .zip(sums.iter())
+            .map(|(ep, g)| angle(&ep.g_ref, g))
+            .collect()
+    }
+
+    /// J(Q) (rad) of one candidate on the straightforward path (the reference the fast
+    /// path is tested against).
+    pub fn eval_reference(&self, q: &[f64; NQ]) -> f64 {
+        aggregate(self.aggregate, &self.angles(q))
+    }
+
+    /// Weighted residuals (3 per epoch: `w_m (G_m + δ) × ĝ_m`, ĝ unit) and their exact
+    /// Jacobian (dual numbers), with respect to Q and, when `nuisance` is true, also to
+    /// the [`NNUIS`] nuisance unknowns `n` (columns 12..17): two small rotations (rad) of
+    /// the initial attitude about body x and y (the initial roll and pitch estimated
+    /// jointly, docs/algorithms.md LM), and a constant body-frame offset `δ` of the reference
+    /// direction (rad; the accelerometer bias over g, which otherwise masquerades as gyro
+    /// errors: on a level turntable it makes the z scale look visible).
+    pub fn residuals_jacobian(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        nuisance: bool,
+    ) -> (Vec<f64>, DMatrix<f64>) {
+        const ND: usize = NQ + NNUIS;
+        let qd: [Dual<ND>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
+        let nd: [Dual<ND>; NNUIS] = core::array::from_fn(|k| {
+            if nuisance {
+                Dual::var(n[k], NQ + k)
+            } else {
+                Dual::cst(n[k])
+            }
+        });
+        let q0 = self.perturbed_q0([nd[0], nd[1]]);
+        let sums = self.epoch_sums(&qd, q0);
+        let m = self.epochs.len();
+        let ncol = if nuisance { ND } else { NQ };
+        let mut r = Vec::with_capacity(3 * m);
+        let mut jac = DMatrix::zeros(3 * m, ncol);
+        for (i, (ep, g)) in self.epochs.iter().zip(sums.iter()).enumerate() {
+            let gr = [
+                nd[2] + ep.g_ref[0],
+                nd[3] + ep.g_ref[1],
+                nd[4] + ep.g_ref[2],
+            ];
+            let res = cross_unit_ref(&gr, g);
+            let w = self.weights[i];
+            for (c, v) in res.iter().enumerate() {
+                r.push(v.v * w);
+                for k in 0..ncol {
+                    jac[(3 * i + c, k)] = v.d[k] * w;
+                }
+            }
+        }
+        (r, jac)
+    }
+
+    /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.
+    pub fn residuals(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> Vec<f64> {
+        let sums = self.epoch_sums(q, self.perturbed_q0([n[0], n[1]]));
+        self.epochs
+            .iter()
+            .zip(sums.iter())
+            .zip(&self.weights)
+            .flat_map(|((ep, g), w)| {
+                let gr = [n[2] + ep.g_ref[0], n[3] + ep.g_ref[1], n[4] + ep.g_ref[2]];
+                cross_unit_ref(&gr, g).map(|v| v * *w)
+            })
+            .collect()
+    }
+
+    /// J (rad) of one candidate with nuisance values `n` (straightforward path): the
+    /// angles between the offset references `G_m + δ` and the propagated gravity.
+    pub fn eval_with_nuisance(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> f64 {
+        let sums = self.epoch_sums(q, self.perturbed_q0([n[0], n[1]]));
+        let th: Vec<f64> = self
+            .epochs
+            .iter()
+            .zip(sums.iter())
+            .map(|(ep, g)| {
+                let v = Vector3::new(n[2] + ep.g_ref[0], n[3] + ep.g_ref[1], n[4] + ep.g_ref[2])
+                    .normalize();
+                angle(&[v.x, v.y, v.z], g)
+            })
+            .collect();
+        aggregate(self.aggregate, &th)
+    }
+
+    /// The initial attitude rotated by small body-x and body-y angles:
+    /// `q0 ⊗ exp((a_x, a_y, 0))`.
+    pub fn perturbed_q0<T: Real>(&self, a: [T; 2]) -> Quat<T> {
+        let q0 = Quat::<T>::from_unit(&self.q0);
+        q0.mul(&Quat::exp_rotvec([a[0], a[1], T::cst(0.0)]))
+    }
+}
+
+/// `atan2(|G × g|, G · g)` for a unit reference G and any non-zero g.
+#[inline]
+pub fn angle(g_ref: &[f64; 3], g: &[f64; 3]) -> f64 {
+    let c = cross(g_ref, g);
+    let s = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    let d = g_ref[0] * g[0] + g_ref[1] * g[1] + g_ref[2] * g[2];
+    s.atan2(d)
+}
+
+fn cross<T: Real>(a: &[f64; 3], b: &[T; 3]) -> [T; 3] {
+    [
+        b[2] * a[1] - b[1] * a[2],
+        b[0] * a[2] - b[2] * a[0],
+        b[1] * a[0] - b[0] * a[1],
+    ]
+}
+
+/// `a × b / |b|` with a reference `a` that carries derivatives too.
+fn cross_unit_ref<T: Real>(a: &[T; 3], b: &[T; 3]) -> [T; 3] {
+    let n = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
+    let inv = T::cst(1.0) / n;
+    [
+        (b[2] * a[1] - b[1] * a[2]) * inv,
+        (b[0] * a[2] - b[2] * a[0]) * inv,
+        (b[1] * a[0] - b[0] * a[1]) * inv,
+    ]
+}
+
+/// Aggregate per-epoch angles: mean, or RMS.
+pub fn aggregate(a: Aggregate, theta: &[f64]) -> f64 {
+    let m = theta.len().max(1) as f64;
+    match a {
+        Aggregate::Mean => theta.iter().sum::<f64>() / m,
+        Aggregate::Rms => (theta.iter().map(|t| t * t).sum::<f64>() / m).sqrt(),
+    }
+}

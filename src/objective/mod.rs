@@ -1,0 +1,379 @@
+//! The objective of the paper (eq. 5, docs/design.md §5): the angle between the reference
+//! gravity from the accelerometer and the gravity propagated by the compensated gyro.
+//!
+//! For each reference epoch m (a sample index e_m with a window `[lo_m, hi_m]`):
+//! `G_m` = unit direction of the negated mean specific force over the window (low-pass
+//! accelerometer gravity), `g_m` = the same window's mean of the gyro-propagated gravity
+//! direction `C_n^b (0, 0, 1)` (matched filtering, so the filter's lag cancels), and
+//! `θ_m = atan2(|G_m × g_m|, G_m · g_m)` (equal to the paper's arcsin form below 90°).
+//! `J(Q) = mean_m θ_m` (or RMS), in rad.
+//!
+//! The parts, each importing only those listed before it:
+//! - [`options`]: the settings and their check;
+//! - [`epochs`]: the log as the objective sees it ([`Track`]);
+//! - [`simd`]: f64 lanes (AVX-512, AVX2, portable; bit-identical);
+//! - [`kernel`]: the fast path, a whole population in one pass over the log per SIMD
+//!   chunk of candidates;
+//! - [`team`]: threads that stay awake between an optimiser's batches;
+//! - [`exact`]: the straightforward path (exact exponential map, generic over
+//!   [`crate::dual::Real`]) for the residuals, their exact Jacobian and as the
+//!   reference the fast path is tested against.
+//!
+//! [`Objective`] is the façade the rest of the library uses.
+
+pub mod epochs;
+pub mod exact;
+pub mod kernel;
+pub mod options;
+pub mod simd;
+pub mod team;
+#[cfg(test)]
+pub(crate) mod tests_support;
+
+pub use epochs::{Epoch, Track};
+pub use exact::{aggregate, angle, NNUIS};
+pub use options::{Aggregate, ObjectiveError, ObjectiveOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
+pub use team::Team;
+
+use crate::attitude::Quat;
+use crate::dual::Real;
+use crate::imu::ImuLog;
+use crate::model::NQ;
+use nalgebra::{DMatrix, UnitQuaternion};
+
+/// The objective J(Q) of one log, precomputed for fast repeated evaluation.
+///
+/// Invariant: at least one reference epoch (see [`Track`]).
+#[derive(Clone, Debug)]
+pub struct Objective {
+    track: Track,
+    name: String,
+}
+
+impl Objective {
+    /// Build the objective of a log: epochs, reference gravity, initial attitude.
+    pub fn new(log: &ImuLog, opts: &ObjectiveOptions) -> Result<Self, ObjectiveError> {
+        Ok(Self {
+            track: Track::build(log, opts)?,
+            name: log.name(),
+        })
+    }
+
+    /// The precomputed log (what both evaluation paths read).
+    pub fn track(&self) -> &Track {
+        &self.track
+    }
+
+    /// The reference epochs.
+    pub fn epochs(&self) -> &[Epoch] {
+        &self.track.epochs
+    }
+
+    /// Number of samples.
+    pub fn samples(&self) -> usize {
+        self.track.steps.len()
+    }
+
+    /// The initial attitude q_nb(t_0) from the alignment.
+    pub fn initial_attitude(&self) -> UnitQuaternion<f64> {
+        self.track.q0
+    }
+
+    /// The log's name (for messages).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The aggregation in use.
+    pub fn aggregate(&self) -> Aggregate {
+        self.track.aggregate
+    }
+
+    /// The per-epoch weights of the residual form (RMS 1).
+    pub fn weights(&self) -> &[f64] {
+        &self.track.weights
+    }
+
+    /// J(Q) (rad) of one candidate, on the fast path.
+    pub fn eval(&self, q: &[f64; NQ]) -> f64 {
+        let mut out = [0.0];
+        self.eval_batch(std::slice::from_ref(q), &mut out, None);
+        out[0]
+    }
+
+    /// J (rad) of every candidate `qs[i]` into `out[i]`, in one pass over the log per
+    /// SIMD chunk of candidates, chunks in parallel (rayon). With `quality`, also the
+    /// mean cos θ_m of each candidate, clamped to [0, 1] (IMOA's guidance factor β).
+    /// Results do not depend on the thread count or on a candidate's batch neighbours.
+    /// Called in a loop, it is fastest from a rayon worker (inside `ThreadPool::install`,
+    /// as [`crate::calibrate::calibrate`] does): the caller then evaluates its share of
+    /// each batch instead of waking the pool and waiting.
+    pub fn eval_batch(&self, qs: &[[f64; NQ]], out: &mut [f64], quality: Option<&mut [f64]>) {
+        kernel::eval_batch(&self.track, qs, out, quality);
+    }
+
+    /// Run `f` with a [`Team`] of `threads` evaluating this objective's batches.
+    pub fn with_team<R>(&self, threads: usize, f: impl FnOnce(&Team<'_>) -> R) -> R {
+        Team::run(&self.track, threads, f)
+    }
+
+    /// Per-epoch angles θ_m (rad) of one candidate Q, on the straightforward path.
+    pub fn angles(&self, q: &[f64; NQ]) -> Vec<f64> {
+        self.track.angles(q)
+    }
+
+    /// J(Q) (rad) of one candidate on the straightforward path (the reference the fast
+    /// path is tested against).
+    pub fn eval_reference(&self, q: &[f64; NQ]) -> f64 {
+        self.track.eval_reference(q)
+    }
+
+    /// Window sums of the propagated gravity direction, one per epoch, from `q0`
+    /// ([`Track::epoch_sums`]).
+    pub fn epoch_sums<T: Real>(&self, q: &[T; NQ], q0: Quat<T>) -> Vec<[T; 3]> {
+        self.track.epoch_sums(q, q0)
+    }
+
+    /// Weighted residuals and their exact Jacobian ([`Track::residuals_jacobian`]).
+    pub fn residuals_jacobian(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        nuisance: bool,
+    ) -> (Vec<f64>, DMatrix<f64>) {
+        self.track.residuals_jacobian(q, n, nuisance)
+    }
+
+    /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.
+    pub fn residuals(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> Vec<f64> {
+        self.track.residuals(q, n)
+    }
+
+    /// J (rad) of one candidate with nuisance values `n` (straightforward path).
+    pub fn eval_with_nuisance(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> f64 {
+        self.track.eval_with_nuisance(q, n)
+    }
+
+    /// The initial attitude rotated by small body-x and body-y angles.
+    pub fn perturbed_q0<T: Real>(&self, a: [T; 2]) -> Quat<T> {
+        self.track.perturbed_q0(a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tests_support::wobble_log;
+    use super::*;
+    use crate::attitude::from_euler;
+    use nalgebra::Vector3;
+
+    fn nominal() -> [f64; NQ] {
+        crate::model::ErrorModel::nominal().to_q()
+    }
+
+    #[test]
+    fn perfect_gyro_gives_zero_objective() {
+        let log = wobble_log(2000, 100.0);
+        let opts = ObjectiveOptions {
+            epoch_every: Some(1),
+            accel_window_s: 0.0,
+            ..Default::default()
+        };
+        let obj = Objective::new(&log, &opts).unwrap();
+        let q0 = obj.initial_attitude();
+        // the alignment of a moving start is not exact: use the true q0 via nuisance-free
+        // check: J is tiny but the alignment error (the tool moves in the first second)
+        // leaves a residual; the exact start leaves none.
+        let j = obj.eval_reference(&nominal());
+        assert!(j.is_finite());
+        let _ = q0;
+        let mut o2 = obj.clone();
+        o2.track.q0 = from_euler(0.0, 0.2 - 0.1, 0.0);
+        let j2 = o2.eval_reference(&nominal());
+        assert!(j2 < 1e-10, "{j2}");
+        // and the fast path agrees
+        assert!((o2.eval(&nominal()) - j2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn earth_rate_correction_makes_a_static_tool_consistent() {
+        // A static tilted tool at 60 deg N: an ideal gyro senses only the Earth rate.
+        let lat = 60.0;
+        let q = from_euler(0.05, -0.03, 0.8);
+        let wb = q.inverse() * crate::attitude::earth_rate_ned(lat);
+        let g = q.inverse() * Vector3::new(0.0, 0.0, 9.80665);
+        let n = 7201;
+        let log = ImuLog {
+            t: (0..n).map(|k| k as f64 * 0.5).collect(),
+            gyro: vec![[wb.x, wb.y, wb.z]; n],
+            accel: vec![[-g.x, -g.y, -g.z]; n],
+            ..Default::default()
+        };
+        let base = ObjectiveOptions {
+            epoch_every: Some(10),
+            accel_window_s: 0.0,
+            ..Default::default()
+        };
+        let mut with = Objective::new(
+            &log,
+            &ObjectiveOptions {
+                latitude_deg: Some(lat),
+                ..base
+            },
+        )
+        .unwrap();
+        with.track.q0 = q; // the true heading matters for the Earth-rate direction
+        let mut without = Objective::new(&log, &base).unwrap();
+        without.track.q0 = q;
+        let nom = nominal();
+        assert!(with.eval(&nom) < 1e-12, "{}", with.eval(&nom));
+        assert!(with.eval_reference(&nom) < 1e-12);
+        assert!(without.eval(&nom) > 1e-3); // an hour of 7.5 deg/h of horizontal Earth rate
+    }
+
+    #[test]
+    fn biased_gyro_objective_matches_closed_form() {
+        // Static level tool, gyro bias bx on x: the gravity direction tilts about x at
+        // rate bx, so θ(t) = bx t exactly and J (mean over every sample) = bx * mean(t).
+        let n = 1001;
+        let bx = 1e-3;
+        let log = ImuLog {
+            t: (0..n).map(|k| k as f64 * 0.01).collect(),
+            gyro: vec![[bx, 0.0, 0.0]; n],
+            accel: vec![[0.0, 0.0, -9.80665]; n],
+            ..Default::default()
+        };
+        let opts = ObjectiveOptions {
+            epoch_every: Some(1),
+            accel_window_s: 0.0,
+            ..Default::default()
+        };
+        let obj = Objective::new(&log, &opts).unwrap();
+        let mean_t = (0..n).map(|k| k as f64 * 0.01).sum::<f64>() / n as f64;
+        let j = obj.eval(&nominal());
+        assert!((j - bx * mean_t).abs() < 1e-12, "{j} vs {}", bx * mean_t);
+        // compensating the bias removes it
+        let mut q = nominal();
+        q[9] = bx;
+        assert!(obj.eval(&q) < 1e-14);
+        // RMS: sqrt(mean t^2) * bx
+        let o = Objective::new(
+            &log,
+            &ObjectiveOptions {
+                aggregate: Aggregate::Rms,
+                ..opts
+            },
+        )
+        .unwrap();
+        let rms_t = ((0..n).map(|k| (k as f64 * 0.01).powi(2)).sum::<f64>() / n as f64).sqrt();
+        assert!((o.eval(&nominal()) - bx * rms_t).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fast_path_matches_reference_on_a_population() {
+        let log = wobble_log(3000, 100.0);
+        for opts in [
+            ObjectiveOptions::default(),
+            ObjectiveOptions {
+                epoch_every: Some(1),
+                accel_window_s: 0.0,
+                ..Default::default()
+            },
+            ObjectiveOptions {
+                epoch_every: Some(7),
+                accel_window_s: 0.37,
+                latitude_deg: Some(52.0),
+                aggregate: Aggregate::Rms,
+                ..Default::default()
+            },
+        ] {
+            let obj = Objective::new(&log, &opts).unwrap();
+            let qs: Vec<[f64; NQ]> = (0..37)
+                .map(|i| {
+                    let mut q = nominal();
+                    for (k, v) in q.iter_mut().enumerate() {
+                        *v += 0.01 * (((i * 13 + k * 7) % 11) as f64 - 5.0) / 5.0;
+                    }
+                    q
+                })
+                .collect();
+            let mut out = vec![0.0; qs.len()];
+            let mut qual = vec![0.0; qs.len()];
+            obj.eval_batch(&qs, &mut out, Some(&mut qual));
+            for (i, q) in qs.iter().enumerate() {
+                let r = obj.eval_reference(q);
+                assert!(
+                    (out[i] - r).abs() <= 1e-11 * r.max(1e-3),
+                    "{i}: {} vs {r}",
+                    out[i]
+                );
+                let th = obj.angles(q);
+                let c = th.iter().map(|t| t.cos()).sum::<f64>() / th.len() as f64;
+                assert!((qual[i] - c).abs() < 1e-11);
+                // a candidate alone gives bit-identical results to the batch
+                assert_eq!(obj.eval(q).to_bits(), out[i].to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let log = wobble_log(1500, 100.0);
+        let obj = Objective::new(&log, &ObjectiveOptions::default()).unwrap();
+        let mut q = nominal();
+        q[1] = 0.01;
+        q[4] = 1.02;
+        q[10] = 2e-3;
+        let att = [1e-3, -2e-3, 3e-4, -1e-4, 2e-4];
+        let (r, jac) = obj.residuals_jacobian(&q, &att, true);
+        assert_eq!(r, obj.residuals(&q, &att));
+        for k in 0..NQ + NNUIS {
+            let h = 1e-6;
+            let (mut qp, mut qm, mut ap, mut am) = (q, q, att, att);
+            if k < 12 {
+                qp[k] += h;
+                qm[k] -= h;
+            } else {
+                ap[k - 12] += h;
+                am[k - 12] -= h;
+            }
+            let rp = obj.residuals(&qp, &ap);
+            let rm = obj.residuals(&qm, &am);
+            let mut worst: f64 = 0.0;
+            let mut scale: f64 = 0.0;
+            for i in 0..r.len() {
+                let fd = (rp[i] - rm[i]) / (2.0 * h);
+                worst = worst.max((fd - jac[(i, k)]).abs());
+                scale = scale.max(jac[(i, k)].abs());
+            }
+            assert!(
+                worst < 1e-6 * scale.max(1e-3),
+                "column {k}: {worst} (scale {scale})"
+            );
+        }
+    }
+
+    #[test]
+    fn static_only_selects_quiet_epochs() {
+        let mut log = wobble_log(2000, 100.0);
+        // shake the second half
+        for (k, a) in log.accel.iter_mut().enumerate().skip(1000) {
+            a[0] += 3.0 * ((k as f64) * 1.7).sin();
+        }
+        let o = ObjectiveOptions {
+            static_only: true,
+            ..Default::default()
+        };
+        let obj = Objective::new(&log, &o).unwrap();
+        assert!(obj.epochs().iter().all(|e| e.sample < 1000));
+        assert!(!obj.epochs().is_empty());
+        assert!(Objective::new(
+            &log,
+            &ObjectiveOptions {
+                epoch_every: Some(0),
+                ..Default::default()
+            }
+        )
+        .is_err());
+    }
+}

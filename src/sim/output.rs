@@ -1,0 +1,362 @@
+//! What a scenario produces: the log, its truth (`truth.json`), the true attitude, and
+//! [`assemble`], which applies the sensor to a prescribed attitude series.
+//!
+//! Angles of a tool-frame gravity `G = C_n^b g_n` (docs/design.md §4): inclination
+//! `atan2(sqrt(Gx^2 + Gy^2), Gz)`, gravity toolface `GTF = atan2(Gy, -Gx)` (deg, in
+//! (-180, 180], [`crate::attitude::gravity_toolface`]). With
+//! `q_nb = Rz(azimuth) Ry(inclination) Rz(tf)` this GTF is `tf`: it is 0 when body x
+//! points to the high side of the hole.
+
+use super::error::SimError;
+use super::rng::{rng, STREAM_NOISE};
+use super::sensor::{Sensor, SensorNoise, DEG, EARTH_RATE_RAD_S, TEMP_REF_C};
+use super::tool::ToolParams;
+use super::trajectory;
+use crate::fsio::write_atomic;
+use crate::imu::{write_csv, ImuLog, G0};
+use crate::model::ErrorModel;
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A named time interval of a scenario (e.g. `static`, `rotating`, `connection`), s.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Phase {
+    /// What happens: `static`, `rotating`, `connection`, `rotation-x+` ...
+    pub kind: String,
+    /// Start time, s.
+    pub t0_s: f64,
+    /// End time, s.
+    pub t1_s: f64,
+}
+
+/// What `truth.json` holds: the true error model, the sensor, and the scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Truth {
+    /// Scenario name: `turntable`, `multiaxis` or `drilling`.
+    pub scenario: String,
+    /// Seed of the motion and noise.
+    pub seed: u64,
+    /// Seed of the tool's errors (ignored when `sensor_source` is `explicit`).
+    pub tool_seed: u64,
+    /// `tool_seed` or `explicit` (the sensor was given).
+    pub sensor_source: String,
+    /// True compensation matrix P = (I + S)^-1, rows.
+    #[serde(rename = "P")]
+    pub p: [[f64; 3]; 3],
+    /// True gyro bias, rad/s.
+    pub bias_rad_s: [f64; 3],
+    /// True gyro bias, deg/s.
+    pub bias_deg_s: [f64; 3],
+    /// True gyro bias, deg/h.
+    pub bias_deg_h: [f64; 3],
+    /// True 12-vector Q (row-major P, bias rad/s).
+    pub q: Vec<f64>,
+    /// Gyro scale/cross-coupling matrix S, rows.
+    #[serde(rename = "S")]
+    pub s: [[f64; 3]; 3],
+    /// Gyro bias temperature coefficient, rad/s per deg C.
+    pub temp_coeff_rad_s_per_c: [f64; 3],
+    /// Reference temperature of the coefficient, deg C.
+    pub temp_ref_c: f64,
+    /// Accelerometer bias, m/s^2.
+    pub accel_bias_m_s2: [f64; 3],
+    /// Noise levels.
+    pub noise: SensorNoise,
+    /// Latitude of the Earth rate, deg (`null` = Earth rate off).
+    pub latitude_deg: Option<f64>,
+    /// Gravity magnitude, m/s^2.
+    pub gravity_m_s2: f64,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Number of samples.
+    pub samples: usize,
+    /// Duration first to last sample, s.
+    pub duration_s: f64,
+    /// Magnetic field in NED (relative units), if a magnetometer was simulated.
+    pub mag_field_n: Option<[f64; 3]>,
+    /// Time line of the scenario.
+    pub phases: Vec<Phase>,
+    /// Times of accelerometer shocks, s (drilling).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub shock_times_s: Vec<f64>,
+    /// The scenario parameters.
+    pub params: serde_json::Value,
+}
+
+impl Truth {
+    /// The true error model (P, bias).
+    pub fn model(&self) -> ErrorModel {
+        let q: [f64; 12] = self.q.as_slice().try_into().expect("q has 12 entries");
+        ErrorModel::from_q(&q)
+    }
+}
+
+fn rows(m: &nalgebra::Matrix3<f64>) -> [[f64; 3]; 3] {
+    [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ]
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// What a scenario produced: the log, the truth, and the true attitude of every sample.
+#[derive(Clone, Debug)]
+pub struct SimOutput {
+    /// The simulated IMU log (SI units).
+    pub log: ImuLog,
+    /// The truth written to `truth.json`.
+    pub truth: Truth,
+    /// True attitude q_nb of every sample.
+    pub true_attitude: Vec<UnitQuaternion<f64>>,
+}
+
+/// Everything a scenario hands to [`assemble`].
+pub struct Parts<'a> {
+    /// Scenario name (written into the truth).
+    pub scenario: &'a str,
+    /// Motion/noise seed.
+    pub seed: u64,
+    /// Nominal sample rate, Hz.
+    pub rate_hz: f64,
+    /// The tool options (Earth rate, temperature ramp, seed).
+    pub tool: &'a ToolParams,
+    /// The sensor to apply.
+    pub sensor: &'a Sensor,
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// True attitude q_nb of every sample.
+    pub q: Vec<UnitQuaternion<f64>>,
+    /// Extra specific force in body axes (vibration, shocks), m/s^2; `None` = none.
+    pub extra_force: Option<Vec<Vector3<f64>>>,
+    /// Earth field in NED, if a magnetometer is simulated.
+    pub mag_field_n: Option<Vector3<f64>>,
+    /// The scenario's time line.
+    pub phases: Vec<Phase>,
+    /// Shock times, s.
+    pub shock_times_s: Vec<f64>,
+    /// The scenario's parameters (written into the truth).
+    pub params: serde_json::Value,
+}
+
+/// Apply the sensor to a prescribed attitude series and build the output.
+pub fn assemble(p: Parts<'_>) -> SimOutput {
+    let n = p.t.len();
+    let mut w = trajectory::body_rates(&p.t, &p.q);
+    if let Some(wie) = p.tool.earth_rate_n() {
+        for (wk, qk) in w.iter_mut().zip(&p.q) {
+            *wk += qk.inverse_transform_vector(&wie);
+        }
+    }
+    let g_n = Vector3::new(0.0, 0.0, G0);
+    let mut f: Vec<Vector3<f64>> =
+        p.q.iter()
+            .map(|q| -q.inverse_transform_vector(&g_n))
+            .collect();
+    if let Some(extra) = &p.extra_force {
+        for (fk, e) in f.iter_mut().zip(extra) {
+            *fk += e;
+        }
+    }
+    let temp = p.tool.temperatures(&p.t);
+    let mut noise_rng = rng(p.seed, STREAM_NOISE);
+    let (gyro, accel) = p
+        .sensor
+        .measure(&p.t, &w, &f, temp.as_deref(), &mut noise_rng);
+    let mag = p.mag_field_n.map(|m_n| {
+        use rand::Rng;
+        let sd = p.sensor.noise.mag_noise;
+        p.q.iter()
+            .map(|q| {
+                let m = q.inverse_transform_vector(&m_n);
+                let mut e = || noise_rng.sample::<f64, _>(rand_distr::StandardNormal) * sd;
+                [m.x + e(), m.y + e(), m.z + e()]
+            })
+            .collect::<Vec<_>>()
+    });
+    let model = p.sensor.error_model();
+    let b = p.sensor.bias_rad_s;
+    let duration = if n > 1 { p.t[n - 1] - p.t[0] } else { 0.0 };
+    let truth = Truth {
+        scenario: p.scenario.to_string(),
+        seed: p.seed,
+        tool_seed: p.tool.tool_seed,
+        sensor_source: if p.tool.sensor.is_some() {
+            "explicit".into()
+        } else {
+            "tool_seed".into()
+        },
+        p: model.p_rows(),
+        bias_rad_s: arr(&b),
+        bias_deg_s: arr(&(b / DEG)),
+        bias_deg_h: model.bias_deg_h(),
+        q: model.to_q().to_vec(),
+        s: rows(&p.sensor.s),
+        temp_coeff_rad_s_per_c: arr(&p.sensor.temp_coeff_rad_s_per_c),
+        temp_ref_c: TEMP_REF_C,
+        accel_bias_m_s2: arr(&p.sensor.accel_bias_m_s2),
+        noise: p.sensor.noise,
+        latitude_deg: p.tool.latitude_deg,
+        gravity_m_s2: G0,
+        rate_hz: p.rate_hz,
+        samples: n,
+        duration_s: duration,
+        mag_field_n: p.mag_field_n.map(|m| arr(&m)),
+        phases: p.phases,
+        shock_times_s: p.shock_times_s,
+        params: p.params,
+    };
+    SimOutput {
+        log: ImuLog {
+            t: p.t,
+            gyro,
+            accel,
+            mag,
+            temp_c: temp,
+            source: None,
+        },
+        truth,
+        true_attitude: p.q,
+    }
+}
+
+/// Inclination of a tool-frame gravity `G`, deg: `atan2(sqrt(Gx^2 + Gy^2), Gz)`.
+pub fn inclination_deg(g: &Vector3<f64>) -> f64 {
+    g.x.hypot(g.y).atan2(g.z) / DEG
+}
+
+/// Gravity toolface of a tool-frame gravity `G`, deg: [`crate::attitude::gravity_toolface`]
+/// (0 = body x towards the high side of the hole).
+pub fn gravity_toolface_deg(g: &Vector3<f64>) -> f64 {
+    crate::attitude::gravity_toolface(g) / DEG
+}
+
+/// Tool-frame gravity `G = C_n^b g_n` (m/s^2) of attitude `q` (q_nb).
+pub fn gravity_body(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    q.inverse_transform_vector(&Vector3::new(0.0, 0.0, G0))
+}
+
+/// Peak |error| and RMS error of a series of (time s, error deg) epochs, deg.
+pub fn peak_and_rmse(errors: &[(f64, f64)]) -> (f64, f64) {
+    if errors.is_empty() {
+        return (0.0, 0.0);
+    }
+    let peak = errors.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
+    let ms = errors.iter().map(|e| e.1 * e.1).sum::<f64>() / errors.len() as f64;
+    (peak, ms.sqrt())
+}
+
+impl SimOutput {
+    /// True tool-frame gravity `G = C_n^b g_n` of every sample, m/s^2.
+    pub fn true_gravity_body(&self) -> Vec<Vector3<f64>> {
+        self.true_attitude.iter().map(gravity_body).collect()
+    }
+
+    /// True body rates w.r.t. the navigation frame (no Earth rate), rad/s.
+    pub fn true_rates(&self) -> Vec<Vector3<f64>> {
+        trajectory::body_rates(&self.log.t, &self.true_attitude)
+    }
+
+    /// Attitudes from the log's gyro compensated with `model`, propagated with the exact
+    /// exponential map from the true initial attitude (Earth rate removed when the truth
+    /// has a latitude).
+    pub fn propagate_gyro(&self, model: &ErrorModel) -> Vec<UnitQuaternion<f64>> {
+        let t = &self.log.t;
+        let n = t.len();
+        let wie = self.truth.latitude_deg.map(|lat| {
+            let l = lat * DEG;
+            Vector3::new(l.cos(), 0.0, -l.sin()) * EARTH_RATE_RAD_S
+        });
+        let mut q = Vec::with_capacity(n);
+        let mut cur = self.true_attitude[0];
+        for k in 0..n {
+            q.push(cur);
+            if k + 1 < n {
+                let mut w = model.compensate(&Vector3::from(self.log.gyro[k]));
+                if let Some(wie) = wie {
+                    w -= cur.inverse_transform_vector(&wie);
+                }
+                cur *= trajectory::quat_exp(&(w * (t[k + 1] - t[k])));
+            }
+        }
+        q
+    }
+
+    /// Inclination error (deg) of the gyro compensated with `model` and propagated from the
+    /// true initial attitude, minus the true inclination, at epochs `every_s`, `2 every_s`,
+    /// ... after the first sample (the sample nearest each epoch); pairs (t s, error deg).
+    pub fn gyro_inclination_error(&self, model: &ErrorModel, every_s: f64) -> Vec<(f64, f64)> {
+        let q = self.propagate_gyro(model);
+        let t = &self.log.t;
+        let mut out = Vec::new();
+        if t.len() < 2 || every_s <= 0.0 {
+            return out;
+        }
+        let mut j = 1;
+        loop {
+            let te = t[0] + j as f64 * every_s;
+            if te > t[t.len() - 1] + 1e-9 {
+                break;
+            }
+            let k = match t.binary_search_by(|v| v.total_cmp(&te)) {
+                Ok(k) => k,
+                Err(k) if k >= t.len() => t.len() - 1,
+                Err(0) => 0,
+                Err(k) => {
+                    if te - t[k - 1] <= t[k] - te {
+                        k - 1
+                    } else {
+                        k
+                    }
+                }
+            };
+            let est = inclination_deg(&gravity_body(&q[k]));
+            let tru = inclination_deg(&gravity_body(&self.true_attitude[k]));
+            out.push((t[k], est - tru));
+            j += 1;
+        }
+        out
+    }
+
+    /// The rows of `truth_inclination.csv`: (t s, true inclination deg, true GTF deg).
+    pub fn truth_angles(&self) -> Vec<(f64, f64, f64)> {
+        self.log
+            .t
+            .iter()
+            .zip(&self.true_attitude)
+            .map(|(&t, q)| {
+                let g = gravity_body(q);
+                (t, inclination_deg(&g), gravity_toolface_deg(&g))
+            })
+            .collect()
+    }
+
+    /// Write `imu.csv`, `truth.json` and `truth_inclination.csv` (every sample) into
+    /// `dir` (created if needed), each atomically.
+    pub fn write(&self, dir: &Path) -> Result<(), SimError> {
+        let io = |path: &Path, e: std::io::Error| SimError::Io {
+            path: path.display().to_string(),
+            msg: e.to_string(),
+        };
+        std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        write_csv(&dir.join("imu.csv"), &self.log)?;
+        let truth_path = dir.join("truth.json");
+        let json = serde_json::to_vec_pretty(&self.truth).map_err(|e| SimError::Io {
+            path: truth_path.display().to_string(),
+            msg: e.to_string(),
+        })?;
+        write_atomic(&truth_path, &json).map_err(|e| io(&truth_path, e))?;
+        let inc_path = dir.join("truth_inclination.csv");
+        let mut text = String::from("t_s,inc_true_deg,gtf_true_deg\n");
+        for (t, inc, gtf) in self.truth_angles() {
+            use std::fmt::Write;
+            let _ = writeln!(text, "{t:.6},{inc:.9},{gtf:.6}");
+        }
+        write_atomic(&inc_path, text.as_bytes()).map_err(|e| io(&inc_path, e))?;
+        Ok(())
+    }
+}

@@ -1,0 +1,19 @@
+//! The simulators' random streams: one ChaCha8 seed, separate streams for the motion,
+//! the noise and the tool, so that changing one never shifts the others.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// ChaCha8 stream of the motion (trajectory, vibration, shocks) drawn from `seed`.
+pub const STREAM_MOTION: u64 = 1;
+/// ChaCha8 stream of the sensor noise drawn from `seed`.
+pub const STREAM_NOISE: u64 = 2;
+/// ChaCha8 stream of the tool's errors drawn from `tool_seed`.
+pub const STREAM_TOOL: u64 = 3;
+
+/// A seeded ChaCha8 generator on one stream.
+pub fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(stream);
+    r
+}
