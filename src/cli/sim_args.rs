@@ -2,7 +2,8 @@
 //! library's plain parameter structs (whose `Default` gives every default shown here).
 
 use crate::sim::{
-    multiaxis, DrillingParams, MagParams, MultiaxisParams, Scenario, ToolParams, TurntableParams,
+    multiaxis, DrillingParams, Grade, HandheldParams, MagParams, MultiaxisParams, Scenario,
+    ToolParams, TurntableParams,
 };
 use clap::{Args, Subcommand};
 
@@ -17,6 +18,10 @@ pub enum ScenarioArgs {
     /// Vertical drilling section (paper 3.2): string rotation with stick-slip, a
     /// connection pause, vibration and shocks.
     Drilling(DrillingArgs),
+    /// Hand-held multi-position session (imu_tk's protocol): a consumer IMU with an
+    /// uncalibrated accelerometer, g-sensitivity, a turn-on bias, host time stamps with
+    /// jitter and dropped samples.
+    Handheld(HandheldArgs),
 }
 
 impl From<ScenarioArgs> for Scenario {
@@ -25,6 +30,7 @@ impl From<ScenarioArgs> for Scenario {
             ScenarioArgs::Turntable(p) => Scenario::Turntable(p.into()),
             ScenarioArgs::Multiaxis(p) => Scenario::Multiaxis(p.into()),
             ScenarioArgs::Drilling(p) => Scenario::Drilling(p.into()),
+            ScenarioArgs::Handheld(p) => Scenario::Handheld(p.into()),
         }
     }
 }
@@ -68,6 +74,31 @@ pub struct ToolArgs {
     /// Latitude, deg: adds Earth rate C_n^b w_ie^n to the gyro [default: Earth rate off]
     #[arg(long, allow_negative_numbers = true)]
     pub latitude_deg: Option<f64>,
+    /// Sensor grade of the tool drawn from --tool-seed [default: handheld consumer;
+    /// the others mwd]
+    #[arg(long, value_enum)]
+    pub grade: Option<Grade>,
+    /// Added to every gyro scale factor, e.g. 0.31 for a nominal scale 31 % off
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub gyro_scale_error: f64,
+    /// Typical gyro g-sensitivity of a consumer-grade tool, deg/s per g; 0 = none
+    /// [default: 0.05]
+    #[arg(long)]
+    pub g_sensitivity_deg_s_per_g: Option<f64>,
+    /// 1-sigma per-axis turn-on bias drawn for each log from --seed, deg/s
+    /// [default: handheld 0.3; the others 0]
+    #[arg(long)]
+    pub turn_on_bias_deg_s: Option<f64>,
+    /// Gyro range, deg/s: raw rates clip at ± this [default: none]
+    #[arg(long)]
+    pub gyro_range_deg_s: Option<f64>,
+    /// Host time stamps late by up to this (uniform), ms [default: handheld 8; the
+    /// others 0]
+    #[arg(long)]
+    pub clock_jitter_ms: Option<f64>,
+    /// Runs of 1-5 dropped samples [default: handheld 3; the others 0]
+    #[arg(long)]
+    pub dropouts: Option<usize>,
 }
 
 impl From<ToolArgs> for ToolParams {
@@ -82,6 +113,13 @@ impl From<ToolArgs> for ToolParams {
             mag_noise: a.mag_noise,
             temp_ramp_c: a.temp_ramp_c,
             latitude_deg: a.latitude_deg,
+            grade: a.grade,
+            gyro_scale_error: a.gyro_scale_error,
+            g_sensitivity_deg_s_per_g: a.g_sensitivity_deg_s_per_g,
+            turn_on_bias_deg_s: a.turn_on_bias_deg_s,
+            gyro_range_deg_s: a.gyro_range_deg_s,
+            clock_jitter_ms: a.clock_jitter_ms,
+            dropouts: a.dropouts,
             sensor: None,
         }
     }
@@ -271,6 +309,60 @@ impl From<DrillingArgs> for DrillingParams {
     }
 }
 
+/// Parameters of the hand-held scenario.
+#[derive(Clone, Debug, PartialEq, Args)]
+pub struct HandheldArgs {
+    /// Sample rate, Hz
+    #[arg(long, default_value_t = HandheldParams::default().rate_hz)]
+    pub rate_hz: f64,
+    /// Initial static interval (level, z down), s
+    #[arg(long, default_value_t = HandheldParams::default().static_start_s)]
+    pub static_start_s: f64,
+    /// Number of poses after the initial one
+    #[arg(long, default_value_t = HandheldParams::default().poses)]
+    pub poses: usize,
+    /// Shortest time in a pose, s
+    #[arg(long, default_value_t = HandheldParams::default().pose_s[0])]
+    pub pose_min_s: f64,
+    /// Longest time in a pose, s
+    #[arg(long, default_value_t = HandheldParams::default().pose_s[1])]
+    pub pose_max_s: f64,
+    /// Shortest hand move between poses, s
+    #[arg(long, default_value_t = HandheldParams::default().move_s[0])]
+    pub move_min_s: f64,
+    /// Longest hand move between poses, s
+    #[arg(long, default_value_t = HandheldParams::default().move_s[1])]
+    pub move_max_s: f64,
+    /// Peak linear acceleration of the hand during a move, m/s^2
+    #[arg(long, default_value_t = HandheldParams::default().hand_accel_m_s2)]
+    pub hand_accel_m_s2: f64,
+    /// RMS angle of the hand's tremor in the poses, deg (0 = resting on a surface)
+    #[arg(long, default_value_t = HandheldParams::default().tremor_deg)]
+    pub tremor_deg: f64,
+    /// Magnetometer options.
+    #[command(flatten)]
+    pub mag: MagArgs,
+    /// Tool and environment options.
+    #[command(flatten)]
+    pub tool: ToolArgs,
+}
+
+impl From<HandheldArgs> for HandheldParams {
+    fn from(a: HandheldArgs) -> Self {
+        Self {
+            rate_hz: a.rate_hz,
+            static_start_s: a.static_start_s,
+            poses: a.poses,
+            pose_s: [a.pose_min_s, a.pose_max_s],
+            move_s: [a.move_min_s, a.move_max_s],
+            hand_accel_m_s2: a.hand_accel_m_s2,
+            tremor_deg: a.tremor_deg,
+            mag: a.mag.into(),
+            tool: a.tool.into(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -316,7 +408,7 @@ mod tests {
     #[test]
     fn help_states_units_and_defaults() {
         let mut cmd = Cli::command();
-        for name in ["turntable", "multiaxis", "drilling"] {
+        for name in ["turntable", "multiaxis", "drilling", "handheld"] {
             let help = cmd
                 .find_subcommand_mut(name)
                 .unwrap()

@@ -6,6 +6,7 @@ use crate::calibrate::{ImoaReference, LmMode, MethodKind};
 use crate::imu::{AccelUnit, GyroUnit};
 use crate::objective::Aggregate;
 use crate::optim::Eq6Form;
+use crate::sim::Grade;
 use clap::builder::PossibleValue;
 use clap::ValueEnum;
 
@@ -55,6 +56,11 @@ value_enum!(Eq6Form {
     Printed => "printed", "as printed: β = |g_b| / |ĝ_b|, which is 1 for every candidate";
 });
 
+value_enum!(Grade {
+    Mwd => "mwd", "an MWD tool's MEMS IMU, calibrated accelerometer";
+    Consumer => "consumer", "a consumer IMU: uncalibrated accelerometer, g-sensitive gyro";
+});
+
 impl ValueEnum for MethodKind {
     fn value_variants<'a>() -> &'a [Self] {
         &MethodKind::ALL
@@ -83,6 +89,7 @@ mod tests {
         round::<ImoaReference>();
         round::<Eq6Form>();
         round::<MethodKind>();
+        round::<Grade>();
         assert_eq!(
             MethodKind::from_str("imoa+lm", false).unwrap(),
             MethodKind::ImoaLm

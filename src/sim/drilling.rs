@@ -20,7 +20,7 @@ use super::error::{check_range, SimError};
 use super::output::{assemble, Parts, Phase, SimOutput};
 use super::rng::{rng, STREAM_MOTION};
 use super::sensor::SensorNoise;
-use super::tool::{MagParams, ToolParams};
+use super::tool::{MagParams, ToolDefaults, ToolParams};
 use super::trajectory::{smoothstep, tilted_spin, SlowNoise};
 use crate::imu::G0;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -191,7 +191,9 @@ impl Envelope {
 /// Simulate the drilling section with motion/noise seed `seed`.
 pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
     p.validate()?;
-    let sensor = p.tool.resolve(default_noise())?;
+    let defaults = ToolDefaults::mwd(default_noise());
+    let sensor = p.tool.resolve(&defaults)?;
+    let faults = p.tool.faults(&defaults)?;
     let mut mrng = rng(seed, STREAM_MOTION);
     let env = time_line(p, &mut mrng);
     let n = (p.duration_s * p.rate_hz).round() as usize + 1;
@@ -205,6 +207,7 @@ pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
         rate_hz: p.rate_hz,
         tool: &p.tool,
         sensor: &sensor,
+        faults,
         phases: phases(p, env.conn, t[n - 1]),
         t,
         q,

@@ -3,7 +3,9 @@
 //! Each scenario prescribes the true attitude `q_nb` at every sample, derives the true
 //! body rates as exact per-sample increments ([`trajectory::body_rates`]), and applies the
 //! sensor model ([`sensor::Sensor`]). Scenarios: [`turntable`] (paper 3.1), [`multiaxis`]
-//! (all 12 parameters identifiable) and [`drilling`] (paper 3.2).
+//! (all 12 parameters identifiable), [`drilling`] (paper 3.2) and [`handheld`] (a
+//! consumer IMU moved by hand between static poses, imu_tk's protocol, with the faults
+//! of real logs).
 //!
 //! The parts, each importing only those listed before it: [`rng`] (the random streams),
 //! [`error`], [`trajectory`], [`sensor`] (the IMU model, one noise preset per grade),
@@ -17,6 +19,7 @@
 
 pub mod drilling;
 pub mod error;
+pub mod handheld;
 pub mod multiaxis;
 pub mod output;
 pub mod rng;
@@ -27,12 +30,13 @@ pub mod turntable;
 
 pub use drilling::DrillingParams;
 pub use error::SimError;
+pub use handheld::HandheldParams;
 pub use multiaxis::MultiaxisParams;
 pub use output::{
     gravity_body, gravity_toolface_deg, inclination_deg, peak_and_rmse, Phase, SimOutput, Truth,
 };
 pub use sensor::{Sensor, SensorNoise};
-pub use tool::{MagParams, ToolParams};
+pub use tool::{Grade, LogFaults, MagParams, ToolDefaults, ToolParams};
 pub use turntable::TurntableParams;
 
 /// A scenario with its parameters (`gyrocomp simulate turntable|multiaxis|drilling`).
@@ -46,15 +50,18 @@ pub enum Scenario {
     /// Vertical drilling section (paper 3.2): string rotation with stick-slip, a
     /// connection pause, vibration and shocks.
     Drilling(DrillingParams),
+    /// Hand-held multi-position session of a consumer IMU (imu_tk's protocol).
+    Handheld(HandheldParams),
 }
 
 impl Scenario {
-    /// Scenario name (`turntable`, `multiaxis`, `drilling`).
+    /// Scenario name (`turntable`, `multiaxis`, `drilling`, `handheld`).
     pub fn name(&self) -> &'static str {
         match self {
             Scenario::Turntable(_) => "turntable",
             Scenario::Multiaxis(_) => "multiaxis",
             Scenario::Drilling(_) => "drilling",
+            Scenario::Handheld(_) => "handheld",
         }
     }
 
@@ -64,6 +71,7 @@ impl Scenario {
             Scenario::Turntable(p) => &mut p.tool,
             Scenario::Multiaxis(p) => &mut p.tool,
             Scenario::Drilling(p) => &mut p.tool,
+            Scenario::Handheld(p) => &mut p.tool,
         }
     }
 
@@ -73,6 +81,7 @@ impl Scenario {
             Scenario::Turntable(p) => turntable::simulate(p, seed),
             Scenario::Multiaxis(p) => multiaxis::simulate(p, seed),
             Scenario::Drilling(p) => drilling::simulate(p, seed),
+            Scenario::Handheld(p) => handheld::simulate(p, seed),
         }
     }
 }
@@ -105,7 +114,7 @@ mod tests {
             ..Default::default()
         };
         let e = t
-            .resolve(turntable::default_noise())
+            .resolve(&ToolDefaults::mwd(turntable::default_noise()))
             .unwrap_err()
             .to_string();
         assert!(e.contains("arw-deg-rt-h"), "{e}");

@@ -12,7 +12,7 @@ use super::error::{check_range, SimError};
 use super::output::{assemble, Parts, Phase, SimOutput};
 use super::rng::{rng, STREAM_MOTION};
 use super::sensor::SensorNoise;
-use super::tool::ToolParams;
+use super::tool::{ToolDefaults, ToolParams};
 use super::trajectory;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::Rng;
@@ -146,7 +146,9 @@ impl MultiaxisParams {
 pub fn simulate(p: &MultiaxisParams, seed: u64) -> Result<SimOutput, SimError> {
     p.validate()?;
     let rots = parse_sequence(&p.sequence)?;
-    let sensor = p.tool.resolve(default_noise())?;
+    let defaults = ToolDefaults::mwd(default_noise());
+    let sensor = p.tool.resolve(&defaults)?;
+    let faults = p.tool.faults(&defaults)?;
     let mut mrng = rng(seed, STREAM_MOTION);
     let heading = mrng.gen_range(0.0..std::f64::consts::TAU);
     let r = p.ramp_s.max(1e-3);
@@ -204,6 +206,7 @@ pub fn simulate(p: &MultiaxisParams, seed: u64) -> Result<SimOutput, SimError> {
         rate_hz: p.rate_hz,
         tool: &p.tool,
         sensor: &sensor,
+        faults,
         t,
         q: att,
         extra_force: None,

@@ -8,9 +8,9 @@
 //! points to the high side of the hole.
 
 use super::error::SimError;
-use super::rng::{rng, STREAM_NOISE};
-use super::sensor::{Sensor, SensorNoise, DEG, EARTH_RATE_RAD_S, TEMP_REF_C};
-use super::tool::ToolParams;
+use super::rng::{rng, STREAM_CLOCK, STREAM_NOISE, STREAM_SESSION};
+use super::sensor::{ConsumerErrors, Sensor, SensorNoise, DEG, EARTH_RATE_RAD_S, TEMP_REF_C};
+use super::tool::{LogFaults, ToolParams};
 use super::trajectory;
 use crate::fsio::write_atomic;
 use crate::imu::{write_csv, ImuLog, G0};
@@ -80,8 +80,44 @@ pub struct Truth {
     /// Times of accelerometer shocks, s (drilling).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub shock_times_s: Vec<f64>,
+    /// This log's turn-on bias, rad/s (already in `bias_rad_s`, which is the total).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_on_bias_rad_s: Option<[f64; 3]>,
+    /// The consumer-grade errors: the uncalibrated accelerometer and the gyro's
+    /// g-sensitivity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub consumer: Option<ConsumerErrors>,
+    /// The gyro's range, rad/s (saturation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gyro_range_rad_s: Option<f64>,
+    /// The host clock: jitter and dropped samples.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clock: Option<ClockTruth>,
     /// The scenario parameters.
     pub params: serde_json::Value,
+}
+
+/// The host clock of a log: its samples are uniform at `period_s` in truth, their time
+/// stamps late by up to `jitter_ms`, and some runs of samples are missing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClockTruth {
+    /// The true sample period, s.
+    pub period_s: f64,
+    /// Each time stamp is late by a uniform 0 to this, ms (never before the previous).
+    pub jitter_ms: f64,
+    /// The missing runs, in log order.
+    pub dropped: Vec<DroppedRun>,
+}
+
+/// A run of samples missing from a log.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DroppedRun {
+    /// The log's sample (row) after which the run is missing.
+    pub after_sample: usize,
+    /// How many samples are missing.
+    pub missing: usize,
+    /// The true time of the first missing sample, s.
+    pub t_s: f64,
 }
 
 impl Truth {
@@ -113,6 +149,8 @@ pub struct SimOutput {
     pub truth: Truth,
     /// True attitude q_nb of every sample.
     pub true_attitude: Vec<UnitQuaternion<f64>>,
+    /// True time of every sample, s (the log's time column unless the clock is faulty).
+    pub true_t: Vec<f64>,
 }
 
 /// Everything a scenario hands to [`assemble`].
@@ -121,6 +159,8 @@ pub struct Parts<'a> {
     pub scenario: &'a str,
     /// Motion/noise seed.
     pub seed: u64,
+    /// The log's turn-on bias and clock faults.
+    pub faults: LogFaults,
     /// Nominal sample rate, Hz.
     pub rate_hz: f64,
     /// The tool options (Earth rate, temperature ramp, seed).
@@ -143,7 +183,8 @@ pub struct Parts<'a> {
     pub params: serde_json::Value,
 }
 
-/// Apply the sensor to a prescribed attitude series and build the output.
+/// Apply the sensor to a prescribed attitude series and build the output: the sensor
+/// (with this log's turn-on bias) on the true motion, then the host clock.
 pub fn assemble(p: Parts<'_>) -> SimOutput {
     let n = p.t.len();
     let mut w = trajectory::body_rates(&p.t, &p.q);
@@ -163,13 +204,12 @@ pub fn assemble(p: Parts<'_>) -> SimOutput {
         }
     }
     let temp = p.tool.temperatures(&p.t);
+    let (sensor, turn_on) = with_turn_on_bias(p.sensor, p.faults.turn_on_bias_rad_s, p.seed);
     let mut noise_rng = rng(p.seed, STREAM_NOISE);
-    let (gyro, accel) = p
-        .sensor
-        .measure(&p.t, &w, &f, temp.as_deref(), &mut noise_rng);
+    let (gyro, accel) = sensor.measure(&p.t, &w, &f, temp.as_deref(), &mut noise_rng);
     let mag = p.mag_field_n.map(|m_n| {
         use rand::Rng;
-        let sd = p.sensor.noise.mag_noise;
+        let sd = sensor.noise.mag_noise;
         p.q.iter()
             .map(|q| {
                 let m = q.inverse_transform_vector(&m_n);
@@ -178,10 +218,46 @@ pub fn assemble(p: Parts<'_>) -> SimOutput {
             })
             .collect::<Vec<_>>()
     });
-    let model = p.sensor.error_model();
-    let b = p.sensor.bias_rad_s;
+    let log = ImuLog {
+        t: p.t.clone(),
+        gyro,
+        accel,
+        mag,
+        temp_c: temp,
+        source: None,
+    };
+    let mut truth = truth_of(&p, &sensor, n);
+    truth.turn_on_bias_rad_s = turn_on.map(|b| arr(&b));
+    let (log, q, true_t, clock) = host_clock(log, p.q, &p.faults, p.rate_hz, p.seed);
+    truth.clock = clock;
+    SimOutput {
+        log,
+        truth,
+        true_attitude: q,
+        true_t,
+    }
+}
+
+/// The sensor with this log's turn-on bias added (drawn from `seed`'s session stream
+/// when `sigma` > 0), and the bias drawn.
+fn with_turn_on_bias(sensor: &Sensor, sigma: f64, seed: u64) -> (Sensor, Option<Vector3<f64>>) {
+    if sigma <= 0.0 {
+        return (sensor.clone(), None);
+    }
+    use rand::Rng;
+    let mut r = rng(seed, STREAM_SESSION);
+    let b = Vector3::from_fn(|_, _| r.sample::<f64, _>(rand_distr::StandardNormal) * sigma);
+    let mut s = sensor.clone();
+    s.bias_rad_s += b;
+    (s, Some(b))
+}
+
+/// The truth of a log of `n` samples measured by `sensor`.
+fn truth_of(p: &Parts<'_>, sensor: &Sensor, n: usize) -> Truth {
+    let model = sensor.error_model();
+    let b = sensor.bias_rad_s;
     let duration = if n > 1 { p.t[n - 1] - p.t[0] } else { 0.0 };
-    let truth = Truth {
+    Truth {
         scenario: p.scenario.to_string(),
         seed: p.seed,
         tool_seed: p.tool.tool_seed,
@@ -195,33 +271,128 @@ pub fn assemble(p: Parts<'_>) -> SimOutput {
         bias_deg_s: arr(&(b / DEG)),
         bias_deg_h: model.bias_deg_h(),
         q: model.to_q().to_vec(),
-        s: rows(&p.sensor.s),
-        temp_coeff_rad_s_per_c: arr(&p.sensor.temp_coeff_rad_s_per_c),
+        s: rows(&sensor.s),
+        temp_coeff_rad_s_per_c: arr(&sensor.temp_coeff_rad_s_per_c),
         temp_ref_c: TEMP_REF_C,
-        accel_bias_m_s2: arr(&p.sensor.accel_bias_m_s2),
-        noise: p.sensor.noise,
+        accel_bias_m_s2: arr(&sensor.accel_bias_m_s2),
+        noise: sensor.noise,
         latitude_deg: p.tool.latitude_deg,
         gravity_m_s2: G0,
         rate_hz: p.rate_hz,
         samples: n,
         duration_s: duration,
         mag_field_n: p.mag_field_n.map(|m| arr(&m)),
-        phases: p.phases,
-        shock_times_s: p.shock_times_s,
-        params: p.params,
-    };
-    SimOutput {
-        log: ImuLog {
-            t: p.t,
-            gyro,
-            accel,
-            mag,
-            temp_c: temp,
-            source: None,
-        },
-        truth,
-        true_attitude: p.q,
+        phases: p.phases.clone(),
+        shock_times_s: p.shock_times_s.clone(),
+        turn_on_bias_rad_s: None,
+        consumer: sensor.consumer.clone(),
+        gyro_range_rad_s: sensor.gyro_range_rad_s,
+        clock: None,
+        params: p.params.clone(),
     }
+}
+
+/// The host clock: drop runs of samples and make the time stamps late by a uniform
+/// 0..jitter (never before the previous stamp), from `seed`'s clock stream. Returns the
+/// log, the true attitudes and times of the samples kept, and the clock's truth (`None`
+/// when the clock is exact).
+fn host_clock(
+    mut log: ImuLog,
+    q: Vec<UnitQuaternion<f64>>,
+    faults: &LogFaults,
+    rate_hz: f64,
+    seed: u64,
+) -> (
+    ImuLog,
+    Vec<UnitQuaternion<f64>>,
+    Vec<f64>,
+    Option<ClockTruth>,
+) {
+    let n = log.len();
+    let true_t = log.t.clone();
+    if faults.clock_jitter_ms <= 0.0 && faults.dropouts == 0 {
+        return (log, q, true_t, None);
+    }
+    use rand::Rng;
+    let mut r = rng(seed, STREAM_CLOCK);
+    let mut keep = vec![true; n];
+    for _ in 0..faults.dropouts {
+        let at = r.gen_range((n / 10).max(1)..(n * 19 / 20).max(2));
+        let len = r.gen_range(1..=5usize);
+        for k in keep.iter_mut().skip(at).take(len) {
+            *k = false;
+        }
+    }
+    let mut dropped = Vec::new();
+    let mut kept = 0usize;
+    let mut k = 0;
+    while k < n {
+        if keep[k] {
+            kept += 1;
+            k += 1;
+            continue;
+        }
+        let start = k;
+        while k < n && !keep[k] {
+            k += 1;
+        }
+        dropped.push(DroppedRun {
+            after_sample: kept.saturating_sub(1),
+            missing: k - start,
+            t_s: true_t[start],
+        });
+    }
+    let jitter = faults.clock_jitter_ms * 1e-3;
+    let mut stamps = Vec::with_capacity(kept);
+    let mut prev = f64::NEG_INFINITY;
+    for (k, &t) in true_t.iter().enumerate() {
+        let late = if jitter > 0.0 {
+            r.gen_range(0.0..jitter)
+        } else {
+            0.0
+        };
+        if keep[k] {
+            let s = (t + late).max(prev + 1e-6);
+            stamps.push(s);
+            prev = s;
+        }
+    }
+    let pick = |v: &[[f64; 3]]| -> Vec<[f64; 3]> {
+        v.iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(x, _)| *x)
+            .collect()
+    };
+    log.gyro = pick(&log.gyro);
+    log.accel = pick(&log.accel);
+    log.mag = log.mag.as_deref().map(pick);
+    log.temp_c = log.temp_c.map(|v| {
+        v.into_iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(x, _)| x)
+            .collect()
+    });
+    log.t = stamps;
+    let q = q
+        .into_iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(x, _)| x)
+        .collect();
+    let true_t = true_t
+        .into_iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(x, _)| x)
+        .collect();
+    let clock = ClockTruth {
+        period_s: 1.0 / rate_hz,
+        jitter_ms: faults.clock_jitter_ms,
+        dropped,
+    };
+    (log, q, true_t, Some(clock))
 }
 
 /// Inclination of a tool-frame gravity `G`, deg: `atan2(sqrt(Gx^2 + Gy^2), Gz)`.

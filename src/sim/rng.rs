@@ -11,6 +11,13 @@ pub const STREAM_NOISE: u64 = 2;
 /// ChaCha8 stream of the tool's errors drawn from `tool_seed`.
 pub const STREAM_TOOL: u64 = 3;
 
+/// ChaCha8 stream of a consumer-grade tool's errors drawn from `tool_seed`.
+pub const STREAM_TOOL_CONSUMER: u64 = 4;
+/// ChaCha8 stream of a session's turn-on bias drawn from `seed`.
+pub const STREAM_SESSION: u64 = 5;
+/// ChaCha8 stream of the host clock's jitter and dropped samples drawn from `seed`.
+pub const STREAM_CLOCK: u64 = 6;
+
 /// A seeded ChaCha8 generator on one stream.
 pub fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     let mut r = ChaCha8Rng::seed_from_u64(seed);

@@ -7,7 +7,7 @@
 //! model is [`Sensor::error_model`] (`P = (I + S)^-1`).
 
 use super::error::SimError;
-use super::rng::STREAM_TOOL;
+use super::rng::{STREAM_TOOL, STREAM_TOOL_CONSUMER};
 use crate::model::ErrorModel;
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -68,6 +68,21 @@ impl SensorNoise {
         }
     }
 
+    /// A consumer-grade MEMS IMU at 100 Hz (the hand-held scenario; an MPU-6050 class
+    /// part): ARW 0.3 deg/sqrt(h), bias instability 15 deg/h (tau 100 s), gyro
+    /// quantisation 0.061 deg/s (±2000 deg/s over 16 bits), accelerometer 0.03 m/s^2,
+    /// magnetometer 0.002.
+    pub fn consumer() -> Self {
+        Self {
+            arw_deg_rt_h: 0.3,
+            bias_instability_deg_h: 15.0,
+            bias_tau_s: 100.0,
+            gyro_quant_rad_s: 2000.0 / 32768.0 * DEG,
+            accel_noise_m_s2: 0.03,
+            mag_noise: 0.002,
+        }
+    }
+
     /// No noise at all.
     pub fn none() -> Self {
         Self {
@@ -118,6 +133,44 @@ pub struct Sensor {
     pub accel_bias_m_s2: Vector3<f64>,
     /// Noise levels.
     pub noise: SensorNoise,
+    /// The errors of a consumer-grade IMU beyond the paper's model (`None` for the MWD
+    /// and laboratory tools: a calibrated accelerometer, no g-sensitivity).
+    pub consumer: Option<ConsumerErrors>,
+    /// Gyro range, rad/s: raw rates are clipped to ± this (`None`: no saturation).
+    pub gyro_range_rad_s: Option<f64>,
+}
+
+/// What a consumer-grade IMU adds to the paper's error model: an uncalibrated
+/// accelerometer and a gyro that senses specific force.
+///
+/// Accelerometer (imu_tk's and Tedaldi et al.'s model): the calibration that undoes the
+/// errors is `a_cal = T K (a_raw - b)` with `T` lower-triangular with unit diagonal
+/// (`T[1][0] = t10`, `T[2][0] = t20`, `T[2][1] = t21`), `K = diag(k)` and `b` the
+/// sensor's `accel_bias_m_s2`; the sensor therefore outputs
+/// `a_raw = (T K)⁻¹ f + b + noise`. Gyro: `ω_raw += G f / g0` (imucal's K_ga).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConsumerErrors {
+    /// `[t10, t20, t21]` of T, rad.
+    pub accel_misalignment: [f64; 3],
+    /// The diagonal of K (1 = perfect).
+    pub accel_scale: [f64; 3],
+    /// G, rad/s per g, rows.
+    pub g_sensitivity_rad_s_per_g: [[f64; 3]; 3],
+}
+
+impl ConsumerErrors {
+    /// `T K`, the calibration matrix of the accelerometer.
+    pub fn accel_calibration(&self) -> Matrix3<f64> {
+        let [t10, t20, t21] = self.accel_misalignment;
+        let t = Matrix3::new(1.0, 0.0, 0.0, t10, 1.0, 0.0, t20, t21, 1.0);
+        t * Matrix3::from_diagonal(&Vector3::from(self.accel_scale))
+    }
+
+    /// G as a matrix, rad/s per g.
+    pub fn g_sensitivity(&self) -> Matrix3<f64> {
+        let g = &self.g_sensitivity_rad_s_per_g;
+        Matrix3::from_fn(|r, c| g[r][c])
+    }
 }
 
 /// The JSON shape [`Sensor::from_truth_json`] reads (a subset of `truth.json`).
@@ -132,6 +185,10 @@ struct SensorJson {
     accel_bias_m_s2: Option<[f64; 3]>,
     #[serde(default)]
     noise: Option<SensorNoise>,
+    #[serde(default)]
+    consumer: Option<ConsumerErrors>,
+    #[serde(default)]
+    gyro_range_rad_s: Option<f64>,
 }
 
 fn signed_uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
@@ -177,6 +234,52 @@ impl Sensor {
             temp_coeff_rad_s_per_c,
             accel_bias_m_s2,
             noise,
+            consumer: None,
+            gyro_range_rad_s: None,
+        }
+    }
+
+    /// A consumer-grade IMU with seed `tool_seed` (deterministic; the same seed is not
+    /// the same tool as [`Sensor::from_tool_seed`]'s): gyro scale 0.5-3 %, cross-axis
+    /// 2-10 mrad, bias 0.2-1.5 deg/s per axis, temperature coefficient 1-5 mdeg/s/C,
+    /// g-sensitivity entries of 0.2-1 times `g_sens_deg_s_per_g`; an uncalibrated
+    /// accelerometer: bias 0.1-1 m/s^2, scale 0.5-4 %, misalignment 1-10 mrad; each with
+    /// a random sign. `noise` is used as given.
+    pub fn consumer_from_seed(
+        tool_seed: u64,
+        noise: SensorNoise,
+        g_sens_deg_s_per_g: f64,
+    ) -> Sensor {
+        let mut rng = ChaCha8Rng::seed_from_u64(tool_seed);
+        rng.set_stream(STREAM_TOOL_CONSUMER);
+        let s = Matrix3::from_fn(|r, c| {
+            if r == c {
+                signed_uniform(&mut rng, 0.005, 0.03)
+            } else {
+                signed_uniform(&mut rng, 0.002, 0.010)
+            }
+        });
+        let bias_rad_s = Vector3::from_fn(|_, _| signed_uniform(&mut rng, 0.2, 1.5) * DEG);
+        let temp_coeff_rad_s_per_c =
+            Vector3::from_fn(|_, _| signed_uniform(&mut rng, 0.001, 0.005) * DEG);
+        let accel_bias_m_s2 = Vector3::from_fn(|_, _| signed_uniform(&mut rng, 0.1, 1.0));
+        let accel_scale = core::array::from_fn(|_| 1.0 + signed_uniform(&mut rng, 0.005, 0.04));
+        let accel_misalignment = core::array::from_fn(|_| signed_uniform(&mut rng, 0.001, 0.010));
+        let g_sensitivity_rad_s_per_g = core::array::from_fn(|_| {
+            core::array::from_fn(|_| signed_uniform(&mut rng, 0.2, 1.0) * g_sens_deg_s_per_g * DEG)
+        });
+        Sensor {
+            s,
+            bias_rad_s,
+            temp_coeff_rad_s_per_c,
+            accel_bias_m_s2,
+            noise,
+            consumer: Some(ConsumerErrors {
+                accel_misalignment,
+                accel_scale,
+                g_sensitivity_rad_s_per_g,
+            }),
+            gyro_range_rad_s: None,
         }
     }
 
@@ -194,6 +297,8 @@ impl Sensor {
             temp_coeff_rad_s_per_c: v(j.temp_coeff_rad_s_per_c.unwrap_or_default()),
             accel_bias_m_s2: v(j.accel_bias_m_s2.unwrap_or_default()),
             noise: j.noise.unwrap_or(SensorNoise::none()),
+            consumer: j.consumer,
+            gyro_range_rad_s: j.gyro_range_rad_s,
         };
         sensor.validate()?;
         Ok(sensor)
@@ -205,8 +310,21 @@ impl Sensor {
             && self.bias_rad_s.iter().all(|v| v.is_finite())
             && self.temp_coeff_rad_s_per_c.iter().all(|v| v.is_finite())
             && self.accel_bias_m_s2.iter().all(|v| v.is_finite());
-        if !finite {
-            return Err(SimError::TruthJson("sensor entries must be finite".into()));
+        let consumer_ok = self.consumer.as_ref().is_none_or(|c| {
+            c.accel_misalignment.iter().all(|v| v.is_finite())
+                && c.accel_scale.iter().all(|v| v.is_finite() && *v > 0.1)
+                && c.g_sensitivity_rad_s_per_g
+                    .iter()
+                    .flatten()
+                    .all(|v| v.is_finite())
+        });
+        let range_ok = self
+            .gyro_range_rad_s
+            .is_none_or(|r| r.is_finite() && r > 0.0);
+        if !finite || !consumer_ok || !range_ok {
+            return Err(SimError::TruthJson(
+                "sensor entries must be finite (accelerometer scales > 0.1, gyro range > 0)".into(),
+            ));
         }
         self.noise.validate()?;
         if self.error_model_opt().is_none() {
@@ -253,6 +371,15 @@ impl Sensor {
             )
         };
         let mut b_gm = normal3(rng) * sigma_gm;
+        // the consumer grade's accelerometer errors and g-sensitivity
+        let accel_raw = self
+            .consumer
+            .as_ref()
+            .and_then(|c| c.accel_calibration().try_inverse());
+        let g_sens = self
+            .consumer
+            .as_ref()
+            .map(|c| c.g_sensitivity() / crate::imu::G0);
         let mut gyro = Vec::with_capacity(n);
         let mut accel = Vec::with_capacity(n);
         for k in 0..n {
@@ -264,10 +391,20 @@ impl Sensor {
                 + b_gm
                 + self.temp_coeff_rad_s_per_c * (temp - TEMP_REF_C)
                 + white;
+            if let Some(gs) = &g_sens {
+                g += gs * f[k];
+            }
             if nz.gyro_quant_rad_s > 0.0 {
                 g = g.map(|v| (v / nz.gyro_quant_rad_s).round() * nz.gyro_quant_rad_s);
             }
-            let a = f[k] + self.accel_bias_m_s2 + normal3(rng) * nz.accel_noise_m_s2;
+            if let Some(r) = self.gyro_range_rad_s {
+                g = g.map(|v| v.clamp(-r, r));
+            }
+            let fk = match &accel_raw {
+                Some(m) => m * f[k],
+                None => f[k],
+            };
+            let a = fk + self.accel_bias_m_s2 + normal3(rng) * nz.accel_noise_m_s2;
             gyro.push([g.x, g.y, g.z]);
             accel.push([a.x, a.y, a.z]);
             // Gauss-Markov bias for the next sample

@@ -37,6 +37,30 @@ pub struct ToolParams {
     pub temp_ramp_c: f64,
     /// Latitude, deg: adds Earth rate C_n^b w_ie^n to the gyro [default: Earth rate off]
     pub latitude_deg: Option<f64>,
+    /// Sensor grade of the tool drawn from `tool_seed` [default: the scenario's]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grade: Option<Grade>,
+    /// Added to every gyro scale factor (e.g. 0.31: the nominal scale is 31 % off)
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub gyro_scale_error: f64,
+    /// Typical gyro g-sensitivity of a consumer-grade tool, deg/s per g
+    /// [default: 0.05; 0 = none]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub g_sensitivity_deg_s_per_g: Option<f64>,
+    /// 1-sigma of the turn-on bias drawn per log (session) from `seed`, deg/s per axis
+    /// [default: the scenario's; 0 = none]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_on_bias_deg_s: Option<f64>,
+    /// Gyro range, deg/s: raw rates clip at ± this [default: none]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gyro_range_deg_s: Option<f64>,
+    /// Host time stamps: each sample's time is late by up to this much (uniform), ms,
+    /// and never earlier than the previous one [default: the scenario's; 0 = exact]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clock_jitter_ms: Option<f64>,
+    /// Runs of 1-5 dropped samples, at random places [default: the scenario's]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dropouts: Option<usize>,
     /// An explicit sensor (e.g. from `Sensor::from_truth_json`); replaces the tool drawn
     /// from `tool_seed`.
     #[serde(skip)]
@@ -55,19 +79,97 @@ impl Default for ToolParams {
             mag_noise: None,
             temp_ramp_c: 0.0,
             latitude_deg: None,
+            grade: None,
+            gyro_scale_error: 0.0,
+            g_sensitivity_deg_s_per_g: None,
+            turn_on_bias_deg_s: None,
+            gyro_range_deg_s: None,
+            clock_jitter_ms: None,
+            dropouts: None,
             sensor: None,
         }
     }
 }
 
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+/// The grade of a simulated tool: which error ranges its seed draws from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Grade {
+    /// An MWD tool's MEMS IMU with a calibrated accelerometer ([`Sensor::from_tool_seed`]).
+    Mwd,
+    /// A consumer IMU: uncalibrated accelerometer, g-sensitive gyro
+    /// ([`Sensor::consumer_from_seed`]).
+    Consumer,
+}
+
+/// What a scenario's tool is when the user says nothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ToolDefaults {
+    /// The grade.
+    pub grade: Grade,
+    /// The noise.
+    pub noise: SensorNoise,
+    /// 1-sigma turn-on bias per session, deg/s.
+    pub turn_on_bias_deg_s: f64,
+    /// Host-clock jitter, ms.
+    pub clock_jitter_ms: f64,
+    /// Runs of dropped samples.
+    pub dropouts: usize,
+}
+
+impl ToolDefaults {
+    /// An MWD tool with `noise`, exact clock, no turn-on bias.
+    pub fn mwd(noise: SensorNoise) -> Self {
+        Self {
+            grade: Grade::Mwd,
+            noise,
+            turn_on_bias_deg_s: 0.0,
+            clock_jitter_ms: 0.0,
+            dropouts: 0,
+        }
+    }
+}
+
+/// What varies from one log (session) of a tool to the next, beyond the motion and the
+/// noise: the turn-on bias and the host clock.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LogFaults {
+    /// 1-sigma of the turn-on bias per axis, rad/s (0: none).
+    pub turn_on_bias_rad_s: f64,
+    /// Host time stamps up to this late, ms (0: exact).
+    pub clock_jitter_ms: f64,
+    /// Runs of 1-5 dropped samples.
+    pub dropouts: usize,
+}
+
 impl ToolParams {
-    /// The sensor to simulate: the explicit one or the tool of `tool_seed` (noise
-    /// `default_noise`), with the noise options given here applied on top; validated.
-    pub fn resolve(&self, default_noise: SensorNoise) -> Result<Sensor, SimError> {
-        let mut s = match &self.sensor {
-            Some(s) => s.clone(),
-            None => Sensor::from_tool_seed(self.tool_seed, default_noise),
+    /// The sensor to simulate: the explicit one or the tool of `tool_seed` (grade and
+    /// noise from `defaults` unless given here), with the noise options and the scale
+    /// error given here applied on top; validated.
+    pub fn resolve(&self, defaults: &ToolDefaults) -> Result<Sensor, SimError> {
+        let g_sens = self.g_sensitivity_deg_s_per_g.unwrap_or(0.05);
+        check_range("g-sensitivity-deg-s-per-g", g_sens, 0.0, 10.0)?;
+        check_range("gyro-scale-error", self.gyro_scale_error, -0.9, 10.0)?;
+        let mut s = match (&self.sensor, self.grade.unwrap_or(defaults.grade)) {
+            (Some(s), _) => s.clone(),
+            (None, Grade::Mwd) => Sensor::from_tool_seed(self.tool_seed, defaults.noise),
+            (None, Grade::Consumer) => {
+                Sensor::consumer_from_seed(self.tool_seed, defaults.noise, g_sens)
+            }
         };
+        if self.gyro_scale_error != 0.0 {
+            for k in 0..3 {
+                s.s[(k, k)] += self.gyro_scale_error;
+            }
+        }
+        if let Some(r) = self.gyro_range_deg_s {
+            check_range("gyro-range-deg-s", r, 1.0, 1e5)?;
+            s.gyro_range_rad_s = Some(r * DEG);
+        }
         let n = &mut s.noise;
         let set = |dst: &mut f64, v: Option<f64>| {
             if let Some(v) = v {
@@ -86,6 +188,29 @@ impl ToolParams {
         }
         s.validate()?;
         Ok(s)
+    }
+
+    /// The turn-on bias and clock faults of a log (defaults from the scenario).
+    pub fn faults(&self, defaults: &ToolDefaults) -> Result<LogFaults, SimError> {
+        let bias = self
+            .turn_on_bias_deg_s
+            .unwrap_or(defaults.turn_on_bias_deg_s);
+        check_range("turn-on-bias-deg-s", bias, 0.0, 100.0)?;
+        let jitter = self.clock_jitter_ms.unwrap_or(defaults.clock_jitter_ms);
+        check_range("clock-jitter-ms", jitter, 0.0, 1000.0)?;
+        let dropouts = self.dropouts.unwrap_or(defaults.dropouts);
+        if dropouts > 10_000 {
+            return Err(SimError::invalid(
+                "dropouts",
+                dropouts,
+                "must be at most 10000",
+            ));
+        }
+        Ok(LogFaults {
+            turn_on_bias_rad_s: bias * DEG,
+            clock_jitter_ms: jitter,
+            dropouts,
+        })
     }
 
     /// Earth rate in the navigation frame (rad/s), if a latitude is given.

@@ -8,7 +8,7 @@ use super::error::{check_range, SimError};
 use super::output::{assemble, Parts, Phase, SimOutput};
 use super::rng::{rng, STREAM_MOTION};
 use super::sensor::SensorNoise;
-use super::tool::{MagParams, ToolParams};
+use super::tool::{MagParams, ToolDefaults, ToolParams};
 use super::trajectory;
 use crate::imu::MIN_SAMPLES;
 use rand::Rng;
@@ -78,7 +78,9 @@ impl TurntableParams {
 /// Simulate the turntable with motion/noise seed `seed`.
 pub fn simulate(p: &TurntableParams, seed: u64) -> Result<SimOutput, SimError> {
     p.validate()?;
-    let sensor = p.tool.resolve(default_noise())?;
+    let defaults = ToolDefaults::mwd(default_noise());
+    let sensor = p.tool.resolve(&defaults)?;
+    let faults = p.tool.faults(&defaults)?;
     let mut mrng = rng(seed, STREAM_MOTION);
     let psi0 = mrng.gen_range(0.0..TAU);
     let tilt_az = mrng.gen_range(0.0..TAU);
@@ -97,6 +99,7 @@ pub fn simulate(p: &TurntableParams, seed: u64) -> Result<SimOutput, SimError> {
         rate_hz: p.rate_hz,
         tool: &p.tool,
         sensor: &sensor,
+        faults,
         t,
         q,
         extra_force: None,
