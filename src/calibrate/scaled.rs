@@ -118,10 +118,7 @@ impl Problem for GyroProblem<'_> {
     fn eval_batch(&self, xs: &[Vec<f64>], values: &mut [f64], quality: Option<&mut [f64]>) -> bool {
         let qs: Vec<[f64; NQ]> = xs.iter().map(|x| self.bounds.q_of(x)).collect();
         let has_q = quality.is_some();
-        match self.team {
-            Some(team) => team.eval_batch(&qs, values, quality),
-            None => self.obj.eval_batch(&qs, values, quality),
-        }
+        self.obj.eval_batch_on(self.team, &qs, values, quality);
         has_q
     }
     fn reference(&self) -> Option<Vec<f64>> {

@@ -55,6 +55,20 @@ pub struct Track {
     pub events: Vec<[u32; 2]>,
     /// The most windows open at once (ring capacity of the fast path).
     pub max_open: usize,
+    /// Samples at which the propagated gravity restarts from a given unit direction
+    /// (the pose-to-pose objective: each transition starts from its pose's measured
+    /// gravity), sorted by sample; only with point epochs and without Earth rate.
+    pub resets: Vec<Reset>,
+}
+
+/// A restart of the propagated gravity: at `sample`, before its epoch and its step, the
+/// gravity direction becomes `g` (unit, tool frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reset {
+    /// The sample.
+    pub sample: usize,
+    /// The new gravity direction.
+    pub g: [f64; 3],
 }
 
 impl Track {
@@ -87,6 +101,7 @@ impl Track {
             q0: initial_alignment(log, &opts.align),
             events,
             max_open,
+            resets: Vec::new(),
         })
     }
 }

@@ -5,7 +5,7 @@
 
 use super::epochs::Track;
 use super::options::Aggregate;
-use crate::attitude::Quat;
+use crate::attitude::{from_euler, roll_pitch_from_gravity, Quat};
 use crate::dual::{Dual, Real};
 use crate::model::NQ;
 use nalgebra::{DMatrix, Vector3};
@@ -23,7 +23,11 @@ impl Track {
         let mut g = Vec::with_capacity(n);
         let mut att = q0;
         let zero = T::cst(0.0);
+        let mut resets = self.resets.iter().peekable();
         for (k, s) in self.steps.iter().enumerate() {
+            if let Some(r) = resets.next_if(|r| r.sample == k) {
+                att = Quat::from_unit(&gravity_attitude(&r.g));
+            }
             let d = match &self.down_n {
                 None => att.down_in_body(),
                 Some(v) => att.to_body([T::cst(v[k][0]), T::cst(v[k][1]), T::cst(v[k][2])]),
@@ -154,6 +158,13 @@ impl Track {
         let q0 = Quat::<T>::from_unit(&self.q0);
         q0.mul(&Quat::exp_rotvec([a[0], a[1], T::cst(0.0)]))
     }
+}
+
+/// An attitude whose gravity direction in body axes is `g` (roll and pitch from `g`,
+/// heading 0): what a reset restarts the exact path from.
+pub fn gravity_attitude(g: &[f64; 3]) -> nalgebra::UnitQuaternion<f64> {
+    let (roll, pitch) = roll_pitch_from_gravity(&Vector3::from(*g));
+    from_euler(roll, pitch, 0.0)
 }
 
 /// `atan2(|G × g|, G · g)` for a unit reference G and any non-zero g.

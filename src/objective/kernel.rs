@@ -187,6 +187,8 @@ trait Propagator<V: Lanes> {
     fn gravity(&self, i: usize) -> [V; 3];
     /// Apply the body-frame rotation increment `θ` (`φ² = |θ|²`) to every lane.
     fn advance(&mut self, t: &[V; 3], phi2: V);
+    /// Restart every lane's gravity at the unit direction `g` (tool frame).
+    fn reset(&mut self, g: [f64; 3]);
 }
 
 /// Gravity propagated directly (no Earth-rate correction: the navigation-frame down
@@ -223,6 +225,11 @@ impl<V: Lanes> Propagator<V> for GravityLanes<V> {
             a.fma(uy, b.fma(vy, gy)),
             a.fma(uz, b.fma(vz, gz)),
         ];
+    }
+
+    #[inline(always)]
+    fn reset(&mut self, g: [f64; 3]) {
+        self.g = splat3(g);
     }
 }
 
@@ -302,6 +309,11 @@ impl<V: Lanes> Propagator<V> for QuatLanes<'_, V> {
             w.fma(dz, x.fma(dy, z.fms(dw, y.mul(dx)))),
         ];
     }
+
+    /// Resets restart gravity, not an attitude: a track with resets has no Earth rate
+    /// (it always propagates [`GravityLanes`]), so this is never called.
+    #[inline(always)]
+    fn reset(&mut self, _g: [f64; 3]) {}
 }
 
 /// The per-chunk pass: returns per lane (sum of θ or θ², sum of cos θ).
@@ -405,7 +417,13 @@ fn propagate_points<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
 ) -> (V, V) {
     let (p, ncb) = model_lanes::<V>(cands);
     let mut epochs = obj.epochs.iter();
+    let mut resets = obj.resets.iter();
+    let mut next_reset = resets.next();
     for (i, s) in obj.steps.iter().enumerate() {
+        if let Some(r) = next_reset.filter(|r| r.sample == i) {
+            state.reset(r.g);
+            next_reset = resets.next();
+        }
         let closing = obj.events[i][1];
         if closing != 0 {
             let g = state.gravity(i);

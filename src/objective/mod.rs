@@ -17,7 +17,9 @@
 //! - [`team`]: threads that stay awake between an optimiser's batches;
 //! - [`exact`]: the straightforward path (exact exponential map, generic over
 //!   [`crate::dual::Real`]) for the residuals, their exact Jacobian and as the
-//!   reference the fast path is tested against.
+//!   reference the fast path is tested against;
+//! - [`poses`]: the pose-to-pose objective of logs made of static poses (imu_tk), its
+//!   transitions evaluated by the same kernel.
 //!
 //! [`Objective`] is the façade the rest of the library uses.
 
@@ -25,14 +27,16 @@ pub mod epochs;
 pub mod exact;
 pub mod kernel;
 pub mod options;
+pub mod poses;
 pub mod simd;
 pub mod team;
 #[cfg(test)]
 pub(crate) mod tests_support;
 
-pub use epochs::{Epoch, Track};
+pub use epochs::{Epoch, Reset, Track};
 pub use exact::{aggregate, angle, NNUIS};
 pub use options::{Aggregate, ObjectiveError, ObjectiveOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
+pub use poses::{KnownTurn, PoseObjective, PoseOptions, PoseSpan, NG};
 pub use team::Team;
 
 use crate::attitude::Quat;
@@ -41,12 +45,21 @@ use crate::imu::ImuLog;
 use crate::model::NQ;
 use nalgebra::{DMatrix, UnitQuaternion};
 
+/// Which objective: the paper's gravity angle over the whole log (eq. 5), or the
+/// pose-to-pose objective of a log of static poses.
+#[derive(Clone, Debug)]
+enum Form {
+    Gravity(Track),
+    Poses(Box<PoseObjective>),
+}
+
 /// The objective J(Q) of one log, precomputed for fast repeated evaluation.
 ///
-/// Invariant: at least one reference epoch (see [`Track`]).
+/// Invariant: at least one reference epoch (see [`Track`]), or for the pose form at least
+/// one transition or known turn.
 #[derive(Clone, Debug)]
 pub struct Objective {
-    track: Track,
+    form: Form,
     name: String,
 }
 
@@ -54,29 +67,63 @@ impl Objective {
     /// Build the objective of a log: epochs, reference gravity, initial attitude.
     pub fn new(log: &ImuLog, opts: &ObjectiveOptions) -> Result<Self, ObjectiveError> {
         Ok(Self {
-            track: Track::build(log, opts)?,
+            form: Form::Gravity(Track::build(log, opts)?),
             name: log.name(),
         })
     }
 
-    /// The precomputed log (what both evaluation paths read).
+    /// The pose-to-pose objective of a log of static `poses` (and known `turns`).
+    pub fn from_poses(
+        log: &ImuLog,
+        poses: &[PoseSpan],
+        turns: &[KnownTurn],
+        opts: &PoseOptions,
+    ) -> Result<Self, ObjectiveError> {
+        Ok(Self {
+            form: Form::Poses(Box::new(PoseObjective::new(log, poses, turns, opts)?)),
+            name: log.name(),
+        })
+    }
+
+    /// The track, to change in tests.
+    #[cfg(test)]
+    pub(crate) fn track_mut(&mut self) -> &mut Track {
+        match &mut self.form {
+            Form::Gravity(t) => t,
+            Form::Poses(p) => &mut p.track,
+        }
+    }
+
+    /// The pose-to-pose terms, when this is the pose objective.
+    pub fn poses(&self) -> Option<&PoseObjective> {
+        match &self.form {
+            Form::Poses(p) => Some(p),
+            Form::Gravity(_) => None,
+        }
+    }
+
+    /// The precomputed log (what both evaluation paths read; for the pose objective the
+    /// transitions' samples only).
     pub fn track(&self) -> &Track {
-        &self.track
+        match &self.form {
+            Form::Gravity(t) => t,
+            Form::Poses(p) => &p.track,
+        }
     }
 
     /// The reference epochs.
     pub fn epochs(&self) -> &[Epoch] {
-        &self.track.epochs
+        &self.track().epochs
     }
 
     /// Number of samples.
     pub fn samples(&self) -> usize {
-        self.track.steps.len()
+        self.track().steps.len()
     }
 
     /// The initial attitude q_nb(t_0) from the alignment.
     pub fn initial_attitude(&self) -> UnitQuaternion<f64> {
-        self.track.q0
+        self.track().q0
     }
 
     /// The log's name (for messages).
@@ -86,12 +133,12 @@ impl Objective {
 
     /// The aggregation in use.
     pub fn aggregate(&self) -> Aggregate {
-        self.track.aggregate
+        self.track().aggregate
     }
 
     /// The per-epoch weights of the residual form (RMS 1).
     pub fn weights(&self) -> &[f64] {
-        &self.track.weights
+        &self.track().weights
     }
 
     /// J(Q) (rad) of one candidate, on the fast path.
@@ -109,29 +156,50 @@ impl Objective {
     /// as [`crate::calibrate::calibrate`] does): the caller then evaluates its share of
     /// each batch instead of waking the pool and waiting.
     pub fn eval_batch(&self, qs: &[[f64; NQ]], out: &mut [f64], quality: Option<&mut [f64]>) {
-        kernel::eval_batch(&self.track, qs, out, quality);
+        self.eval_batch_on(None, qs, out, quality);
+    }
+
+    /// [`Objective::eval_batch`] with the kernel's work on `team` when there is one (the
+    /// team must be this objective's, from [`Objective::with_team`]).
+    pub fn eval_batch_on(
+        &self,
+        team: Option<&Team<'_>>,
+        qs: &[[f64; NQ]],
+        out: &mut [f64],
+        quality: Option<&mut [f64]>,
+    ) {
+        match team {
+            Some(t) => t.eval_batch(qs, out, quality),
+            None => kernel::eval_batch(self.track(), qs, out, quality),
+        }
+        if let Form::Poses(p) = &self.form {
+            p.combine(qs, out);
+        }
     }
 
     /// Run `f` with a [`Team`] of `threads` evaluating this objective's batches.
     pub fn with_team<R>(&self, threads: usize, f: impl FnOnce(&Team<'_>) -> R) -> R {
-        Team::run(&self.track, threads, f)
+        Team::run(self.track(), threads, f)
     }
 
     /// Per-epoch angles θ_m (rad) of one candidate Q, on the straightforward path.
     pub fn angles(&self, q: &[f64; NQ]) -> Vec<f64> {
-        self.track.angles(q)
+        self.track().angles(q)
     }
 
     /// J(Q) (rad) of one candidate on the straightforward path (the reference the fast
     /// path is tested against).
     pub fn eval_reference(&self, q: &[f64; NQ]) -> f64 {
-        self.track.eval_reference(q)
+        match &self.form {
+            Form::Gravity(t) => t.eval_reference(q),
+            Form::Poses(p) => p.eval_reference(q, &[0.0; NG]),
+        }
     }
 
     /// Window sums of the propagated gravity direction, one per epoch, from `q0`
     /// ([`Track::epoch_sums`]).
     pub fn epoch_sums<T: Real>(&self, q: &[T; NQ], q0: Quat<T>) -> Vec<[T; 3]> {
-        self.track.epoch_sums(q, q0)
+        self.track().epoch_sums(q, q0)
     }
 
     /// Weighted residuals and their exact Jacobian ([`Track::residuals_jacobian`]).
@@ -141,22 +209,22 @@ impl Objective {
         n: &[f64; NNUIS],
         nuisance: bool,
     ) -> (Vec<f64>, DMatrix<f64>) {
-        self.track.residuals_jacobian(q, n, nuisance)
+        self.track().residuals_jacobian(q, n, nuisance)
     }
 
     /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.
     pub fn residuals(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> Vec<f64> {
-        self.track.residuals(q, n)
+        self.track().residuals(q, n)
     }
 
     /// J (rad) of one candidate with nuisance values `n` (straightforward path).
     pub fn eval_with_nuisance(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> f64 {
-        self.track.eval_with_nuisance(q, n)
+        self.track().eval_with_nuisance(q, n)
     }
 
     /// The initial attitude rotated by small body-x and body-y angles.
     pub fn perturbed_q0<T: Real>(&self, a: [T; 2]) -> Quat<T> {
-        self.track.perturbed_q0(a)
+        self.track().perturbed_q0(a)
     }
 }
 
@@ -188,7 +256,7 @@ mod tests {
         assert!(j.is_finite());
         let _ = q0;
         let mut o2 = obj.clone();
-        o2.track.q0 = from_euler(0.0, 0.2 - 0.1, 0.0);
+        o2.track_mut().q0 = from_euler(0.0, 0.2 - 0.1, 0.0);
         let j2 = o2.eval_reference(&nominal());
         assert!(j2 < 1e-10, "{j2}");
         // and the fast path agrees
@@ -222,9 +290,9 @@ mod tests {
             },
         )
         .unwrap();
-        with.track.q0 = q; // the true heading matters for the Earth-rate direction
+        with.track_mut().q0 = q; // the true heading matters for the Earth-rate direction
         let mut without = Objective::new(&log, &base).unwrap();
-        without.track.q0 = q;
+        without.track_mut().q0 = q;
         let nom = nominal();
         assert!(with.eval(&nom) < 1e-12, "{}", with.eval(&nom));
         assert!(with.eval_reference(&nom) < 1e-12);

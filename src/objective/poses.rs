@@ -1,0 +1,658 @@
+//! The pose-to-pose objective (imu_tk; Tedaldi et al. 2014), for logs made of static
+//! poses joined by rotations.
+//!
+//! Each static pose i gives a reference gravity direction `G_i` (the unit mean of its
+//! negated specific force, from the calibrated accelerometer) and its mean raw rate. Each
+//! transition from pose i to pose i+1 restarts the propagated gravity at `G_i` at the last
+//! sample of pose i, carries it through the compensated gyro `ω = P (ω_raw - b - G f)` to
+//! the first sample of pose i+1, and compares it with `G_{i+1}`: residual
+//! `G_{i+1} × ĝ / σ_t` (norm `sin θ_t / σ_t`). Each pose adds a static-rate residual: its
+//! mean compensated rate is zero (or the vertical Earth rate with a latitude),
+//! `P (m_i - b - G f̄_i) / σ_i`. Each section known to be one rotation of a given angle
+//! about a body axis (imucal's `x_rot`) adds the residual of the integrated compensated
+//! rate against it, `(P (Σ ω_raw dt - b T - G Σ f dt) - angle e_axis) / σ_j`; these are
+//! what let a log see the scale about a near-vertical axis, which gravity cannot.
+//!
+//! The σ's are the noise floors the log's own poses predict: a pose's direction error
+//! is its accelerometer scatter over `g sqrt(n)`, its rate error the gyro scatter over
+//! `sqrt(n)`, and a transition's angle error adds the gyro's angle random walk over its
+//! duration, `σ_ω² dt T`. A model that explains the log leaves normalised residuals of
+//! about 1.
+//!
+//! The metaheuristics minimise the scalar `J = sqrt((Σ θ_t² + τ² Σ |r_i|² + Σ e_j²) /
+//! (N_t + N_i + N_j))` (rad): the transition angles from the fast kernel (a track of the
+//! transitions only, with a reset at each start), the static rates `r_i` turned into
+//! angles over the mean transition duration τ, and the turn errors `e_j`.
+
+use super::epochs::{Epoch, Reset, Track};
+use super::exact::gravity_attitude;
+use super::options::{Aggregate, ObjectiveError};
+use crate::attitude::{earth_rate_ned, Quat};
+use crate::dual::Real;
+use crate::imu::{ImuLog, G0};
+use crate::model::NQ;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Entries of the g-sensitivity matrix G (rad/s per g, row-major).
+pub const NG: usize = 9;
+
+/// A static pose: samples `[start, end)` at rest.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PoseSpan {
+    /// First sample.
+    pub start: usize,
+    /// One past the last sample.
+    pub end: usize,
+}
+
+/// A section of the log known to be one rotation of `angle_rad` (its sign is the raw
+/// gyro's) about body axis `axis` (0 = x).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct KnownTurn {
+    /// First sample.
+    pub start: usize,
+    /// One past the last sample.
+    pub end: usize,
+    /// Body axis.
+    pub axis: usize,
+    /// Rotation angle, rad (e.g. 2π for a full turn).
+    pub angle_rad: f64,
+}
+
+/// Options of the pose-to-pose objective.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseOptions {
+    /// Samples after which samples are missing (dropped): a transition across one is
+    /// left out, since nothing measured the rotation in the gap.
+    pub gaps: Vec<usize>,
+    /// Latitude for the Earth rate in the static residuals (its vertical component;
+    /// the horizontal one, unknown without a heading, is left in the noise), deg.
+    pub latitude_deg: Option<f64>,
+    /// Transitions longer than this are left out, s (too much angle random walk).
+    pub max_transition_s: f64,
+}
+
+impl Default for PoseOptions {
+    fn default() -> Self {
+        Self {
+            gaps: Vec::new(),
+            latitude_deg: None,
+            max_transition_s: 60.0,
+        }
+    }
+}
+
+/// What one static pose measured.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PoseStats {
+    /// The samples.
+    pub span: PoseSpan,
+    /// Unit gravity direction, tool frame.
+    pub g_ref: [f64; 3],
+    /// Mean raw rate, rad/s.
+    pub mean_rate: [f64; 3],
+    /// Mean specific force, g.
+    pub mean_force_g: [f64; 3],
+    /// Standard error of `g_ref`, rad.
+    pub dir_sigma: f64,
+    /// Standard error of each component of the mean rate, rad/s.
+    pub rate_sigma: f64,
+    /// Per-sample standard deviation of the gyro (mean over the axes), rad/s.
+    pub gyro_sd: f64,
+    /// The rate the pose should read (the vertical Earth rate, or 0), rad/s.
+    pub rate_target: [f64; 3],
+}
+
+/// One pose-to-pose transition.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Transition {
+    /// The pose it starts from and the one it ends in (indices into the poses).
+    pub from: usize,
+    /// The pose it ends in.
+    pub to: usize,
+    /// Its first sample in the compact track.
+    pub local_start: usize,
+    /// Its last sample (the epoch) in the compact track.
+    pub local_end: usize,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// The predicted standard error of its angle, rad.
+    pub sigma: f64,
+}
+
+/// One known rotation, summed.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct TurnStats {
+    /// The section.
+    pub turn: KnownTurn,
+    /// `Σ ω_raw dt`, rad.
+    pub sum_rate_dt: [f64; 3],
+    /// `Σ f dt`, g s.
+    pub sum_force_dt: [f64; 3],
+    /// Duration, s.
+    pub duration_s: f64,
+    /// The target: `angle` about the axis with the raw integral's sign, rad.
+    pub target: [f64; 3],
+    /// Standard error of each integrated component, rad.
+    pub sigma: f64,
+}
+
+/// The pose-to-pose objective of one log.
+///
+/// Invariant: at least one transition or one known turn; `track` holds only the
+/// transitions' samples (each starts with a [`Reset`] and ends with a point epoch),
+/// `force_dt[k]` is the specific force (g) times the step of the track's sample k.
+#[derive(Clone, Debug)]
+pub struct PoseObjective {
+    /// The transitions' samples, for the fast kernel.
+    pub track: Track,
+    /// Specific force (g) times dt of every track sample.
+    pub force_dt: Vec<[f64; 3]>,
+    /// The poses.
+    pub poses: Vec<PoseStats>,
+    /// The transitions, in log order.
+    pub transitions: Vec<Transition>,
+    /// The known turns.
+    pub turns: Vec<TurnStats>,
+    /// Mean transition duration, s (turns a static rate into an angle in J).
+    pub tau_s: f64,
+}
+
+fn mean_sd(v: impl Iterator<Item = [f64; 3]> + Clone, n: usize) -> ([f64; 3], [f64; 3]) {
+    let k = n.max(1) as f64;
+    let mut m = [0.0; 3];
+    for x in v.clone() {
+        for c in 0..3 {
+            m[c] += x[c] / k;
+        }
+    }
+    let mut s = [0.0; 3];
+    for x in v {
+        for c in 0..3 {
+            s[c] += (x[c] - m[c]).powi(2) / (k - 1.0).max(1.0);
+        }
+    }
+    (m, s.map(f64::sqrt))
+}
+
+/// The statistics of one pose of `log`.
+fn pose_stats(log: &ImuLog, span: PoseSpan, latitude_deg: Option<f64>) -> PoseStats {
+    let n = span.end - span.start;
+    let (mf, sf) = mean_sd(log.accel[span.start..span.end].iter().copied(), n);
+    let (mr, sr) = mean_sd(log.gyro[span.start..span.end].iter().copied(), n);
+    let g = -Vector3::from(mf);
+    let gn = g.norm().max(1e-12);
+    let u = g / gn;
+    let gyro_sd = (sr[0] + sr[1] + sr[2]) / 3.0;
+    let accel_sd = ((sf[0].powi(2) + sf[1].powi(2) + sf[2].powi(2)) / 3.0).sqrt();
+    let rate_target = match latitude_deg {
+        // the vertical (down) component of the Earth rate: ω_ie^n · down = -Ω sin(lat)
+        Some(lat) => (u * earth_rate_ned(lat).z).into(),
+        None => [0.0; 3],
+    };
+    PoseStats {
+        span,
+        g_ref: [u.x, u.y, u.z],
+        mean_rate: mr,
+        mean_force_g: mf.map(|v| v / G0),
+        dir_sigma: accel_sd / (gn * (n as f64).sqrt()),
+        rate_sigma: gyro_sd / (n as f64).sqrt(),
+        gyro_sd,
+        rate_target,
+    }
+}
+
+impl PoseObjective {
+    /// Build the objective of `log` (its accelerometer already calibrated) from its
+    /// static `poses` (sorted, disjoint) and its `turns`.
+    pub fn new(
+        log: &ImuLog,
+        poses: &[PoseSpan],
+        turns: &[KnownTurn],
+        opts: &PoseOptions,
+    ) -> Result<Self, ObjectiveError> {
+        let valid = |s: &PoseSpan| s.start + 2 <= s.end && s.end <= log.len();
+        let poses: Vec<PoseStats> = poses
+            .iter()
+            .filter(|s| valid(s))
+            .map(|s| pose_stats(log, *s, opts.latitude_deg))
+            .collect();
+        let mut b = TrackBuilder::default();
+        let mut transitions = Vec::new();
+        for (i, w) in poses.windows(2).enumerate() {
+            let (s, e) = (w[0].span.end - 1, w[1].span.start);
+            let duration = log.t[e] - log.t[s];
+            let crosses_gap = opts.gaps.iter().any(|&g| g >= s && g < e);
+            if e <= s || crosses_gap || duration > opts.max_transition_s {
+                continue;
+            }
+            let local_start = b.push(log, s, e, w[0].g_ref, w[1].g_ref);
+            let sd = 0.5 * (w[0].gyro_sd + w[1].gyro_sd);
+            let dt = duration / (e - s) as f64;
+            let sigma =
+                (w[0].dir_sigma.powi(2) + w[1].dir_sigma.powi(2) + sd * sd * dt * duration).sqrt();
+            transitions.push(Transition {
+                from: i,
+                to: i + 1,
+                local_start,
+                local_end: local_start + (e - s),
+                duration_s: duration,
+                sigma,
+            });
+        }
+        let gyro_sd = median(poses.iter().map(|p| p.gyro_sd).collect());
+        let turns: Vec<TurnStats> = turns
+            .iter()
+            .filter(|t| t.start < t.end && t.end <= log.len() && t.axis < 3)
+            .map(|t| turn_stats(log, *t, gyro_sd))
+            .collect();
+        if transitions.is_empty() && turns.is_empty() {
+            return Err(ObjectiveError::NoEpochs(
+                log.name(),
+                format!(
+                    "{} static poses give no pose-to-pose transition and there is no known turn",
+                    poses.len()
+                ),
+            ));
+        }
+        let tau_s = if transitions.is_empty() {
+            1.0
+        } else {
+            transitions.iter().map(|t| t.duration_s).sum::<f64>() / transitions.len() as f64
+        };
+        let (track, force_dt) = b.finish();
+        Ok(Self {
+            track,
+            force_dt,
+            poses,
+            transitions,
+            turns,
+            tau_s,
+        })
+    }
+
+    /// Number of residuals of the least-squares form.
+    pub fn n_residuals(&self) -> usize {
+        3 * (self.transitions.len() + self.poses.len() + self.turns.len())
+    }
+
+    /// J of each candidate from the kernel's RMS transition angle `rms[i]` (rad): adds
+    /// the static and turn terms (see the module docs); G = 0.
+    pub fn combine(&self, qs: &[[f64; NQ]], rms: &mut [f64]) {
+        let nt = self.transitions.len() as f64;
+        let m = nt + (self.poses.len() + self.turns.len()) as f64;
+        for (q, j) in qs.iter().zip(rms.iter_mut()) {
+            let mut ss = if nt > 0.0 { *j * *j * nt } else { 0.0 };
+            for p in &self.poses {
+                let r = static_residual(q, &[0.0; NG], p);
+                ss += self.tau_s * self.tau_s * (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+            }
+            for t in &self.turns {
+                let r = turn_residual(q, &[0.0; NG], t);
+                ss += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            }
+            *j = (ss / m).sqrt();
+        }
+    }
+
+    /// The weighted residuals (transitions, then poses, then turns; 3 each) of model
+    /// `q` with g-sensitivity `g` (rad/s per g), generic over [`Real`] (dual numbers give
+    /// the exact Jacobian).
+    pub fn residuals<T: Real>(&self, q: &[T; NQ], g: &[T; NG]) -> Vec<T> {
+        let mut r = Vec::with_capacity(self.n_residuals());
+        for (i, tr) in self.transitions.iter().enumerate() {
+            let end = self.carry(q, g, i);
+            let gt = self.track.epochs[i].g_ref;
+            let n = (end[0] * end[0] + end[1] * end[1] + end[2] * end[2]).sqrt();
+            let inv = T::cst(1.0 / tr.sigma) / n;
+            r.push((end[2] * gt[1] - end[1] * gt[2]) * inv);
+            r.push((end[0] * gt[2] - end[2] * gt[0]) * inv);
+            r.push((end[1] * gt[0] - end[0] * gt[1]) * inv);
+        }
+        for p in &self.poses {
+            let s = static_residual(q, g, p);
+            let w = 1.0 / p.rate_sigma.max(1e-12);
+            r.extend(s.map(|v| v * w));
+        }
+        for t in &self.turns {
+            let e = turn_residual(q, g, t);
+            r.extend(e.map(|v| v * (1.0 / t.sigma)));
+        }
+        r
+    }
+
+    /// The gravity direction carried through transition `i` (exact path; transition i
+    /// is the track's reset i and epoch i).
+    fn carry<T: Real>(&self, q: &[T; NQ], g: &[T; NG], i: usize) -> [T; 3] {
+        let tr = &self.transitions[i];
+        let start = self.track.resets[i].g;
+        let mut att = Quat::<T>::from_unit(&gravity_attitude(&start));
+        for k in tr.local_start..tr.local_end {
+            let s = self.track.steps[k];
+            let f = self.force_dt[k];
+            let dt = s[3];
+            let u: [T; 3] = core::array::from_fn(|c| {
+                q[9 + c] * (-dt)
+                    + s[c]
+                    + -(g[3 * c] * f[0] + g[3 * c + 1] * f[1] + g[3 * c + 2] * f[2])
+            });
+            let th = [
+                q[0] * u[0] + q[1] * u[1] + q[2] * u[2],
+                q[3] * u[0] + q[4] * u[1] + q[5] * u[2],
+                q[6] * u[0] + q[7] * u[1] + q[8] * u[2],
+            ];
+            att = att.mul(&Quat::exp_rotvec(th));
+        }
+        att.down_in_body()
+    }
+
+    /// Each transition's angle θ_t (rad) under `q` and `g` (exact path).
+    pub fn transition_angles(&self, q: &[f64; NQ], g: &[f64; NG]) -> Vec<f64> {
+        (0..self.transitions.len())
+            .map(|i| super::exact::angle(&self.track.epochs[i].g_ref, &self.carry(q, g, i)))
+            .collect()
+    }
+
+    /// Each pose's mean compensated rate minus its target (rad/s).
+    pub fn static_rates(&self, q: &[f64; NQ], g: &[f64; NG]) -> Vec<[f64; 3]> {
+        self.poses
+            .iter()
+            .map(|p| static_residual(q, g, p))
+            .collect()
+    }
+
+    /// Each known turn's integrated compensated rate (rad).
+    pub fn turn_integrals(&self, q: &[f64; NQ], g: &[f64; NG]) -> Vec<[f64; 3]> {
+        self.turns
+            .iter()
+            .map(|t| {
+                let e = turn_residual(q, g, t);
+                core::array::from_fn(|c| e[c] + t.target[c])
+            })
+            .collect()
+    }
+
+    /// J (rad, see the module docs) on the exact path, with `g`.
+    pub fn eval_reference(&self, q: &[f64; NQ], g: &[f64; NG]) -> f64 {
+        let th = self.transition_angles(q, g);
+        let mut ss: f64 = th.iter().map(|t| t * t).sum();
+        for r in self.static_rates(q, g) {
+            ss += self.tau_s * self.tau_s * (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        }
+        for t in &self.turns {
+            let e = turn_residual(q, g, t);
+            ss += e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+        }
+        let m = (self.transitions.len() + self.poses.len() + self.turns.len()) as f64;
+        (ss / m).sqrt()
+    }
+}
+
+/// A pose's mean compensated rate minus its target: `P (m - b - G f̄) - target`.
+fn static_residual<T: Real>(q: &[T; NQ], g: &[T; NG], p: &PoseStats) -> [T; 3] {
+    let f = p.mean_force_g;
+    let u: [T; 3] = core::array::from_fn(|c| {
+        -q[9 + c] + p.mean_rate[c] + -(g[3 * c] * f[0] + g[3 * c + 1] * f[1] + g[3 * c + 2] * f[2])
+    });
+    core::array::from_fn(|r| {
+        q[3 * r] * u[0] + q[3 * r + 1] * u[1] + q[3 * r + 2] * u[2] + -p.rate_target[r]
+    })
+}
+
+/// A turn's integrated compensated rate minus its target:
+/// `P (Σ ω dt - b T - G Σ f dt) - target`.
+fn turn_residual<T: Real>(q: &[T; NQ], g: &[T; NG], t: &TurnStats) -> [T; 3] {
+    let (s, f) = (t.sum_rate_dt, t.sum_force_dt);
+    let u: [T; 3] = core::array::from_fn(|c| {
+        q[9 + c] * (-t.duration_s)
+            + s[c]
+            + -(g[3 * c] * f[0] + g[3 * c + 1] * f[1] + g[3 * c + 2] * f[2])
+    });
+    core::array::from_fn(|r| {
+        q[3 * r] * u[0] + q[3 * r + 1] * u[1] + q[3 * r + 2] * u[2] + -t.target[r]
+    })
+}
+
+/// The sums of one known turn; its σ is the angle random walk over its duration.
+fn turn_stats(log: &ImuLog, t: KnownTurn, gyro_sd: f64) -> TurnStats {
+    let mut s = [0.0; 3];
+    let mut f = [0.0; 3];
+    for k in t.start..t.end {
+        let dt = log.dt(k);
+        for c in 0..3 {
+            s[c] += log.gyro[k][c] * dt;
+            f[c] += log.accel[k][c] / G0 * dt;
+        }
+    }
+    let duration = log.t[t.end - 1] + log.dt(t.end - 1) - log.t[t.start];
+    let mut target = [0.0; 3];
+    target[t.axis] = t.angle_rad * if s[t.axis] < 0.0 { -1.0 } else { 1.0 };
+    let dt = duration / (t.end - t.start) as f64;
+    TurnStats {
+        turn: t,
+        sum_rate_dt: s,
+        sum_force_dt: f,
+        duration_s: duration,
+        target,
+        sigma: (gyro_sd * gyro_sd * dt * duration).sqrt().max(1e-6),
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The compact track of the transitions: each one's samples from the last sample of its
+/// start pose (a reset) to the first of its end pose (a point epoch).
+#[derive(Default)]
+struct TrackBuilder {
+    steps: Vec<[f64; 4]>,
+    force_dt: Vec<[f64; 3]>,
+    epochs: Vec<Epoch>,
+    resets: Vec<Reset>,
+}
+
+impl TrackBuilder {
+    /// Append the transition from global sample `s` to `e`; returns its local start.
+    fn push(&mut self, log: &ImuLog, s: usize, e: usize, from: [f64; 3], to: [f64; 3]) -> usize {
+        let local = self.steps.len();
+        for k in s..e {
+            let dt = log.t[k + 1] - log.t[k];
+            let w = log.gyro[k];
+            let a = log.accel[k];
+            self.steps.push([w[0] * dt, w[1] * dt, w[2] * dt, dt]);
+            self.force_dt
+                .push([a[0] / G0 * dt, a[1] / G0 * dt, a[2] / G0 * dt]);
+        }
+        // the epoch sample: its step is never taken (the next transition resets)
+        self.steps.push([0.0, 0.0, 0.0, 0.0]);
+        self.force_dt.push([0.0; 3]);
+        self.resets.push(Reset {
+            sample: local,
+            g: from,
+        });
+        let end = local + (e - s);
+        self.epochs.push(Epoch {
+            sample: end,
+            lo: end,
+            hi: end,
+            g_ref: to,
+            std_err: 0.0,
+        });
+        local
+    }
+
+    fn finish(self) -> (Track, Vec<[f64; 3]>) {
+        let n = self.steps.len();
+        let mut events = vec![[0u32; 2]; n];
+        for ep in &self.epochs {
+            events[ep.lo][0] += 1;
+            events[ep.hi][1] += 1;
+        }
+        let q0 = self
+            .resets
+            .first()
+            .map_or(UnitQuaternion::identity(), |r| gravity_attitude(&r.g));
+        let m = self.epochs.len();
+        (
+            Track {
+                steps: self.steps,
+                epochs: self.epochs,
+                down_n: None,
+                filtered: false,
+                aggregate: Aggregate::Rms,
+                q0,
+                weights: vec![1.0; m],
+                events,
+                max_open: 1,
+                resets: self.resets,
+            },
+            self.force_dt,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dual::Dual;
+    use crate::sim::handheld::{simulate, HandheldParams};
+    use crate::sim::SimOutput;
+
+    /// A short hand-held session with a perfect clock, its accelerometer corrected with
+    /// the truth, and its poses from the truth's time line (0.3 s trimmed at each end).
+    fn session(g_sens: f64) -> (SimOutput, ImuLog, Vec<PoseSpan>) {
+        let mut p = HandheldParams {
+            poses: 10,
+            ..Default::default()
+        };
+        p.tool.clock_jitter_ms = Some(0.0);
+        p.tool.dropouts = Some(0);
+        p.tool.g_sensitivity_deg_s_per_g = Some(g_sens);
+        let sim = simulate(&p, 4).unwrap();
+        let c = sim.truth.consumer.clone().unwrap();
+        let tk = c.accel_calibration();
+        let b = Vector3::from(sim.truth.accel_bias_m_s2);
+        let mut log = sim.log.clone();
+        for a in &mut log.accel {
+            let v = tk * (Vector3::from(*a) - b);
+            *a = [v.x, v.y, v.z];
+        }
+        let idx = |t: f64| sim.true_t.partition_point(|&x| x < t);
+        let poses = sim
+            .truth
+            .phases
+            .iter()
+            .filter(|ph| ph.kind == "static")
+            .map(|ph| PoseSpan {
+                start: idx(ph.t0_s + 0.3),
+                end: idx(ph.t1_s - 0.3),
+            })
+            .collect();
+        (sim, log, poses)
+    }
+
+    fn truth_g(sim: &SimOutput) -> [f64; NG] {
+        let g = sim
+            .truth
+            .consumer
+            .as_ref()
+            .unwrap()
+            .g_sensitivity_rad_s_per_g;
+        core::array::from_fn(|k| g[k / 3][k % 3])
+    }
+
+    #[test]
+    fn kernel_and_exact_path_agree_on_the_pose_objective() {
+        let (_, log, poses) = session(0.05);
+        let obj = super::super::Objective::from_poses(&log, &poses, &[], &PoseOptions::default())
+            .unwrap();
+        let po = obj.poses().unwrap();
+        assert_eq!(po.transitions.len(), 10);
+        let qs: Vec<[f64; NQ]> = (0..20)
+            .map(|i| {
+                let mut q = crate::model::ErrorModel::nominal().to_q();
+                for (k, v) in q.iter_mut().enumerate() {
+                    *v += 0.02 * (((i * 7 + k * 5) % 9) as f64 - 4.0) / 4.0;
+                }
+                q
+            })
+            .collect();
+        let mut out = vec![0.0; qs.len()];
+        obj.eval_batch(&qs, &mut out, None);
+        for (q, j) in qs.iter().zip(&out) {
+            let r = obj.eval_reference(q);
+            assert!((j - r).abs() <= 1e-11 * r, "{j} vs {r}");
+        }
+    }
+
+    #[test]
+    fn the_truth_leaves_residuals_at_the_noise_floor() {
+        let (sim, log, poses) = session(0.05);
+        let po = PoseObjective::new(&log, &poses, &[], &PoseOptions::default()).unwrap();
+        let q = sim.truth.model().to_q();
+        let r = po.residuals(&q, &truth_g(&sim));
+        let rms = (r.iter().map(|v| v * v).sum::<f64>() / r.len() as f64).sqrt();
+        // normalised residuals: 1 is the noise floor (the transition's own residual has
+        // 2 of 3 components: about 0.8); the bias instability adds a little
+        assert!(rms > 0.3 && rms < 2.0, "{rms}");
+        // without the g-sensitivity the static residuals are far above the floor
+        let r0 = po.residuals(&q, &[0.0; NG]);
+        let rms0 = (r0.iter().map(|v| v * v).sum::<f64>() / r0.len() as f64).sqrt();
+        assert!(rms0 > 3.0 * rms, "{rms0} vs {rms}");
+        // and the nominal model is far off
+        let nom = po.residuals(&crate::model::ErrorModel::nominal().to_q(), &[0.0; NG]);
+        let rmsn = (nom.iter().map(|v| v * v).sum::<f64>() / nom.len() as f64).sqrt();
+        assert!(rmsn > 20.0 * rms, "{rmsn}");
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let (sim, log, poses) = session(0.05);
+        let po = PoseObjective::new(&log, &poses[..5], &[], &PoseOptions::default()).unwrap();
+        let q = sim.truth.model().to_q();
+        let g = truth_g(&sim);
+        const N: usize = NQ + NG;
+        let qd: [Dual<N>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
+        let gd: [Dual<N>; NG] = core::array::from_fn(|k| Dual::var(g[k], NQ + k));
+        let rd = po.residuals(&qd, &gd);
+        for k in 0..N {
+            let h = if k < NQ { 1e-6 } else { 1e-7 };
+            let (mut qp, mut qm, mut gp, mut gm) = (q, q, g, g);
+            if k < NQ {
+                qp[k] += h;
+                qm[k] -= h;
+            } else {
+                gp[k - NQ] += h;
+                gm[k - NQ] -= h;
+            }
+            let (rp, rm) = (po.residuals(&qp, &gp), po.residuals(&qm, &gm));
+            for i in 0..rd.len() {
+                let fd = (rp[i] - rm[i]) / (2.0 * h);
+                let an = rd[i].d[k];
+                assert!(
+                    (fd - an).abs() <= 1e-5 * an.abs().max(1.0),
+                    "residual {i}, column {k}: {fd} vs {an}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_gap_removes_the_transition_across_it() {
+        let (_, log, poses) = session(0.0);
+        let all = PoseObjective::new(&log, &poses, &[], &PoseOptions::default()).unwrap();
+        let gap = (poses[3].end + poses[4].start) / 2;
+        let opts = PoseOptions {
+            gaps: vec![gap],
+            ..Default::default()
+        };
+        let some = PoseObjective::new(&log, &poses, &[], &opts).unwrap();
+        assert_eq!(some.transitions.len(), all.transitions.len() - 1);
+        assert!(some.transitions.iter().all(|t| t.from != 3));
+    }
+}
