@@ -237,7 +237,8 @@ pub fn propagate(
             Some(e) => UnitQuaternion::from_scaled_axis(-e * (log.t[k] - log.t[0])) * qb,
         });
         let dt = log.dt(k);
-        let w = model.compensate(&Vector3::from(log.gyro[k]));
+        let w =
+            model.compensate_with_force(&Vector3::from(log.gyro[k]), &Vector3::from(log.accel[k]));
         q = q.mul(&Quat::exp_rotvec([w.x * dt, w.y * dt, w.z * dt]));
         if k % 1024 == 1023 {
             q = q.normalized();

@@ -1,6 +1,10 @@
 //! The gyro error model of the paper (eqs. 1-4): raw output `w_raw = (I + S) w + b + noise`,
 //! compensation `w = P (w_raw - b)` with `P = (I + S)^-1`, and the 12-vector
 //! `Q = [P11 P12 P13 P21 P22 P23 P31 P32 P33 bx by bz]` (row-major P, bias in rad/s).
+//!
+//! Beyond the paper, an optional g-sensitivity `G` (imucal's K_ga): a MEMS gyro's bias
+//! moves with the specific force it feels, so `w = P (w_raw - b - G f)` with `f` the
+//! specific force in g (21 parameters in all). Without it, `G = 0`.
 
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -16,14 +20,16 @@ pub const Q_NAMES: [&str; NQ] = [
 
 /// Deterministic gyro error model: compensation matrix `P` and bias `b` (rad/s).
 ///
-/// Invariant: compensation is `w = P (w_raw - b)` (paper eq. 2); the nominal model is
-/// `P = I, b = 0`.
+/// Invariant: compensation is `w = P (w_raw - b - G f)` (paper eq. 2, with the optional
+/// g-sensitivity G); the nominal model is `P = I, b = 0, G = 0`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ErrorModel {
     /// Compensation matrix P = (I + S)^-1 (paper eq. 3).
     pub p: Matrix3<f64>,
     /// Bias b in rad/s, in gyro (body) axes.
     pub bias: Vector3<f64>,
+    /// g-sensitivity G, rad/s per g of specific force (`None`: 0).
+    pub g_sens: Option<Matrix3<f64>>,
 }
 
 impl Default for ErrorModel {
@@ -38,6 +44,7 @@ impl ErrorModel {
         Self {
             p: Matrix3::identity(),
             bias: Vector3::zeros(),
+            g_sens: None,
         }
     }
 
@@ -46,6 +53,7 @@ impl ErrorModel {
         Self {
             p: Matrix3::new(q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8]),
             bias: Vector3::new(q[9], q[10], q[11]),
+            g_sens: None,
         }
     }
 
@@ -78,7 +86,11 @@ impl ErrorModel {
     /// `P = (I + S)^-1` (paper eq. 2). `None` if `I + S` is singular.
     pub fn from_sensor(s: &Matrix3<f64>, bias: &Vector3<f64>) -> Option<Self> {
         let p = (Matrix3::identity() + s).try_inverse()?;
-        Some(Self { p, bias: *bias })
+        Some(Self {
+            p,
+            bias: *bias,
+            g_sens: None,
+        })
     }
 
     /// The sensor's scale/cross-coupling matrix `S = P^-1 - I`; `None` if P is singular.
@@ -86,10 +98,36 @@ impl ErrorModel {
         Some(self.p.try_inverse()? - Matrix3::identity())
     }
 
-    /// Compensated rate `P (w_raw - b)` (paper eq. 2).
+    /// Compensated rate `P (w_raw - b)` (paper eq. 2), without the g-sensitivity (see
+    /// [`ErrorModel::compensate_with_force`]).
     #[inline]
     pub fn compensate(&self, w_raw: &Vector3<f64>) -> Vector3<f64> {
         self.p * (w_raw - self.bias)
+    }
+
+    /// Compensated rate `P (w_raw - b - G f)` with the specific force `f_m_s2` (m/s^2).
+    #[inline]
+    pub fn compensate_with_force(
+        &self,
+        w_raw: &Vector3<f64>,
+        f_m_s2: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        match &self.g_sens {
+            None => self.compensate(w_raw),
+            Some(g) => self.p * (w_raw - self.bias - g * (f_m_s2 / crate::imu::G0)),
+        }
+    }
+
+    /// G row-major, rad/s per g (zeros without one).
+    pub fn g_vec(&self) -> [f64; 9] {
+        let g = self.g_sens.unwrap_or_else(Matrix3::zeros);
+        core::array::from_fn(|k| g[(k / 3, k % 3)])
+    }
+
+    /// The model with G from a row-major 9-vector (rad/s per g).
+    pub fn with_g(mut self, g: &[f64; 9]) -> Self {
+        self.g_sens = Some(Matrix3::from_fn(|r, c| g[3 * r + c]));
+        self
     }
 
     /// Raw (error-laden) rate a sensor with this model outputs for a true rate `w`,
@@ -98,10 +136,11 @@ impl ErrorModel {
         Some(self.p.try_inverse()? * w + self.bias)
     }
 
-    /// Compensate every sample of a rate series in place.
-    pub fn compensate_all(&self, gyro: &mut [[f64; 3]]) {
-        for w in gyro.iter_mut() {
-            let c = self.compensate(&Vector3::from(*w));
+    /// Compensate every gyro sample of a rate series in place, with the specific force
+    /// of the same samples (`accel`, m/s^2; used only with a g-sensitivity).
+    pub fn compensate_all(&self, gyro: &mut [[f64; 3]], accel: &[[f64; 3]]) {
+        for (w, f) in gyro.iter_mut().zip(accel) {
+            let c = self.compensate_with_force(&Vector3::from(*w), &Vector3::from(*f));
             *w = [c.x, c.y, c.z];
         }
     }
@@ -125,11 +164,17 @@ impl ErrorModel {
     /// The JSON form written into `params.json` and `truth.json`: `P`, `bias_rad_s`,
     /// `bias_deg_h`, `q`.
     pub fn to_json(&self) -> ModelJson {
+        let g = self.g_sens.map(|g| {
+            let r = |i: usize| [g[(i, 0)], g[(i, 1)], g[(i, 2)]];
+            [r(0), r(1), r(2)]
+        });
         ModelJson {
             p: Some(self.p_rows()),
             bias_rad_s: Some([self.bias.x, self.bias.y, self.bias.z]),
             bias_deg_h: Some(self.bias_deg_h()),
             q: Some(self.to_q().to_vec()),
+            g_rad_s_per_g: g,
+            g_deg_s_per_g: g.map(|g| g.map(|r| r.map(f64::to_degrees))),
         }
     }
 
@@ -155,7 +200,7 @@ impl ErrorModel {
 
     /// True if every entry is finite.
     pub fn is_finite(&self) -> bool {
-        self.to_q().iter().all(|v| v.is_finite())
+        self.to_q().iter().all(|v| v.is_finite()) && self.g_vec().iter().all(|v| v.is_finite())
     }
 }
 
@@ -174,6 +219,20 @@ pub struct ModelJson {
     /// The 12-vector Q.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub q: Option<Vec<f64>>,
+    /// The g-sensitivity G, rad/s per g, rows (absent: none).
+    #[serde(
+        rename = "G_rad_s_per_g",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub g_rad_s_per_g: Option<[[f64; 3]; 3]>,
+    /// G in deg/s per g (informative; ignored on reading).
+    #[serde(
+        rename = "G_deg_s_per_g",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub g_deg_s_per_g: Option<[[f64; 3]; 3]>,
 }
 
 impl ModelJson {
@@ -183,6 +242,7 @@ impl ModelJson {
             (Some(p), Some(b), _) => ErrorModel {
                 p: Matrix3::from_fn(|r, c| p[r][c]),
                 bias: Vector3::new(b[0], b[1], b[2]),
+                g_sens: None,
             },
             (_, _, Some(q)) => ErrorModel::from_slice(q).ok_or(ModelError::Shape(format!(
                 "`q` must have 12 entries, found {}",
@@ -193,6 +253,13 @@ impl ModelJson {
                     "expected an object with `P` (3x3) and `bias_rad_s` (3), or `q` (12)".into(),
                 ))
             }
+        };
+        let m = match self.g_rad_s_per_g {
+            Some(g) => ErrorModel {
+                g_sens: Some(Matrix3::from_fn(|r, c| g[r][c])),
+                ..m
+            },
+            None => m,
         };
         if !m.is_finite() {
             return Err(ModelError::Shape("model entries must be finite".into()));

@@ -79,12 +79,27 @@ pub fn identifiability(
             }
         }
     }
-    let spec = spectrum(jq.transpose() * &jq, rel_threshold);
+    let names: Vec<&str> = Q_NAMES.to_vec();
+    report(&r, &jq, &h, &names, rel_threshold, nuisance)
+}
+
+/// The identifiability report of a residual vector `r` and its Jacobian `jq` in scaled
+/// coordinates (columns scaled by the half-widths `h`, named `names`).
+pub fn report(
+    r: &[f64],
+    jq: &DMatrix<f64>,
+    h: &[f64],
+    names: &[&str],
+    rel_threshold: f64,
+    with_nuisance: bool,
+) -> Identifiability {
+    let np = jq.ncols();
+    let spec = spectrum(jq.transpose() * jq, rel_threshold);
     let ident: Vec<usize> = (0..spec.identifiable).collect();
     let m = r.len();
     let dof = m.saturating_sub(ident.len()).max(1);
     let sigma2 = r.iter().map(|v| v * v).sum::<f64>() / dof as f64;
-    let visibility: Vec<f64> = (0..NQ)
+    let visibility: Vec<f64> = (0..np)
         .map(|k| {
             ident
                 .iter()
@@ -92,7 +107,7 @@ pub fn identifiability(
                 .sum::<f64>()
         })
         .collect();
-    let standard_errors = (0..NQ)
+    let standard_errors = (0..np)
         .map(|k| {
             if visibility[k] < 0.5 {
                 return None;
@@ -109,14 +124,14 @@ pub fn identifiability(
         singular_values: spec.singular_values,
         rel_threshold,
         identifiable: ident.len(),
-        poorly_determined: (0..NQ)
+        poorly_determined: (0..np)
             .filter(|&k| visibility[k] < 0.5)
-            .map(|k| Q_NAMES[k].to_string())
+            .map(|k| names[k].to_string())
             .collect(),
         visibility,
         standard_errors,
         residual_rms: (sigma2 * dof as f64 / m.max(1) as f64).sqrt(),
-        with_nuisance: nuisance,
+        with_nuisance,
     }
 }
 

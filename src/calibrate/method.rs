@@ -5,10 +5,11 @@
 //! arm in [`Method::run`]. Everything else (the command line's `--method`, params.json,
 //! the experiments' tables) goes through these two types.
 
-use super::refine::{active_nuisance, lm_refine, LmSettings};
+use super::pose_fit::lm_poses;
+use super::refine::{active_nuisance, lm_refine, LmOutcome, LmSettings};
 use super::scaled::{Bounds, GyroProblem};
 use crate::model::{ErrorModel, NQ};
-use crate::objective::{Objective, NNUIS};
+use crate::objective::{Objective, NG, NNUIS};
 use crate::optim::{
     self, HistoryPoint, Imoa, ImoaParams, Moa, MoaParams, OptimResult, ParamError, Pso, PsoParams,
     Solver, State, Termination,
@@ -182,6 +183,8 @@ pub struct Stage {
     pub q: [f64; NQ],
     /// The nuisance values (rad) LM estimated, zero otherwise.
     pub att: [f64; NNUIS],
+    /// The g-sensitivity (rad/s per g) of the pose objective's LM, if fitted or given.
+    pub g: Option<[f64; NG]>,
     /// The nuisance unknowns the estimate was made with (indices into the NNUIS-vector).
     pub active: Vec<usize>,
     /// Objective evaluations plus residual evaluations.
@@ -255,7 +258,7 @@ fn imoa_stage(s: &ImoaSettings, cx: &mut RunContext<'_, '_>) -> Result<Stage, Pa
     let (reference, reference_evals) = match s.reference {
         ImoaReference::Lm => {
             let nominal = ErrorModel::nominal().to_q();
-            let lm = lm_refine(cx.obj, &nominal, &cx.bounds, &s.lm);
+            let lm = lm_any(cx.obj, &nominal, None, &cx.bounds, &s.lm);
             (Some(cx.bounds.x_of(&lm.q)), lm.evaluations)
         }
         ImoaReference::Best => (None, 0),
@@ -265,18 +268,41 @@ fn imoa_stage(s: &ImoaSettings, cx: &mut RunContext<'_, '_>) -> Result<Stage, Pa
     Ok(stage)
 }
 
+/// LM on either form of the objective: the gravity residuals with their nuisance
+/// unknowns, or the pose residuals with the g-sensitivity (from `g_start`).
+pub fn lm_any(
+    obj: &Objective,
+    q_start: &[f64; NQ],
+    g_start: Option<&[f64; NG]>,
+    bounds: &Bounds,
+    l: &LmSettings,
+) -> LmOutcome {
+    match obj.poses() {
+        Some(po) => lm_poses(po, q_start, g_start, bounds, l),
+        None => lm_refine(obj, q_start, bounds, l),
+    }
+}
+
+/// J (rad) after an LM stage: the pose objective with its g-sensitivity on the exact
+/// path; the gravity objective with LM's nuisance values on the exact path (`exact`), or
+/// on the fast path when LM estimated none.
+fn lm_objective(obj: &Objective, lm: &LmOutcome, exact: bool) -> f64 {
+    match obj.poses() {
+        Some(po) => po.eval_reference(&lm.q, &lm.g.unwrap_or([0.0; NG])),
+        None if exact || lm.att != [0.0; NNUIS] => obj.eval_with_nuisance(&lm.q, &lm.att),
+        None => obj.eval(&lm.q),
+    }
+}
+
 /// LM from the nominal model; its history is the final point.
 fn lm_stage(obj: &Objective, bounds: &Bounds, l: &LmSettings) -> Stage {
-    let lm = lm_refine(obj, &ErrorModel::nominal().to_q(), bounds, l);
-    let objective = if lm.att == [0.0; NNUIS] {
-        obj.eval(&lm.q)
-    } else {
-        obj.eval_with_nuisance(&lm.q, &lm.att)
-    };
+    let lm = lm_any(obj, &ErrorModel::nominal().to_q(), None, bounds, l);
+    let objective = lm_objective(obj, &lm, false);
     let iterations = lm.iterations as u64;
     Stage {
         q: lm.q,
         att: lm.att,
+        g: lm.g,
         active: active_nuisance(l),
         evaluations: lm.evaluations,
         iterations,
@@ -292,11 +318,12 @@ fn lm_stage(obj: &Objective, bounds: &Bounds, l: &LmSettings) -> Stage {
 /// LM from a finished stage's estimate: evaluations and iterations add up, the history
 /// gets LM's final point.
 pub fn refine(obj: &Objective, bounds: &Bounds, stage: Stage, l: &LmSettings) -> Stage {
-    let lm = lm_refine(obj, &stage.q, bounds, l);
-    let objective = obj.eval_with_nuisance(&lm.q, &lm.att);
+    let lm = lm_any(obj, &stage.q, stage.g.as_ref(), bounds, l);
+    let objective = lm_objective(obj, &lm, true);
     let mut out = Stage {
         q: lm.q,
         att: lm.att,
+        g: lm.g,
         active: active_nuisance(l),
         evaluations: stage.evaluations + lm.evaluations,
         iterations: stage.iterations + lm.iterations as u64,
@@ -318,6 +345,7 @@ fn meta_stage(res: OptimResult, cx: &RunContext<'_, '_>) -> Stage {
         objective: cx.obj.eval(&q),
         q,
         att: [0.0; NNUIS],
+        g: None,
         active: Vec::new(),
         evaluations: res.evaluations,
         iterations: res.iterations,

@@ -5,10 +5,12 @@
 //!   optimiser problem;
 //! - [`refine`]: Levenberg-Marquardt on the residual form;
 //! - [`ident`]: what the log determines (singular values, standard errors);
+//! - [`pose_fit`]: LM and the identifiability on the pose-to-pose objective;
 //! - [`method`]: one [`Method`] for every optimiser, and how each runs.
 
 pub mod ident;
 pub mod method;
+pub mod pose_fit;
 pub mod refine;
 pub mod scaled;
 
@@ -165,18 +167,32 @@ fn finish(
     objective_initial: f64,
     elapsed_s: f64,
 ) -> Calibration {
-    let identifiability = identifiability(
-        obj,
-        &stage.q,
-        &stage.att,
-        &opts.bounds,
-        &stage.active,
-        opts.ident_threshold,
-    );
+    let identifiability = match obj.poses() {
+        Some(po) => pose_fit::pose_identifiability(
+            po,
+            &stage.q,
+            stage.g.as_ref(),
+            &opts.bounds,
+            stage.g.is_some(),
+            opts.ident_threshold,
+        ),
+        None => identifiability(
+            obj,
+            &stage.q,
+            &stage.att,
+            &opts.bounds,
+            &stage.active,
+            opts.ident_threshold,
+        ),
+    };
+    let model = ErrorModel::from_q(&stage.q);
     Calibration {
         method: opts.method.kind(),
         seed: opts.seed,
-        model: ErrorModel::from_q(&stage.q),
+        model: match &stage.g {
+            Some(g) => model.with_g(g),
+            None => model,
+        },
         objective_initial,
         objective: stage.objective,
         evaluations: stage.evaluations,
@@ -202,6 +218,7 @@ pub fn refine_with_lm(
     let stage = Stage {
         q: imoa.model.to_q(),
         att: [0.0; NNUIS],
+        g: None,
         active: Vec::new(),
         evaluations: imoa.evaluations,
         iterations: imoa.iterations,

@@ -34,6 +34,8 @@ pub struct LmSettings {
     /// the gyro's cross-axis errors (both leave a constant body-frame tilt), so freeing
     /// it there hides what the paper's experiment can identify.
     pub reference_offset: bool,
+    /// Also fit the gyro's g-sensitivity G (the pose objective only).
+    pub g_sensitivity: bool,
 }
 
 impl Default for LmSettings {
@@ -42,6 +44,7 @@ impl Default for LmSettings {
             mode: LmMode::Subspace,
             attitude: true,
             reference_offset: false,
+            g_sensitivity: false,
         }
     }
 }
@@ -51,7 +54,7 @@ impl Default for LmSettings {
 pub const LM_REL_THRESHOLD: f64 = 1e-3;
 
 /// Scale of the nuisance unknowns in LM's coordinates, rad (1 deg).
-pub(super) const NUIS_SCALE: f64 = 0.017453292519943295;
+pub const NUIS_SCALE: f64 = 0.017453292519943295;
 
 /// The nuisance unknowns LM estimates with Q: indices into the [`NNUIS`]-vector
 /// (0, 1: initial attitude about body x, y; 2, 3, 4: reference offset along body x, y, z).
@@ -116,6 +119,8 @@ pub struct LmOutcome {
     /// The estimated nuisance values (rad): initial attitude about body x, y; reference
     /// offset along body x, y, z.
     pub att: [f64; NNUIS],
+    /// The g-sensitivity (rad/s per g, row-major), when the pose objective has one.
+    pub g: Option<[f64; crate::objective::NG]>,
     /// Iterations.
     pub iterations: usize,
     /// Residual evaluations (a Jacobian counts as one).
@@ -162,6 +167,7 @@ pub fn lm_refine(
     LmOutcome {
         q,
         att,
+        g: None,
         iterations: res.iterations,
         evaluations: res.evaluations,
         history: res.history,

@@ -202,7 +202,8 @@ pub fn summarise(cal: &Calibration, log: &ImuLog) {
 fn compensate(a: CompensateCmd) -> Result<()> {
     let mut log = load_log(&a.log)?;
     let model = ErrorModel::load(&a.params)?;
-    model.compensate_all(&mut log.gyro);
+    let accel = log.accel.clone();
+    model.compensate_all(&mut log.gyro, &accel);
     write_csv(&a.out, &log)?;
     eprintln!("compensated {} samples -> {}", log.len(), a.out.display());
     Ok(())
