@@ -41,6 +41,7 @@ pub mod model;
 pub mod objective;
 pub mod optim;
 pub mod report;
+pub mod session;
 pub mod sim;
 pub mod simd;
 pub mod survey;

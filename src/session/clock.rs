@@ -1,0 +1,463 @@
+//! Time-stamp analysis: jitter around a uniform clock, dropped samples, rate changes.
+//!
+//! Model: `t_k = a + T n_k + d_k`, with `n_k` the integer sample numbers (`n_0 = 0`,
+//! `n_k - n_{k-1} = 1 + m_k`, `m_k` samples dropped before sample `k`) and `d_k` the
+//! jitter (host receive times: a delay of a few ms, possibly more than `T/2`, so one raw
+//! step `t_k - t_{k-1} > 1.5 T` proves nothing).
+//!
+//! 1. Rough period `T₀ = median_k (t_{k+L} - t_k) / L`, with `L` so that a step of `T/2`
+//!    stands 6 noise sigmas above the jitter: `L = 2 (12 σ_d / T)²`, clamped to [8, 400],
+//!    with `σ_d = 1.4826 MAD(Δt) / √2`.
+//! 2. Drops are steps: `u_k = t_k - T₀ k` (consecutive numbers) jumps by `m T` where `m`
+//!    samples are missing and stays there, while jitter does not persist. The difference
+//!    of the means of `u` over the `L` samples after and before `k` peaks at a step; each
+//!    run above `T₀/2` gives one step, placed at the least-squares change point of a
+//!    two-level fit within ±`L` and sized `m = round(Δ / T₀)` from the difference of the
+//!    medians of the two levels. A negative step (time falls behind the clock) is not a
+//!    drop and makes the clock non-uniform.
+//! 3. Robust fit of `t = a + T n` (Huber IRLS, `c = 1.345 σ`, `σ` from the MAD); then the
+//!    same step search on the residuals catches what the rough period hid, twice at most.
+//! 4. Uniform when: no negative step; the local period (median of the windowed slopes
+//!    in blocks of `max(8L, 200)` samples) stays within `rate_change_tol` of `T₀` in every
+//!    block (else a rate change, reported with its time); the residuals' block means stay
+//!    within `drift_tol · T`; and at most `max_missing_fraction` of the samples are
+//!    missing.
+//!
+//! [`ClockMode::Auto`] keeps the times when they are already uniform to rounding (every
+//! |residual| ≤ `as_is_tol · T`) or when the clock is not uniform (it cannot be one
+//! fitted clock), and fits otherwise. Jitter, period and gaps are reported either way.
+
+use super::error::{check_log, check_opt, SessionError};
+use super::util::{mad, median, median_mut};
+use crate::imu::ImuLog;
+
+/// What to do with the time stamps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClockMode {
+    /// Keep the times as they are.
+    AsIs,
+    /// Replace them by the fitted uniform clock `a + T n_k` (an error if not uniform).
+    Fit,
+    /// Fit when the steps jitter around an evident uniform clock, else keep them.
+    #[default]
+    Auto,
+}
+
+/// Options of [`analyse_clock`]; tolerances are fractions of the period.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct ClockOptions {
+    /// What to do with the times. Default [`ClockMode::Auto`].
+    pub mode: ClockMode,
+    /// Times are uniform to rounding when every |residual| ≤ this · T (0 <= f < 0.5).
+    /// Default 0.01.
+    pub as_is_tol: f64,
+    /// A block whose local period differs from T₀ by more than this fraction is a rate
+    /// change (0 < f). Default 0.05.
+    pub rate_change_tol: f64,
+    /// The fit's residual block means must stay within this · T (0 < f). Default 0.5.
+    pub drift_tol: f64,
+    /// Most missing samples, as a fraction of the samples, for a uniform clock with drops
+    /// (0 < f <= 1). Default 0.25.
+    pub max_missing_fraction: f64,
+}
+
+impl Default for ClockOptions {
+    fn default() -> Self {
+        ClockOptions {
+            mode: ClockMode::Auto,
+            as_is_tol: 0.01,
+            rate_change_tol: 0.05,
+            drift_tol: 0.5,
+            max_missing_fraction: 0.25,
+        }
+    }
+}
+
+impl ClockOptions {
+    /// Check every option is in its documented range.
+    pub fn check(&self) -> Result<(), SessionError> {
+        let f = self.as_is_tol;
+        check_opt(
+            f.is_finite() && (0.0..0.5).contains(&f),
+            "ClockOptions::as_is_tol",
+            f,
+            "a fraction of the period in [0, 0.5)",
+        )?;
+        for (name, v) in [
+            ("ClockOptions::rate_change_tol", self.rate_change_tol),
+            ("ClockOptions::drift_tol", self.drift_tol),
+        ] {
+            check_opt(v.is_finite() && v > 0.0, name, v, "a finite fraction > 0")?;
+        }
+        let m = self.max_missing_fraction;
+        check_opt(
+            m.is_finite() && m > 0.0 && m <= 1.0,
+            "ClockOptions::max_missing_fraction",
+            m,
+            "a fraction in (0, 1]",
+        )
+    }
+}
+
+/// Dropped samples between two consecutive samples of the log.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Gap {
+    /// Index (in the log) of the last sample before the gap.
+    pub after_sample: usize,
+    /// Fitted time of that sample, s.
+    pub t_s: f64,
+    /// Number of missing samples (>= 1).
+    pub missing: u64,
+    /// Time the missing samples span, `missing · T`, s.
+    pub duration_s: f64,
+}
+
+/// What [`analyse_clock`] found and decided.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ClockReport {
+    /// Samples of the analysed log.
+    pub samples: usize,
+    /// Fitted period T, s.
+    pub period_s: f64,
+    /// Nominal rate 1/T, Hz.
+    pub rate_hz: f64,
+    /// Fitted offset a (time of sample number 0), s.
+    pub offset_s: f64,
+    /// RMS of the residuals `t_k - a - T n_k`, s.
+    pub jitter_rms_s: f64,
+    /// Largest |residual|, s.
+    pub jitter_max_s: f64,
+    /// Dropped samples, in time order (empty when the clock is not uniform).
+    pub gaps: Vec<Gap>,
+    /// Total missing samples.
+    pub missing_samples: u64,
+    /// True if the times are a uniform clock (with drops and jitter).
+    pub uniform: bool,
+    /// What was done: [`ClockMode::AsIs`] or [`ClockMode::Fit`].
+    pub applied: ClockMode,
+    /// One-line warnings, with times.
+    pub warnings: Vec<String>,
+    /// Sample numbers `n_k` (consecutive plus drops), one per sample.
+    #[serde(skip)]
+    pub sample_numbers: Vec<u64>,
+}
+
+impl ClockReport {
+    /// The fitted time `a + T n_k` of sample `k` (`k < samples`), s.
+    pub fn fitted_time(&self, k: usize) -> Option<f64> {
+        self.sample_numbers
+            .get(k)
+            .map(|&n| self.offset_s + self.period_s * n as f64)
+    }
+
+    /// `log` with the decided times: the fitted ones when `applied` is `Fit`, else as they
+    /// are (the gap list stays in this report).
+    pub fn apply(&self, log: &ImuLog) -> Result<ImuLog, SessionError> {
+        if log.len() != self.samples || self.sample_numbers.len() != self.samples {
+            return Err(SessionError::LogMismatch {
+                log: log.name(),
+                what: "clock fit".into(),
+                expected: self.samples,
+                found: log.len(),
+            });
+        }
+        let mut out = log.clone();
+        if self.applied == ClockMode::Fit {
+            for (t, &n) in out.t.iter_mut().zip(&self.sample_numbers) {
+                *t = self.offset_s + self.period_s * n as f64;
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Huber IRLS fit of `t = a + T n`; returns (a, T).
+fn robust_line(n: &[f64], t: &[f64]) -> (f64, f64) {
+    let mut w = vec![1.0; n.len()];
+    let (mut a, mut slope) = (0.0, 0.0);
+    for _ in 0..10 {
+        let sw: f64 = w.iter().sum();
+        let nm = n.iter().zip(&w).map(|(x, w)| x * w).sum::<f64>() / sw;
+        let tm = t.iter().zip(&w).map(|(x, w)| x * w).sum::<f64>() / sw;
+        let (mut sxx, mut sxy) = (0.0, 0.0);
+        for k in 0..n.len() {
+            let dx = n[k] - nm;
+            sxx += w[k] * dx * dx;
+            sxy += w[k] * dx * (t[k] - tm);
+        }
+        let prev = (a, slope);
+        slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+        a = tm - slope * nm;
+        if (slope - prev.1).abs() <= 1e-13 * slope.abs()
+            && (a - prev.0).abs() <= 1e-13 * slope.abs()
+        {
+            break;
+        }
+        let r: Vec<f64> = (0..n.len()).map(|k| t[k] - a - slope * n[k]).collect();
+        let s = mad(&r, median(&r));
+        if s <= 0.0 {
+            break;
+        }
+        let c = 1.345 * s;
+        for k in 0..n.len() {
+            w[k] = if r[k].abs() <= c { 1.0 } else { c / r[k].abs() };
+        }
+    }
+    (a, slope)
+}
+
+/// Steps of `u` (module docs, step 2): (index of the first sample after the step, size in
+/// periods, may be negative).
+fn find_steps(u: &[f64], l: usize, period: f64) -> Vec<(usize, i64)> {
+    let n = u.len();
+    if n < 2 * l || l == 0 {
+        return Vec::new();
+    }
+    let mut cs = vec![0.0; n + 1];
+    for k in 0..n {
+        cs[k + 1] = cs[k] + u[k];
+    }
+    let d = |k: usize| (cs[k + l] - cs[k] - (cs[k] - cs[k - l])) / l as f64;
+    let mut cands = Vec::new();
+    let mut k = l;
+    while k <= n - l {
+        if d(k).abs() > period / 2.0 {
+            let sign = d(k).signum();
+            let (mut best, mut arg) = (d(k).abs(), k);
+            while k <= n - l && d(k) * sign > period / 2.0 {
+                if d(k).abs() > best {
+                    best = d(k).abs();
+                    arg = k;
+                }
+                k += 1;
+            }
+            cands.push(arg);
+        } else {
+            k += 1;
+        }
+    }
+    let mut out = Vec::new();
+    for (i, &p) in cands.iter().enumerate() {
+        let lo = if i > 0 {
+            p.saturating_sub(l).max((cands[i - 1] + p) / 2)
+        } else {
+            p.saturating_sub(l)
+        };
+        let hi = cands
+            .get(i + 1)
+            .map_or((p + l).min(n), |&q| (p + l).min((p + q) / 2).min(n));
+        if hi < lo + 2 {
+            continue;
+        }
+        // least-squares change point of a two-level fit in [lo, hi)
+        let tot = cs[hi] - cs[lo];
+        let (mut best, mut j) = (f64::NEG_INFINITY, p);
+        for s in lo + 1..hi {
+            let (nl, nr) = ((s - lo) as f64, (hi - s) as f64);
+            let (sl, sr) = (cs[s] - cs[lo], tot - (cs[s] - cs[lo]));
+            let score = sl * sl / nl + sr * sr / nr;
+            if score > best {
+                best = score;
+                j = s;
+            }
+        }
+        let before = median(&u[lo..j]);
+        let after = median(&u[j..hi]);
+        let m = ((after - before) / period).round() as i64;
+        if m != 0 {
+            out.push((j, m));
+        }
+    }
+    out
+}
+
+/// Analyse the time stamps of `log` (module docs) and decide per `opts.mode`.
+pub fn analyse_clock(log: &ImuLog, opts: &ClockOptions) -> Result<ClockReport, SessionError> {
+    opts.check()?;
+    check_log(log, crate::imu::MIN_SAMPLES)?;
+    let t = &log.t;
+    let n = t.len();
+    let dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let dtm = median_mut(&mut dt.clone());
+    let sd = mad(&dt, dtm) / 2f64.sqrt();
+    let l = ((2.0 * (12.0 * sd / dtm).powi(2)).ceil() as usize)
+        .clamp(8, 400)
+        .min(n / 2)
+        .max(1);
+    let slopes: Vec<f64> = (0..n - l).map(|k| (t[k + l] - t[k]) / l as f64).collect();
+    let t0 = median(&slopes);
+    // steps and sample increments
+    let mut inc = vec![1i64; n];
+    inc[0] = 0;
+    let u: Vec<f64> = (0..n).map(|k| t[k] - t[0] - t0 * k as f64).collect();
+    for (j, m) in find_steps(&u, l, t0) {
+        inc[j] += m;
+    }
+    for _pass in 0..3 {
+        let nf: Vec<f64> = cumulative(&inc).iter().map(|&v| v as f64).collect();
+        let (a, p) = robust_line(&nf, t);
+        let r: Vec<f64> = (0..n).map(|k| t[k] - a - p * nf[k]).collect();
+        let steps = find_steps(&r, l, p);
+        if steps.is_empty() {
+            break;
+        }
+        for (j, m) in steps {
+            inc[j] += m;
+        }
+    }
+    let numbers = cumulative(&inc);
+    let nf: Vec<f64> = numbers.iter().map(|&v| v as f64).collect();
+    let (a, period) = robust_line(&nf, t);
+    let resid: Vec<f64> = (0..n)
+        .map(|k| t[k] - a - period * numbers[k] as f64)
+        .collect();
+    let mut reasons = Vec::new();
+    if let Some(k) = (1..n).find(|&k| inc[k] < 1) {
+        reasons.push(format!(
+            "time falls behind the clock by {} period(s) near t = {:.3} s (sample {k})",
+            1 - inc[k],
+            t[k]
+        ));
+    }
+    let block = (8 * l).max(200);
+    rate_change(&slopes, block, t, t0, opts.rate_change_tol, &mut reasons);
+    drift(&resid, block, t, period, opts.drift_tol, &mut reasons);
+    let missing: u64 = inc.iter().skip(1).map(|&i| (i - 1).max(0) as u64).sum();
+    if missing as f64 > opts.max_missing_fraction * n as f64 {
+        reasons.push(format!("{missing} samples would be missing, more than {:.0} % of {n}: not a uniform clock with drops", 100.0 * opts.max_missing_fraction));
+    }
+    decide(
+        log,
+        opts,
+        ClockReport {
+            samples: n,
+            period_s: period,
+            rate_hz: 1.0 / period,
+            offset_s: a,
+            jitter_rms_s: (resid.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt(),
+            jitter_max_s: resid.iter().fold(0.0f64, |m, r| m.max(r.abs())),
+            gaps: gaps(&inc, &numbers, a, period),
+            missing_samples: missing,
+            uniform: reasons.is_empty(),
+            applied: ClockMode::AsIs,
+            warnings: reasons,
+            sample_numbers: numbers,
+        },
+    )
+}
+
+/// Sample numbers from increments (each at least 1 after the first).
+fn cumulative(inc: &[i64]) -> Vec<u64> {
+    let mut acc = 0u64;
+    inc.iter()
+        .enumerate()
+        .map(|(k, &i)| {
+            if k > 0 {
+                acc += i.max(1) as u64;
+            }
+            acc
+        })
+        .collect()
+}
+
+fn gaps(inc: &[i64], numbers: &[u64], a: f64, period: f64) -> Vec<Gap> {
+    (1..inc.len())
+        .filter(|&k| inc[k] > 1)
+        .map(|k| Gap {
+            after_sample: k - 1,
+            t_s: a + period * numbers[k - 1] as f64,
+            missing: (inc[k] - 1) as u64,
+            duration_s: (inc[k] - 1) as f64 * period,
+        })
+        .collect()
+}
+
+/// A block whose local period (median windowed slope) leaves `tol` of `t0`.
+fn rate_change(
+    slopes: &[f64],
+    block: usize,
+    t: &[f64],
+    t0: f64,
+    tol: f64,
+    reasons: &mut Vec<String>,
+) {
+    let mut prev = t0;
+    for (b, chunk) in slopes.chunks(block).enumerate() {
+        if chunk.len() < block / 2 {
+            break;
+        }
+        let p = median(chunk);
+        if (p - t0).abs() > tol * t0 {
+            let k = b * block;
+            reasons.push(format!(
+                "the rate changes from {:.3} Hz to {:.3} Hz near t = {:.3} s (sample {k}); the log's median rate is {:.3} Hz",
+                1.0 / prev, 1.0 / p, t[k], 1.0 / t0
+            ));
+            return;
+        }
+        prev = p;
+    }
+}
+
+/// The fit's residual block means leave `tol` periods: the clock is not one line.
+fn drift(resid: &[f64], block: usize, t: &[f64], period: f64, tol: f64, reasons: &mut Vec<String>) {
+    for (b, chunk) in resid.chunks(block).enumerate() {
+        let m = chunk.iter().sum::<f64>() / chunk.len() as f64;
+        if m.abs() > tol * period {
+            let (k0, k1) = (b * block, b * block + chunk.len() - 1);
+            reasons.push(format!(
+                "the times leave the fitted uniform clock by {:.1} ms on average over t = {:.3}-{:.3} s (more than {:.2} periods)",
+                m * 1e3, t[k0], t[k1], tol
+            ));
+            return;
+        }
+    }
+}
+
+/// The decision of module docs, with its warnings.
+fn decide(
+    log: &ImuLog,
+    opts: &ClockOptions,
+    mut r: ClockReport,
+) -> Result<ClockReport, SessionError> {
+    let (t0, t1) = (log.t[0], log.t[log.len() - 1]);
+    if !r.uniform {
+        let reason = r.warnings.join("; ");
+        if opts.mode == ClockMode::Fit {
+            return Err(SessionError::ClockNotUniform {
+                log: log.name(),
+                reason,
+            });
+        }
+        r.warnings = vec![format!("time stamps over {t0:.3}-{t1:.3} s are not a uniform clock: {reason}; kept as they are")];
+        r.gaps.clear();
+        r.missing_samples = 0;
+        return Ok(r);
+    }
+    for g in &r.gaps {
+        r.warnings.push(format!(
+            "{} sample(s) missing after sample {} (t = {:.3} s): {:.3} s without data",
+            g.missing, g.after_sample, g.t_s, g.duration_s
+        ));
+    }
+    let rounding = r.jitter_max_s <= opts.as_is_tol * r.period_s;
+    r.applied = match opts.mode {
+        ClockMode::Auto if rounding => ClockMode::AsIs,
+        ClockMode::Auto | ClockMode::Fit => ClockMode::Fit,
+        ClockMode::AsIs => ClockMode::AsIs,
+    };
+    if !rounding {
+        let what = if r.applied == ClockMode::Fit {
+            "replaced by the fit"
+        } else {
+            "kept as they are (mode as-is)"
+        };
+        r.warnings.push(format!(
+            "time stamps over {t0:.3}-{t1:.3} s jitter around a uniform {:.4} Hz clock (rms {:.2} ms, max {:.2} ms): {what}",
+            r.rate_hz, r.jitter_rms_s * 1e3, r.jitter_max_s * 1e3
+        ));
+    }
+    Ok(r)
+}
