@@ -21,13 +21,16 @@
 //! [`Weighting::StdErrorOfMean`], or `w_i = 1` for [`Weighting::Unweighted`].
 //!
 //! **Known-direction fit** ([`fit_accel_known`]): when each pose's up direction `u_i` is
-//! known in the body frame (imucal's `x_p` ... `z_a`), LM minimises the vector residuals
-//! `Σ_i Σ_c ((a_cal(m_i) - g u_i)_c / w_ic)²`, `w_ic = s_ic / √N_i`. With the six
-//! Ferraris poses the opposite pairs fix bias and scale of each axis exactly
-//! (`b_c = (m_c⁺ + m_c⁻)/2`, `k_c = 2g/(m_c⁺ - m_c⁻)` to first order) and the off-axis
-//! readings fix `T`. The directions are taken as exact: a tilt of the housing on the
-//! table, or the part of the housing-to-sensor rotation that a lower-triangular `T`
-//! cannot express, stays in the residuals.
+//! known in the body frame (imucal's `x_p` ... `z_a`), the vector residuals
+//! `(a_cal(m_i) - g u_i)_c / w_ic` join the norm residuals, with
+//! `w_ic² = s_ic²/N_i + (g δ)²` where `δ` is `direction_tolerance_deg` (default 1 deg:
+//! poses placed by hand on a table are tilted by about that). The directions remove
+//! the norm fit's sign and pairing ambiguities and make six poses (±x, ±y, ±z) enough for
+//! bias and scale (each opposite pair gives `b_c = (m_c⁺ + m_c⁻)/2` and
+//! `k_c = 2g / (m_c⁺ - m_c⁻)` to first order); the off-axis components reach the
+//! misalignments only to the extent `δ` allows: with `δ = 0` (a precision cube) six poses
+//! determine all 9 parameters, with hand-placed poses the tilt hides them and the fit
+//! says so.
 //!
 //! **Uncertainty.** LM runs in coordinates scaled by the plausible prior ranges
 //! ([`PriorRange`]: bias 1 m/s², scale 0.1, misalignment 0.05 rad). The covariance is
@@ -299,6 +302,10 @@ pub struct AccelFitOptions {
     /// A parameter is determined when its standard error is at most this fraction of its
     /// prior range (0 < f <= 1). Default 0.1.
     pub determined_fraction: f64,
+    /// Known-direction fit: how far a pose's true up direction may be from its nominal
+    /// one (hand-placed on a table), deg (finite, >= 0; 0 for a precision cube).
+    /// Default 1 deg.
+    pub direction_tolerance_deg: f64,
     /// Most LM iterations (>= 1). Default 100.
     pub max_iters: usize,
 }
@@ -310,6 +317,7 @@ impl Default for AccelFitOptions {
             weighting: Weighting::StdErrorOfMean,
             prior_range: PriorRange::default(),
             determined_fraction: 0.1,
+            direction_tolerance_deg: 1.0,
             max_iters: 100,
         }
     }
@@ -342,6 +350,13 @@ impl AccelFitOptions {
             "AccelFitOptions::determined_fraction",
             f,
             "a fraction in (0, 1]",
+        )?;
+        let d = self.direction_tolerance_deg;
+        check_opt(
+            d.is_finite() && (0.0..=45.0).contains(&d),
+            "AccelFitOptions::direction_tolerance_deg",
+            d,
+            "an angle in [0, 45] deg",
         )?;
         check_opt(
             self.max_iters >= 1,
@@ -454,9 +469,10 @@ impl Fit<'_> {
         let f = self.full(x);
         let m = AccelModel::from_params(&f);
         let t = m.t_matrix();
-        let per = if self.vector { 3 } else { 1 };
+        let per = if self.vector { 4 } else { 1 };
         let rows = per * self.poses.len();
         let mut r = Vec::with_capacity(rows);
+        let pj = if jac { self.p } else { 0 };
         let mut j = DMatrix::zeros(if jac { rows } else { 0 }, self.p);
         for (i, pose) in self.poses.iter().enumerate() {
             let u = [0, 1, 2].map(|c| pose.mean_accel[c] - f[c]);
@@ -473,26 +489,26 @@ impl Fit<'_> {
             da[1][6] = v[0];
             da[2][7] = v[0];
             da[2][8] = v[1];
+            let base = per * i;
+            let na = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            r.push((na - self.g) / self.w[base]);
+            let n = if na > 0.0 {
+                a.map(|c| c / na)
+            } else {
+                [0.0; 3]
+            };
+            for c in 0..pj {
+                let d: f64 = (0..3).map(|row| n[row] * da[row][c]).sum();
+                j[(base, c)] = d * self.range[c] / self.w[base];
+            }
             if self.vector {
                 let up = pose.up.unwrap_or([0.0; 3]);
                 for row in 0..3 {
-                    let k = 3 * i + row;
+                    let k = base + 1 + row;
                     r.push((a[row] - self.g * up[row]) / self.w[k]);
-                    for c in 0..self.p.min(jac as usize * 9) {
+                    for c in 0..pj {
                         j[(k, c)] = da[row][c] * self.range[c] / self.w[k];
                     }
-                }
-            } else {
-                let na = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-                r.push((na - self.g) / self.w[i]);
-                let n = if na > 0.0 {
-                    a.map(|c| c / na)
-                } else {
-                    [0.0; 3]
-                };
-                for c in 0..self.p.min(jac as usize * 9) {
-                    let d: f64 = (0..3).map(|row| n[row] * da[row][c]).sum();
-                    j[(i, c)] = d * self.range[c] / self.w[i];
                 }
             }
         }
@@ -582,7 +598,7 @@ fn fit(poses: &[Pose], opts: &AccelFitOptions, vector: bool) -> Result<AccelFit,
     opts.check()?;
     check_poses(poses, vector)?;
     let n = poses.len();
-    let per = if vector { 3 } else { 1 };
+    let per = if vector { 4 } else { 1 };
     let sizes: Vec<usize> = [9, 6, 3].into_iter().filter(|&p| per * n >= p).collect();
     let what = if vector {
         "a known-direction fit of the 3 biases"
@@ -592,15 +608,16 @@ fn fit(poses: &[Pose], opts: &AccelFitOptions, vector: bool) -> Result<AccelFit,
     if sizes.is_empty() {
         return Err(SessionError::TooFewPoses {
             found: n,
-            needed: 3 / per,
+            needed: if vector { 1 } else { 3 },
             what: what.into(),
         });
     }
     let mut warnings = Vec::new();
     if sizes[0] < 9 {
         warnings.push(format!(
-            "only {n} poses: a norm fit needs at least 9 for the misalignments and 6 for the \
-             scales; fitting {} parameters ({})",
+            "only {n} poses ({} residuals): at least 9 residuals are needed for the \
+             misalignments and 6 for the scales; fitting {} parameters ({})",
+            per * n,
             sizes[0],
             if sizes[0] == 6 {
                 "bias and scale"
@@ -649,6 +666,7 @@ fn fit_size(
         pr.misalignment_rad,
     ];
     let g = opts.gravity_m_s2;
+    let tilt = g * opts.direction_tolerance_deg.to_radians();
     let se: Vec<f64> = poses
         .iter()
         .flat_map(|q| {
@@ -660,18 +678,18 @@ fn fit_size(
                 .sum::<f64>()
                 .sqrt()
                 .max(1e-12);
-            let axis = [0, 1, 2].map(|c| (q.accel_std[c] / sn).max(MIN_SE));
+            let axis = [0, 1, 2].map(|c| (q.accel_std[c] / sn).max(MIN_SE).hypot(tilt));
             let norm = [0, 1, 2]
                 .map(|c| (q.mean_accel[c] / na * q.accel_std[c]).powi(2))
                 .iter()
                 .sum::<f64>()
                 .sqrt()
                 / sn;
+            let mut rows = vec![norm.max(MIN_SE)];
             if vector {
-                axis.to_vec()
-            } else {
-                vec![norm.max(MIN_SE)]
+                rows.extend(axis);
             }
+            rows
         })
         .collect();
     let w: Vec<f64> = match opts.weighting {
@@ -711,7 +729,7 @@ fn fit_size(
     .sqrt();
     let ses = scaled_std_errors(&j, sigma);
     let bad: Vec<String> = (0..p)
-        .filter(|&k| !(ses[k] <= opts.determined_fraction))
+        .filter(|&k| ses[k].is_nan() || ses[k] > opts.determined_fraction)
         .map(|k| {
             format!(
                 "{} (standard error {:.3e} {} > limit {:.3e})",
@@ -762,4 +780,382 @@ fn fit_size(
         iterations: res.iterations,
         warnings,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::session::synth::Rng;
+
+    fn truth() -> AccelModel {
+        AccelModel::new([0.01, -0.02, 0.015], [1.02, 0.97, 1.01], [0.3, -0.5, 0.2]).unwrap()
+    }
+
+    const NOISE: f64 = 0.015;
+    const SAMPLES: usize = 300;
+
+    /// A pose whose true up direction is `u`: raw mean = truth⁻¹(g u) + the noise of a mean.
+    fn pose(m: &AccelModel, u: [f64; 3], rng: &mut Rng, noise: f64) -> Pose {
+        let raw = m.invert(u.map(|c| G0 * c));
+        let se = noise / (SAMPLES as f64).sqrt();
+        Pose {
+            label: "p".into(),
+            mean_accel: raw.map(|c| c + se * rng.normal()),
+            accel_std: [noise; 3],
+            samples: SAMPLES,
+            up: Some(u),
+        }
+    }
+
+    fn random_poses(n: usize, seed: u64) -> Vec<Pose> {
+        let mut rng = Rng::new(seed);
+        (0..n)
+            .map(|_| {
+                let u = rng.unit_vector();
+                pose(&truth(), [u[0], u[1], u[2]], &mut rng, NOISE)
+            })
+            .collect()
+    }
+
+    fn params(m: &AccelModel) -> [f64; 9] {
+        let (b, k, t) = (m.bias(), m.scale(), m.misalignment());
+        [b[0], b[1], b[2], k[0], k[1], k[2], t[0], t[1], t[2]]
+    }
+
+    fn ses(f: &AccelFit) -> [Option<f64>; 9] {
+        let s = &f.std_errors;
+        let (b, k, t) = (s.bias_m_s2, s.scale, s.misalignment_rad);
+        [b[0], b[1], b[2], k[0], k[1], k[2], t[0], t[1], t[2]]
+    }
+
+    #[test]
+    fn model_apply_invert_and_json() {
+        let m = truth();
+        let a = [1.0, -9.0, 3.0];
+        let back = m.apply(m.invert(a));
+        assert!((0..3).all(|c| (back[c] - a[c]).abs() < 1e-12));
+        assert_eq!(AccelModel::nominal().apply(a), a);
+        let v: serde_json::Value = serde_json::to_value(&m).unwrap();
+        assert_eq!(v["form"], FORM);
+        assert_eq!(v["T"][1][0], 0.01);
+        assert_eq!(v["T"][0][1], 0.0);
+        assert_eq!(v["K"][1][1], 0.97);
+        assert_eq!(v["bias_m_s2"][1], -0.5);
+        let back: AccelModel = serde_json::from_value(v.clone()).unwrap();
+        assert_eq!(back, m);
+        let mut bad = v.clone();
+        bad["T"][0][1] = 0.1.into();
+        let e = serde_json::from_value::<AccelModel>(bad)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unit lower-triangular"), "{e}");
+        let mut bad = v.clone();
+        bad["K"][0][0] = (-1.0).into();
+        assert!(serde_json::from_value::<AccelModel>(bad).is_err());
+        let mut bad = v;
+        bad["form"] = "a = K a".into();
+        assert!(serde_json::from_value::<AccelModel>(bad).is_err());
+        assert!(AccelModel::new([0.0; 3], [1.0, 0.0, 1.0], [0.0; 3]).is_err());
+    }
+
+    #[test]
+    fn normal_gravity_is_wgs84_somigliana() {
+        assert!((normal_gravity(0.0).unwrap() - 9.780_325_335_9).abs() < 1e-10);
+        assert!((normal_gravity(90.0).unwrap() - 9.832_184_937_8).abs() < 1e-9);
+        assert!((normal_gravity(-90.0).unwrap() - 9.832_184_937_8).abs() < 1e-9);
+        let g45 = normal_gravity(45.0).unwrap();
+        assert!(g45 > 9.78 && g45 < 9.832 && g45 == normal_gravity(-45.0).unwrap());
+        assert!(normal_gravity(91.0).is_err() && normal_gravity(f64::NAN).is_err());
+    }
+
+    /// 30 random poses, 20 seeds: the 9 parameters come back within 3 standard errors
+    /// (seed 0), and the standard errors match the Monte-Carlo spread within a factor 2.
+    #[test]
+    fn recovers_nine_parameters_with_honest_standard_errors() {
+        let tr = params(&truth());
+        let seeds = 20;
+        let mut est = Vec::new();
+        let mut se_all = Vec::new();
+        for seed in 0..seeds {
+            let f = fit_accel(&random_poses(30, seed), &AccelFitOptions::default()).unwrap();
+            assert_eq!(f.parameters, 9, "seed {seed}: {:?}", f.warnings);
+            assert!(f.warnings.is_empty(), "{:?}", f.warnings);
+            assert!(
+                f.norm_after.max_m_s2 < 5.0 * NOISE / (SAMPLES as f64).sqrt(),
+                "{:?}",
+                f.norm_after
+            );
+            assert!(f.norm_before.rms_m_s2 > 0.05);
+            let s: Vec<f64> = ses(&f).iter().map(|s| s.unwrap()).collect();
+            let x = params(&f.model);
+            if seed == 0 {
+                for j in 0..9 {
+                    assert!(
+                        (x[j] - tr[j]).abs() <= 3.0 * s[j],
+                        "{}: {} vs {} (se {})",
+                        NAMES[j],
+                        x[j],
+                        tr[j],
+                        s[j]
+                    );
+                }
+            }
+            est.push(x);
+            se_all.push(s);
+        }
+        for j in 0..9 {
+            let mean = est.iter().map(|x| x[j]).sum::<f64>() / seeds as f64;
+            let spread = (est.iter().map(|x| (x[j] - mean).powi(2)).sum::<f64>()
+                / (seeds - 1) as f64)
+                .sqrt();
+            let se = (se_all.iter().map(|s| s[j] * s[j]).sum::<f64>() / seeds as f64).sqrt();
+            let ratio = se / spread;
+            eprintln!(
+                "{:>17}: truth {:+.5} mean {:+.5} MC spread {:.2e} mean SE {:.2e} ratio {ratio:.2}",
+                NAMES[j], tr[j], mean, spread, se
+            );
+            assert!(
+                (0.5..=2.0).contains(&ratio),
+                "{}: SE {se:.3e} vs spread {spread:.3e}",
+                NAMES[j]
+            );
+            assert!(
+                (mean - tr[j]).abs() <= 3.0 * se / (seeds as f64).sqrt() + 1e-12,
+                "{}: biased",
+                NAMES[j]
+            );
+        }
+    }
+
+    /// Five poses of an accelerometer whose errors are mostly bias (scales 0.2 %,
+    /// misalignments 1 mrad): the fit warns and falls back to the 3 biases.
+    #[test]
+    fn five_poses_warn_and_fall_back_to_bias() {
+        let m =
+            AccelModel::new([1e-3, -1e-3, 5e-4], [1.002, 0.998, 1.001], [0.3, -0.5, 0.2]).unwrap();
+        let mut rng = Rng::new(3);
+        let p: Vec<Pose> = (0..5)
+            .map(|_| {
+                let u = rng.unit_vector();
+                pose(&m, [u[0], u[1], u[2]], &mut rng, NOISE)
+            })
+            .collect();
+        let f = fit_accel(&p, &AccelFitOptions::default()).unwrap();
+        eprintln!(
+            "5 poses: {:?} se {:?}; warnings {:?}",
+            f.model.bias(),
+            f.std_errors.bias_m_s2,
+            f.warnings
+        );
+        for c in 0..3 {
+            assert!(
+                (f.model.bias()[c] - m.bias()[c]).abs() < 0.05,
+                "{:?}",
+                f.model.bias()
+            );
+        }
+        assert_eq!(f.parameters, 3);
+        assert!(f.warnings[0].contains("only 5 poses"), "{:?}", f.warnings);
+        assert!(f.std_errors.scale.iter().all(|s| s.is_none()));
+        assert!(f.std_errors.misalignment_rad.iter().all(|s| s.is_none()));
+        assert!(f.std_errors.bias_m_s2.iter().all(|s| s.is_some()));
+        assert_eq!(f.model.scale(), [1.0; 3]);
+        assert!(f.norm_after.rms_m_s2 < f.norm_before.rms_m_s2);
+        let e = fit_accel(&p[..2], &AccelFitOptions::default()).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SessionError::TooFewPoses {
+                    found: 2,
+                    needed: 3,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn one_orientation_is_not_determined() {
+        let mut rng = Rng::new(5);
+        let p: Vec<Pose> = (0..12)
+            .map(|_| pose(&truth(), [0.0, 0.0, -1.0], &mut rng, NOISE))
+            .collect();
+        let e = fit_accel(&p, &AccelFitOptions::default()).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            matches!(e, SessionError::AccelNotDetermined { poses: 12, .. }),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("bias x") && msg.contains("not determined"),
+            "{msg}"
+        );
+        assert!(e.is_bad_input());
+    }
+
+    #[test]
+    fn poorly_spread_poses_fall_back_and_say_which() {
+        // twelve poses within 15 deg of z up: the tilt is too small for scales x, y and
+        // the misalignments
+        let mut rng = Rng::new(9);
+        let p: Vec<Pose> = (0..12)
+            .map(|_| {
+                let (a, b) = (rng.range(-0.26, 0.26), rng.range(-0.26, 0.26));
+                let u = nalgebra::Vector3::new(a, b, 1.0).normalize();
+                pose(&truth(), [u[0], u[1], u[2]], &mut rng, NOISE)
+            })
+            .collect();
+        let f = fit_accel(&p, &AccelFitOptions::default());
+        let text = match &f {
+            Ok(f) => {
+                assert!(f.parameters < 9);
+                f.warnings.join(" | ")
+            }
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            text.contains("9-parameter model: not determined") && text.contains("misalignment"),
+            "{text}"
+        );
+    }
+
+    /// Six axis poses with exactly known directions (tolerance 0, a precision cube)
+    /// determine all 9 parameters, noise-free exactly; with the default 1 deg tolerance
+    /// of hand-placed poses the misalignments are not determined and the fit says so.
+    #[test]
+    fn known_directions_six_poses() {
+        let dirs = [
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ];
+        let cube = AccelFitOptions {
+            direction_tolerance_deg: 0.0,
+            ..Default::default()
+        };
+        let mut rng = Rng::new(1);
+        let exact: Vec<Pose> = dirs
+            .iter()
+            .map(|&u| pose(&truth(), u, &mut rng, 0.0))
+            .collect();
+        let f = fit_accel_known(&exact, &cube).unwrap();
+        assert_eq!(f.parameters, 9);
+        let (x, tr) = (params(&f.model), params(&truth()));
+        assert!((0..9).all(|j| (x[j] - tr[j]).abs() < 1e-9), "{x:?}");
+        assert!(f.vector_after.unwrap().max_m_s2 < 1e-8);
+        let noisy: Vec<Pose> = dirs
+            .iter()
+            .map(|&u| pose(&truth(), u, &mut rng, NOISE))
+            .collect();
+        let f = fit_accel_known(&noisy, &cube).unwrap();
+        let (x, s) = (params(&f.model), ses(&f));
+        for j in 0..9 {
+            assert!((x[j] - tr[j]).abs() <= 4.0 * s[j].unwrap(), "{}", NAMES[j]);
+        }
+        let hand = fit_accel_known(&noisy, &AccelFitOptions::default()).unwrap();
+        assert_eq!(hand.parameters, 6, "{:?}", hand.warnings);
+        assert!(
+            hand.warnings[0].contains("misalignment"),
+            "{:?}",
+            hand.warnings
+        );
+        for j in 0..6 {
+            let se = ses(&hand)[j].unwrap();
+            assert!(se < 0.1 * [1.0, 0.1][j / 3], "{}: {se}", NAMES[j]);
+        }
+        let mut missing = noisy.clone();
+        missing[2].up = None;
+        assert!(fit_accel_known(&missing, &AccelFitOptions::default()).is_err());
+    }
+
+    /// The real Ferraris log: a norm fit on its six static sections (6 poses: bias and
+    /// scale) puts |a_cal| of every pose within 0.005 m/s² of g, and so does the
+    /// known-direction fit; the rests the detector found outside the
+    /// sections (held out of both fits) come within 0.01 m/s² (1 mg) of g.
+    #[test]
+    fn ferraris_static_poses_reach_g() {
+        use crate::session::sections::SectionKind;
+        use crate::session::statics::{detect_statics, StaticInterval, StaticOptions};
+        let (log, secs) = crate::session::synth::ferraris();
+        let statics: Vec<&_> = secs
+            .iter()
+            .filter(|s| s.kind() == SectionKind::Static)
+            .collect();
+        let poses: Vec<Pose> = statics
+            .iter()
+            .map(|s| {
+                Pose::from_interval(
+                    &StaticInterval::from_range(&log, s.start, s.end).unwrap(),
+                    s.up_direction(),
+                )
+            })
+            .collect();
+        let rep = detect_statics(&log, &StaticOptions::default()).unwrap();
+        let held_out: Vec<Pose> = rep
+            .intervals
+            .iter()
+            .filter(|iv| {
+                statics
+                    .iter()
+                    .all(|s| iv.end <= s.start || iv.start >= s.end)
+            })
+            .map(|iv| Pose::from_interval(iv, None))
+            .collect();
+        assert!(held_out.len() >= 5, "{}", held_out.len());
+        let opts = AccelFitOptions::default();
+        for (name, f) in [
+            ("norm", fit_accel(&poses, &opts).unwrap()),
+            ("known", fit_accel_known(&poses, &opts).unwrap()),
+        ] {
+            let out = ResidualStats::of(held_out.iter().map(|p| {
+                let a = f.model.apply(p.mean_accel);
+                (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt() - G0
+            }));
+            eprintln!(
+                "{name}: {} params, before {:?}, after {:?}, vector {:?}, held-out {out:?}\n  model {}\n  se {:?}\n  warnings {:?}",
+                f.parameters, f.norm_before, f.norm_after, f.vector_after,
+                serde_json::to_string(&f.model).unwrap(), f.std_errors, f.warnings
+            );
+            assert!(
+                f.norm_before.max_m_s2 > 0.3,
+                "the raw poses are off by tenths of m/s^2"
+            );
+            assert!(f.norm_after.max_m_s2 < 0.005, "{name}: {:?}", f.norm_after);
+            // not fitted, so looser: within 1 mg (the six poses leave no dof to average)
+            assert!(out.max_m_s2 < 0.01, "{name}: held-out {out:?}");
+        }
+        assert_eq!(fit_accel(&poses, &opts).unwrap().parameters, 6);
+    }
+
+    #[test]
+    fn options_are_checked() {
+        for o in [
+            AccelFitOptions {
+                gravity_m_s2: 1.0,
+                ..Default::default()
+            },
+            AccelFitOptions {
+                determined_fraction: 0.0,
+                ..Default::default()
+            },
+            AccelFitOptions {
+                max_iters: 0,
+                ..Default::default()
+            },
+            AccelFitOptions {
+                prior_range: PriorRange {
+                    scale: -0.1,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+        ] {
+            let e = o.check().unwrap_err();
+            assert!(e.to_string().contains("AccelFitOptions::"), "{e}");
+        }
+    }
 }

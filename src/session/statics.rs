@@ -634,27 +634,8 @@ fn trim(x: &[[f64; 6]], s: usize, e: usize, w: usize, l: &Limits, edge: f64) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::imu::{read_csv, AccelUnit, GyroUnit, ReadOptions};
-    use crate::session::sections::{read_sections, SectionKind};
-    use crate::session::synth::{simulate, SynthSpec};
-    use std::path::Path;
-
-    const DATA: &str = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/data/imucal_ferraris"
-    );
-
-    pub(crate) fn ferraris() -> ImuLog {
-        read_csv(
-            &Path::new(DATA).join("session.csv"),
-            &ReadOptions {
-                gyro_unit: GyroUnit::DegPerS,
-                accel_unit: AccelUnit::MPerS2,
-                rate_hz: Some(102.4),
-            },
-        )
-        .expect("the Ferraris log reads")
-    }
+    use crate::session::sections::SectionKind;
+    use crate::session::synth::{ferraris, simulate, SynthSpec};
 
     fn overlap(a: (usize, usize), b: (usize, usize)) -> usize {
         a.1.min(b.1).saturating_sub(a.0.max(b.0))
@@ -664,8 +645,7 @@ mod tests {
     /// no detected interval touches a turn.
     #[test]
     fn ferraris_statics_match_sections_and_avoid_turns() {
-        let log = ferraris();
-        let secs = read_sections(&Path::new(DATA).join("sections.json"), log.len()).unwrap();
+        let (log, secs) = ferraris();
         let rep = detect_statics(&log, &StaticOptions::default()).unwrap();
         eprintln!("floor {:?}\nthresholds {:?}", rep.floor, rep.thresholds);
         for iv in &rep.intervals {

@@ -9,8 +9,10 @@
 //! at rest `f = Rᵀ (0, 0, -g)`.
 
 use super::accel::AccelModel;
-use crate::imu::ImuLog;
+use super::sections::{read_sections, Section};
+use crate::imu::{read_csv, AccelUnit, GyroUnit, ImuLog, ReadOptions};
 use nalgebra::{UnitQuaternion, Vector3};
+use std::path::Path;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -232,4 +234,17 @@ pub(crate) fn simulate(spec: &SynthSpec, seed: u64) -> Synth {
         vertical_turn: vertical,
         gyro_bias: bias,
     }
+}
+
+/// The real Ferraris session (102.4 Hz, gyro deg/s) and its sections.
+pub(crate) fn ferraris() -> (ImuLog, Vec<Section>) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/imucal_ferraris");
+    let opts = ReadOptions {
+        gyro_unit: GyroUnit::DegPerS,
+        accel_unit: AccelUnit::MPerS2,
+        rate_hz: Some(102.4),
+    };
+    let log = read_csv(&dir.join("session.csv"), &opts).expect("the Ferraris log reads");
+    let secs = read_sections(&dir.join("sections.json"), log.len()).expect("its sections parse");
+    (log, secs)
 }
