@@ -10,18 +10,19 @@
 //!    with `σ_d = 1.4826 MAD(Δt) / √2`.
 //! 2. Drops are steps: `u_k = t_k - T₀ k` (consecutive numbers) jumps by `m T` where `m`
 //!    samples are missing and stays there, while jitter does not persist. The difference
-//!    of the means of `u` over the `L` samples after and before `k` peaks at a step; each
-//!    run above `T₀/2` gives one step, placed at the least-squares change point of a
+//!    of the means of `u` over the `L` samples after and before `k` peaks at a step (a
+//!    triangle of half-width `L`); each run above `T₀/2` (runs of one sign closer than `L`
+//!    merged, noise can split a triangle's top) gives one step, placed at the least-squares change point of a
 //!    two-level fit within ±`L` and sized `m = round(Δ / T₀)` from the difference of the
 //!    medians of the two levels. A negative step (time falls behind the clock) is not a
 //!    drop and makes the clock non-uniform.
 //! 3. Robust fit of `t = a + T n` (Huber IRLS, `c = 1.345 σ`, `σ` from the MAD); then the
 //!    same step search on the residuals catches what the rough period hid, twice at most.
-//! 4. Uniform when: no negative step; the local period (median of the windowed slopes
-//!    in blocks of `max(8L, 200)` samples) stays within `rate_change_tol` of `T₀` in every
-//!    block (else a rate change, reported with its time); the residuals' block means stay
-//!    within `drift_tol · T`; and at most `max_missing_fraction` of the samples are
-//!    missing.
+//! 4. Uniform when: the local periods (median of the windowed slopes in blocks of
+//!    `max(8L, 200)` samples) agree within `rate_change_tol` (else a rate change, reported
+//!    with its time, and the only reason given); no negative step; the residuals' block
+//!    means stay within `drift_tol · T`; and at most `max_missing_fraction` of the samples
+//!    are missing.
 //!
 //! [`ClockMode::Auto`] keeps the times when they are already uniform to rounding (every
 //! |residual| ≤ `as_is_tol · T`) or when the clock is not uniform (it cannot be one
@@ -53,8 +54,8 @@ pub struct ClockOptions {
     /// Times are uniform to rounding when every |residual| ≤ this · T (0 <= f < 0.5).
     /// Default 0.01.
     pub as_is_tol: f64,
-    /// A block whose local period differs from T₀ by more than this fraction is a rate
-    /// change (0 < f). Default 0.05.
+    /// Local periods (per block of samples) that differ by more than this fraction mean
+    /// a rate change (0 < f). Default 0.05.
     pub rate_change_tol: f64,
     /// The fit's residual block means must stay within this · T (0 < f). Default 0.5.
     pub drift_tol: f64,
@@ -238,6 +239,20 @@ fn find_steps(u: &[f64], l: usize, period: f64) -> Vec<(usize, i64)> {
             k += 1;
         }
     }
+    // one step makes a triangle of half-width L in d; noise can split its top into two
+    // runs: candidates closer than L are one step (the larger |d| stands for it)
+    let mut merged: Vec<usize> = Vec::new();
+    for p in cands {
+        match merged.last_mut() {
+            Some(q) if p - *q < l && d(p) * d(*q) > 0.0 => {
+                if d(p).abs() > d(*q).abs() {
+                    *q = p;
+                }
+            }
+            _ => merged.push(p),
+        }
+    }
+    let cands = merged;
     let mut out = Vec::new();
     for (i, &p) in cands.iter().enumerate() {
         let lo = if i > 0 {
@@ -313,19 +328,22 @@ pub fn analyse_clock(log: &ImuLog, opts: &ClockOptions) -> Result<ClockReport, S
     let resid: Vec<f64> = (0..n)
         .map(|k| t[k] - a - period * numbers[k] as f64)
         .collect();
+    let block = (8 * l).max(200);
     let mut reasons = Vec::new();
-    if let Some(k) = (1..n).find(|&k| inc[k] < 1) {
+    if let Some(why) = rate_change(&slopes, block, t, opts.rate_change_tol) {
+        reasons.push(why);
+    } else if let Some(k) = (1..n).find(|&k| inc[k] < 1) {
         reasons.push(format!(
             "time falls behind the clock by {} period(s) near t = {:.3} s (sample {k})",
             1 - inc[k],
             t[k]
         ));
     }
-    let block = (8 * l).max(200);
-    rate_change(&slopes, block, t, t0, opts.rate_change_tol, &mut reasons);
-    drift(&resid, block, t, period, opts.drift_tol, &mut reasons);
+    if reasons.is_empty() {
+        drift(&resid, block, t, period, opts.drift_tol, &mut reasons);
+    }
     let missing: u64 = inc.iter().skip(1).map(|&i| (i - 1).max(0) as u64).sum();
-    if missing as f64 > opts.max_missing_fraction * n as f64 {
+    if reasons.is_empty() && missing as f64 > opts.max_missing_fraction * n as f64 {
         reasons.push(format!("{missing} samples would be missing, more than {:.0} % of {n}: not a uniform clock with drops", 100.0 * opts.max_missing_fraction));
     }
     decide(
@@ -374,31 +392,39 @@ fn gaps(inc: &[i64], numbers: &[u64], a: f64, period: f64) -> Vec<Gap> {
         .collect()
 }
 
-/// A block whose local period (median windowed slope) leaves `tol` of `t0`.
-fn rate_change(
-    slopes: &[f64],
-    block: usize,
-    t: &[f64],
-    t0: f64,
-    tol: f64,
-    reasons: &mut Vec<String>,
-) {
-    let mut prev = t0;
-    for (b, chunk) in slopes.chunks(block).enumerate() {
-        if chunk.len() < block / 2 {
-            break;
-        }
-        let p = median(chunk);
-        if (p - t0).abs() > tol * t0 {
-            let k = b * block;
-            reasons.push(format!(
-                "the rate changes from {:.3} Hz to {:.3} Hz near t = {:.3} s (sample {k}); the log's median rate is {:.3} Hz",
-                1.0 / prev, 1.0 / p, t[k], 1.0 / t0
-            ));
-            return;
-        }
-        prev = p;
+/// Local periods (median windowed slope per block) that differ by more than `tol`: the
+/// first jump between neighbouring blocks, or else the whole range, as a reason.
+fn rate_change(slopes: &[f64], block: usize, t: &[f64], tol: f64) -> Option<String> {
+    let periods: Vec<(usize, f64)> = slopes
+        .chunks(block)
+        .enumerate()
+        .filter(|(_, c)| c.len() >= block / 2)
+        .map(|(b, c)| (b * block, median(c)))
+        .collect();
+    let lo = periods.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let hi = periods.iter().map(|p| p.1).fold(0.0, f64::max);
+    if periods.len() < 2 || hi <= lo * (1.0 + tol) {
+        return None;
     }
+    let jump = periods
+        .windows(2)
+        .find(|w| (w[1].1 - w[0].1).abs() > tol * w[0].1.min(w[1].1));
+    Some(match jump {
+        Some(w) => format!(
+            "the rate changes from {:.3} Hz to {:.3} Hz near t = {:.3} s (sample {})",
+            1.0 / w[0].1,
+            1.0 / w[1].1,
+            t[w[1].0],
+            w[1].0
+        ),
+        None => format!(
+            "the local rate drifts between {:.3} Hz and {:.3} Hz over {:.3}-{:.3} s",
+            1.0 / hi,
+            1.0 / lo,
+            t[0],
+            t[t.len() - 1]
+        ),
+    })
 }
 
 /// The fit's residual block means leave `tol` periods: the clock is not one line.
@@ -460,4 +486,217 @@ fn decide(
         ));
     }
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::session::synth::Rng;
+
+    const T: f64 = 0.01;
+
+    /// Host receive times of a 100 Hz clock: sample numbers skip the dropped runs
+    /// `(after, missing)`, each time is delayed by U[0, jitter], and the host keeps them
+    /// monotonic (1 µs at least between two).
+    fn host_times(
+        n: usize,
+        drops: &[(usize, u64)],
+        jitter: f64,
+        seed: u64,
+    ) -> (Vec<f64>, Vec<u64>) {
+        let mut rng = Rng::new(seed);
+        let (mut t, mut nums) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let mut num = 0u64;
+        for k in 0..n {
+            if k > 0 {
+                num += 1 + drops.iter().find(|d| d.0 + 1 == k).map_or(0, |d| d.1);
+            }
+            let raw = 3.0 + T * num as f64 + jitter * rng.uniform();
+            let prev = t.last().copied().unwrap_or(f64::NEG_INFINITY);
+            t.push(raw.max(prev + 1e-6));
+            nums.push(num);
+        }
+        (t, nums)
+    }
+
+    fn log_with(t: Vec<f64>) -> ImuLog {
+        let n = t.len();
+        ImuLog {
+            t,
+            gyro: vec![[0.0; 3]; n],
+            accel: vec![[0.0, 0.0, -9.8]; n],
+            ..Default::default()
+        }
+    }
+
+    /// 100 Hz with delays of up to 5-15 ms (and 30 ms, i.e. ±15 ms about the mean) and
+    /// three dropped runs: period within 0.01 %,
+    /// every drop found with its count at its place (±2 samples: with jitter wider than
+    /// the period the exact sample is ambiguous), no false drops, and the log fitted.
+    #[test]
+    fn jittered_clock_with_drops_is_fitted() {
+        let mut exact = 0;
+        let mut total = 0;
+        for (seed, jitter) in (0..16).map(|s| (s, [0.005, 0.010, 0.015, 0.030][s as usize % 4])) {
+            // three runs of 1-5 samples at random places at least 1000 samples apart
+            let mut rng = Rng::new(100 + seed);
+            let drops: Vec<(usize, u64)> = (0..3)
+                .map(|i| {
+                    (
+                        1_000 + 3_500 * i + (rng.uniform() * 2_500.0) as usize,
+                        1 + (rng.uniform() * 5.0) as u64,
+                    )
+                })
+                .collect();
+            let (t, truth) = host_times(12_000, &drops, jitter, seed);
+            let r = analyse_clock(&log_with(t.clone()), &ClockOptions::default()).unwrap();
+            let rel = (r.period_s - T).abs() / T;
+            eprintln!(
+                "seed {seed}, jitter {:.0} ms: period error {rel:.2e}, jitter rms {:.2} ms max {:.2} ms, gaps {:?}",
+                jitter * 1e3, r.jitter_rms_s * 1e3, r.jitter_max_s * 1e3,
+                r.gaps.iter().map(|g| (g.after_sample, g.missing)).collect::<Vec<_>>()
+            );
+            assert!(rel < 1e-4, "period {} s", r.period_s);
+            assert!(r.uniform && r.applied == ClockMode::Fit, "{:?}", r.warnings);
+            assert_eq!(r.gaps.len(), drops.len(), "{:?}", r.gaps);
+            assert_eq!(r.missing_samples, drops.iter().map(|d| d.1).sum::<u64>());
+            for (g, &(after, missing)) in r.gaps.iter().zip(&drops) {
+                assert_eq!(g.missing, missing);
+                // ±15 ms about the mean (30 ms of delay, three periods) is beyond the
+                // brief's 15 ms: the monotonic host clamps runs of samples together and
+                // the place of a one-sample drop blurs over a few tens of samples
+                let tol = if jitter > 0.015 { 20 } else { 2 };
+                assert!(
+                    g.after_sample.abs_diff(after) <= tol,
+                    "{g:?} vs after {after}"
+                );
+                if jitter <= 0.015 {
+                    exact += (g.after_sample == after) as usize;
+                    total += 1;
+                }
+                assert!((g.duration_s - missing as f64 * T).abs() < 1e-6);
+            }
+            let off = r
+                .sample_numbers
+                .iter()
+                .zip(&truth)
+                .filter(|(a, b)| a != b)
+                .count();
+            assert!(
+                off <= if jitter > 0.015 { 60 } else { 6 },
+                "{off} samples numbered wrong"
+            );
+            assert!(
+                r.warnings.iter().any(|w| w.contains("jitter")),
+                "{:?}",
+                r.warnings
+            );
+            assert_eq!(
+                r.warnings
+                    .iter()
+                    .filter(|w| w.contains("missing after sample"))
+                    .count(),
+                3
+            );
+            let fitted = r.apply(&log_with(t)).unwrap();
+            assert!(fitted
+                .t
+                .windows(2)
+                .all(|w| (w[1] - w[0] - T).abs() < 1e-6 || w[1] - w[0] > 1.5 * T));
+        }
+        eprintln!("{exact} of {total} drops (delays <= 15 ms) placed at the exact sample");
+    }
+
+    #[test]
+    fn clean_times_are_kept_without_warning() {
+        let t: Vec<f64> = (0..5_000).map(|k| k as f64 / 102.4).collect();
+        let r = analyse_clock(&log_with(t), &ClockOptions::default()).unwrap();
+        assert_eq!(r.applied, ClockMode::AsIs);
+        assert!(
+            r.warnings.is_empty() && r.gaps.is_empty() && r.uniform,
+            "{:?}",
+            r.warnings
+        );
+        assert!((r.rate_hz - 102.4).abs() < 1e-9 && r.jitter_max_s < 1e-12);
+        // exact times with a dropped run: kept as they are, the gap listed
+        let (t, _) = host_times(3_000, &[(1_234, 4)], 0.0, 1);
+        let r = analyse_clock(&log_with(t), &ClockOptions::default()).unwrap();
+        assert_eq!(r.applied, ClockMode::AsIs);
+        assert_eq!(r.gaps.len(), 1);
+        assert_eq!((r.gaps[0].after_sample, r.gaps[0].missing), (1_234, 4));
+        assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
+        assert!(
+            r.warnings[0].contains("4 sample(s) missing after sample 1234"),
+            "{:?}",
+            r.warnings
+        );
+    }
+
+    /// 100 Hz then 50 Hz: not one uniform clock; auto keeps the times and says so, a
+    /// forced fit is refused.
+    #[test]
+    fn rate_change_is_not_fitted() {
+        for jitter in [0.0, 0.004] {
+            let mut rng = Rng::new(7);
+            let mut t = Vec::new();
+            let mut clock = 0.0;
+            for k in 0..8_000 {
+                clock += if k < 4_000 { 0.01 } else { 0.02 };
+                let prev = t.last().copied().unwrap_or(f64::NEG_INFINITY);
+                t.push((clock + jitter * rng.uniform()).max(prev + 1e-6));
+            }
+            let log = log_with(t);
+            let r = analyse_clock(&log, &ClockOptions::default()).unwrap();
+            eprintln!("jitter {jitter}: {:?}", r.warnings);
+            assert!(!r.uniform && r.applied == ClockMode::AsIs);
+            assert!(r.gaps.is_empty());
+            assert_eq!(r.warnings.len(), 1);
+            assert!(
+                r.warnings[0].contains("not a uniform clock")
+                    && r.warnings[0].contains("rate changes"),
+                "{:?}",
+                r.warnings
+            );
+            assert!(r.warnings[0].contains("to 50.0"), "{:?}", r.warnings);
+            assert_eq!(r.apply(&log).unwrap().t, log.t);
+            let forced = ClockOptions {
+                mode: ClockMode::Fit,
+                ..Default::default()
+            };
+            let e = analyse_clock(&log, &forced).unwrap_err();
+            assert!(
+                matches!(e, SessionError::ClockNotUniform { .. }) && e.is_bad_input(),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let e =
+            analyse_clock(&log_with(vec![0.0, 0.01, 0.02]), &ClockOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("at least 10"), "{e}");
+        let mut log = log_with((0..100).map(|k| k as f64 * 0.01).collect());
+        log.t[50] = log.t[49];
+        assert!(analyse_clock(&log, &ClockOptions::default())
+            .unwrap_err()
+            .to_string()
+            .contains("does not increase"));
+        let bad = ClockOptions {
+            as_is_tol: 0.7,
+            ..Default::default()
+        };
+        assert!(bad
+            .check()
+            .unwrap_err()
+            .to_string()
+            .contains("ClockOptions::as_is_tol"));
+        let good = log_with((0..100).map(|k| k as f64 * 0.01).collect());
+        let r = analyse_clock(&good, &ClockOptions::default()).unwrap();
+        assert!(matches!(
+            r.apply(&log_with(vec![0.0; 5])),
+            Err(SessionError::LogMismatch { .. })
+        ));
+        assert_eq!(r.fitted_time(100), None);
+    }
 }
