@@ -440,7 +440,7 @@ const NAMES: [&str; 9] = [
     "misalignment t20",
     "misalignment t21",
 ];
-const UNITS: [&str; 3] = ["m/s^2", "", "rad"];
+const UNITS: [&str; 3] = [" m/s^2", "", " rad"];
 /// Noise floor of a standard error of a mean, m/s².
 const MIN_SE: f64 = 1e-6;
 
@@ -646,6 +646,30 @@ fn fit(poses: &[Pose], opts: &AccelFitOptions, vector: bool) -> Result<AccelFit,
     Err(SessionError::AccelNotDetermined { poses: n, reason: format!("{last} (even with 3 parameters); the poses must point in at least 3 independent directions") })
 }
 
+/// The predicted standard error of each residual, m/s² (module docs): the norm's, and
+/// with `vector` each axis' with the direction tolerance `tilt` (m/s²) added.
+fn residual_std_errors(poses: &[Pose], vector: bool, tilt: f64) -> Vec<f64> {
+    let mut out = Vec::with_capacity(poses.len() * if vector { 4 } else { 1 });
+    for q in poses {
+        let sn = (q.samples as f64).sqrt();
+        let na = q
+            .mean_accel
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt()
+            .max(1e-12);
+        let norm2: f64 = (0..3)
+            .map(|c| (q.mean_accel[c] / na * q.accel_std[c]).powi(2))
+            .sum();
+        out.push((norm2.sqrt() / sn).max(MIN_SE));
+        if vector {
+            out.extend((0..3).map(|c| (q.accel_std[c] / sn).max(MIN_SE).hypot(tilt)));
+        }
+    }
+    out
+}
+
 /// Fit a model of `p` parameters: `Ok(Err(reason))` when some parameter is not determined.
 fn fit_size(
     poses: &[Pose],
@@ -666,32 +690,7 @@ fn fit_size(
         pr.misalignment_rad,
     ];
     let g = opts.gravity_m_s2;
-    let tilt = g * opts.direction_tolerance_deg.to_radians();
-    let se: Vec<f64> = poses
-        .iter()
-        .flat_map(|q| {
-            let sn = (q.samples as f64).sqrt();
-            let na = q
-                .mean_accel
-                .iter()
-                .map(|v| v * v)
-                .sum::<f64>()
-                .sqrt()
-                .max(1e-12);
-            let axis = [0, 1, 2].map(|c| (q.accel_std[c] / sn).max(MIN_SE).hypot(tilt));
-            let norm = [0, 1, 2]
-                .map(|c| (q.mean_accel[c] / na * q.accel_std[c]).powi(2))
-                .iter()
-                .sum::<f64>()
-                .sqrt()
-                / sn;
-            let mut rows = vec![norm.max(MIN_SE)];
-            if vector {
-                rows.extend(axis);
-            }
-            rows
-        })
-        .collect();
+    let se = residual_std_errors(poses, vector, g * opts.direction_tolerance_deg.to_radians());
     let w: Vec<f64> = match opts.weighting {
         Weighting::StdErrorOfMean => se.clone(),
         Weighting::Unweighted => vec![1.0; se.len()],
@@ -732,11 +731,11 @@ fn fit_size(
         .filter(|&k| ses[k].is_nan() || ses[k] > opts.determined_fraction)
         .map(|k| {
             format!(
-                "{} (standard error {:.3e} {} > limit {:.3e})",
+                "{} (standard error {:.3e}{u} > limit {:.3e}{u})",
                 NAMES[k],
                 ses[k] * range[k],
-                UNITS[k / 3],
-                opts.determined_fraction * range[k]
+                opts.determined_fraction * range[k],
+                u = UNITS[k / 3]
             )
         })
         .collect();

@@ -213,3 +213,260 @@ fn section_poses(
     }
     Ok(poses)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::synth::{ferraris, simulate, Rng, SynthSpec};
+    use super::*;
+    use crate::imu::G0;
+
+    fn norm(a: [f64; 3]) -> f64 {
+        (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+    }
+
+    /// The real Ferraris log end to end, with detected statics and with its sections.
+    #[test]
+    fn ferraris_end_to_end() {
+        let (log, secs) = ferraris();
+        let p = prepare(&log, &PrepareOptions::default()).unwrap();
+        eprintln!(
+            "detected: {} poses, warnings {:#?}",
+            p.poses.len(),
+            p.warnings
+        );
+        assert_eq!(p.clock.applied, ClockMode::AsIs);
+        assert!(p.clock.warnings.is_empty() && p.clock.gaps.is_empty());
+        assert!((p.clock.rate_hz - 102.4).abs() < 1e-9);
+        assert_eq!(p.log.t, log.t);
+        assert_eq!(p.log.gyro, log.gyro);
+        assert_eq!(p.pose_source, PoseSource::Detected);
+        let statics = p.statics.as_ref().unwrap();
+        assert_eq!(p.poses.len(), statics.intervals.len());
+        assert!(p.poses.len() >= 9, "{}", p.poses.len());
+        let fit = p.accel.as_ref().unwrap();
+        eprintln!(
+            "fit: {} params, before {:?}, after {:?}, model {}",
+            fit.parameters,
+            fit.norm_before,
+            fit.norm_after,
+            serde_json::to_string(&fit.model).unwrap()
+        );
+        assert!(fit.norm_after.max_m_s2 < 0.005, "{:?}", fit.norm_after);
+        // the corrected log itself: |a| over every labelled static section is g
+        for s in secs.iter().filter(|s| s.kind() == SectionKind::Static) {
+            let m = StaticInterval::from_range(&p.log, s.start, s.end).unwrap();
+            let err = norm(m.mean_accel) - G0;
+            eprintln!("section {}: |a_cal| - g = {err:+.5} m/s^2", s.name);
+            assert!(err.abs() < 0.005, "{}: {err}", s.name);
+        }
+        // with the sections: the six poses with their up directions
+        let opts = PrepareOptions {
+            sections: Some(secs),
+            ..Default::default()
+        };
+        let q = prepare(&log, &opts).unwrap();
+        eprintln!("sections: warnings {:#?}", q.warnings);
+        assert_eq!(q.pose_source, PoseSource::Sections);
+        assert_eq!(q.poses.len(), 6);
+        assert!(q.poses.iter().all(|p| p.up.is_some()));
+        let fit = q.accel.as_ref().unwrap();
+        assert!(
+            fit.uses_directions && fit.norm_after.max_m_s2 < 0.005,
+            "{:?}",
+            fit.norm_after
+        );
+        assert!(
+            !q.warnings.iter().any(|w| w.contains("not static")),
+            "{:?}",
+            q.warnings
+        );
+    }
+
+    /// A synthetic session with a 9-parameter accelerometer error, host-time jitter and
+    /// two dropped runs: the clock is fitted with both gaps, every rest is a pose, and the
+    /// accelerometer comes back within 4 standard errors.
+    #[test]
+    fn synthetic_end_to_end() {
+        let truth = AccelModel::new(
+            [0.008, -0.012, 0.005],
+            [1.01, 0.985, 1.02],
+            [0.25, -0.4, 0.15],
+        )
+        .unwrap();
+        let spec = SynthSpec {
+            poses: 30,
+            accel_truth: Some(truth.clone()),
+            ..Default::default()
+        };
+        let sim = simulate(&spec, 11);
+        let mut log = sim.log.clone();
+        let mut rng = Rng::new(5);
+        let drops = [(4_000usize, 2u64), (9_000, 4)];
+        let mut num = 0u64;
+        let mut prev = f64::NEG_INFINITY;
+        for k in 0..log.len() {
+            if k > 0 {
+                num += 1 + drops.iter().find(|d| d.0 + 1 == k).map_or(0, |d| d.1);
+            }
+            let t = num as f64 / 100.0 + 0.012 * rng.uniform();
+            prev = t.max(prev + 1e-6);
+            log.t[k] = prev;
+        }
+        let p = prepare(&log, &PrepareOptions::default()).unwrap();
+        assert_eq!(p.clock.applied, ClockMode::Fit, "{:?}", p.clock.warnings);
+        let gaps: Vec<(usize, u64)> = p
+            .clock
+            .gaps
+            .iter()
+            .map(|g| (g.after_sample, g.missing))
+            .collect();
+        assert_eq!(gaps.len(), 2, "{gaps:?}");
+        for (g, d) in gaps.iter().zip(&drops) {
+            assert!(g.0.abs_diff(d.0) <= 2 && g.1 == d.1, "{gaps:?}");
+        }
+        assert!((p.clock.period_s - 0.01).abs() < 1e-6);
+        assert_eq!(p.poses.len(), sim.rests.len());
+        let fit = p.accel.as_ref().unwrap();
+        assert_eq!(fit.parameters, 9, "{:?}", fit.warnings);
+        let got = [
+            fit.model.bias(),
+            fit.model.scale(),
+            fit.model.misalignment(),
+        ];
+        let want = [truth.bias(), truth.scale(), truth.misalignment()];
+        let se = [
+            fit.std_errors.bias_m_s2,
+            fit.std_errors.scale,
+            fit.std_errors.misalignment_rad,
+        ];
+        for g in 0..3 {
+            for c in 0..3 {
+                let s = se[g][c].unwrap();
+                assert!(
+                    (got[g][c] - want[g][c]).abs() <= 4.0 * s,
+                    "group {g} axis {c}: {} vs {} (se {s})",
+                    got[g][c],
+                    want[g][c]
+                );
+            }
+        }
+        // the corrected log reads g at every rest
+        for &(s, e) in &sim.rests {
+            let m = StaticInterval::from_range(&p.log, s + 20, e - 20).unwrap();
+            assert!((norm(m.mean_accel) - G0).abs() < 0.003);
+        }
+    }
+
+    #[test]
+    fn prepare_rejects_bad_input_and_warns_on_what_it_cannot_do() {
+        let (log, _) = ferraris();
+        let bad = PrepareOptions {
+            statics: StaticOptions {
+                window_s: -1.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        assert!(matches!(
+            prepare(&log, &bad),
+            Err(SessionError::InvalidOption { .. })
+        ));
+        let off = vec![Section::custom_static("late", 10_000, 20_000)];
+        let e = prepare(
+            &log,
+            &PrepareOptions {
+                sections: Some(off),
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(e, SessionError::RangeOutOfLog { .. }), "{e}");
+        let no_fit = prepare(
+            &log,
+            &PrepareOptions {
+                no_accel_fit: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(no_fit.accel.is_none() && no_fit.log.accel == log.accel);
+        // a log in motion throughout: no poses, warnings instead of an error
+        let mut spin = log.slice(6_800..7_090);
+        spin.t
+            .iter_mut()
+            .enumerate()
+            .for_each(|(k, t)| *t = k as f64 / 102.4);
+        let p = prepare(&spin, &PrepareOptions::default()).unwrap();
+        assert!(p.accel.is_none());
+        assert!(
+            p.warnings
+                .iter()
+                .any(|w| w.starts_with("statics:") || w.starts_with("accel:")),
+            "{:?}",
+            p.warnings
+        );
+    }
+
+    /// Timing of statics + accelerometer fit on a 512 s, 100 Hz session (run with
+    /// `cargo test --release session::tests::timing -- --ignored --nocapture`).
+    #[test]
+    #[ignore]
+    fn timing_512_s_log() {
+        let spec = SynthSpec {
+            init_s: 50.0,
+            poses: 36,
+            pose_s: (7.0, 9.0),
+            move_s: (3.0, 6.0),
+            ..Default::default()
+        };
+        let sim = simulate(&spec, 3);
+        eprintln!(
+            "log: {} samples, {:.1} s",
+            sim.log.len(),
+            sim.log.duration()
+        );
+        for _ in 0..3 {
+            let t0 = std::time::Instant::now();
+            let rep = detect_statics(&sim.log, &StaticOptions::default()).unwrap();
+            let t1 = std::time::Instant::now();
+            let poses: Vec<Pose> = rep
+                .intervals
+                .iter()
+                .map(|iv| Pose::from_interval(iv, None))
+                .collect();
+            let fit = fit_accel(&poses, &AccelFitOptions::default()).unwrap();
+            let t2 = std::time::Instant::now();
+            let clock = analyse_clock(&sim.log, &ClockOptions::default()).unwrap();
+            let t3 = std::time::Instant::now();
+            let all = prepare(&sim.log, &PrepareOptions::default()).unwrap();
+            let t4 = std::time::Instant::now();
+            eprintln!(
+                "statics {:.1} ms ({} intervals), accel fit {:.1} ms ({} params, {} iterations), clock {:.1} ms ({:?}), prepare {:.1} ms ({} warnings)",
+                (t1 - t0).as_secs_f64() * 1e3,
+                rep.intervals.len(),
+                (t2 - t1).as_secs_f64() * 1e3,
+                fit.parameters,
+                fit.iterations,
+                (t3 - t2).as_secs_f64() * 1e3,
+                clock.applied,
+                (t4 - t3).as_secs_f64() * 1e3,
+                all.warnings.len()
+            );
+        }
+        let mut jittered = sim.log.clone();
+        let mut rng = Rng::new(1);
+        let mut prev = f64::NEG_INFINITY;
+        for t in jittered.t.iter_mut() {
+            prev = (*t + 0.015 * rng.uniform()).max(prev + 1e-6);
+            *t = prev;
+        }
+        let t0 = std::time::Instant::now();
+        let c = analyse_clock(&jittered, &ClockOptions::default()).unwrap();
+        eprintln!(
+            "clock on 15 ms jitter: {:.1} ms ({:?}, {} gaps)",
+            t0.elapsed().as_secs_f64() * 1e3,
+            c.applied,
+            c.gaps.len()
+        );
+    }
+}

@@ -72,8 +72,11 @@ pub struct Section {
     up: Option<[f64; 3]>,
 }
 
-/// What a known imucal name means: kind, axis, up direction (statics), angle (turns).
-fn known(name: &str) -> Option<(SectionKind, Axis, Option<[f64; 3]>, Option<f64>)> {
+/// The meaning of a known name: kind, axis, up direction (statics), angle (turns).
+type Meaning = (SectionKind, Axis, Option<[f64; 3]>, Option<f64>);
+
+/// What a known imucal name means.
+fn known(name: &str) -> Option<Meaning> {
     let (a, rest) = name.split_at_checked(1)?;
     let axis = Axis::parse(a)?;
     let mut e = [0.0; 3];

@@ -368,7 +368,7 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
     let n = log.len();
     let rate = log.rate_hz();
     let w = (opts.window_s * rate).round();
-    if !(w >= 5.0) {
+    if w.is_nan() || w < 5.0 {
         return Err(SessionError::InvalidOption {
             option: "StaticOptions::window_s".into(),
             value: opts.window_s.to_string(),

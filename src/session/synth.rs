@@ -141,7 +141,7 @@ impl Builder<'_> {
         let (ftr, fta) = (self.rng.range(8.0, 11.0), self.rng.range(8.0, 11.0));
         let tr_rate = self.rng.unit_vector() * self.rng.range(2.0, 6.0) * DEG;
         let tr_acc = self.rng.unit_vector() * self.rng.range(0.1, 0.5);
-        let ph = self.rng.range(0.0, 6.283);
+        let ph = self.rng.range(0.0, std::f64::consts::TAU);
         for k in 0..m {
             let t = k as f64 * self.dt();
             let tau = t / dur;
