@@ -552,11 +552,12 @@ fn scaled_std_errors(j: &DMatrix<f64>, sigma: f64) -> Vec<f64> {
 
 fn check_poses(poses: &[Pose], vector: bool) -> Result<(), SessionError> {
     for p in poses {
+        // beyond 1000 g no accelerometer reads: keeps the fit's arithmetic finite
         let finite = p
             .mean_accel
             .iter()
             .chain(&p.accel_std)
-            .all(|v| v.is_finite());
+            .all(|v| v.is_finite() && v.abs() < 1e4);
         check_opt(
             finite && p.samples >= 1 && p.accel_std.iter().all(|&s| s >= 0.0),
             &format!("pose `{}`", p.label),
@@ -564,7 +565,7 @@ fn check_poses(poses: &[Pose], vector: bool) -> Result<(), SessionError> {
                 "mean {:?}, std {:?}, {} samples",
                 p.mean_accel, p.accel_std, p.samples
             ),
-            "finite means, stds >= 0 and at least 1 sample",
+            "finite means and stds within 1e4 m/s^2, stds >= 0 and at least 1 sample",
         )?;
         if vector {
             let ok = p.up.is_some_and(|u| {

@@ -25,7 +25,8 @@
 //!    are missing.
 //!
 //! [`ClockMode::Auto`] keeps the times when they are already uniform to rounding (every
-//! |residual| ≤ `as_is_tol · T`) or when the clock is not uniform (it cannot be one
+//! |residual| ≤ `as_is_tol · T`, or ≤ 0.55 q when the steps fall on a few values q apart,
+//! times written with a fixed number of decimals) or when the clock is not uniform (it cannot be one
 //! fitted clock), and fits otherwise. Jitter, period and gaps are reported either way.
 
 use super::error::{check_log, check_opt, SessionError};
@@ -126,6 +127,9 @@ pub struct ClockReport {
     pub rate_hz: f64,
     /// Fitted offset a (time of sample number 0), s.
     pub offset_s: f64,
+    /// Resolution of the time stamps, s, when the steps take few distinct values (times
+    /// written with a fixed number of decimals); `None` otherwise.
+    pub resolution_s: Option<f64>,
     /// RMS of the residuals `t_k - a - T n_k`, s.
     pub jitter_rms_s: f64,
     /// Largest |residual|, s.
@@ -308,7 +312,7 @@ pub fn analyse_clock(log: &ImuLog, opts: &ClockOptions) -> Result<ClockReport, S
     inc[0] = 0;
     let u: Vec<f64> = (0..n).map(|k| t[k] - t[0] - t0 * k as f64).collect();
     for (j, m) in find_steps(&u, l, t0) {
-        inc[j] += m;
+        inc[j] = inc[j].saturating_add(m);
     }
     for _pass in 0..3 {
         let nf: Vec<f64> = cumulative(&inc).iter().map(|&v| v as f64).collect();
@@ -319,7 +323,7 @@ pub fn analyse_clock(log: &ImuLog, opts: &ClockOptions) -> Result<ClockReport, S
             break;
         }
         for (j, m) in steps {
-            inc[j] += m;
+            inc[j] = inc[j].saturating_add(m);
         }
     }
     let numbers = cumulative(&inc);
@@ -342,7 +346,10 @@ pub fn analyse_clock(log: &ImuLog, opts: &ClockOptions) -> Result<ClockReport, S
     if reasons.is_empty() {
         drift(&resid, block, t, period, opts.drift_tol, &mut reasons);
     }
-    let missing: u64 = inc.iter().skip(1).map(|&i| (i - 1).max(0) as u64).sum();
+    let missing = inc
+        .iter()
+        .skip(1)
+        .fold(0u64, |a, &i| a.saturating_add((i - 1).max(0) as u64));
     if reasons.is_empty() && missing as f64 > opts.max_missing_fraction * n as f64 {
         reasons.push(format!("{missing} samples would be missing, more than {:.0} % of {n}: not a uniform clock with drops", 100.0 * opts.max_missing_fraction));
     }
@@ -354,6 +361,7 @@ pub fn analyse_clock(log: &ImuLog, opts: &ClockOptions) -> Result<ClockReport, S
             period_s: period,
             rate_hz: 1.0 / period,
             offset_s: a,
+            resolution_s: resolution(&dt, t0),
             jitter_rms_s: (resid.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt(),
             jitter_max_s: resid.iter().fold(0.0f64, |m, r| m.max(r.abs())),
             gaps: gaps(&inc, &numbers, a, period),
@@ -366,6 +374,23 @@ pub fn analyse_clock(log: &ImuLog, opts: &ClockOptions) -> Result<ClockReport, S
     )
 }
 
+/// The time stamps' resolution: when the steps fall on at most 20 distinct values (to
+/// 1e-6 T), the smallest difference between two of them.
+fn resolution(dt: &[f64], period: f64) -> Option<f64> {
+    let mut v = dt.to_vec();
+    v.sort_unstable_by(f64::total_cmp);
+    let tol = 1e-6 * period;
+    let mut levels: Vec<f64> = Vec::new();
+    for x in v {
+        match levels.last() {
+            Some(&l) if x - l <= tol => {}
+            _ if levels.len() == 20 => return None,
+            _ => levels.push(x),
+        }
+    }
+    levels.windows(2).map(|w| w[1] - w[0]).reduce(f64::min)
+}
+
 /// Sample numbers from increments (each at least 1 after the first).
 fn cumulative(inc: &[i64]) -> Vec<u64> {
     let mut acc = 0u64;
@@ -373,7 +398,7 @@ fn cumulative(inc: &[i64]) -> Vec<u64> {
         .enumerate()
         .map(|(k, &i)| {
             if k > 0 {
-                acc += i.max(1) as u64;
+                acc = acc.saturating_add(i.max(1) as u64);
             }
             acc
         })
@@ -468,7 +493,9 @@ fn decide(
             g.missing, g.after_sample, g.t_s, g.duration_s
         ));
     }
-    let rounding = r.jitter_max_s <= opts.as_is_tol * r.period_s;
+    // rounding to a resolution q leaves residuals up to q/2 (plus the fit's own error)
+    let q = r.resolution_s.map_or(0.0, |q| 0.55 * q);
+    let rounding = r.jitter_max_s <= (opts.as_is_tol * r.period_s).max(q);
     r.applied = match opts.mode {
         ClockMode::Auto if rounding => ClockMode::AsIs,
         ClockMode::Auto | ClockMode::Fit => ClockMode::Fit,
@@ -630,6 +657,28 @@ mod tests {
             "{:?}",
             r.warnings
         );
+    }
+
+    /// 102.4 Hz written with 1 ms resolution (steps of 9 and 10 ms): uniform to rounding.
+    #[test]
+    fn rounded_times_are_kept() {
+        let t: Vec<f64> = (0..6_000)
+            .map(|k| (k as f64 / 102.4 * 1e3).round() / 1e3)
+            .collect();
+        let r = analyse_clock(&log_with(t), &ClockOptions::default()).unwrap();
+        assert!(
+            (r.resolution_s.unwrap() - 1e-3).abs() < 1e-9,
+            "{:?}",
+            r.resolution_s
+        );
+        assert!(
+            r.jitter_max_s > 4e-4 && r.jitter_max_s <= 5.5e-4,
+            "{}",
+            r.jitter_max_s
+        );
+        assert_eq!(r.applied, ClockMode::AsIs);
+        assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+        assert!((r.rate_hz - 102.4).abs() < 1e-3);
     }
 
     /// 100 Hz then 50 Hz: not one uniform clock; auto keeps the times and says so, a

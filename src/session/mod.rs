@@ -407,6 +407,52 @@ mod tests {
         );
     }
 
+    /// Small and odd logs (empty, a few samples, time jumps, constant or wild values,
+    /// mismatched lengths): `prepare` answers `Ok` or `Err`, never panics.
+    #[test]
+    fn prepare_never_panics_on_odd_logs() {
+        assert!(matches!(
+            prepare(&ImuLog::default(), &PrepareOptions::default()),
+            Err(SessionError::BadLog { .. })
+        ));
+        let mut rng = Rng::new(42);
+        for case in 0..300 {
+            let n = (rng.uniform() * 400.0) as usize;
+            let mut t = 0.0;
+            let scale = [1e-6, 1e-2, 1.0, 1e3][case % 4];
+            let mut log = ImuLog::default();
+            for _ in 0..n {
+                t += match case % 5 {
+                    0 => 0.01,
+                    1 => 0.01 + 0.02 * rng.uniform(),
+                    2 => {
+                        if rng.uniform() < 0.01 {
+                            1e6
+                        } else {
+                            0.01
+                        }
+                    }
+                    3 => 1e-9 + rng.uniform(),
+                    _ => 0.005 * (1 + (rng.uniform() * 3.0) as usize) as f64,
+                };
+                log.t.push(t);
+                let c = if case % 7 == 0 { 0.0 } else { scale };
+                log.gyro.push([0, 1, 2].map(|_| c * rng.normal()));
+                log.accel
+                    .push([c * rng.normal(), c * rng.normal(), -9.8 + c * rng.normal()]);
+            }
+            if case % 11 == 0 {
+                log.accel.pop();
+            }
+            let opts = PrepareOptions {
+                sections: (case % 3 == 0 && n > 50)
+                    .then(|| vec![Section::custom_static("s", 5, 45)]),
+                ..Default::default()
+            };
+            let _ = prepare(&log, &opts);
+        }
+    }
+
     /// Timing of statics + accelerometer fit on a 512 s, 100 Hz session (run with
     /// `cargo test --release session::tests::timing -- --ignored --nocapture`).
     #[test]

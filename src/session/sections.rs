@@ -57,7 +57,8 @@ pub enum SectionKind {
     Rotation,
 }
 
-/// A named sample range `[start, end)` of a log (`start < end <= log length`).
+/// A named sample range `[start, end)` of a log (`start < end <= log length` when parsed;
+/// the constructors do not check the range, [`crate::session::prepare`] does).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Section {
     /// The section's name from the file.
@@ -162,9 +163,9 @@ impl Section {
         self.up
     }
 
-    /// Number of samples, `end - start`.
+    /// Number of samples, `end - start` (0 if `end <= start`).
     pub fn len(&self) -> usize {
-        self.end - self.start
+        self.end.saturating_sub(self.start)
     }
 
     /// True if the range is empty (never for a parsed section).
@@ -204,7 +205,12 @@ pub fn parse_sections(
         file: file.into(),
         line: e.line(),
         column: e.column(),
-        msg: e.to_string(),
+        // serde_json appends " at line L column C", which the message already gives
+        msg: {
+            let m = e.to_string();
+            m.rsplit_once(" at line ")
+                .map_or(m.clone(), |(head, _)| head.to_string())
+        },
     })?;
     let obj = v.as_object().ok_or_else(|| SessionError::SectionField {
         file: file.into(),
@@ -396,7 +402,7 @@ mod tests {
         let cases: &[(&str, &str)] = &[
             (
                 "{\"x_p\": {\"start\": 1,\n \"end\": }}",
-                "f.json: line 2, column 9: invalid JSON",
+                "f.json: line 2, column 9: invalid JSON: expected value",
             ),
             ("[1, 2]", "f.json: section `<top level>`"),
             (

@@ -375,8 +375,7 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
             expected: format!("at least 5 samples at this log's {rate:.3} Hz"),
         });
     }
-    let w = w as usize;
-    if n < MIN_QUIET_BLOCKS * w {
+    if w > (n / MIN_QUIET_BLOCKS) as f64 {
         return Err(SessionError::NoStatics {
             log: log.name(),
             reason: format!(
@@ -385,6 +384,7 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
             ),
         });
     }
+    let w = w as usize;
     let x = channels(log, 0, n);
     let (floor, noise) = noise_floor(log, &x, w, opts.threshold_sigmas)?;
     let thresholds = thresholds(&floor, opts);
@@ -405,7 +405,7 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
     for (s, e) in runs(&cover) {
         let (mut s, mut e) = trim(&x, s, e, w, &limits, opts.edge_sigmas);
         if s > 0 {
-            s += guard;
+            s = s.saturating_add(guard);
         }
         if e < n {
             e = e.saturating_sub(guard);
