@@ -712,8 +712,16 @@ mod tests {
     /// called static, and the floor and bias measured close to the truth.
     #[test]
     fn synthetic_poses_found_and_vertical_turn_rejected() {
-        for seed in [1, 2] {
-            let sim = simulate(&spec(), seed);
+        // two sensors: the Ferraris-like one, and one 4x quieter accel and 3x noisier gyro
+        for (seed, an, gn) in [(1, 0.015, 0.05), (2, 0.015, 0.05), (3, 0.004, 0.15)] {
+            let sim = simulate(
+                &SynthSpec {
+                    accel_noise: an,
+                    gyro_noise_deg_s: gn,
+                    ..spec()
+                },
+                seed,
+            );
             let rep = detect_statics(&sim.log, &StaticOptions::default()).unwrap();
             let t = &sim.log.t;
             let mut worst: f64 = 0.0;
@@ -752,8 +760,8 @@ mod tests {
             assert_eq!(rep.intervals.len(), sim.rests.len(), "seed {seed}");
             let f = &rep.floor;
             for c in 0..3 {
-                assert!((f.accel_std_m_s2[c] / 0.015 - 1.0).abs() < 0.1, "{f:?}");
-                assert!((f.gyro_std_deg_s[c] / 0.05 - 1.0).abs() < 0.1, "{f:?}");
+                assert!((f.accel_std_m_s2[c] / an - 1.0).abs() < 0.1, "{f:?}");
+                assert!((f.gyro_std_deg_s[c] / gn - 1.0).abs() < 0.1, "{f:?}");
                 assert!(
                     (f.gyro_bias_deg_s[c] - sim.gyro_bias[c] / DEG).abs() < 0.01,
                     "{f:?}"
