@@ -12,6 +12,7 @@ use crate::imu::ImuError;
 use crate::model::ModelError;
 use crate::objective::ObjectiveError;
 use crate::optim::ParamError;
+use crate::session::SessionError;
 use crate::sim::SimError;
 use std::path::{Path, PathBuf};
 
@@ -58,6 +59,9 @@ pub enum Error {
     /// A simulation.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// Preparing a real log (clock, statics, accelerometer, sections).
+    #[error(transparent)]
+    Session(#[from] SessionError),
     /// An option or input the user can fix, in words.
     #[error("{0}")]
     BadInput(String),
@@ -118,6 +122,9 @@ impl Error {
             Error::Sim(SimError::Io { .. }) => Kind::Io,
             Error::Sim(SimError::Imu(e)) => imu_kind(e),
             Error::Sim(_) => Kind::BadInput,
+            Error::Session(SessionError::Io { .. }) => Kind::Io,
+            Error::Session(e) if !e.is_bad_input() => Kind::Internal,
+            Error::Session(_) => Kind::BadInput,
             Error::Io { .. } => Kind::Io,
             Error::Internal(_) => Kind::Internal,
             Error::Context { source, .. } => source.kind(),

@@ -67,9 +67,11 @@ pub mod imu;
 pub mod model;
 pub mod objective;
 pub mod optim;
+pub mod pipeline;
 pub mod report;
 pub mod session;
 pub mod sim;
+pub mod stats;
 pub mod survey;
 
 pub use error::{Error, Kind, Result};

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 /// The core's modules in order: each may import only those before it (or itself).
 const CORE_ORDER: &[&str] = &[
     "dual",
+    "stats",
     "fsio",
     "optim",
     "imu",
@@ -26,6 +27,7 @@ const CORE_ORDER: &[&str] = &[
     "survey",
     "sim",
     "error",
+    "pipeline",
 ];
 
 /// The layer of a top-level module: 0 core, 1 report, 2 experiment, 3 cli.

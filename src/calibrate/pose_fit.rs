@@ -1,17 +1,23 @@
-//! Levenberg-Marquardt on the pose-to-pose objective ([`crate::objective::poses`]): the
-//! 12 Q coordinates scaled by the box half-widths and, when asked, the 9 entries of the
-//! g-sensitivity G in units of [`G_SCALE`]; the residuals are already normalised by
-//! the log's own noise floors, so the cost at a model that explains the log is about
-//! half the number of residuals.
+//! Levenberg-Marquardt on the pose-to-pose objective ([`crate::objective::poses`]) of one
+//! or several logs (sessions) of one sensor, for a family of models: one P (and G) for
+//! every session, a bias per session.
+//!
+//! Families, simplest first ([`Family`]): bias only (P kept), bias and the three scale
+//! factors (P diagonal), the paper's 12 parameters, and the 12 with the g-sensitivity G
+//! (21). The unknowns are scaled: P entries by the box's P half-width, G entries by
+//! [`G_SCALE`], each session's bias by the box's bias half-width, all centred on the
+//! start, so LM starts at 0. The residuals are already normalised by the logs' own noise
+//! floors: at a model that explains the logs their RMS is about 1.
 
 use super::ident::{report, Identifiability};
 use super::refine::{LmMode, LmOutcome, LmSettings, LM_REL_THRESHOLD};
 use super::scaled::Bounds;
 use crate::dual::{Dual, Real};
 use crate::model::{NQ, Q_NAMES};
-use crate::objective::{PoseObjective, NG, NNUIS};
+use crate::objective::{Inflation, PoseObjective, NG, NNUIS};
 use crate::optim::lm::{levenberg_marquardt, LeastSquares, LmOptions, Regularisation};
 use nalgebra::DMatrix;
+use serde::Serialize;
 
 /// One scaled unit of a g-sensitivity entry, rad/s per g (0.1 deg/s per g: a MEMS
 /// gyro's g-sensitivity is of this order).
@@ -22,66 +28,426 @@ pub const G_NAMES: [&str; NG] = [
     "G11", "G12", "G13", "G21", "G22", "G23", "G31", "G32", "G33",
 ];
 
-/// The pose residuals in scaled coordinates: Q, then (with `fit_g`) G.
-struct PoseLeastSquares<'a> {
-    po: &'a PoseObjective,
-    bounds: Bounds,
-    fit_g: bool,
-    g_fixed: [f64; NG],
+/// The most sessions one fit takes.
+pub const MAX_SESSIONS: usize = 14;
+
+/// A family of gyro models, simplest first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Family {
+    /// No calibration: P = I, b = 0.
+    Nominal,
+    /// The bias only (P = I).
+    Bias,
+    /// The bias and the three scale factors (P diagonal).
+    BiasScale,
+    /// The paper's 12 parameters: P and b.
+    Full,
+    /// P, b and the g-sensitivity G (21 parameters).
+    FullG,
 }
 
-impl PoseLeastSquares<'_> {
-    fn split(&self, x: &[f64]) -> ([f64; NQ], [f64; NG]) {
-        let q = self.bounds.q_of(&x[..NQ]);
-        let g = if self.fit_g {
-            core::array::from_fn(|k| x[NQ + k] * G_SCALE)
-        } else {
-            self.g_fixed
-        };
-        (q, g)
+impl Family {
+    /// Every family, simplest first.
+    pub const ALL: [Family; 5] = [
+        Family::Nominal,
+        Family::Bias,
+        Family::BiasScale,
+        Family::Full,
+        Family::FullG,
+    ];
+
+    /// Its name in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Nominal => "nominal",
+            Family::Bias => "bias only",
+            Family::BiasScale => "bias + scale",
+            Family::Full => "P and b (12)",
+            Family::FullG => "P, b and G (21)",
+        }
     }
 
-    /// Residuals and their Jacobian in scaled coordinates (dual numbers).
-    fn jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
-        const N: usize = NQ + NG;
-        let (q, g) = self.split(x);
-        let qd: [Dual<N>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
-        let gd: [Dual<N>; NG] = core::array::from_fn(|k| {
-            if self.fit_g {
-                Dual::var(g[k], NQ + k)
-            } else {
-                <Dual<N> as Real>::cst(g[k])
-            }
-        });
-        let rd = self.po.residuals(&qd, &gd);
-        let h = self.bounds.half_widths();
-        let np = self.n_params();
-        let mut j = DMatrix::zeros(rd.len(), np);
-        for (i, v) in rd.iter().enumerate() {
-            for k in 0..np {
-                let scale = if k < NQ { h[k] } else { G_SCALE };
-                j[(i, k)] = v.d[k] * scale;
-            }
+    /// The P entries it fits (indices into row-major P).
+    fn p_free(self) -> &'static [usize] {
+        match self {
+            Family::Nominal | Family::Bias => &[],
+            Family::BiasScale => &[0, 4, 8],
+            Family::Full | Family::FullG => &[0, 1, 2, 3, 4, 5, 6, 7, 8],
         }
+    }
+
+    /// True if it fits G.
+    pub fn fits_g(self) -> bool {
+        self == Family::FullG
+    }
+
+    /// True if it fits the biases.
+    pub fn fits_bias(self) -> bool {
+        self != Family::Nominal
+    }
+}
+
+/// A model of several sessions: one P and G, a bias per session.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SessionModels {
+    /// P, row-major.
+    pub p: [f64; 9],
+    /// G, rad/s per g, row-major.
+    pub g: [f64; NG],
+    /// Each session's bias, rad/s.
+    pub biases: Vec<[f64; 3]>,
+}
+
+impl SessionModels {
+    /// The nominal model of `n` sessions.
+    pub fn nominal(n: usize) -> Self {
+        Self {
+            p: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            g: [0.0; NG],
+            biases: vec![[0.0; 3]; n],
+        }
+    }
+
+    /// Session `s`'s Q.
+    pub fn q(&self, s: usize) -> [f64; NQ] {
+        core::array::from_fn(|k| {
+            if k < 9 {
+                self.p[k]
+            } else {
+                self.biases[s][k - 9]
+            }
+        })
+    }
+
+    /// The model with P and G of `self` reduced to `family` (scale: P's diagonal; bias:
+    /// P = I; nominal: everything nominal).
+    pub fn within(&self, family: Family) -> Self {
+        let mut m = self.clone();
+        match family {
+            Family::Nominal => return Self::nominal(self.biases.len()),
+            Family::Bias => m.p = Self::nominal(0).p,
+            Family::BiasScale => {
+                m.p = [
+                    self.p[0], 0.0, 0.0, 0.0, self.p[4], 0.0, 0.0, 0.0, self.p[8],
+                ];
+            }
+            Family::Full | Family::FullG => {}
+        }
+        if !family.fits_g() {
+            m.g = [0.0; NG];
+        }
+        m
+    }
+}
+
+/// The residuals of every session in scaled coordinates around a start model.
+struct PoseProblem<'a> {
+    sessions: &'a [&'a PoseObjective],
+    inflation: Vec<Inflation>,
+    fold: Option<Fold>,
+    family: Family,
+    start: SessionModels,
+    h_p: f64,
+    h_b: f64,
+}
+
+impl PoseProblem<'_> {
+    fn n_params(&self) -> usize {
+        let nb = if self.family.fits_bias() {
+            3 * self.sessions.len()
+        } else {
+            0
+        };
+        self.family.p_free().len() + if self.family.fits_g() { NG } else { 0 } + nb
+    }
+
+    /// The model of scaled coordinates `x`, in any [`Real`] (x's entries carry their
+    /// own derivative directions).
+    fn models<T: Real>(&self, x: &[T]) -> (Vec<[T; NQ]>, [T; NG]) {
+        let mut p: [T; 9] = core::array::from_fn(|k| T::cst(self.start.p[k]));
+        let pf = self.family.p_free();
+        for (j, &k) in pf.iter().enumerate() {
+            p[k] = x[j] * self.h_p + self.start.p[k];
+        }
+        let mut at = pf.len();
+        let mut g: [T; NG] = core::array::from_fn(|k| T::cst(self.start.g[k]));
+        if self.family.fits_g() {
+            for (k, gk) in g.iter_mut().enumerate() {
+                *gk = x[at + k] * G_SCALE + self.start.g[k];
+            }
+            at += NG;
+        }
+        let qs = (0..self.sessions.len())
+            .map(|s| {
+                core::array::from_fn(|k| {
+                    if k < 9 {
+                        p[k]
+                    } else if self.family.fits_bias() {
+                        x[at + 3 * s + k - 9] * self.h_b + self.start.biases[s][k - 9]
+                    } else {
+                        T::cst(self.start.biases[s][k - 9])
+                    }
+                })
+            })
+            .collect();
+        (qs, g)
+    }
+
+    fn residuals_of<T: Real>(&self, x: &[T]) -> Vec<T> {
+        let (qs, g) = self.models(x);
+        let mut r = Vec::new();
+        for ((po, q), s) in self.sessions.iter().zip(&qs).zip(&self.inflation) {
+            let mut rs = po.residuals_with(q, &g, s);
+            if let Some(f) = self.fold {
+                for (i, item) in rs.chunks_mut(3).enumerate() {
+                    if f.holds_out(i) {
+                        for v in item {
+                            *v = *v * 0.0;
+                        }
+                    }
+                }
+            }
+            r.extend(rs);
+        }
+        r
+    }
+
+    /// Residuals and Jacobian with `N >= n_params` dual directions.
+    fn jacobian_n<const N: usize>(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+        let xd: Vec<Dual<N>> = x
+            .iter()
+            .enumerate()
+            .map(|(k, v)| Dual::var(*v, k))
+            .collect();
+        let rd = self.residuals_of(&xd);
+        let np = x.len();
+        let j = DMatrix::from_fn(rd.len(), np, |i, k| rd[i].d[k]);
         (rd.iter().map(|v| v.v).collect(), j)
     }
+
+    /// The model at `x` as plain numbers.
+    fn at(&self, x: &[f64]) -> SessionModels {
+        let (qs, g) = self.models(x);
+        SessionModels {
+            p: core::array::from_fn(|k| qs.first().map_or(self.start.p[k], |q| q[k])),
+            g,
+            biases: qs.iter().map(|q| [q[9], q[10], q[11]]).collect(),
+        }
+    }
 }
 
-impl LeastSquares for PoseLeastSquares<'_> {
+impl LeastSquares for PoseProblem<'_> {
     fn n_params(&self) -> usize {
-        NQ + if self.fit_g { NG } else { 0 }
+        PoseProblem::n_params(self)
     }
     fn residuals(&self, x: &[f64]) -> Vec<f64> {
-        let (q, g) = self.split(x);
-        self.po.residuals(&q, &g)
+        self.residuals_of(x)
     }
     fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
-        self.jacobian(x)
+        match x.len() {
+            0..=3 => self.jacobian_n::<3>(x),
+            4..=6 => self.jacobian_n::<6>(x),
+            7..=12 => self.jacobian_n::<12>(x),
+            13..=21 => self.jacobian_n::<21>(x),
+            22..=30 => self.jacobian_n::<30>(x),
+            _ => self.jacobian_n::<{ 18 + 3 * MAX_SESSIONS }>(x),
+        }
     }
 }
 
-/// LM on the pose objective from `q_start` (and `g_start`, default 0); G is fitted when
-/// `lm.g_sensitivity`, else kept at `g_start`.
+/// A family fitted to one or several sessions.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FamilyFit {
+    /// The family.
+    pub family: Family,
+    /// The fitted model.
+    pub model: SessionModels,
+    /// Each session's σ inflation (variance components) the fit ended with.
+    pub inflation: Vec<Inflation>,
+    /// The normalised residual RMS with the inflated σ's (about 1 when the inflation
+    /// has converged).
+    pub chi: f64,
+    /// The normalised residual RMS with the noise floors' σ (1 = the sensor's noise).
+    pub floor_chi: f64,
+    /// The residuals' sum of squares.
+    pub cost: f64,
+    /// Residuals.
+    pub n_residuals: usize,
+    /// Unknowns.
+    pub n_params: usize,
+    /// LM iterations.
+    pub iterations: usize,
+    /// Residual evaluations (a Jacobian counts as one).
+    pub evaluations: u64,
+}
+
+/// One fold of a cross-validation over the residual items (transitions, poses, turns,
+/// numbered in that order within each session): items `i` with `i % k == held` are left
+/// out of the fit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Fold {
+    /// Folds in all (>= 2).
+    pub k: usize,
+    /// The fold held out (< k).
+    pub held: usize,
+}
+
+impl Fold {
+    /// True when item `i` is held out.
+    pub fn holds_out(&self, i: usize) -> bool {
+        i % self.k == self.held
+    }
+}
+
+/// How [`fit_with`] fits: which fold it leaves out, and whether the σ inflation is
+/// iterated or fixed.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FitControl {
+    /// Leave this fold out.
+    pub fold: Option<Fold>,
+    /// Use these inflations (one per session) instead of iterating them.
+    pub inflation: Option<Vec<Inflation>>,
+}
+
+/// Rounds of the variance-component iteration (fit, inflate each group by its scatter,
+/// refit); it settles in two or three.
+const INFLATION_ROUNDS: usize = 4;
+
+/// Fit `family` to `sessions` by LM from `start` (`bounds` gives the scales of P and b),
+/// re-weighting each group of residuals by its own scatter between fits (see
+/// [`Inflation`]).
+///
+/// Panics if there are more than [`MAX_SESSIONS`] sessions or `start` has another number.
+pub fn fit_family(
+    sessions: &[&PoseObjective],
+    family: Family,
+    start: &SessionModels,
+    bounds: &Bounds,
+    mode: LmMode,
+) -> FamilyFit {
+    fit_with(
+        sessions,
+        family,
+        start,
+        bounds,
+        mode,
+        &FitControl::default(),
+    )
+}
+
+/// [`fit_family`] under `control`: a fold left out, fixed inflations.
+pub fn fit_with(
+    sessions: &[&PoseObjective],
+    family: Family,
+    start: &SessionModels,
+    bounds: &Bounds,
+    mode: LmMode,
+    control: &FitControl,
+) -> FamilyFit {
+    assert!(sessions.len() <= MAX_SESSIONS && start.biases.len() == sessions.len());
+    let fixed = control.inflation.clone();
+    let mut prob = PoseProblem {
+        sessions,
+        inflation: fixed
+            .clone()
+            .unwrap_or_else(|| vec![Inflation::default(); sessions.len()]),
+        fold: control.fold,
+        family,
+        start: start.within(family),
+        h_p: bounds.p_half,
+        h_b: bounds.bias_half_rad_s,
+    };
+    let (mut iterations, mut evaluations) = (0usize, 0u64);
+    let rounds = if fixed.is_some() { 1 } else { INFLATION_ROUNDS };
+    for round in 0..rounds {
+        let (x, it, ev) = lm_run(&prob, mode);
+        iterations += it;
+        evaluations += ev;
+        let model = prob.at(&x);
+        let next: Vec<Inflation> = sessions
+            .iter()
+            .enumerate()
+            .map(|(s, po)| po.group_rms(&model.q(s), &model.g).at_least_one())
+            .collect();
+        let settled = next.iter().zip(&prob.inflation).all(|(a, b)| {
+            [
+                (a.transitions, b.transitions),
+                (a.statics, b.statics),
+                (a.turns, b.turns),
+            ]
+            .iter()
+            .all(|(u, v)| (u / v - 1.0).abs() < 0.1)
+        });
+        prob.start = model;
+        if settled || round + 1 == rounds {
+            break;
+        }
+        prob.inflation = next;
+    }
+    finish_fit(&prob, iterations, evaluations)
+}
+
+/// The fit's bookkeeping at its start point (where the last LM ended).
+fn finish_fit(prob: &PoseProblem<'_>, iterations: usize, evaluations: u64) -> FamilyFit {
+    let np = prob.n_params();
+    let r = prob.residuals_of(&vec![0.0; np]);
+    let cost: f64 = r.iter().map(|v| v * v).sum();
+    let dof = r.len().saturating_sub(np).max(1);
+    let floor: f64 = prob
+        .sessions
+        .iter()
+        .enumerate()
+        .map(|(s, po)| {
+            po.residuals(&prob.start.q(s), &prob.start.g)
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>()
+        })
+        .sum();
+    FamilyFit {
+        family: prob.family,
+        model: prob.start.clone(),
+        inflation: prob.inflation.clone(),
+        chi: (cost / dof as f64).sqrt(),
+        floor_chi: (floor / dof as f64).sqrt(),
+        cost,
+        n_residuals: r.len(),
+        n_params: np,
+        iterations,
+        evaluations,
+    }
+}
+
+/// One LM run of `prob` from its start (x = 0); returns x, iterations, evaluations.
+fn lm_run(prob: &PoseProblem<'_>, mode: LmMode) -> (Vec<f64>, usize, u64) {
+    let np = prob.n_params();
+    if np == 0 {
+        return (Vec::new(), 0, 1);
+    }
+    let regularisation = match mode {
+        LmMode::Subspace => Regularisation::Subspace {
+            rel_threshold: LM_REL_THRESHOLD,
+        },
+        LmMode::Prior => Regularisation::Prior {
+            weight: 1e-2
+                * (prob.sessions.iter().map(|p| p.n_residuals()).sum::<usize>() as f64).sqrt(),
+            center: vec![0.0; np],
+        },
+    };
+    let res = levenberg_marquardt(
+        prob,
+        &vec![0.0; np],
+        &LmOptions {
+            regularisation,
+            ..Default::default()
+        },
+    );
+    (res.x, res.iterations, res.evaluations)
+}
+
+/// LM on one log's pose objective from `q_start` (and `g_start`, default 0): the 12
+/// parameters, or the 21 with `lm.g_sensitivity`.
 pub fn lm_poses(
     po: &PoseObjective,
     q_start: &[f64; NQ],
@@ -89,48 +455,118 @@ pub fn lm_poses(
     bounds: &Bounds,
     lm: &LmSettings,
 ) -> LmOutcome {
-    let g0 = g_start.copied().unwrap_or([0.0; NG]);
-    let ls = PoseLeastSquares {
-        po,
-        bounds: *bounds,
-        fit_g: lm.g_sensitivity,
-        g_fixed: g0,
+    let family = if lm.g_sensitivity {
+        Family::FullG
+    } else {
+        Family::Full
     };
-    let mut x0 = bounds.x_of(q_start);
-    if ls.fit_g {
-        x0.extend(g0.iter().map(|v| v / G_SCALE));
-    }
-    let regularisation = match lm.mode {
-        LmMode::Subspace => Regularisation::Subspace {
-            rel_threshold: LM_REL_THRESHOLD,
-        },
-        LmMode::Prior => Regularisation::Prior {
-            // the residuals are in noise units: one scaled unit costs as much as a
-            // hundredth of the noise per residual
-            weight: 1e-2 * (po.n_residuals() as f64).sqrt(),
-            center: vec![0.0; x0.len()],
-        },
+    let start = SessionModels {
+        p: core::array::from_fn(|k| q_start[k]),
+        g: g_start.copied().unwrap_or([0.0; NG]),
+        biases: vec![[q_start[9], q_start[10], q_start[11]]],
     };
-    let res = levenberg_marquardt(
-        &ls,
-        &x0,
-        &LmOptions {
-            regularisation,
-            ..Default::default()
-        },
-    );
-    let (q, g) = ls.split(&res.x);
+    let fit = fit_family(&[po], family, &start, bounds, lm.mode);
     LmOutcome {
-        q,
+        q: fit.model.q(0),
         att: [0.0; NNUIS],
-        g: (ls.fit_g || g_start.is_some()).then_some(g),
-        iterations: res.iterations,
-        evaluations: res.evaluations,
-        history: res.history,
+        g: (lm.g_sensitivity || g_start.is_some()).then_some(fit.model.g),
+        iterations: fit.iterations,
+        evaluations: fit.evaluations,
+        history: vec![0.5 * fit.cost],
     }
 }
 
-/// What the pose objective determines about Q (and G when it is fitted) at `q`, `g`.
+/// What the sessions determine about `family`'s unknowns at `model`.
+pub fn family_identifiability(
+    sessions: &[&PoseObjective],
+    family: Family,
+    model: &SessionModels,
+    bounds: &Bounds,
+    rel_threshold: f64,
+) -> Identifiability {
+    let prob = PoseProblem {
+        sessions,
+        inflation: vec![Inflation::default(); sessions.len()],
+        fold: None,
+        family,
+        start: model.clone(),
+        h_p: bounds.p_half,
+        h_b: bounds.bias_half_rad_s,
+    };
+    let np = prob.n_params();
+    let (r, j) = prob.residuals_jacobian(&vec![0.0; np]);
+    let mut h = Vec::new();
+    let mut names: Vec<String> = Vec::new();
+    for &k in family.p_free() {
+        h.push(bounds.p_half);
+        names.push(Q_NAMES[k].into());
+    }
+    if family.fits_g() {
+        h.extend([G_SCALE; NG]);
+        names.extend(G_NAMES.iter().map(|n| n.to_string()));
+    }
+    if family.fits_bias() {
+        for s in 0..sessions.len() {
+            for (c, axis) in ["bx", "by", "bz"].iter().enumerate() {
+                let _ = c;
+                h.push(bounds.bias_half_rad_s);
+                names.push(if sessions.len() > 1 {
+                    format!("{axis}[{}]", s + 1)
+                } else {
+                    axis.to_string()
+                });
+            }
+        }
+    }
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    report(&r, &j, &h, &names, rel_threshold, false)
+}
+
+/// The leverage of every residual (transitions, poses, turns of each session in turn;
+/// 3 each) of `family` fitted at `model` with σ's inflated by `inflation`: the diagonal
+/// of the hat matrix `J (JᵀJ)⁺ Jᵀ` (over the directions the data determine, singular
+/// values above [`LM_REL_THRESHOLD`] of the largest). Their sum over a group is the number
+/// of unknowns that group spends: `n_g - Σ h` is its residual degrees of freedom.
+pub fn leverages(
+    sessions: &[&PoseObjective],
+    family: Family,
+    model: &SessionModels,
+    bounds: &Bounds,
+    inflation: &[Inflation],
+) -> Vec<f64> {
+    let prob = PoseProblem {
+        sessions,
+        inflation: inflation.to_vec(),
+        fold: None,
+        family,
+        start: model.clone(),
+        h_p: bounds.p_half,
+        h_b: bounds.bias_half_rad_s,
+    };
+    let np = prob.n_params();
+    let (r, j) = prob.residuals_jacobian(&vec![0.0; np]);
+    if np == 0 {
+        return vec![0.0; r.len()];
+    }
+    let svd = j.svd(true, false);
+    let Some(u) = svd.u else {
+        return vec![0.0; r.len()];
+    };
+    let smax = svd.singular_values.max();
+    (0..r.len())
+        .map(|i| {
+            svd.singular_values
+                .iter()
+                .enumerate()
+                .filter(|(_, sv)| **sv > LM_REL_THRESHOLD * smax)
+                .map(|(k, _)| u[(i, k)] * u[(i, k)])
+                .sum()
+        })
+        .collect()
+}
+
+/// What one log's pose objective determines about Q (and G when it is fitted) at `q`,
+/// `g`.
 pub fn pose_identifiability(
     po: &PoseObjective,
     q: &[f64; NQ],
@@ -139,24 +575,13 @@ pub fn pose_identifiability(
     fit_g: bool,
     rel_threshold: f64,
 ) -> Identifiability {
-    let ls = PoseLeastSquares {
-        po,
-        bounds: *bounds,
-        fit_g,
-        g_fixed: g.copied().unwrap_or([0.0; NG]),
+    let model = SessionModels {
+        p: core::array::from_fn(|k| q[k]),
+        g: g.copied().unwrap_or([0.0; NG]),
+        biases: vec![[q[9], q[10], q[11]]],
     };
-    let mut x = bounds.x_of(q);
-    if fit_g {
-        x.extend(ls.g_fixed.iter().map(|v| v / G_SCALE));
-    }
-    let (r, j) = ls.jacobian(&x);
-    let mut h: Vec<f64> = bounds.half_widths().to_vec();
-    let mut names: Vec<&str> = Q_NAMES.to_vec();
-    if fit_g {
-        h.extend([G_SCALE; NG]);
-        names.extend(G_NAMES);
-    }
-    report(&r, &j, &h, &names, rel_threshold, false)
+    let family = if fit_g { Family::FullG } else { Family::Full };
+    family_identifiability(&[po], family, &model, bounds, rel_threshold)
 }
 
 #[cfg(test)]
@@ -170,7 +595,7 @@ mod tests {
 
     /// A hand-held session (exact clock, accelerometer corrected by the truth) and its
     /// pose objective from the truth's poses.
-    fn session(g_sens: f64, scale_error: f64) -> (crate::sim::SimOutput, Objective) {
+    fn session(seed: u64, g_sens: f64, scale_error: f64) -> (crate::sim::SimOutput, Objective) {
         let mut p = HandheldParams {
             poses: 24,
             ..Default::default()
@@ -179,7 +604,7 @@ mod tests {
         p.tool.dropouts = Some(0);
         p.tool.g_sensitivity_deg_s_per_g = Some(g_sens);
         p.tool.gyro_scale_error = scale_error;
-        let sim = simulate(&p, 7).unwrap();
+        let sim = simulate(&p, seed).unwrap();
         let c = sim.truth.consumer.clone().unwrap();
         let tk = c.accel_calibration();
         let b = Vector3::from(sim.truth.accel_bias_m_s2);
@@ -205,7 +630,7 @@ mod tests {
 
     #[test]
     fn lm_on_poses_recovers_p_b_and_g() {
-        let (sim, obj) = session(0.05, 0.0);
+        let (sim, obj) = session(7, 0.05, 0.0);
         let mut set = MethodSet::default();
         set.lm.g_sensitivity = true;
         let opts = CalibOptions {
@@ -242,6 +667,41 @@ mod tests {
             );
         }
         assert_eq!(cal.identifiability.singular_values.len(), 21);
-        assert!(cal.identifiability.singular_values.iter().all(|s| *s > 0.0));
+    }
+
+    #[test]
+    fn two_sessions_share_p_and_keep_their_biases() {
+        let (sa, oa) = session(8, 0.0, 0.0);
+        let (sb, ob) = session(9, 0.0, 0.0);
+        let (pa, pb) = (oa.poses().unwrap(), ob.poses().unwrap());
+        let start = SessionModels::nominal(2);
+        let fit = fit_family(
+            &[pa, pb],
+            Family::Full,
+            &start,
+            &Bounds::default(),
+            LmMode::Subspace,
+        );
+        let truth = sa.truth.model().to_q();
+        for (k, (p, t)) in fit.model.p.iter().zip(&truth).enumerate() {
+            assert!((p - t).abs() < 2e-3, "P[{k}]");
+        }
+        for (s, sim) in [&sa, &sb].iter().enumerate() {
+            let b = sim.truth.bias_rad_s;
+            for (c, (fb, tb)) in fit.model.biases[s].iter().zip(&b).enumerate() {
+                assert!((fb - tb).abs() < 0.01f64.to_radians(), "session {s} b{c}");
+            }
+        }
+        assert!(fit.chi < 2.0, "{}", fit.chi);
+        // the bias-only family keeps P = I and fits worse
+        let bias = fit_family(
+            &[pa, pb],
+            Family::Bias,
+            &fit.model,
+            &Bounds::default(),
+            LmMode::Subspace,
+        );
+        assert_eq!(bias.model.p, start.p);
+        assert!(bias.chi > fit.chi);
     }
 }

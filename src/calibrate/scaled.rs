@@ -1,23 +1,28 @@
 //! The optimisers' coordinates and the gyro objective as an optimiser [`Problem`].
 //!
-//! Every method sees `x = (Q - Q_nominal) / h` with `h` the box half-widths (docs/design.md §3:
-//! 0.1 on each P entry, 2 deg/s on each bias), so the box is `[-1, 1]^12` and the origin
-//! is the nominal model `P = I, b = 0` (docs/algorithms.md, MOA).
+//! Every method sees `x = (Q - c) / h` with `h` the box half-widths (docs/design.md §3:
+//! 0.1 on each P entry, 2 deg/s on each bias) and `c` the box's centre, so the box is
+//! `[-1, 1]^12` and the origin is the centre: the nominal model `P = I, b = 0` unless a
+//! calibration centres the box elsewhere (on a real log: on the bias its static poses
+//! read; docs/algorithms.md, MOA).
 
 use crate::model::{ErrorModel, NQ};
 use crate::objective::{Objective, Team};
 use crate::optim::Problem;
 use serde::Serialize;
 
-/// Box half-widths around the nominal model.
+/// A box: half-widths around a centre (the nominal model by default).
 ///
-/// Invariant (after [`Bounds::check`]): both half-widths are finite and positive.
+/// Invariant (after [`Bounds::check`]): both half-widths are finite and positive, the
+/// centre finite.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Bounds {
     /// Half-width on each P entry (unitless), default 0.1.
     pub p_half: f64,
     /// Half-width on each bias, rad/s (default 2 deg/s).
     pub bias_half_rad_s: f64,
+    /// The centre, a 12-vector Q (default the nominal model: P = I, b = 0).
+    pub center: [f64; NQ],
 }
 
 impl Default for Bounds {
@@ -25,6 +30,7 @@ impl Default for Bounds {
         Self {
             p_half: 0.1,
             bias_half_rad_s: 2f64.to_radians(),
+            center: ErrorModel::nominal().to_q(),
         }
     }
 }
@@ -43,7 +49,16 @@ impl Bounds {
                 return Err(format!("{name} must be a finite number > 0, got {v}"));
             }
         }
+        if !self.center.iter().all(|v| v.is_finite()) {
+            return Err("the centre of the box must be finite".into());
+        }
         Ok(())
+    }
+
+    /// The same box around `center`.
+    pub fn around(mut self, center: [f64; NQ]) -> Self {
+        self.center = center;
+        self
     }
 
     /// The 12 half-widths h (P entries, then biases).
@@ -57,18 +72,16 @@ impl Bounds {
         })
     }
 
-    /// Q of scaled coordinates x: `Q = Q_nominal + x ⊙ h`.
+    /// Q of scaled coordinates x: `Q = c + x ⊙ h` (c the centre).
     pub fn q_of(&self, x: &[f64]) -> [f64; NQ] {
-        let nom = ErrorModel::nominal().to_q();
         let h = self.half_widths();
-        core::array::from_fn(|k| nom[k] + x[k] * h[k])
+        core::array::from_fn(|k| self.center[k] + x[k] * h[k])
     }
 
-    /// Scaled coordinates of Q: `x = (Q - Q_nominal) / h`.
+    /// Scaled coordinates of Q: `x = (Q - c) / h`.
     pub fn x_of(&self, q: &[f64; NQ]) -> Vec<f64> {
-        let nom = ErrorModel::nominal().to_q();
         let h = self.half_widths();
-        (0..NQ).map(|k| (q[k] - nom[k]) / h[k]).collect()
+        (0..NQ).map(|k| (q[k] - self.center[k]) / h[k]).collect()
     }
 }
 

@@ -10,6 +10,7 @@ use crate::experiment::settings::Settings;
 use crate::imu::{AccelUnit, GyroUnit, ReadOptions};
 use crate::objective::{Aggregate, ObjectiveOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
 use crate::optim::{Eq6Form, Termination};
+use crate::session::{normal_gravity, ClockMode, ClockOptions};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -32,8 +33,10 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Print the objective J (deg) of a log under a model (nominal by default).
     Objective(ObjectiveCmd),
-    /// Identify the 12 gyro error parameters of a log (writes params.json).
+    /// Calibrate the gyro (and the accelerometer) from one or several logs (params.json).
     Calibrate(CalibrateCmd),
+    /// Calibrate the accelerometer alone from a log's static poses (accel.json).
+    CalibrateAccel(CalibrateAccelCmd),
     /// Apply a model to a log's gyro (writes a canonical imu.csv).
     Compensate(CompensateCmd),
     /// Inclination, toolface (and azimuth) every N seconds, accelerometer vs gyro.
@@ -46,11 +49,9 @@ pub enum Command {
     Bench(BenchCmd),
 }
 
-/// How to read an IMU log.
+/// How to read IMU logs: units and rate.
 #[derive(Args, Debug, Clone)]
-pub struct LogArgs {
-    /// The IMU log (CSV with a header; docs/design.md §7 columns or common aliases).
-    pub log: PathBuf,
+pub struct ReadArgs {
     /// Unit of the gyro columns.
     #[arg(long, value_enum, default_value = "rad/s")]
     pub gyro_unit: GyroUnit,
@@ -63,13 +64,89 @@ pub struct LogArgs {
     pub rate_hz: Option<f64>,
 }
 
-impl LogArgs {
+impl ReadArgs {
     /// The reader's options.
-    pub fn read_options(&self) -> ReadOptions {
+    pub fn options(&self) -> ReadOptions {
         ReadOptions {
             gyro_unit: self.gyro_unit,
             accel_unit: self.accel_unit,
             rate_hz: self.rate_hz,
+        }
+    }
+}
+
+/// How to read an IMU log.
+#[derive(Args, Debug, Clone)]
+pub struct LogArgs {
+    /// The IMU log (CSV with a header; docs/design.md §7 columns or common aliases).
+    pub log: PathBuf,
+    /// Units and rate.
+    #[command(flatten)]
+    pub read: ReadArgs,
+}
+
+impl LogArgs {
+    /// The reader's options.
+    pub fn read_options(&self) -> ReadOptions {
+        self.read.options()
+    }
+}
+
+/// What to do with the log's time stamps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ClockArg {
+    /// Fit t = a + T i when the steps jitter around an evident uniform rate, else keep.
+    Auto,
+    /// Keep the times as they are.
+    AsIs,
+    /// Always fit the uniform clock (an error if the times are not uniform).
+    Fit,
+}
+
+impl From<ClockArg> for ClockMode {
+    fn from(c: ClockArg) -> Self {
+        match c {
+            ClockArg::Auto => ClockMode::Auto,
+            ClockArg::AsIs => ClockMode::AsIs,
+            ClockArg::Fit => ClockMode::Fit,
+        }
+    }
+}
+
+/// The clock option of every command that reads a real log.
+#[derive(Args, Debug, Clone)]
+pub struct ClockArgs {
+    /// The time stamps: auto (fit a jittery uniform clock), as-is, fit.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub clock: ClockArg,
+}
+
+impl ClockArgs {
+    /// The clock step's options.
+    pub fn options(&self) -> ClockOptions {
+        ClockOptions {
+            mode: self.clock.into(),
+            ..ClockOptions::default()
+        }
+    }
+}
+
+/// The accelerometer fit's options.
+#[derive(Args, Debug, Clone)]
+pub struct GravityArgs {
+    /// Local gravity, m/s^2 [default: from --latitude by the normal-gravity formula,
+    /// else 9.80665].
+    #[arg(long)]
+    pub gravity: Option<f64>,
+}
+
+impl GravityArgs {
+    /// Local gravity from `--gravity`, else from `latitude`, else 9.80665.
+    pub fn gravity(&self, latitude: Option<f64>) -> Result<f64, crate::error::Error> {
+        match (self.gravity, latitude) {
+            (Some(g), _) => Ok(g),
+            (None, Some(lat)) => Ok(normal_gravity(lat)?),
+            (None, None) => Ok(crate::imu::G0),
         }
     }
 }
@@ -174,6 +251,7 @@ impl BoundsArgs {
         Bounds {
             p_half: self.p_half_width,
             bias_half_rad_s: self.bias_half_width.to_radians(),
+            ..Bounds::default()
         }
     }
 }
@@ -184,9 +262,10 @@ pub struct OptimArgs {
     /// Population size of PSO, MOA and IMOA.
     #[arg(long, default_value_t = 50)]
     pub pop: usize,
-    /// Iterations of PSO, MOA and IMOA.
-    #[arg(long, default_value_t = 500)]
-    pub iters: u64,
+    /// Iterations of PSO, MOA and IMOA [default: 500; 100 in the pose-to-pose global
+    /// stage of `calibrate`, which only has to reach LM's basin].
+    #[arg(long)]
+    pub iters: Option<u64>,
     /// Stop the metaheuristics after this many objective evaluations.
     #[arg(long)]
     pub max_evals: Option<u64>,
@@ -244,7 +323,7 @@ impl OptimArgs {
     /// The metaheuristics' budget.
     pub fn budget(&self) -> Termination {
         Termination {
-            max_iters: self.iters,
+            max_iters: self.iters.unwrap_or(500),
             max_evals: self.max_evals,
             target: self.target_deg.map(f64::to_radians),
             max_time: self
@@ -281,16 +360,51 @@ impl OptimArgs {
     }
 }
 
+/// Which objective `calibrate` minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ObjectiveArg {
+    /// Pose to pose when every log rests in enough static poses, else eq. 5.
+    Auto,
+    /// The paper's eq. 5: gravity carried from the start of the log.
+    Eq5,
+    /// Pose to pose: gravity carried from each static pose to the next.
+    Poses,
+}
+
 /// `gyrocomp calibrate`.
 #[derive(Args, Debug)]
 pub struct CalibrateCmd {
-    /// Reading options.
+    /// The IMU logs (CSV): one, or several sessions of one sensor (one P and G for all,
+    /// a bias per log).
+    #[arg(required = true, num_args = 1..)]
+    pub logs: Vec<PathBuf>,
+    /// Units and rate of every log.
     #[command(flatten)]
-    pub log: LogArgs,
-    /// Objective options.
+    pub read: ReadArgs,
+    /// The objective: auto, eq5, poses.
+    #[arg(long = "objective", value_enum, default_value = "auto")]
+    pub objective_kind: ObjectiveArg,
+    /// Eq. 5's options.
     #[command(flatten)]
     pub objective: ObjectiveArgs,
-    /// The method.
+    /// Sections file (imucal's JSON: static poses and known turns), once per log in the
+    /// logs' order; its static sections are the poses.
+    #[arg(long)]
+    pub sections: Vec<PathBuf>,
+    /// Apply this accelerometer calibration (a params.json or calibrate-accel's output)
+    /// instead of fitting one.
+    #[arg(long)]
+    pub accel_params: Option<PathBuf>,
+    /// Do not fit the accelerometer.
+    #[arg(long)]
+    pub no_accel_fit: bool,
+    /// The time stamps.
+    #[command(flatten)]
+    pub clock: ClockArgs,
+    /// Local gravity.
+    #[command(flatten)]
+    pub gravity: GravityArgs,
+    /// The method (of eq. 5, or of the pose-to-pose global stage).
     #[arg(long, value_enum, default_value = "imoa")]
     pub method: MethodKind,
     /// Output params.json.
@@ -307,6 +421,46 @@ pub struct CalibrateCmd {
     pub json: bool,
 }
 
+/// `gyrocomp calibrate-accel`.
+#[derive(Args, Debug)]
+pub struct CalibrateAccelCmd {
+    /// Reading options.
+    #[command(flatten)]
+    pub log: LogArgs,
+    /// Sections file (imucal's JSON); its static sections are the poses.
+    #[arg(long)]
+    pub sections: Option<PathBuf>,
+    /// The time stamps.
+    #[command(flatten)]
+    pub clock: ClockArgs,
+    /// Local gravity.
+    #[command(flatten)]
+    pub gravity: GravityArgs,
+    /// Latitude, deg (for the normal gravity when --gravity is not given).
+    #[arg(long, allow_negative_numbers = true)]
+    pub latitude: Option<f64>,
+    /// Output accel.json (the model, its standard errors, the poses' residuals).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Print the document on stdout too.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// How `compensate` and `survey` apply a params file.
+#[derive(Args, Debug, Clone)]
+pub struct ApplyArgs {
+    /// The time stamps.
+    #[command(flatten)]
+    pub clock: ClockArgs,
+    /// Re-estimate the gyro bias from this log's own static intervals (P and G kept).
+    #[arg(long)]
+    pub rebias: bool,
+    /// Leave the accelerometer uncalibrated even if the params file has an accel block.
+    #[arg(long)]
+    pub no_accel: bool,
+}
+
 /// `gyrocomp compensate`.
 #[derive(Args, Debug)]
 pub struct CompensateCmd {
@@ -316,6 +470,12 @@ pub struct CompensateCmd {
     /// The model (params.json, truth.json, or any JSON with `P` and `bias_rad_s`, or `q`).
     #[arg(long)]
     pub params: PathBuf,
+    /// How the model is applied.
+    #[command(flatten)]
+    pub apply: ApplyArgs,
+    /// Latitude for the Earth rate in --rebias, deg.
+    #[arg(long, allow_negative_numbers = true)]
+    pub latitude: Option<f64>,
     /// Output CSV (canonical columns, rad/s and m/s^2).
     #[arg(long)]
     pub out: PathBuf,
@@ -330,6 +490,9 @@ pub struct SurveyCmd {
     /// The model [default: nominal, i.e. the raw gyro].
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// How the model is applied.
+    #[command(flatten)]
+    pub apply: ApplyArgs,
     /// Survey interval, s.
     #[arg(long, default_value_t = 30.0)]
     pub every: f64,

@@ -1,8 +1,8 @@
 //! What each command does.
 
 use super::args::*;
-use super::progress::{Bar, Progress};
-use crate::calibrate::{calibrate, Calibration, MethodKind};
+use super::progress::Bar;
+use crate::calibrate::Calibration;
 use crate::error::{Error, Result};
 use crate::experiment::common::Meta;
 use crate::experiment::runs::Tracker;
@@ -11,6 +11,7 @@ use crate::fsio::write_atomic;
 use crate::imu::{read_csv, write_csv, ImuLog};
 use crate::model::ErrorModel;
 use crate::objective::Objective;
+use crate::pipeline::apply::{apply_calibration, load_accel, Applied, ApplyOptions};
 use crate::sim::{Scenario, Sensor};
 use crate::survey::{survey, SurveyOptions};
 use std::path::Path;
@@ -20,7 +21,8 @@ pub fn run(cmd: Command) -> Result<()> {
     match cmd {
         Command::Simulate(a) => simulate(a),
         Command::Objective(a) => objective(a),
-        Command::Calibrate(a) => calibrate_cmd(a),
+        Command::Calibrate(a) => super::calibrate::calibrate_cmd(a),
+        Command::CalibrateAccel(a) => super::calibrate::calibrate_accel_cmd(a),
         Command::Compensate(a) => compensate(a),
         Command::Survey(a) => survey_cmd(a),
         Command::Experiment(a) => experiment(a),
@@ -108,44 +110,6 @@ fn objective(a: ObjectiveCmd) -> Result<()> {
     Ok(())
 }
 
-fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
-    let log = load_log(&a.log)?;
-    let obj = build_objective(&log, &a.objective)?;
-    let opts = a.optim.calib_options(a.method, a.seed);
-    opts.check()?;
-    if let Some(t) = a.optim.max_time_s {
-        if !(t.is_finite() && t >= 0.0) {
-            return Err(Error::bad_input(format!(
-                "--max-time-s must be a number of seconds >= 0, got {t}"
-            )));
-        }
-    }
-    let iters = if a.method == MethodKind::Lm {
-        0
-    } else {
-        opts.budget.max_iters
-    };
-    let cal: Calibration = with_threads(a.optim.threads, || {
-        let mut bar = Progress::new(iters.max(1), a.method.name());
-        let mut obs = |s: &crate::optim::State| bar.set(s.iter);
-        let r = calibrate(&obj, &opts, Some(&mut obs));
-        bar.finish();
-        r
-    })??;
-    let mut doc = cal.to_json();
-    doc["log"] = serde_json::json!(log.name());
-    doc["objective_options"] = objective_options_json(&a.objective);
-    let text = serde_json::to_vec_pretty(&doc)
-        .map_err(|e| Error::Internal(format!("params.json: {e}")))?;
-    write_atomic(&a.out, &text).map_err(|e| Error::io(&a.out, "cannot write", e))?;
-    if a.json {
-        println!("{}", String::from_utf8_lossy(&text));
-    }
-    summarise(&cal, &log);
-    eprintln!("wrote {}", a.out.display());
-    Ok(())
-}
-
 /// The objective options as JSON (recorded in params.json).
 pub fn objective_options_json(o: &ObjectiveArgs) -> serde_json::Value {
     serde_json::json!({
@@ -199,11 +163,46 @@ pub fn summarise(cal: &Calibration, log: &ImuLog) {
     }
 }
 
+/// The log read and the params file applied to it (clock, accel block, rebias).
+fn applied(
+    log: &LogArgs,
+    params: Option<&Path>,
+    apply: &ApplyArgs,
+    latitude: Option<f64>,
+) -> Result<Applied> {
+    let raw = load_log(log)?;
+    let model = load_model(params)?;
+    let accel = match params {
+        Some(p) => load_accel(p)?,
+        None => None,
+    };
+    if apply.rebias && params.is_none() {
+        return Err(Error::bad_input(
+            "--rebias needs --params (it keeps P and G from them)",
+        ));
+    }
+    let opts = ApplyOptions {
+        clock: apply.clock.options(),
+        rebias: apply.rebias,
+        no_accel: apply.no_accel,
+        latitude_deg: latitude,
+        ..ApplyOptions::default()
+    };
+    let a = apply_calibration(&raw, &model, accel.as_ref(), &opts)?;
+    for n in &a.notes {
+        eprintln!("{n}");
+    }
+    for w in &a.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(a)
+}
+
 fn compensate(a: CompensateCmd) -> Result<()> {
-    let mut log = load_log(&a.log)?;
-    let model = ErrorModel::load(&a.params)?;
+    let ap = applied(&a.log, Some(&a.params), &a.apply, a.latitude)?;
+    let mut log = ap.log;
     let accel = log.accel.clone();
-    model.compensate_all(&mut log.gyro, &accel);
+    ap.model.compensate_all(&mut log.gyro, &accel);
     write_csv(&a.out, &log)?;
     eprintln!("compensated {} samples -> {}", log.len(), a.out.display());
     Ok(())
@@ -222,8 +221,8 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
             a.accel_window
         )));
     }
-    let log = load_log(&a.log)?;
-    let model = load_model(a.params.as_deref())?;
+    let ap = applied(&a.log, a.params.as_deref(), &a.apply, a.latitude)?;
+    let (log, model) = (ap.log, ap.model);
     let opts = SurveyOptions {
         every_s: a.every,
         accel_window_s: a.accel_window,

@@ -3,6 +3,7 @@
 //! exit code.
 
 pub mod args;
+pub mod calibrate;
 pub mod commands;
 pub mod progress;
 pub mod sim_args;

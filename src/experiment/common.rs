@@ -2,10 +2,10 @@
 //! figure, statistics rows, and the metadata every report records.
 
 use super::runs::MethodRuns;
-use super::stats::{rank_sum, summary, RankSum, Summary};
 use crate::calibrate::{Identifiability, MethodKind};
 use crate::report::figure::{colors, LegendPos, Panel, Series, Style};
 use crate::report::{self, Figure, Machine};
+use crate::stats::{rank_sum, summary, RankSum, Summary};
 
 /// Where and when a report was made.
 #[derive(Clone, Debug)]

@@ -21,7 +21,6 @@ pub mod ident;
 pub mod real;
 pub mod runs;
 pub mod settings;
-pub mod stats;
 pub mod turntable;
 
 #[cfg(test)]

@@ -36,7 +36,9 @@ pub(crate) mod tests_support;
 pub use epochs::{Epoch, Reset, Track};
 pub use exact::{aggregate, angle, NNUIS};
 pub use options::{Aggregate, ObjectiveError, ObjectiveOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
-pub use poses::{KnownTurn, PoseObjective, PoseOptions, PoseSpan, NG};
+pub use poses::{
+    pose_stats, rebias, Inflation, KnownTurn, PoseObjective, PoseOptions, PoseSpan, PoseStats, NG,
+};
 pub use team::Team;
 
 use crate::attitude::Quat;

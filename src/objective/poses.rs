@@ -6,9 +6,11 @@
 //! transition from pose i to pose i+1 restarts the propagated gravity at `G_i` at the last
 //! sample of pose i, carries it through the compensated gyro `ω = P (ω_raw - b - G f)` to
 //! the first sample of pose i+1, and compares it with `G_{i+1}`: residual
-//! `G_{i+1} × ĝ / σ_t` (norm `sin θ_t / σ_t`). Each pose adds a static-rate residual: its
-//! mean compensated rate is zero (or the vertical Earth rate with a latitude),
-//! `P (m_i - b - G f̄_i) / σ_i`. Each section known to be one rotation of a given angle
+//! `(ĝ - G_{i+1}) / σ_t` (norm `2 sin(θ_t / 2) / σ_t`, monotonic in the angle θ_t up to
+//! a half turn). Each pose adds a static-rate residual: its
+//! mean compensated rate `P (m_i - b - G f̄_i)` is zero (or the vertical Earth rate with
+//! a latitude); its residual is taken in raw units, `(m_i - b - G f̄_i - P⁻¹ target_i) /
+//! σ_i`, so that a fit cannot shrink it by shrinking P. Each section known to be one rotation of a given angle
 //! about a body axis (imucal's `x_rot`) adds the residual of the integrated compensated
 //! rate against it, `(P (Σ ω_raw dt - b T - G Σ f dt) - angle e_axis) / σ_j`; these are
 //! what let a log see the scale about a near-vertical axis, which gravity cannot.
@@ -35,6 +37,43 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 /// Entries of the g-sensitivity matrix G (rad/s per g, row-major).
 pub const NG: usize = 9;
+
+/// Factors (>= 1) that inflate each group's predicted σ to the scatter a fit leaves
+/// (a variance-component estimate): the noise floors of the poses are what the sensor's
+/// noise alone would leave, but real logs carry errors the model does not have
+/// (accelerometer non-orthogonality, hand motion at the pose edges) in one group more
+/// than another; inflating each group by its own scatter keeps one group from drowning
+/// the others in the fit.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Inflation {
+    /// Of the transitions.
+    pub transitions: f64,
+    /// Of the static poses.
+    pub statics: f64,
+    /// Of the known turns.
+    pub turns: f64,
+}
+
+impl Default for Inflation {
+    fn default() -> Self {
+        Self {
+            transitions: 1.0,
+            statics: 1.0,
+            turns: 1.0,
+        }
+    }
+}
+
+impl Inflation {
+    /// Each factor at least 1.
+    pub fn at_least_one(self) -> Self {
+        Self {
+            transitions: self.transitions.max(1.0),
+            statics: self.statics.max(1.0),
+            turns: self.turns.max(1.0),
+        }
+    }
+}
 
 /// A static pose: samples `[start, end)` at rest.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -175,8 +214,8 @@ fn mean_sd(v: impl Iterator<Item = [f64; 3]> + Clone, n: usize) -> ([f64; 3], [f
     (m, s.map(f64::sqrt))
 }
 
-/// The statistics of one pose of `log`.
-fn pose_stats(log: &ImuLog, span: PoseSpan, latitude_deg: Option<f64>) -> PoseStats {
+/// The statistics of one pose of `log` (its span must hold at least 2 samples).
+pub fn pose_stats(log: &ImuLog, span: PoseSpan, latitude_deg: Option<f64>) -> PoseStats {
     let n = span.end - span.start;
     let (mf, sf) = mean_sd(log.accel[span.start..span.end].iter().copied(), n);
     let (mr, sr) = mean_sd(log.gyro[span.start..span.end].iter().copied(), n);
@@ -299,26 +338,53 @@ impl PoseObjective {
     /// `q` with g-sensitivity `g` (rad/s per g), generic over [`Real`] (dual numbers give
     /// the exact Jacobian).
     pub fn residuals<T: Real>(&self, q: &[T; NQ], g: &[T; NG]) -> Vec<T> {
+        self.residuals_with(q, g, &Inflation::default())
+    }
+
+    /// [`PoseObjective::residuals`] with each group's σ inflated by `s`.
+    pub fn residuals_with<T: Real>(&self, q: &[T; NQ], g: &[T; NG], s: &Inflation) -> Vec<T> {
         let mut r = Vec::with_capacity(self.n_residuals());
         for (i, tr) in self.transitions.iter().enumerate() {
             let end = self.carry(q, g, i);
             let gt = self.track.epochs[i].g_ref;
             let n = (end[0] * end[0] + end[1] * end[1] + end[2] * end[2]).sqrt();
-            let inv = T::cst(1.0 / tr.sigma) / n;
-            r.push((end[2] * gt[1] - end[1] * gt[2]) * inv);
-            r.push((end[0] * gt[2] - end[2] * gt[0]) * inv);
-            r.push((end[1] * gt[0] - end[0] * gt[1]) * inv);
+            // the difference of the unit vectors, |d| = 2 sin(θ/2): monotonic in θ up to
+            // 180° (a cross product, sin θ, would call a half-turn error a match)
+            let w = 1.0 / (tr.sigma * s.transitions);
+            let inv = T::cst(w) / n;
+            r.extend(core::array::from_fn::<T, 3, _>(|c| {
+                end[c] * inv + -(gt[c] * w)
+            }));
         }
         for p in &self.poses {
-            let s = static_residual(q, g, p);
-            let w = 1.0 / p.rate_sigma.max(1e-12);
-            r.extend(s.map(|v| v * w));
+            let w = 1.0 / (p.rate_sigma.max(1e-12) * s.statics);
+            r.extend(static_residual(q, g, p).map(|v| v * w));
         }
         for t in &self.turns {
             let e = turn_residual(q, g, t);
-            r.extend(e.map(|v| v * (1.0 / t.sigma)));
+            r.extend(e.map(|v| v * (1.0 / (t.sigma * s.turns))));
         }
         r
+    }
+
+    /// The RMS normalised residual of each group (transitions, poses, turns) under `q`,
+    /// `g` with the noise floors' σ: 1 where the model explains the group to its noise,
+    /// larger where an error the model does not have (or a misfit) remains.
+    pub fn group_rms(&self, q: &[f64; NQ], g: &[f64; NG]) -> Inflation {
+        let r = self.residuals(q, g);
+        let (nt, np) = (3 * self.transitions.len(), 3 * self.poses.len());
+        let rms = |v: &[f64]| {
+            if v.is_empty() {
+                1.0
+            } else {
+                (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+            }
+        };
+        Inflation {
+            transitions: rms(&r[..nt]),
+            statics: rms(&r[nt..nt + np]),
+            turns: rms(&r[nt + np..]),
+        }
     }
 
     /// The gravity direction carried through transition `i` (exact path; transition i
@@ -355,10 +421,7 @@ impl PoseObjective {
 
     /// Each pose's mean compensated rate minus its target (rad/s).
     pub fn static_rates(&self, q: &[f64; NQ], g: &[f64; NG]) -> Vec<[f64; 3]> {
-        self.poses
-            .iter()
-            .map(|p| static_residual(q, g, p))
-            .collect()
+        self.poses.iter().map(|p| static_rate(q, g, p)).collect()
     }
 
     /// Each known turn's integrated compensated rate (rad).
@@ -372,11 +435,26 @@ impl PoseObjective {
             .collect()
     }
 
+    /// Each item's share of the sum of squares of the normalised residuals
+    /// (transitions, then poses, then turns): what a held-out check compares.
+    pub fn item_scores(&self, q: &[f64; NQ], g: &[f64; NG], s: &Inflation) -> Vec<f64> {
+        self.residuals_with(q, g, s)
+            .chunks(3)
+            .map(|c| c.iter().map(|v| v * v).sum())
+            .collect()
+    }
+
+    /// The bias that zeroes the poses' mean compensated rate ([`rebias`]).
+    pub fn rebias(&self, p: &[f64; 9], g: &[f64; NG]) -> Option<[f64; 3]> {
+        rebias(&self.poses, p, g)
+    }
+
     /// J (rad, see the module docs) on the exact path, with `g`.
     pub fn eval_reference(&self, q: &[f64; NQ], g: &[f64; NG]) -> f64 {
         let th = self.transition_angles(q, g);
         let mut ss: f64 = th.iter().map(|t| t * t).sum();
-        for r in self.static_rates(q, g) {
+        for p in &self.poses {
+            let r = static_residual(q, g, p);
             ss += self.tau_s * self.tau_s * (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
         }
         for t in &self.turns {
@@ -388,8 +466,46 @@ impl PoseObjective {
     }
 }
 
-/// A pose's mean compensated rate minus its target: `P (m - b - G f̄) - target`.
+/// The bias that zeroes the mean compensated rate (less its target) of `poses` with
+/// compensation matrix `p` (row-major) and g-sensitivity `g`:
+/// `b = Σ n_i (m_i - G f̄_i - P⁻¹ target_i) / Σ n_i` (P⁻¹ taken as I if singular);
+/// `None` without poses. This is `--rebias`: P and G kept, the bias of a new session
+/// from its own static poses.
+pub fn rebias(poses: &[PoseStats], p: &[f64; 9], g: &[f64; NG]) -> Option<[f64; 3]> {
+    let pinv = nalgebra::Matrix3::from_row_slice(p)
+        .try_inverse()
+        .unwrap_or_else(nalgebra::Matrix3::identity);
+    let gm = nalgebra::Matrix3::from_row_slice(g);
+    let mut acc = Vector3::zeros();
+    let mut n = 0.0;
+    for ps in poses {
+        let w = (ps.span.end - ps.span.start) as f64;
+        let f = Vector3::from(ps.mean_force_g);
+        acc += (Vector3::from(ps.mean_rate) - gm * f - pinv * Vector3::from(ps.rate_target)) * w;
+        n += w;
+    }
+    (n > 0.0).then(|| (acc / n).into())
+}
+
+/// A pose's static-rate residual in raw units, `m - b - G f̄ - P⁻¹ target`: zero when
+/// the compensated rate `P (m - b - G f̄)` equals the target. In raw units, so that a
+/// fit cannot shrink it by shrinking P (P → 0 would zero `P (m - b - G f̄)` whatever b
+/// is); `σ_i` is a raw-rate standard error too.
 fn static_residual<T: Real>(q: &[T; NQ], g: &[T; NG], p: &PoseStats) -> [T; 3] {
+    let f = p.mean_force_g;
+    let u: [T; 3] = core::array::from_fn(|c| {
+        -q[9 + c] + p.mean_rate[c] + -(g[3 * c] * f[0] + g[3 * c + 1] * f[1] + g[3 * c + 2] * f[2])
+    });
+    if p.rate_target == [0.0; 3] {
+        return u;
+    }
+    let t = solve3(q, p.rate_target);
+    core::array::from_fn(|c| u[c] - t[c])
+}
+
+/// A pose's mean compensated rate minus its target: `P (m - b - G f̄) - target` (what a
+/// user reads, rad/s).
+fn static_rate<T: Real>(q: &[T; NQ], g: &[T; NG], p: &PoseStats) -> [T; 3] {
     let f = p.mean_force_g;
     let u: [T; 3] = core::array::from_fn(|c| {
         -q[9 + c] + p.mean_rate[c] + -(g[3 * c] * f[0] + g[3 * c + 1] * f[1] + g[3 * c + 2] * f[2])
@@ -397,6 +513,23 @@ fn static_residual<T: Real>(q: &[T; NQ], g: &[T; NG], p: &PoseStats) -> [T; 3] {
     core::array::from_fn(|r| {
         q[3 * r] * u[0] + q[3 * r + 1] * u[1] + q[3 * r + 2] * u[2] + -p.rate_target[r]
     })
+}
+
+/// `P⁻¹ y` for the row-major P in `q[..9]` (Cramer's rule; `y` itself if P is
+/// singular).
+fn solve3<T: Real>(q: &[T; NQ], y: [f64; 3]) -> [T; 3] {
+    let m = |r: usize, c: usize| q[3 * r + c];
+    let cof = |r: usize, c: usize| {
+        let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
+        let (c1, c2) = ((c + 1) % 3, (c + 2) % 3);
+        m(r1, c1) * m(r2, c2) - m(r1, c2) * m(r2, c1)
+    };
+    let det = m(0, 0) * cof(0, 0) + m(0, 1) * cof(0, 1) + m(0, 2) * cof(0, 2);
+    if det.value().abs() < 1e-12 {
+        return y.map(T::cst);
+    }
+    // (P⁻¹)_{ij} = cof(j, i) / det
+    core::array::from_fn(|i| (cof(0, i) * y[0] + cof(1, i) * y[1] + cof(2, i) * y[2]) / det)
 }
 
 /// A turn's integrated compensated rate minus its target:

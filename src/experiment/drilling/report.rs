@@ -5,9 +5,9 @@ use super::{Baseline, Curve, MethodRow, Outcome, PAPER_RMSE, PAPER_TIME};
 use crate::calibrate::MethodKind;
 use crate::error::Result;
 use crate::experiment::common::{self, label, summary_json, Meta};
-use crate::experiment::stats::RankSum;
 use crate::report::figure::{colors, LegendPos, Panel, Series, Style};
 use crate::report::{self, Figure, Table};
+use crate::stats::RankSum;
 use std::fmt::Write;
 use std::path::Path;
 

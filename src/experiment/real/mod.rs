@@ -15,12 +15,12 @@ pub use checks::{
 
 use super::runs::{self, MethodRuns, Tracker};
 use super::settings::Settings;
-use super::stats::{summary, Summary};
 use crate::calibrate::{Calibration, MethodKind};
 use crate::error::{Error, Result, ResultExt};
 use crate::imu::{read_csv, AccelUnit, GyroUnit, ImuLog, ReadOptions};
 use crate::model::ErrorModel;
 use crate::objective::{Objective, ObjectiveOptions};
+use crate::stats::{summary, Summary};
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::path::{Path, PathBuf};

@@ -15,12 +15,12 @@ use super::common::identifiability_text;
 use super::ident::{self, Split};
 use super::runs::{self, MethodRuns, Tracker};
 use super::settings::Settings;
-use super::stats::{rank_sum, summary, RankSum, Summary};
 use crate::calibrate::MethodKind;
 use crate::error::Result;
 use crate::model::{ErrorModel, NQ};
 use crate::objective::{Objective, ObjectiveOptions};
 use crate::sim::{turntable, SimOutput, TurntableParams};
+use crate::stats::{rank_sum, summary, RankSum, Summary};
 use nalgebra::Vector3;
 use serde::Serialize;
 

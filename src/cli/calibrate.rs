@@ -1,0 +1,307 @@
+//! `gyrocomp calibrate` and `gyrocomp calibrate-accel`: real logs through the pipeline,
+//! a summary on stderr that says what was done and what can be trusted.
+
+use super::args::{CalibrateAccelCmd, CalibrateCmd, ObjectiveArg};
+use super::commands::{summarise, with_threads};
+use super::progress::Progress;
+use crate::calibrate::MethodKind;
+use crate::error::{Error, Result};
+use crate::fsio::write_atomic;
+use crate::imu::{read_csv, ImuLog};
+use crate::pipeline::apply::load_accel;
+use crate::pipeline::prep::prepare_log;
+use crate::pipeline::{
+    calibrate_logs_observed, ObjectiveChoice, ObjectiveKind, PipelineOptions, RealCalibration,
+};
+use crate::session::{read_sections, PrepareOptions};
+use std::path::Path;
+
+/// The pipeline's options from the command line (reads the sections and accel files).
+fn pipeline_options(a: &CalibrateCmd, logs: &[ImuLog]) -> Result<PipelineOptions> {
+    let mut prepare = PrepareOptions {
+        clock: a.clock.options(),
+        no_accel_fit: a.no_accel_fit,
+        ..PrepareOptions::default()
+    };
+    prepare.accel.gravity_m_s2 = a.gravity.gravity(a.objective.latitude)?;
+    if !a.sections.is_empty() && a.sections.len() != logs.len() {
+        return Err(Error::bad_input(format!(
+            "{} --sections files for {} logs: give one per log, in the logs' order",
+            a.sections.len(),
+            logs.len()
+        )));
+    }
+    let sections = a
+        .sections
+        .iter()
+        .zip(logs)
+        .map(|(p, l)| Ok(Some(read_sections(p, l.len())?)))
+        .collect::<Result<Vec<_>>>()?;
+    let accel = match &a.accel_params {
+        Some(p) => Some(load_accel(p)?.ok_or_else(|| {
+            Error::bad_input(format!(
+                "{}: has no accelerometer model (no `accel` block)",
+                p.display()
+            ))
+        })?),
+        None => None,
+    };
+    let poses = crate::objective::PoseOptions {
+        latitude_deg: a.objective.latitude,
+        ..Default::default()
+    };
+    let mut calib = a.optim.calib_options(a.method, a.seed);
+    if a.method == MethodKind::Lm {
+        calib.budget.max_iters = 0;
+    }
+    Ok(PipelineOptions {
+        prepare,
+        sections,
+        global_budget: a.optim.iters.map(|_| a.optim.budget()),
+        accel,
+        objective: match a.objective_kind {
+            ObjectiveArg::Auto => ObjectiveChoice::Auto,
+            ObjectiveArg::Eq5 => ObjectiveChoice::Gravity,
+            ObjectiveArg::Poses => ObjectiveChoice::Poses,
+        },
+        gravity: a.objective.options(),
+        poses,
+        calib,
+    })
+}
+
+/// `gyrocomp calibrate`.
+pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
+    if let Some(t) = a.optim.max_time_s {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(Error::bad_input(format!(
+                "--max-time-s must be a number of seconds >= 0, got {t}"
+            )));
+        }
+    }
+    let logs: Vec<ImuLog> = a
+        .logs
+        .iter()
+        .map(|p| Ok(read_csv(p, &a.read.options())?))
+        .collect::<Result<_>>()?;
+    let opts = pipeline_options(&a, &logs)?;
+    opts.calib.check()?;
+    let iters = if a.method == MethodKind::Lm {
+        0
+    } else {
+        opts.calib.budget.max_iters
+    };
+    let r: RealCalibration = with_threads(a.optim.threads, || {
+        let mut bar = Progress::new(iters.max(1), a.method.name());
+        let mut obs = |s: &crate::optim::State| bar.set(s.iter);
+        let r = calibrate_logs_observed(&logs, &opts, Some(&mut obs));
+        bar.finish();
+        r
+    })??;
+    let mut doc = r.to_json();
+    doc["log"] = serde_json::json!(logs[0].name());
+    doc["objective_options"] = super::commands::objective_options_json(&a.objective);
+    let text = serde_json::to_vec_pretty(&doc)
+        .map_err(|e| Error::Internal(format!("params.json: {e}")))?;
+    write_atomic(&a.out, &text).map_err(|e| Error::io(&a.out, "cannot write", e))?;
+    if a.json {
+        println!("{}", String::from_utf8_lossy(&text));
+    }
+    summarise_real(&r, &logs[0]);
+    eprintln!("wrote {}", a.out.display());
+    Ok(())
+}
+
+/// The summary of a pipeline calibration on stderr.
+pub fn summarise_real(r: &RealCalibration, first: &ImuLog) {
+    eprintln!("objective: {}", r.objective_reason);
+    for l in &r.logs {
+        let c = &l.clock;
+        let n_static = l.statics.len();
+        eprintln!(
+            "{}: clock {} at {:.4} Hz (jitter {:.2} ms RMS, {} missing samples); {} static \
+             intervals",
+            l.log,
+            if c["applied"] == "fit" {
+                "fitted"
+            } else {
+                "as-is"
+            },
+            c["rate_hz"].as_f64().unwrap_or(f64::NAN),
+            c["jitter_rms_s"].as_f64().unwrap_or(0.0) * 1e3,
+            c["missing_samples"].as_u64().unwrap_or(0),
+            n_static
+        );
+        if let Some(acc) = l.accel.get("norm_after") {
+            eprintln!(
+                "  accelerometer: {} parameters, | |a| - g | over the poses: RMS {:.4} m/s^2 \
+                 (before {:.4})",
+                l.accel["parameters"],
+                acc["rms_m_s2"].as_f64().unwrap_or(f64::NAN),
+                l.accel["norm_before"]["rms_m_s2"]
+                    .as_f64()
+                    .unwrap_or(f64::NAN)
+            );
+        }
+        if let (Some(raw), Some(cal)) = (&l.raw, &l.calibrated) {
+            let turns = |p: &crate::pipeline::PoseCheck| {
+                p.worst_turn_error_pct
+                    .map(|v| format!(", worst known turn {v:.3} % off"))
+                    .unwrap_or_default()
+            };
+            eprintln!(
+                "  pose to pose: raw {:.3} deg RMS, largest static rate {:.4} deg/s{}",
+                raw.pose_rms_deg,
+                raw.max_static_deg_s,
+                turns(raw)
+            );
+            eprintln!(
+                "  calibrated:   {:.3} deg RMS, largest static rate {:.4} deg/s{}",
+                cal.pose_rms_deg,
+                cal.max_static_deg_s,
+                turns(cal)
+            );
+        }
+    }
+    if let Some(p) = &r.poses {
+        eprintln!("model: {} ({})", p.family.name(), p.family_reason);
+        if let Some(c) = &p.check {
+            for s in &c.scores {
+                eprintln!(
+                    "  held out: {:<16} pose RMS {:8.3} deg, largest static {:.4} deg/s, chi {:.2}{}",
+                    s.family.name(),
+                    s.transition_rms_deg,
+                    s.max_static_deg_s,
+                    s.chi,
+                    if s.family == c.chosen { "  <- chosen" } else { "" }
+                );
+            }
+        }
+    }
+    if r.objective == ObjectiveKind::Gravity {
+        summarise(&r.calibration, first);
+    } else {
+        let cal = &r.calibration;
+        let p = cal.model.p_rows();
+        let b = cal.model.bias_deg_h();
+        for row in 0..3 {
+            eprintln!(
+                "  P[{row}] = [{:+.6} {:+.6} {:+.6}]   b[{row}] = {:+.4} deg/s",
+                p[row][0],
+                p[row][1],
+                p[row][2],
+                b[row] / 3600.0
+            );
+        }
+        if let Some(g) = cal.model.g_sens {
+            eprintln!(
+                "  G (deg/s per g) = [{:+.4} {:+.4} {:+.4}; {:+.4} {:+.4} {:+.4}; {:+.4} {:+.4} {:+.4}]",
+                g[(0, 0)].to_degrees(),
+                g[(0, 1)].to_degrees(),
+                g[(0, 2)].to_degrees(),
+                g[(1, 0)].to_degrees(),
+                g[(1, 1)].to_degrees(),
+                g[(1, 2)].to_degrees(),
+                g[(2, 0)].to_degrees(),
+                g[(2, 1)].to_degrees(),
+                g[(2, 2)].to_degrees()
+            );
+        }
+    }
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    eprintln!("{:.3} s", r.elapsed_s);
+}
+
+/// `gyrocomp calibrate-accel`.
+pub fn calibrate_accel_cmd(a: CalibrateAccelCmd) -> Result<()> {
+    let log = read_csv(&a.log.log, &a.log.read_options())?;
+    let mut prepare = PrepareOptions {
+        clock: a.clock.options(),
+        ..PrepareOptions::default()
+    };
+    prepare.accel.gravity_m_s2 = a.gravity.gravity(a.latitude)?;
+    if let Some(p) = &a.sections {
+        prepare.sections = Some(read_sections(p, log.len())?);
+    }
+    let opts = PipelineOptions {
+        prepare,
+        ..PipelineOptions::default()
+    };
+    let pl = prepare_log(&log, &opts)?;
+    let Some(fit) = &pl.prepared.accel else {
+        let why = pl
+            .prepared
+            .warnings
+            .iter()
+            .find(|w| w.starts_with("accel:"))
+            .cloned()
+            .unwrap_or_else(|| "accel: no static pose to fit".into());
+        return Err(Error::bad_input(format!("{}: {why}", log.name())));
+    };
+    let doc = serde_json::json!({
+        "log": log.name(),
+        "accel": fit.model,
+        "fit": fit,
+        "gravity_m_s2": opts.prepare.accel.gravity_m_s2,
+        "statics": pl.static_summaries(),
+        "warnings": pl.prepared.warnings,
+    });
+    let text =
+        serde_json::to_vec_pretty(&doc).map_err(|e| Error::Internal(format!("accel.json: {e}")))?;
+    write_atomic(&a.out, &text).map_err(|e| Error::io(&a.out, "cannot write", e))?;
+    if a.json {
+        println!("{}", String::from_utf8_lossy(&text));
+    }
+    summarise_accel(
+        &log,
+        fit,
+        pl.static_summaries().len(),
+        &pl.prepared.warnings,
+        &a.out,
+    );
+    Ok(())
+}
+
+fn summarise_accel(
+    log: &ImuLog,
+    fit: &crate::session::AccelFit,
+    statics: usize,
+    warnings: &[String],
+    out: &Path,
+) {
+    let m = &fit.model;
+    eprintln!(
+        "{}: {} static intervals, {} poses, {}-parameter accelerometer fit{}",
+        log.name(),
+        statics,
+        fit.poses,
+        fit.parameters,
+        if fit.uses_directions {
+            " (known directions)"
+        } else {
+            ""
+        }
+    );
+    eprintln!(
+        "  bias [{:+.4} {:+.4} {:+.4}] m/s^2, scale [{:.5} {:.5} {:.5}], misalignment [{:+.5} {:+.5} {:+.5}] rad",
+        m.bias()[0],
+        m.bias()[1],
+        m.bias()[2],
+        m.scale()[0],
+        m.scale()[1],
+        m.scale()[2],
+        m.misalignment()[0],
+        m.misalignment()[1],
+        m.misalignment()[2]
+    );
+    eprintln!(
+        "  | |a| - g | over the poses: RMS {:.4} m/s^2 before, {:.4} after (max {:.4})",
+        fit.norm_before.rms_m_s2, fit.norm_after.rms_m_s2, fit.norm_after.max_m_s2
+    );
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    eprintln!("wrote {}", out.display());
+}

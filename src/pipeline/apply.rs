@@ -1,0 +1,176 @@
+//! Applying a calibration to a log: what `gyrocomp compensate` and `survey` run before
+//! they use the gyro.
+//!
+//! The log's clock is analysed and, when its steps jitter around a uniform rate, the
+//! fitted clock replaces the times ([`crate::session::clock`]); the accelerometer block of
+//! the params file, when there is one, calibrates the accelerometer; with `rebias` the
+//! gyro bias is re-estimated from the log's own static intervals with P and G kept
+//! ([`crate::objective::rebias`]): the turn-on bias of a MEMS gyro changes from one
+//! session to the next, its P does not.
+
+use super::options::PipelineOptions;
+use crate::error::{Error, Result};
+use crate::imu::ImuLog;
+use crate::model::ErrorModel;
+use crate::objective::{pose_stats, rebias, PoseSpan};
+use crate::session::{prepare, AccelModel, ClockOptions, PrepareOptions, StaticOptions};
+use std::path::Path;
+
+/// How a calibration is applied.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ApplyOptions {
+    /// The clock step.
+    pub clock: ClockOptions,
+    /// The static detection (for `rebias`).
+    pub statics: StaticOptions,
+    /// Re-estimate the bias from the log's static intervals.
+    pub rebias: bool,
+    /// Leave the accelerometer as it is even when the params file has an `accel` block.
+    pub no_accel: bool,
+    /// Latitude for the Earth rate in the rebias (its vertical component), deg.
+    pub latitude_deg: Option<f64>,
+}
+
+/// A log ready for the model, and the model.
+#[derive(Clone, Debug)]
+pub struct Applied {
+    /// The log on its (possibly fitted) clock with its accelerometer calibrated.
+    pub log: ImuLog,
+    /// The model (its bias re-estimated with `rebias`).
+    pub model: ErrorModel,
+    /// What was done, one line each (the clock fit, the accelerometer, the rebias).
+    pub notes: Vec<String>,
+    /// What may be wrong, one line each.
+    pub warnings: Vec<String>,
+}
+
+/// The `accel` block of a params file (`None` when absent or null).
+pub fn load_accel(path: &Path) -> Result<Option<AccelModel>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))?;
+    let doc: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::bad_input(format!("{}: not JSON: {e}", path.display())))?;
+    // a params.json holds the block under "accel"; calibrate-accel writes the model alone
+    let block = match doc.get("accel") {
+        Some(b) => b.clone(),
+        None if doc.get("form").is_some() => doc,
+        None => return Ok(None),
+    };
+    if block.is_null() {
+        return Ok(None);
+    }
+    let m: AccelModel = serde_json::from_value(block).map_err(|e| {
+        Error::bad_input(format!(
+            "{}: the accel block is not an accelerometer model: {e}",
+            path.display()
+        ))
+    })?;
+    Ok(Some(m))
+}
+
+/// Apply `model` (and the accelerometer model `accel`) to `log` as the module docs say.
+pub fn apply_calibration(
+    log: &ImuLog,
+    model: &ErrorModel,
+    accel: Option<&AccelModel>,
+    opts: &ApplyOptions,
+) -> Result<Applied> {
+    let popts = PrepareOptions {
+        clock: opts.clock.clone(),
+        statics: opts.statics.clone(),
+        no_accel_fit: true,
+        ..PrepareOptions::default()
+    };
+    let prepared = prepare(log, &popts)?;
+    let mut notes = Vec::new();
+    let mut warnings: Vec<String> = Vec::new();
+    let c = &prepared.clock;
+    if c.applied == crate::session::ClockMode::Fit {
+        notes.push(format!(
+            "clock: the time stamps jitter ({:.2} ms RMS) around a uniform {:.4} Hz; the \
+             fitted clock is used",
+            c.jitter_rms_s * 1e3,
+            c.rate_hz
+        ));
+    }
+    warnings.extend(
+        prepared
+            .warnings
+            .iter()
+            .filter(|w| w.starts_with("clock:"))
+            .cloned(),
+    );
+    let mut out = prepared.log.clone();
+    match (accel, opts.no_accel) {
+        (Some(a), false) => {
+            out = a.apply_log(&out);
+            notes.push("accel: the params file's accelerometer calibration is applied".into());
+        }
+        (Some(_), true) => notes.push("accel: left uncalibrated (--no-accel)".into()),
+        (None, _) => {}
+    }
+    let mut model = *model;
+    if opts.rebias {
+        let spans: Vec<PoseSpan> = prepared
+            .statics
+            .as_ref()
+            .map(|s| {
+                s.intervals
+                    .iter()
+                    .map(|iv| PoseSpan {
+                        start: iv.start,
+                        end: iv.end,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let poses: Vec<_> = spans
+            .iter()
+            .filter(|s| s.end >= s.start + 2)
+            .map(|s| pose_stats(&out, *s, opts.latitude_deg))
+            .collect();
+        let q = model.to_q();
+        let p: [f64; 9] = core::array::from_fn(|k| q[k]);
+        let g = model.g_vec();
+        let Some(b) = rebias(&poses, &p, &g) else {
+            return Err(Error::bad_input(format!(
+                "{}: --rebias needs static intervals in the log, and none was found",
+                log.name()
+            )));
+        };
+        let old = [q[9], q[10], q[11]];
+        model.bias = nalgebra::Vector3::from(b);
+        let secs: f64 = poses
+            .iter()
+            .map(|p| out.t[p.span.end - 1] - out.t[p.span.start])
+            .sum();
+        notes.push(format!(
+            "rebias: bias re-estimated from {} static intervals ({secs:.1} s): [{:+.4} {:+.4} \
+             {:+.4}] deg/s (params file: [{:+.4} {:+.4} {:+.4}])",
+            poses.len(),
+            b[0].to_degrees(),
+            b[1].to_degrees(),
+            b[2].to_degrees(),
+            old[0].to_degrees(),
+            old[1].to_degrees(),
+            old[2].to_degrees()
+        ));
+    }
+    Ok(Applied {
+        log: out,
+        model,
+        notes,
+        warnings,
+    })
+}
+
+impl ApplyOptions {
+    /// The apply options matching a calibration's preparation (clock, statics).
+    pub fn from_pipeline(p: &PipelineOptions) -> Self {
+        Self {
+            clock: p.prepare.clock.clone(),
+            statics: p.prepare.statics.clone(),
+            latitude_deg: p.poses.latitude_deg,
+            ..Self::default()
+        }
+    }
+}

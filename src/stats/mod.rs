@@ -1,0 +1,14 @@
+//! Statistics: summaries and rank tests of samples, and the distribution functions the
+//! model-selection tests need.
+//!
+//! - [`samples`]: mean, spread, quantiles; Wilcoxon's rank-sum test (independent runs).
+//! - [`signed_rank`]: Wilcoxon's signed-rank test (paired items).
+//! - [`dist`]: log-gamma, the incomplete beta function and the F distribution's tail.
+
+pub mod dist;
+pub mod samples;
+pub mod signed_rank;
+
+pub use dist::{chi2_survival, f_survival, gamma_q, inc_beta, ln_gamma};
+pub use samples::*;
+pub use signed_rank::signed_rank_z;
