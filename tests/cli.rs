@@ -58,6 +58,7 @@ fn every_command_has_help() {
         "simulate",
         "objective",
         "calibrate",
+        "calibrate-accel",
         "compensate",
         "survey",
         "experiment",
@@ -321,4 +322,150 @@ fn the_real_log_loads_with_its_units() {
     // read as rad/s it is rejected: far beyond any MEMS range
     let o = run(&["objective", s(&real), "--rate-hz", "102.4"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+fn real_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/imucal_ferraris")
+}
+
+/// The times column of a canonical CSV.
+fn times(p: &Path) -> Vec<f64> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn a_jittery_handheld_session_is_calibrated_and_compensated_on_its_fitted_clock() {
+    let d = tmp();
+    let hh = simulate(d.path(), "handheld", 4, &["--poses", "20"]);
+    let log = hh.join("imu.csv");
+    // the host stamps jitter: steps far from uniform
+    let t = times(&log);
+    let worst = t
+        .windows(2)
+        .map(|w| (w[1] - w[0] - 0.01).abs())
+        .fold(0.0, f64::max);
+    assert!(worst > 1e-3, "the simulated stamps should jitter ({worst})");
+    let p = d.path().join("p.json");
+    let o = ok(&["calibrate", s(&log), "--out", s(&p)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("objective: pose-to-pose"), "{err}");
+    assert!(err.contains("clock fitted"), "{err}");
+    let doc = json(&p);
+    assert!(
+        !doc["accel"].is_null(),
+        "params.json carries the accelerometer block"
+    );
+    assert!(doc["self_check"]["scores"].as_array().unwrap().len() == 5);
+    assert!(!doc["model_family"]["reason"].as_str().unwrap().is_empty());
+    // compensate: written on the fitted clock, the steps uniform to 0.01 % of the true
+    // period (the fitted clock's offset aside, each step is the fitted period)
+    let comp = d.path().join("comp.csv");
+    ok(&["compensate", s(&log), "--params", s(&p), "--out", s(&comp)]);
+    let t = times(&comp);
+    // drops leave whole missing periods; every other step is one period
+    let mut steps = 0;
+    for w in t.windows(2) {
+        let n = ((w[1] - w[0]) / 0.01).round().max(1.0);
+        let step = (w[1] - w[0]) / n;
+        assert!((step / 0.01 - 1.0).abs() < 1e-4, "step {step}");
+        steps += 1;
+    }
+    assert!(steps > 1000);
+    // --rebias on the same log leaves the bias where the calibration put it
+    let o = ok(&[
+        "compensate",
+        s(&log),
+        "--params",
+        s(&p),
+        "--rebias",
+        "--out",
+        s(&comp),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("rebias: bias re-estimated"));
+}
+
+#[test]
+fn calibrate_accel_on_the_real_log_and_its_bad_inputs() {
+    let d = tmp();
+    let r = real_dir();
+    let (log, sections) = (r.join("session.csv"), r.join("sections.json"));
+    let read = ["--gyro-unit", "deg/s", "--rate-hz", "102.4"];
+    let out = d.path().join("accel.json");
+    let mut args = vec![
+        "calibrate-accel",
+        s(&log),
+        "--sections",
+        s(&sections),
+        "--out",
+        s(&out),
+    ];
+    args.extend_from_slice(&read);
+    ok(&args);
+    let doc = json(&out);
+    assert!(doc["fit"]["norm_after"]["rms_m_s2"].as_f64().unwrap() < 0.005);
+    assert!(doc["fit"]["norm_before"]["rms_m_s2"].as_f64().unwrap() > 0.1);
+    // the accel file is accepted by calibrate --accel-params
+    let p = d.path().join("p.json");
+    let mut args = vec![
+        "calibrate",
+        s(&log),
+        "--sections",
+        s(&sections),
+        "--accel-params",
+        s(&out),
+        "--out",
+        s(&p),
+    ];
+    args.extend_from_slice(&read);
+    ok(&args);
+    assert!(json(&p)["logs"][0]["accel"]["given"].as_bool().unwrap());
+    // bad sections: overlapping, beyond the log, unknown names -> exit 2, nothing written
+    for (name, text) in [
+        (
+            "overlap.json",
+            r#"{"x_p":{"start":540,"end":1271},"x_a":{"start":1200,"end":2361}}"#,
+        ),
+        ("range.json", r#"{"x_p":{"start":540,"end":99999999}}"#),
+        ("names.json", r#"{"sideways":{"start":540,"end":1271}}"#),
+    ] {
+        let bad = write(d.path(), name, text);
+        let o2 = d.path().join(format!("{name}.out.json"));
+        for cmd in ["calibrate-accel", "calibrate"] {
+            let mut args = vec![cmd, s(&log), "--sections", s(&bad), "--out", s(&o2)];
+            args.extend_from_slice(&read);
+            let o = run(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{cmd} {name}: {err}");
+            assert!(err.contains(name), "{cmd} {name}: names the file: {err}");
+            assert!(!o2.exists(), "{cmd} {name}: nothing written");
+        }
+    }
+    // a log without static poses cannot calibrate an accelerometer: exit 2, no file
+    let tt = simulate(d.path(), "turntable", 1, &["--samples", "1500"]);
+    let o2 = d.path().join("tt-accel.json");
+    let o = run(&["calibrate-accel", s(&tt.join("imu.csv")), "--out", s(&o2)]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!o2.exists());
+    // and the pose objective cannot be forced on it
+    let o = run(&[
+        "calibrate",
+        s(&tt.join("imu.csv")),
+        "--objective",
+        "poses",
+        "--out",
+        s(&o2),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--objective poses"));
+    assert!(!o2.exists());
 }
