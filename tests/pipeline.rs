@@ -219,7 +219,7 @@ fn a_log_without_static_poses_gets_eq5_and_says_so() {
     .unwrap();
     let mut o = PipelineOptions::default();
     o.calib.budget.max_iters = 20;
-    let r = calibrate_logs(&[sim.log.clone()], &o).unwrap();
+    let r = calibrate_logs(std::slice::from_ref(&sim.log), &o).unwrap();
     assert_eq!(r.objective, ObjectiveKind::Gravity);
     assert!(
         r.objective_reason.contains("eq. 5"),
