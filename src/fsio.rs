@@ -1,9 +1,110 @@
 //! Files written whole or not at all: a temporary file in the target's folder, fsynced,
 //! then renamed over the target (docs/design.md §7: a crash never leaves a half-written file).
+//!
+//! The temporary files in flight are registered, so that an interrupted process removes
+//! them ([`remove_pending`], called by the command line's SIGINT/SIGTERM handler); a
+//! temporary left by a process that was killed outright (SIGKILL, power) is removed by
+//! the next write to the same target, once its process is gone.
 
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+/// The temporary files being written now.
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Remove every temporary file being written now (for an interrupted process).
+pub fn remove_pending() {
+    let list = match PENDING.lock() {
+        Ok(l) => l.clone(),
+        Err(p) => p.into_inner().clone(),
+    };
+    for p in list {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+fn register(p: &Path) {
+    if let Ok(mut l) = PENDING.lock() {
+        l.push(p.to_path_buf());
+    }
+}
+
+fn unregister(p: &Path) {
+    if let Ok(mut l) = PENDING.lock() {
+        l.retain(|x| x != p);
+    }
+}
+
+/// True if process `pid` exists (Linux: /proc; elsewhere assumed alive).
+fn alive(pid: u32) -> bool {
+    if cfg!(target_os = "linux") {
+        Path::new(&format!("/proc/{pid}")).exists()
+    } else {
+        true
+    }
+}
+
+/// Remove `.{name}.tmp.{pid}.{seq}` files beside `path` whose process is gone.
+fn remove_stale(path: &Path, name: &str) {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let prefix = format!(".{name}.tmp.");
+    for e in entries.flatten() {
+        let f = e.file_name();
+        let f = f.to_string_lossy();
+        let Some(rest) = f.strip_prefix(&prefix) else {
+            continue;
+        };
+        let pid = rest.split('.').next().and_then(|p| p.parse::<u32>().ok());
+        if let Some(pid) = pid {
+            if pid != std::process::id() && !alive(pid) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// Check, before any work, that `path` can be written: its folder exists, it is not a
+/// folder itself, and a file can be created beside it.
+pub fn check_writable(path: &Path) -> std::io::Result<()> {
+    use std::io::{Error, ErrorKind};
+    if path.is_dir() {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            "is a folder, not a file",
+        ));
+    }
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::new(ErrorKind::InvalidInput, "not a file path"))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(Error::new(
+            ErrorKind::NotFound,
+            format!("the folder {} does not exist", dir.display()),
+        ));
+    }
+    let probe = dir.join(format!(
+        ".{}.probe.{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)?;
+    std::fs::remove_file(&probe)
+}
 
 /// Write bytes to `path` atomically (temporary file in the same folder, then rename).
 ///
@@ -18,6 +119,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         )
     })?;
     let name = name.to_string_lossy();
+    remove_stale(path, &name);
     let pid = std::process::id();
     // Find a fresh temporary name (a stale one may be left by a killed process).
     let mut attempt = 0;
@@ -29,7 +131,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
             .create_new(true)
             .open(&tmp)
         {
-            Ok(f) => break (tmp, f),
+            Ok(f) => {
+                register(&tmp);
+                break (tmp, f);
+            }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 100 => {
                 attempt += 1;
             }
@@ -45,8 +150,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         });
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
+        unregister(&tmp);
         return Err(e);
     }
+    unregister(&tmp);
     // Make the rename itself durable (best effort; not possible on every platform).
     #[cfg(unix)]
     if let Some(dir) = path.parent() {
@@ -102,6 +209,38 @@ mod tests {
 
         // No file name at all.
         assert!(write_atomic(Path::new("/"), b"x").is_err());
+    }
+
+    #[test]
+    fn stale_temporaries_of_dead_processes_go_and_live_ones_stay() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.csv");
+        // pid 4194305 is above Linux's largest pid_max (2^22): never alive
+        let dead = dir.path().join(".out.csv.tmp.4194305.0");
+        let live = dir
+            .path()
+            .join(format!(".out.csv.tmp.{}.99", std::process::id()));
+        std::fs::write(&dead, b"half").unwrap();
+        std::fs::write(&live, b"mine").unwrap();
+        write_atomic(&path, b"x").unwrap();
+        assert!(!dead.exists() || !cfg!(target_os = "linux"));
+        assert!(live.exists());
+        // an interrupted write's temporaries are removed by remove_pending
+        register(&live);
+        remove_pending();
+        assert!(!live.exists());
+        unregister(&live);
+    }
+
+    #[test]
+    fn writability_is_checked_before_the_work() {
+        let dir = tempfile::tempdir().unwrap();
+        assert!(check_writable(&dir.path().join("a.json")).is_ok());
+        assert!(!dir.path().join("a.json").exists());
+        assert!(check_writable(&dir.path().join("nope").join("a.json")).is_err());
+        assert!(check_writable(dir.path()).is_err());
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert!(names.is_empty(), "the probe is removed");
     }
 
     #[test]

@@ -261,10 +261,68 @@ impl ModelJson {
             },
             None => m,
         };
-        if !m.is_finite() {
+        if let (Some(_), Some(_), Some(q)) = (&self.p, &self.bias_rad_s, &self.q) {
+            let mq = m.to_q();
+            if let Some(k) =
+                (0..NQ.min(q.len())).find(|&k| (q[k] - mq[k]).abs() > 1e-9 * (1.0 + q[k].abs()))
+            {
+                return Err(ModelError::Shape(format!(
+                    "`q` and `P`/`bias_rad_s` disagree (entry {k}: {} vs {}): remove one",
+                    q[k], mq[k]
+                )));
+            }
+        }
+        m.check_plausible()?;
+        Ok(m)
+    }
+}
+
+/// Largest |P entry| a model file may hold: a compensation matrix is near I for any real
+/// gyro (a 30 % scale error is 0.77); 10 is far beyond and still catches 1e300.
+pub const MAX_P_ENTRY: f64 = 10.0;
+/// Largest condition number of P: beyond it P nearly collapses a direction.
+pub const MAX_P_CONDITION: f64 = 1e3;
+/// Largest |bias|, rad/s (the reader's gyro range, about 2865 deg/s).
+pub const MAX_BIAS_RAD_S: f64 = 50.0;
+/// Largest |G entry|, rad/s per g (about 57 deg/s per g; MEMS gyros are below 0.1).
+pub const MAX_G_ENTRY: f64 = 1.0;
+
+impl ErrorModel {
+    /// Check the model is one a gyro can have: finite, `|P_ij| <= MAX_P_ENTRY`, P's
+    /// condition number at most [`MAX_P_CONDITION`], `|b| <= MAX_BIAS_RAD_S`,
+    /// `|G_ij| <= MAX_G_ENTRY`.
+    pub fn check_plausible(&self) -> Result<(), ModelError> {
+        if !self.is_finite() {
             return Err(ModelError::Shape("model entries must be finite".into()));
         }
-        Ok(m)
+        let q = self.to_q();
+        if let Some(k) = (0..9).find(|&k| q[k].abs() > MAX_P_ENTRY) {
+            return Err(ModelError::Shape(format!(
+                "P entry {} = {:e} is beyond {MAX_P_ENTRY}: not a gyro's compensation matrix",
+                Q_NAMES[k], q[k]
+            )));
+        }
+        let sv = self.p.singular_values();
+        let (smax, smin) = (sv.max(), sv.min());
+        if !(smin > 0.0 && smax / smin <= MAX_P_CONDITION) {
+            return Err(ModelError::Shape(format!(
+                "P is singular or nearly so (singular values {:.3e} to {:.3e}, condition over \
+                 {MAX_P_CONDITION:e}): it would collapse a rotation axis",
+                smin, smax
+            )));
+        }
+        if let Some(k) = (9..12).find(|&k| q[k].abs() > MAX_BIAS_RAD_S) {
+            return Err(ModelError::Shape(format!(
+                "bias {} = {:e} rad/s is beyond {MAX_BIAS_RAD_S} rad/s",
+                Q_NAMES[k], q[k]
+            )));
+        }
+        if let Some(v) = self.g_vec().iter().find(|v| v.abs() > MAX_G_ENTRY) {
+            return Err(ModelError::Shape(format!(
+                "g-sensitivity entry {v:e} rad/s per g is beyond {MAX_G_ENTRY}"
+            )));
+        }
+        Ok(())
     }
 }
 
@@ -326,6 +384,35 @@ mod tests {
         assert_eq!(m.p[(0, 1)], q[1]);
         assert_eq!(m.p[(1, 0)], q[3]);
         assert_eq!(m.bias.z, q[11]);
+    }
+
+    #[test]
+    fn implausible_models_are_refused_with_a_reason() {
+        let ok = r#"{"P": [[1,0,0],[0,1,0],[0,0,1]], "bias_rad_s": [0.01, 0, 0]}"#;
+        assert!(ErrorModel::from_json_str(ok).is_ok());
+        for (text, needle) in [
+            (r#"{"q": [1e300,0,0,0,1,0,0,0,1,0,0,0]}"#, "beyond"),
+            (r#"{"q": [0,0,0,0,0,0,0,0,0,0,0,0]}"#, "singular"),
+            (r#"{"q": [1,0,0,0,1,0,0,0,1e-9,0,0,0]}"#, "singular"),
+            (r#"{"q": [1,0,0,0,1,0,0,0,1,1e3,0,0]}"#, "bias"),
+            (
+                r#"{"P": [[1,0,0],[0,1,0],[0,0,1]], "bias_rad_s": [0,0,0], "q": [2,0,0,0,1,0,0,0,1,0,0,0]}"#,
+                "disagree",
+            ),
+            (
+                r#"{"q": [1,0,0,0,1,0,0,0,1,0,0,0], "G_rad_s_per_g": [[5,0,0],[0,0,0],[0,0,0]]}"#,
+                "g-sensitivity",
+            ),
+        ] {
+            let e = ErrorModel::from_json_str(text).unwrap_err().to_string();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
+        // a params.json round-trips
+        let m = ErrorModel::from_q(&[
+            1.01, 0.002, 0.0, -0.003, 0.99, 0.0, 0.0, 0.001, 1.0, 0.01, -0.02, 0.003,
+        ]);
+        let text = serde_json::to_string(&m.to_json()).unwrap();
+        assert_eq!(ErrorModel::from_json_str(&text).unwrap(), m);
     }
 
     #[test]

@@ -469,3 +469,128 @@ fn calibrate_accel_on_the_real_log_and_its_bad_inputs() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--objective poses"));
     assert!(!o2.exists());
 }
+
+#[test]
+fn the_trust_reproducers_exit_2_with_nothing_written() {
+    let d = tmp();
+    let rows = |n: usize, f: &dyn Fn(usize) -> String| {
+        let mut t = String::from("t,gx,gy,gz,ax,ay,az\n");
+        for k in 0..n {
+            t.push_str(&f(k));
+        }
+        t
+    };
+    let cases = [
+        (
+            "a1e200_10.csv",
+            rows(10, &|k| {
+                format!(
+                    "{},0,0,0,{},0,-9.81\n",
+                    k as f64 * 0.1,
+                    if k == 5 { "1e200" } else { "0" }
+                )
+            }),
+            "beyond",
+        ),
+        (
+            "a1e200_400.csv",
+            rows(400, &|k| {
+                format!(
+                    "{},0,0,0,{},0,-9.81\n",
+                    k as f64 * 0.1,
+                    if k == 200 { "1e200" } else { "0" }
+                )
+            }),
+            "beyond",
+        ),
+        (
+            "t1e300.csv",
+            rows(12, &|k| format!("{:e},0,0,0,0,0,-9.81\n", k as f64 * 1e300)),
+            "time step",
+        ),
+        (
+            "t1e9.csv",
+            rows(10, &|k| format!("{:e},0,0,0,0,0,-9.81\n", k as f64 * 1e9)),
+            "time step",
+        ),
+    ];
+    for (name, text, needle) in &cases {
+        let p = write(d.path(), name, text);
+        for cmd in [
+            vec!["objective", s(&p)],
+            vec!["calibrate", s(&p), "--method", "lm", "--out"],
+            vec!["survey", s(&p), "--out"],
+        ] {
+            let out = d.path().join(format!("{name}.out"));
+            let mut args = cmd.clone();
+            if args.last() == Some(&"--out") {
+                args.push(s(&out));
+            }
+            let o = run(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains(name) && err.contains(needle),
+                "{args:?}: {err}"
+            );
+            assert!(!err.contains("panicked") && !out.exists(), "{args:?}");
+        }
+    }
+    // params: huge entries, a singular P, q and P that disagree
+    let log = write(d.path(), "ok.csv", &good_rows(200));
+    for (name, text) in [
+        ("huge.json", r#"{"q": [1e300,0,0,0,1,0,0,0,1,0,0,0]}"#),
+        ("zero.json", r#"{"q": [0,0,0,0,0,0,0,0,0,0,0,0]}"#),
+        (
+            "disagree.json",
+            r#"{"P": [[1,0,0],[0,1,0],[0,0,1]], "bias_rad_s": [0,0,0], "q": [1.5,0,0,0,1,0,0,0,1,0,0,0]}"#,
+        ),
+    ] {
+        let p = write(d.path(), name, text);
+        let out = d.path().join("c.csv");
+        for args in [
+            vec!["objective", s(&log), "--params", s(&p)],
+            vec!["compensate", s(&log), "--params", s(&p), "--out", s(&out)],
+        ] {
+            let o = run(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+            assert!(err.contains(name), "{name}: {err}");
+            assert!(!out.exists());
+        }
+    }
+    // --rate-hz with a time column in seconds: one of them is wrong
+    let o = run(&["objective", s(&log), "--rate-hz", "100"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--rate-hz"));
+    // an output folder that does not exist: exit 2 before any work
+    let o = run(&[
+        "calibrate",
+        s(&log),
+        "--out",
+        s(&d.path().join("no/such/p.json")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("does not exist"));
+    // no iterations: the nominal model, never a worse one
+    let tt = simulate(d.path(), "turntable", 1, &["--samples", "1500"]);
+    for m in ["pso", "moa", "imoa"] {
+        let p = d.path().join(format!("{m}0.json"));
+        ok(&[
+            "calibrate",
+            s(&tt.join("imu.csv")),
+            "--method",
+            m,
+            "--iters",
+            "0",
+            "--out",
+            s(&p),
+        ]);
+        let v = json(&p);
+        let (j0, j) = (
+            v["objective_initial_deg"].as_f64().unwrap(),
+            v["objective_deg"].as_f64().unwrap(),
+        );
+        assert!(j <= j0, "{m}: {j} > nominal {j0}");
+    }
+}

@@ -340,9 +340,18 @@ pub fn refine(obj: &Objective, bounds: &Bounds, stage: Stage, l: &LmSettings) ->
 
 /// A metaheuristic's result as a stage.
 fn meta_stage(res: OptimResult, cx: &RunContext<'_, '_>) -> Stage {
-    let q = cx.bounds.q_of(&res.best_x);
+    let mut q = cx.bounds.q_of(&res.best_x);
+    let mut objective = cx.obj.eval(&q);
+    // a metaheuristic minimises J: it never returns a model worse than the nominal one
+    // it could have kept (with no iterations its random initial best can be)
+    let nominal = ErrorModel::nominal().to_q();
+    let j0 = cx.obj.eval(&nominal);
+    if !(objective <= j0) {
+        q = nominal;
+        objective = j0;
+    }
     Stage {
-        objective: cx.obj.eval(&q),
+        objective,
         q,
         att: [0.0; NNUIS],
         g: None,

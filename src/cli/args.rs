@@ -7,7 +7,7 @@ use crate::calibrate::{
     Bounds, CalibOptions, ImoaReference, LmMode, MethodKind, MethodSet, IDENT_REL_THRESHOLD,
 };
 use crate::experiment::settings::Settings;
-use crate::imu::{AccelUnit, GyroUnit, ReadOptions};
+use crate::imu::{AccelUnit, GyroUnit, Plausibility, ReadOptions};
 use crate::objective::{Aggregate, ObjectiveOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
 use crate::optim::{Eq6Form, Termination};
 use crate::session::{normal_gravity, ClockMode, ClockOptions};
@@ -62,6 +62,15 @@ pub struct ReadArgs {
     /// column, t = index / rate.
     #[arg(long)]
     pub rate_hz: Option<f64>,
+    /// Largest |accelerometer component| accepted, g.
+    #[arg(long, default_value_t = Plausibility::default().max_accel_m_s2 / crate::imu::G0)]
+    pub max_accel_g: f64,
+    /// Shortest time step accepted, s.
+    #[arg(long, default_value_t = Plausibility::default().min_step_s)]
+    pub min_step_s: f64,
+    /// Longest time step accepted, s.
+    #[arg(long, default_value_t = Plausibility::default().max_step_s)]
+    pub max_step_s: f64,
 }
 
 impl ReadArgs {
@@ -71,6 +80,11 @@ impl ReadArgs {
             gyro_unit: self.gyro_unit,
             accel_unit: self.accel_unit,
             rate_hz: self.rate_hz,
+            limits: Plausibility {
+                max_accel_m_s2: self.max_accel_g * crate::imu::G0,
+                min_step_s: self.min_step_s,
+                max_step_s: self.max_step_s,
+            },
         }
     }
 }

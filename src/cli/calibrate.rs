@@ -79,6 +79,7 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
             )));
         }
     }
+    super::commands::check_out(&a.out)?;
     let logs: Vec<ImuLog> = a
         .logs
         .iter()
@@ -98,6 +99,12 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
         bar.finish();
         r
     })??;
+    if !(r.calibration.model.is_finite() && r.calibration.objective.is_finite()) {
+        return Err(Error::bad_input(format!(
+            "{}: the calibration is not a number (a degenerate log): nothing written",
+            logs[0].name()
+        )));
+    }
     let mut doc = r.to_json();
     doc["log"] = serde_json::json!(logs[0].name());
     doc["objective_options"] = super::commands::objective_options_json(&a.objective);
@@ -216,6 +223,7 @@ pub fn summarise_real(r: &RealCalibration, first: &ImuLog) {
 
 /// `gyrocomp calibrate-accel`.
 pub fn calibrate_accel_cmd(a: CalibrateAccelCmd) -> Result<()> {
+    super::commands::check_out(&a.out)?;
     let log = read_csv(&a.log.log, &a.log.read_options())?;
     let mut prepare = PrepareOptions {
         clock: a.clock.options(),

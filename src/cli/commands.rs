@@ -95,6 +95,12 @@ fn objective(a: ObjectiveCmd) -> Result<()> {
     let model = load_model(a.params.as_deref())?;
     let obj = build_objective(&log, &a.objective)?;
     let j = obj.eval(&model.to_q()).to_degrees();
+    if !j.is_finite() {
+        return Err(Error::bad_input(format!(
+            "{}: the objective is not a number under this model (a degenerate log or model)",
+            log.name()
+        )));
+    }
     if a.json {
         println!(
             "{}",
@@ -163,6 +169,11 @@ pub fn summarise(cal: &Calibration, log: &ImuLog) {
     }
 }
 
+/// Fail now, before any work, if `out` cannot be written.
+pub fn check_out(out: &Path) -> Result<()> {
+    crate::fsio::check_writable(out).map_err(|e| Error::io(out, "cannot write", e))
+}
+
 /// The log read and the params file applied to it (clock, accel block, rebias).
 fn applied(
     log: &LogArgs,
@@ -199,6 +210,7 @@ fn applied(
 }
 
 fn compensate(a: CompensateCmd) -> Result<()> {
+    check_out(&a.out)?;
     let ap = applied(&a.log, Some(&a.params), &a.apply, a.latitude)?;
     let mut log = ap.log;
     let accel = log.accel.clone();
@@ -221,6 +233,7 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
             a.accel_window
         )));
     }
+    check_out(&a.out)?;
     let ap = applied(&a.log, a.params.as_deref(), &a.apply, a.latitude)?;
     let (log, model) = (ap.log, ap.model);
     let opts = SurveyOptions {

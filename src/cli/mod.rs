@@ -17,6 +17,13 @@ use clap::Parser;
 /// ([`crate::error::Kind::exit_code`]): 0 success, 2 bad input or a file that cannot be
 /// read or written, 1 an internal failure (clap itself exits 2 on bad usage).
 pub fn main() -> i32 {
+    // SIGINT / SIGTERM: remove the temporary files being written, then exit 130 (as a
+    // shell reports an interrupted command); a failure to install the handler only
+    // loses that cleanup
+    let _ = ctrlc::set_handler(|| {
+        crate::fsio::remove_pending();
+        std::process::exit(130);
+    });
     let cli = Cli::parse();
     match commands::run(cli.command) {
         Ok(()) => 0,

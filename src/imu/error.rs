@@ -150,6 +150,58 @@ pub enum ImuError {
         reason: String,
     },
 
+    /// A declared rate together with a time column in seconds: one of the two is wrong.
+    #[error(
+        "{file}: the file has a time column in seconds (`{column}`) and --rate-hz was given: \
+         give --rate-hz only for files without one (or with a sample index)"
+    )]
+    RateConflict {
+        /// The file.
+        file: String,
+        /// The time column's header.
+        column: String,
+    },
+
+    /// A time step outside the physical range.
+    #[error(
+        "{file}: line {line}: column `{column}`: time step {step:e} s is outside \
+         [{min:e}, {max:e}] s (--min-step-s, --max-step-s): a clock in another unit, a \
+         corrupt cell, or a hole that makes this two logs"
+    )]
+    ImplausibleStep {
+        /// The file.
+        file: String,
+        /// Line of the later sample.
+        line: u64,
+        /// The time column.
+        column: String,
+        /// The step, s.
+        step: f64,
+        /// Shortest accepted, s.
+        min: f64,
+        /// Longest accepted, s.
+        max: f64,
+    },
+
+    /// An accelerometer value beyond any sensor's range.
+    #[error(
+        "{file}: line {line}: column `{column}`: accelerometer value {value:e} m/s^2 is beyond \
+         {limit} m/s^2 ({:.0} g, --max-accel-g): check the unit (--accel-unit m/s2|g), the \
+         scale, or the cell", .limit / super::log::G0
+    )]
+    ImplausibleAccel {
+        /// The file.
+        file: String,
+        /// Line.
+        line: u64,
+        /// Column header.
+        column: String,
+        /// The value, m/s².
+        value: f64,
+        /// The limit, m/s².
+        limit: f64,
+    },
+
     /// The declared sample rate is not a finite number > 0.
     #[error("{file}: invalid sample rate {rate} Hz (--rate-hz): it must be a finite number > 0")]
     InvalidRate {

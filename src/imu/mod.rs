@@ -19,7 +19,7 @@ mod write;
 
 pub use error::ImuError;
 pub use log::{ImuLog, G0, MIN_SAMPLES};
-pub use options::{AccelUnit, GyroUnit, ReadOptions};
+pub use options::{AccelUnit, GyroUnit, Plausibility, ReadOptions};
 pub use parse::{read_csv, read_csv_str};
 pub use write::write_csv;
 

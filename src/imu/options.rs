@@ -31,6 +31,32 @@ pub struct ReadOptions {
     pub accel_unit: AccelUnit,
     /// Declared sample rate. Required when the file has no time column; when the time
     /// column is a sample index (`n_samples`, `sample`, `index`), `t = index / rate`.
-    /// When given with a time column in seconds, it overrides it (`t = row / rate`).
+    /// Given with a time column in seconds it is an error (one of the two is wrong).
     pub rate_hz: Option<f64>,
+    /// What a sensor can physically read.
+    pub limits: Plausibility,
+}
+
+/// The physical range of a log's values: beyond it a value is a unit error, a corrupt
+/// cell or a clock in another unit, and the reader says so with the line and column
+/// instead of computing on it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plausibility {
+    /// Largest |accelerometer component|, m/s² (default 50 g: beyond MEMS navigation
+    /// accelerometers; MWD shock spikes of tens of g stay inside).
+    pub max_accel_m_s2: f64,
+    /// Shortest time step, s (default 1e-5: 100 kHz).
+    pub min_step_s: f64,
+    /// Longest time step, s (default 10: a log with longer holes is several logs).
+    pub max_step_s: f64,
+}
+
+impl Default for Plausibility {
+    fn default() -> Self {
+        Self {
+            max_accel_m_s2: 50.0 * super::log::G0,
+            min_step_s: 1e-5,
+            max_step_s: 10.0,
+        }
+    }
 }

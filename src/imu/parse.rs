@@ -5,8 +5,8 @@
 //! The first non-blank line is the header; every later non-blank line is one sample.
 //! Headers and cells are trimmed. Time, in order:
 //! - `rate_hz` given and a sample-index column present: `t = index / rate`;
-//! - `rate_hz` given otherwise: `t = row / rate`, row = 0, 1, 2, ... over the samples
-//!   (a time column in seconds is then ignored, not even parsed);
+//! - `rate_hz` given with a time column in seconds: [`ImuError::RateConflict`];
+//! - `rate_hz` given otherwise: `t = row / rate`, row = 0, 1, 2, ... over the samples;
 //! - no `rate_hz`, a time column in seconds: that column (converted from ms/µs/ns);
 //! - no `rate_hz` and only a sample index, or no time column: [`ImuError::RateRequired`].
 
@@ -85,7 +85,7 @@ fn read_bytes(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<ImuLog, Im
             .map(|_| layout.mag.iter().flatten().cloned().collect()),
         temp: layout.temp.clone(),
     };
-    let (log, lines) = read_rows(&mut rdr, bytes, file, headers.len(), &cols)?;
+    let (log, lines) = read_rows(&mut rdr, bytes, file, headers.len(), &cols, &opts.limits)?;
     validate(&log, &layout, &lines, file, opts)?;
     Ok(log)
 }
@@ -124,7 +124,11 @@ fn read_header(rdr: &mut csv::Reader<&[u8]>, file: &str) -> Result<Vec<String>, 
 fn time_source(layout: &Layout, file: &str, opts: &ReadOptions) -> Result<TimeSource, ImuError> {
     match (opts.rate_hz, &layout.index, &layout.time) {
         (Some(rate), Some(ix), _) => Ok(TimeSource::Index(ix.clone(), rate)),
-        (Some(rate), None, _) => Ok(TimeSource::Row(rate)),
+        (Some(_), None, Some(tc)) => Err(ImuError::RateConflict {
+            file: file.into(),
+            column: tc.header.clone(),
+        }),
+        (Some(rate), None, None) => Ok(TimeSource::Row(rate)),
         (None, _, Some(tc)) => Ok(TimeSource::Seconds(tc.clone())),
         (None, Some(ix), None) => Err(ImuError::RateRequired {
             file: file.into(),
@@ -151,6 +155,7 @@ fn read_rows(
     file: &str,
     expected: usize,
     cols: &RowColumns,
+    limits: &super::options::Plausibility,
 ) -> Result<(ImuLog, Vec<u64>), ImuError> {
     let mut log = ImuLog {
         mag: cols.mag.as_ref().map(|_| Vec::new()),
@@ -199,9 +204,29 @@ fn read_rows(
                     value: raw,
                 });
             }
+            let step = t - t_prev;
+            if !(limits.min_step_s..=limits.max_step_s).contains(&step) {
+                return Err(ImuError::ImplausibleStep {
+                    file: file.into(),
+                    line,
+                    column: time_column_name(&cols.time),
+                    step,
+                    min: limits.min_step_s,
+                    max: limits.max_step_s,
+                });
+            }
         }
         let g = row.vec3(&cols.gyro)?;
         let a = row.vec3(&cols.accel)?;
+        if let Some(c) = a.iter().position(|v| v.abs() > limits.max_accel_m_s2) {
+            return Err(ImuError::ImplausibleAccel {
+                file: file.into(),
+                line,
+                column: cols.accel[c].header.clone(),
+                value: a[c],
+                limit: limits.max_accel_m_s2,
+            });
+        }
         if let (Some(c), Some(out)) = (&cols.mag, log.mag.as_mut()) {
             out.push(row.vec3(c)?);
         }

@@ -148,6 +148,7 @@ fn real_session_loads() {
         gyro_unit: GyroUnit::DegPerS,
         accel_unit: AccelUnit::MPerS2,
         rate_hz: Some(102.4),
+        ..Default::default()
     };
     let log = read_csv(Path::new(SESSION), &o).unwrap();
     assert_eq!(log.len(), 10376);
@@ -199,6 +200,7 @@ fn aliases_and_unit_flags() {
         gyro_unit: GyroUnit::DegPerS,
         accel_unit: AccelUnit::G,
         rate_hz: None,
+        ..Default::default()
     };
     let log = read_csv_str(&s, "x", &o).unwrap();
     assert_eq!(log.len(), 12);
@@ -321,11 +323,13 @@ fn time_sources() {
     let e = read_csv_str(&s2, "r.csv", &opts()).unwrap_err();
     assert!(matches!(e, ImuError::RateRequired { .. }), "{e}");
     assert!(e.to_string().contains("r.csv") && e.to_string().contains("--rate-hz"));
-    // A seconds column with a rate: the rate wins (t = row / rate), the column is
-    // not even parsed.
-    let s3 = with_line(4, "oops,0,0,0,0,0,9.8");
-    let log = read_csv_str(&s3, "s", &o).unwrap();
-    assert_eq!(log.t[5], 5.0 / 50.0);
+    // A seconds column with a rate: one of the two is wrong.
+    let e = read_csv_str(&good_text(20), "s.csv", &o).unwrap_err();
+    assert!(matches!(e, ImuError::RateConflict { .. }), "{e}");
+    assert!(
+        e.to_string().contains("s.csv") && e.to_string().contains("`t`"),
+        "{e}"
+    );
     // Seconds column and index column without a rate: the seconds are used.
     let s4 = "n_samples,t,gx,gy,gz,ax,ay,az\n".to_string()
         + &(0..10)
@@ -348,7 +352,11 @@ fn overflow_after_conversion_is_not_finite() {
         rate_hz: Some(1e-310),
         ..opts()
     };
-    let e = read_csv_str(&good_text(20), "test.csv", &o).unwrap_err();
+    let no_time: String = good_text(20)
+        .lines()
+        .map(|l| format!("{}\n", l.split_once(',').unwrap().1))
+        .collect();
+    let e = read_csv_str(&no_time, "test.csv", &o).unwrap_err();
     assert!(matches!(e, ImuError::NotFinite { line: 3, .. }), "{e}");
 }
 
@@ -506,13 +514,33 @@ fn wrong_units_are_caught() {
     };
     let e = read_csv_str(&good_text(20), "test.csv", &o).unwrap_err();
     assert!(e.to_string().contains("--accel-unit m/s2"), "{e}");
-    // ... and nonsense.
-    let e = read(&good_text(20).replace("-9.80665", "-5000")).unwrap_err();
+    // ... and nonsense, within the accelerometer's physical range.
+    let e = read(&good_text(20).replace("-9.80665", "-300")).unwrap_err();
     assert!(matches!(e, ImuError::AccelNotGravity { .. }), "{e}");
     assert!(!e.to_string().contains("try"), "{e}");
     // A few shocks do not matter (the median is used).
-    let text = with_line(4, "0.02,0,0,0,500,0,-9.8");
+    let text = with_line(4, "0.02,0,0,0,400,0,-9.8");
     assert!(read(&text).is_ok());
+    // Beyond the physical range, one cell is an error with its line and column.
+    let e = read(&with_line(4, "0.02,0,0,0,5000,0,-9.8")).unwrap_err();
+    assert!(
+        matches!(e, ImuError::ImplausibleAccel { line: 4, .. }),
+        "{e}"
+    );
+    assert_cell_err(&e, 4, "ax");
+    let e = read(&with_line(4, "0.02,0,0,0,1e200,0,-9.8")).unwrap_err();
+    assert!(matches!(e, ImuError::ImplausibleAccel { .. }), "{e}");
+    // So is a time step beyond [1e-5, 10] s.
+    let e = read(&with_line(4, "30,0,0,0,0,0,-9.8")).unwrap_err();
+    assert!(
+        matches!(e, ImuError::ImplausibleStep { line: 4, .. }),
+        "{e}"
+    );
+    let e = read(&with_line(4, "0.010000001,0,0,0,0,0,-9.8")).unwrap_err();
+    assert!(
+        matches!(e, ImuError::ImplausibleStep { line: 4, .. }),
+        "{e}"
+    );
 
     // Gyro in deg/s read as rad/s.
     let e = read(&with_line(12, "0.1,0,-180,0,0,0,-9.8")).unwrap_err();

@@ -38,9 +38,9 @@ pub struct Applied {
     pub log: ImuLog,
     /// The model (its bias re-estimated with `rebias`).
     pub model: ErrorModel,
-    /// What was done, one line each (the clock fit, the accelerometer, the rebias).
+    /// What was done, one line each (the accelerometer, the rebias).
     pub notes: Vec<String>,
-    /// What may be wrong, one line each.
+    /// The clock step's lines (the fit, the gaps) and what may be wrong, one line each.
     pub warnings: Vec<String>,
 }
 
@@ -83,15 +83,7 @@ pub fn apply_calibration(
     let prepared = prepare(log, &popts)?;
     let mut notes = Vec::new();
     let mut warnings: Vec<String> = Vec::new();
-    let c = &prepared.clock;
-    if c.applied == crate::session::ClockMode::Fit {
-        notes.push(format!(
-            "clock: the time stamps jitter ({:.2} ms RMS) around a uniform {:.4} Hz; the \
-             fitted clock is used",
-            c.jitter_rms_s * 1e3,
-            c.rate_hz
-        ));
-    }
+    // the clock step's own lines say when the fitted clock replaced the times
     warnings.extend(
         prepared
             .warnings

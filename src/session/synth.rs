@@ -243,6 +243,7 @@ pub(crate) fn ferraris() -> (ImuLog, Vec<Section>) {
         gyro_unit: GyroUnit::DegPerS,
         accel_unit: AccelUnit::MPerS2,
         rate_hz: Some(102.4),
+        ..Default::default()
     };
     let log = read_csv(&dir.join("session.csv"), &opts).expect("the Ferraris log reads");
     let secs = read_sections(&dir.join("sections.json"), log.len()).expect("its sections parse");

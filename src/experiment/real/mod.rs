@@ -128,6 +128,7 @@ pub fn load(dir: &Path) -> Result<(ImuLog, Vec<Section>)> {
             gyro_unit: GyroUnit::DegPerS,
             accel_unit: AccelUnit::MPerS2,
             rate_hz: Some(RATE_HZ),
+            ..Default::default()
         },
     )?;
     let sp = dir.join("sections.json");
