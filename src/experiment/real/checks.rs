@@ -1,8 +1,13 @@
 //! What is known of the real log's truth, and how a model measures against it: each
-//! `*_rot` section of `sections.json` is one full turn about that body axis (the integral
-//! of that axis' rate is ±360 deg, of the other two 0), and the static poses have zero
-//! rate (Earth rate aside, ~0.004 deg/s). Targets: every turn within 1 % of 360 deg,
-//! every static mean rate under 0.05 deg/s.
+//! `*_rot` section of `sections.json` (a [`Section`] of the session module) is one full
+//! turn about that body axis (the integral of that axis' rate is ±360 deg, of the other
+//! two 0), and the static poses have zero rate (Earth rate aside, ~0.004 deg/s). Targets:
+//! every turn within 1 % of 360 deg, every static mean rate under 0.05 deg/s; the
+//! calibration pipeline's own, stricter targets are 0.05 % and 0.01 deg/s.
+//!
+//! A model with a g-sensitivity `G` is compensated with the specific force of the log it
+//! is checked on (`P (w - b - G f)`): the experiment checks every model on the log with
+//! the session module's accelerometer calibration applied.
 //!
 //! Where gravity cannot reach a target the report says why: a rotation about the
 //! vertical does not move gravity in the tool frame, so the part of a turn about the
@@ -12,101 +17,27 @@
 
 use crate::imu::ImuLog;
 use crate::model::ErrorModel;
+use crate::session::{Section, SectionKind};
 use nalgebra::Vector3;
 
 /// Turn target: |integral| within this fraction of 360 deg.
 pub const TURN_TOL: f64 = 0.01;
 /// Static target: |mean rate| under this, deg/s.
 pub const STATIC_TOL_DEG_S: f64 = 0.05;
+/// The calibration pipeline's turn target (its issue's): within this fraction of the
+/// known angle (0.05 %, 0.18 deg of 360).
+pub const STRICT_TURN_TOL: f64 = 0.0005;
+/// The calibration pipeline's static target (its issue's), deg/s.
+pub const STRICT_STATIC_TOL_DEG_S: f64 = 0.01;
 
-/// A named sample range `[start, end)` of the log.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Section {
-    /// Name from sections.json (`x_p`, `x_rot`, ...).
-    pub name: String,
-    /// First sample.
-    pub start: usize,
-    /// One past the last sample.
-    pub end: usize,
+/// True for a turn (a rotation section, `*_rot`).
+pub fn is_turn(s: &Section) -> bool {
+    s.kind() == SectionKind::Rotation
 }
 
-impl Section {
-    /// True for the turns (`*_rot`).
-    pub fn is_turn(&self) -> bool {
-        self.name.ends_with("_rot")
-    }
-
-    /// The body axis (0, 1, 2) a turn is about, from its name.
-    pub fn axis(&self) -> Option<usize> {
-        match self.name.chars().next() {
-            Some('x') => Some(0),
-            Some('y') => Some(1),
-            Some('z') => Some(2),
-            _ => None,
-        }
-    }
-}
-
-/// A per-axis accelerometer correction `f' = (f - bias) / scale` from the six static
-/// poses (the accelerometer step of a Ferraris calibration): for each axis, the pose with
-/// that axis up reads `+g scale + bias`, the pose with it down `-g scale + bias`.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct AccelCorrection {
-    /// Bias per axis, m/s^2.
-    pub bias: [f64; 3],
-    /// Scale per axis (1 = perfect).
-    pub scale: [f64; 3],
-}
-
-impl AccelCorrection {
-    /// From the static poses `x_p`/`x_a`, `y_p`/`y_a`, `z_p`/`z_a` (whichever of each pair
-    /// reads positive along its axis is "up"); `None` when a pair is missing.
-    pub fn from_poses(log: &ImuLog, sections: &[Section]) -> Option<Self> {
-        let mean = |s: &Section| -> Vector3<f64> {
-            let mut a = Vector3::zeros();
-            for k in s.start..s.end {
-                a += Vector3::from(log.accel[k]);
-            }
-            a / (s.end - s.start) as f64
-        };
-        let mut bias = [0.0; 3];
-        let mut scale = [1.0; 3];
-        for (a, name) in ["x", "y", "z"].iter().enumerate() {
-            let pair: Vec<Vector3<f64>> = sections
-                .iter()
-                .filter(|s| !s.is_turn() && s.name.starts_with(name))
-                .map(mean)
-                .collect();
-            if pair.len() != 2 {
-                return None;
-            }
-            let (u, d) = if pair[0][a] > pair[1][a] {
-                (pair[0][a], pair[1][a])
-            } else {
-                (pair[1][a], pair[0][a])
-            };
-            bias[a] = (u + d) / 2.0;
-            scale[a] = (u - d) / (2.0 * crate::imu::G0);
-            if !(scale[a] > 0.5 && scale[a] < 1.5) {
-                return None;
-            }
-        }
-        Some(Self { bias, scale })
-    }
-
-    /// Apply to a specific force, m/s^2.
-    pub fn apply(&self, f: &[f64; 3]) -> [f64; 3] {
-        core::array::from_fn(|a| (f[a] - self.bias[a]) / self.scale[a])
-    }
-
-    /// A copy of `log` with the accelerometer corrected.
-    pub fn corrected(&self, log: &ImuLog) -> ImuLog {
-        let mut out = log.clone();
-        for f in &mut out.accel {
-            *f = self.apply(f);
-        }
-        out
-    }
+/// The body axis (0, 1, 2) a turn is about; `None` for a static pose.
+pub fn turn_axis(s: &Section) -> Option<usize> {
+    s.axis().map(|a| a.index())
 }
 
 /// Mean specific force over a section, m/s^2.
@@ -119,20 +50,28 @@ pub fn mean_accel(log: &ImuLog, s: &Section) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-/// Integral of each compensated axis over a section, deg.
+/// The compensated rate of sample `k`: `P (w - b - G f)` with the log's specific force
+/// (`G` = 0 without a g-sensitivity).
+fn rate(log: &ImuLog, m: &ErrorModel, k: usize) -> Vector3<f64> {
+    m.compensate_with_force(&Vector3::from(log.gyro[k]), &Vector3::from(log.accel[k]))
+}
+
+/// Integral of each compensated axis over a section, deg (the g-sensitivity, if any,
+/// compensated with the log's accelerometer).
 pub fn integrals(log: &ImuLog, m: &ErrorModel, s: &Section) -> [f64; 3] {
     let mut acc = Vector3::zeros();
     for k in s.start..s.end {
-        acc += m.compensate(&Vector3::from(log.gyro[k])) * log.dt(k);
+        acc += rate(log, m, k) * log.dt(k);
     }
     [acc.x, acc.y, acc.z].map(f64::to_degrees)
 }
 
-/// Mean compensated rate of each axis over a section, deg/s.
+/// Mean compensated rate of each axis over a section, deg/s (the g-sensitivity, if any,
+/// compensated with the log's accelerometer).
 pub fn mean_rate(log: &ImuLog, m: &ErrorModel, s: &Section) -> [f64; 3] {
     let mut acc = Vector3::zeros();
     for k in s.start..s.end {
-        acc += m.compensate(&Vector3::from(log.gyro[k]));
+        acc += rate(log, m, k);
     }
     let v = acc / (s.end - s.start) as f64;
     [v.x, v.y, v.z].map(f64::to_degrees)
@@ -183,7 +122,8 @@ pub struct Checks {
     pub turns: Vec<(String, [f64; 3])>,
     /// Per static pose: (name, mean rate x, y, z in deg/s).
     pub statics: Vec<(String, [f64; 3])>,
-    /// Worst |(|integral about the turn axis| - 360)| / 360 over the turns.
+    /// Worst |(|integral about the turn axis| - angle)| / angle over the turns of known
+    /// angle (360 deg for `*_rot`).
     pub worst_turn_rel: f64,
     /// Worst |integral| about an axis other than the turn's, deg.
     pub worst_off_axis_deg: f64,
@@ -201,9 +141,16 @@ impl Checks {
     pub fn statics_ok(&self) -> bool {
         self.worst_static_deg_s < STATIC_TOL_DEG_S
     }
+
+    /// True if every turn is within [`STRICT_TURN_TOL`] and every static mean rate under
+    /// [`STRICT_STATIC_TOL_DEG_S`] (the calibration pipeline's targets).
+    pub fn strict_ok(&self) -> bool {
+        self.worst_turn_rel <= STRICT_TURN_TOL && self.worst_static_deg_s < STRICT_STATIC_TOL_DEG_S
+    }
 }
 
-/// The check numbers of `m` on the log.
+/// The check numbers of `m` on the log (turns against their known angle; a rotation
+/// without one is integrated but not scored).
 pub fn checks(log: &ImuLog, sections: &[Section], m: &ErrorModel) -> Checks {
     let mut turns = Vec::new();
     let mut statics = Vec::new();
@@ -211,10 +158,10 @@ pub fn checks(log: &ImuLog, sections: &[Section], m: &ErrorModel) -> Checks {
     let mut worst_off: f64 = 0.0;
     let mut worst_static: f64 = 0.0;
     for s in sections {
-        if s.is_turn() {
+        if is_turn(s) {
             let i = integrals(log, m, s);
-            if let Some(a) = s.axis() {
-                worst_turn_rel = worst_turn_rel.max((i[a].abs() - 360.0).abs() / 360.0);
+            if let (Some(a), Some(angle)) = (turn_axis(s), s.known_angle_deg()) {
+                worst_turn_rel = worst_turn_rel.max((i[a].abs() - angle).abs() / angle);
                 for (b, v) in i.iter().enumerate() {
                     if b != a {
                         worst_off = worst_off.max(v.abs());
@@ -254,16 +201,8 @@ mod tests {
         for k in 100..300 {
             log.gyro[k] = [std::f64::consts::PI, 0.0, 0.0];
         }
-        let turn = Section {
-            name: "x_rot".into(),
-            start: 100,
-            end: 300,
-        };
-        let pose = Section {
-            name: "x_p".into(),
-            start: 0,
-            end: 100,
-        };
+        let turn = Section::known("x_rot", 100, 300).unwrap();
+        let pose = Section::known("x_p", 0, 100).unwrap();
         let i = integrals(&log, &ErrorModel::nominal(), &turn);
         assert!((i[0] - 360.0).abs() < 1e-9 && i[1].abs() < 1e-12);
         let g = turn_geometry(&log, &turn);
@@ -275,5 +214,49 @@ mod tests {
         let c = checks(&log, &[pose], &m);
         assert!(!c.statics_ok());
         assert!((c.worst_static_deg_s - 0.1).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_g_sensitivity_is_compensated_with_the_logs_specific_force() {
+        // at rest with +z up; the gyro reads b + G f, G = 0.02 deg/s per g from z into x
+        let n = 200;
+        let f = [0.0, 0.0, crate::imu::G0];
+        let (b, gxz) = (0.05f64.to_radians(), 0.02f64.to_radians());
+        let log = ImuLog {
+            t: (0..n).map(|k| k as f64 * 0.01).collect(),
+            gyro: vec![[b + gxz, 0.0, 0.0]; n],
+            accel: vec![f; n],
+            ..Default::default()
+        };
+        let pose = Section::known("z_p", 0, n).unwrap();
+        let mut m = ErrorModel::nominal();
+        m.bias.x = b;
+        // without G the check sees the g-dependent part, with G nothing
+        assert!((mean_rate(&log, &m, &pose)[0] - 0.02).abs() < 1e-9);
+        let mut g = [0.0; 9];
+        g[2] = gxz;
+        let mg = m.with_g(&g);
+        assert!(mean_rate(&log, &mg, &pose)[0].abs() < 1e-12);
+        // a zero G is the model without one
+        let m0 = m.with_g(&[0.0; 9]);
+        assert_eq!(mean_rate(&log, &m0, &pose), mean_rate(&log, &m, &pose));
+        let c = checks(&log, &[pose], &mg);
+        assert!(c.strict_ok() && c.worst_static_deg_s < 1e-9);
+    }
+
+    #[test]
+    fn a_rotation_of_unknown_angle_is_integrated_but_not_scored() {
+        let n = 100;
+        let log = ImuLog {
+            t: (0..n).map(|k| k as f64 * 0.01).collect(),
+            gyro: vec![[0.0, 0.0, 1.0]; n],
+            accel: vec![[0.0, 0.0, crate::imu::G0]; n],
+            ..Default::default()
+        };
+        let s = Section::custom_rotation("spin", 0, n, crate::session::Axis::Z, None);
+        assert!(is_turn(&s) && turn_axis(&s) == Some(2));
+        let c = checks(&log, &[s], &ErrorModel::nominal());
+        assert_eq!(c.turns.len(), 1);
+        assert!(c.turns[0].1[2] > 50.0 && c.worst_turn_rel == 0.0);
     }
 }

@@ -2,6 +2,13 @@
 //! deg/s): calibrate the gyro against gravity, then check what is known of the truth
 //! ([`checks`](mod@checks)).
 //!
+//! Everything the log needs before a gyro fit comes from the library: its sections are
+//! read by [`crate::session::read_sections`], its accelerometer is calibrated from the
+//! six static poses by [`crate::session::prepare`], and the headline row is what
+//! `gyrocomp calibrate` does with its defaults ([`crate::pipeline::calibrate_logs`]).
+//! The paper's eq. 5 with LM and IMOA, on the raw and on the calibrated accelerometer,
+//! is the comparison.
+//!
 //! [`compute`] loads, calibrates and checks, into an [`Outcome`] (plain data);
 //! [`report::report`] turns an outcome into tables, figures and markdown.
 
@@ -9,8 +16,8 @@ pub mod checks;
 pub mod report;
 
 pub use checks::{
-    checks, integrals, mean_accel, mean_rate, turn_geometry, AccelCorrection, Checks, Section,
-    TurnGeometry, STATIC_TOL_DEG_S, TURN_TOL,
+    checks, integrals, is_turn, mean_accel, mean_rate, turn_axis, turn_geometry, Checks,
+    TurnGeometry, STATIC_TOL_DEG_S, STRICT_STATIC_TOL_DEG_S, STRICT_TURN_TOL, TURN_TOL,
 };
 
 use super::runs::{self, MethodRuns, Tracker};
@@ -20,6 +27,8 @@ use crate::error::{Error, Result, ResultExt};
 use crate::imu::{read_csv, AccelUnit, GyroUnit, ImuLog, ReadOptions};
 use crate::model::ErrorModel;
 use crate::objective::{Objective, ObjectiveOptions};
+use crate::pipeline::{calibrate_logs, PipelineOptions, RealCalibration};
+use crate::session::{prepare, read_sections, AccelFit, PrepareOptions, Prepared, Section};
 use crate::stats::{summary, Summary};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -27,6 +36,12 @@ use std::path::{Path, PathBuf};
 
 /// Sample rate of the real log, Hz.
 pub const RATE_HZ: f64 = 102.4;
+
+/// Samples of the real log (for the progress bar).
+const SAMPLES: usize = 10_376;
+
+/// Work units of the pipeline run (as one LM solve).
+const PIPELINE_COST: u64 = 40 * SAMPLES as u64 / 1000;
 
 /// The default `--data` folder (relative to the working directory).
 pub const DEFAULT_DATA: &str = "../shared/data/imucal_ferraris";
@@ -47,9 +62,10 @@ impl Config {
         Self { settings, data }
     }
 
-    /// Work units for the progress bar (four objective variants).
+    /// Work units for the progress bar (the pipeline, about one LM solve, and four
+    /// objective variants).
     pub fn cost(&self) -> u64 {
-        4 * runs::cost(&self.settings, 10_376)
+        PIPELINE_COST + 4 * runs::cost(&self.settings, SAMPLES)
     }
 }
 
@@ -86,40 +102,7 @@ pub fn check_data(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Parse sections.json (`{"name": {"start": i, "end": j}, ...}`) against a log of `n`
-/// samples; sections come back sorted by start.
-pub fn parse_sections(text: &str, n: usize, file: &str) -> Result<Vec<Section>> {
-    let v: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| Error::bad_input(format!("{file}: {e}")))?;
-    let obj = v
-        .as_object()
-        .ok_or_else(|| Error::bad_input(format!("{file}: expected an object of sections")))?;
-    let mut out = Vec::new();
-    for (name, r) in obj {
-        let get = |k: &str| {
-            r.get(k).and_then(|x| x.as_u64()).ok_or_else(|| {
-                Error::bad_input(format!(
-                    "{file}: section {name}: `{k}` must be a sample index"
-                ))
-            })
-        };
-        let (s, e) = (get("start")? as usize, get("end")? as usize);
-        if s >= e || e > n {
-            return Err(Error::bad_input(format!(
-                "{file}: section {name}: [{s}, {e}) is empty or beyond the log's {n} samples"
-            )));
-        }
-        out.push(Section {
-            name: name.clone(),
-            start: s,
-            end: e,
-        });
-    }
-    out.sort_by_key(|s| s.start);
-    Ok(out)
-}
-
-/// Read the log and its sections from `dir`.
+/// Read the log and its sections (the session module's parser) from `dir`.
 pub fn load(dir: &Path) -> Result<(ImuLog, Vec<Section>)> {
     check_data(dir)?;
     let log = read_csv(
@@ -130,9 +113,7 @@ pub fn load(dir: &Path) -> Result<(ImuLog, Vec<Section>)> {
             rate_hz: Some(RATE_HZ),
         },
     )?;
-    let sp = dir.join("sections.json");
-    let text = std::fs::read_to_string(&sp).map_err(|e| Error::io(&sp, "cannot read", e))?;
-    let sections = parse_sections(&text, log.len(), &sp.display().to_string())?;
+    let sections = read_sections(&dir.join("sections.json"), log.len())?;
     Ok((log, sections))
 }
 
@@ -145,17 +126,36 @@ pub struct Variant {
     pub epochs: usize,
     /// J of the nominal model, deg.
     pub objective_raw_deg: f64,
-    /// True when the accelerometer was corrected from the poses first.
+    /// True when the gyro was calibrated on the log with the accelerometer calibrated
+    /// by the session module ([`crate::session::prepare`]).
     pub corrected: bool,
 }
 
-/// One model of the report (the raw gyro, or a method's best run on a variant).
+/// Where a row's model comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RowSource {
+    /// The raw gyro (no compensation).
+    Raw,
+    /// `gyrocomp calibrate` with its defaults ([`crate::pipeline::calibrate_logs`]).
+    Pipeline,
+    /// A method's best run on an eq. 5 variant.
+    Variant {
+        /// Index into [`Outcome::variants`].
+        variant: usize,
+        /// The method.
+        method: MethodKind,
+    },
+}
+
+/// One model of the report (the raw gyro, the pipeline, or a method's best run on a
+/// variant).
 #[derive(Clone, Debug, Serialize)]
 pub struct ModelRow {
     /// Its name in tables and legends.
     pub name: String,
-    /// The variant it was calibrated on and the method (`None`: the raw gyro).
-    pub source: Option<(usize, MethodKind)>,
+    /// Where the model comes from.
+    pub source: RowSource,
     /// The calibration (the best of the method's runs).
     pub calibration: Option<Calibration>,
     /// The checks against the known truth.
@@ -163,20 +163,21 @@ pub struct ModelRow {
     /// For a method with several runs: the spread of the worst turn error (%) and of
     /// the worst static rate over its runs.
     pub spread: Option<(Summary, Summary)>,
-    /// Calibrated on the corrected accelerometer.
+    /// Calibrated on the calibrated accelerometer.
     pub corrected: bool,
 }
 
-/// A static pose's accelerometer: raw and corrected.
+/// A static pose's accelerometer: raw and calibrated.
 #[derive(Clone, Debug, Serialize)]
 pub struct PoseAccel {
     /// The pose's name.
     pub name: String,
     /// Mean specific force, m/s^2.
     pub mean: [f64; 3],
-    /// |f| after the per-axis correction, m/s^2.
+    /// |f| after the session module's calibration, m/s^2.
     pub corrected_norm: Option<f64>,
-    /// Angle between the raw and the corrected gravity direction, deg.
+    /// Angle between the raw and the calibrated gravity direction, deg (NaN when the
+    /// accelerometer is not calibrated).
     pub direction_error_deg: f64,
 }
 
@@ -204,8 +205,14 @@ pub struct Outcome {
     pub duration_s: f64,
     /// The sections.
     pub sections: Vec<Section>,
-    /// The per-axis accelerometer correction from the six poses, if they are there.
-    pub accel: Option<AccelCorrection>,
+    /// The session module's accelerometer fit from the static sections (`None`: the
+    /// poses do not determine it, see `prepare_warnings`).
+    pub accel: Option<AccelFit>,
+    /// The session module's warnings (clock, statics, accelerometer).
+    pub prepare_warnings: Vec<String>,
+    /// What `gyrocomp calibrate` did with its defaults (its model is the
+    /// [`RowSource::Pipeline`] row).
+    pub pipeline: RealCalibration,
     /// The objectives the gyro was calibrated on.
     pub variants: Vec<Variant>,
     /// Every run of every method, per variant.
@@ -223,7 +230,13 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// The compensated model with the smallest worst turn error + worst static rate.
+    /// The pipeline's row.
+    pub fn pipeline_row(&self) -> Option<&ModelRow> {
+        self.rows.iter().find(|r| r.source == RowSource::Pipeline)
+    }
+
+    /// The compensated model (the pipeline's or an eq. 5 one, by the numbers alone) with
+    /// the smallest worst turn error + worst static rate.
     pub fn best_row(&self) -> &ModelRow {
         self.rows
             .iter()
@@ -237,71 +250,52 @@ impl Outcome {
     }
 }
 
-/// Load the real log, calibrate on four objectives (all epochs and static-only, raw and
-/// corrected accelerometer), and check every model against the known turns and poses.
+/// Load the real log, prepare it (sections, accelerometer) with the session module, run
+/// `gyrocomp calibrate`'s pipeline on it, calibrate on the eq. 5 variants (all epochs and
+/// static-only, raw and calibrated accelerometer), and check every model against the
+/// known turns and poses on the calibrated log.
 pub fn compute(cfg: &Config, tracker: &Tracker) -> Result<Outcome> {
     let start = std::time::Instant::now();
     tracker.message("real log");
     let (log, sections) = load(&cfg.data)?;
-    let acc = AccelCorrection::from_poses(&log, &sections);
-    let log_corr = acc.map(|a| a.corrected(&log));
-    let static_opts = ObjectiveOptions {
-        static_only: true,
-        ..Default::default()
-    };
-    let mut plans = vec![
-        ("all epochs", ObjectiveOptions::default(), false),
-        ("static-only", static_opts, false),
-    ];
-    if acc.is_some() {
-        plans.push((
-            "all epochs, accel. corrected",
-            ObjectiveOptions::default(),
-            true,
-        ));
-        plans.push(("static-only, accel. corrected", static_opts, true));
-    }
-    let raw = ErrorModel::nominal();
+    let prep = prepare(
+        &log,
+        &PrepareOptions {
+            sections: Some(sections.clone()),
+            ..Default::default()
+        },
+    )
+    .context("preparing the real log")?;
+    // every model is checked on the same log: the accelerometer calibrated (it only
+    // matters for a model with a g-sensitivity)
+    let checked = &prep.log;
     let mut rows = vec![ModelRow {
         name: "raw gyro".into(),
-        source: None,
+        source: RowSource::Raw,
         calibration: None,
-        checks: checks(&log, &sections, &raw),
+        checks: checks(checked, &sections, &ErrorModel::nominal()),
         spread: None,
         corrected: false,
     }];
-    let mut variants = Vec::new();
-    let mut all_runs = Vec::new();
-    for (vi, (name, opts, corrected)) in plans.into_iter().enumerate() {
-        let src = match (&log_corr, corrected) {
-            (Some(l), true) => l,
-            _ => &log,
-        };
-        let obj = Objective::new(src, &opts).with_context(|| format!("objective ({name})"))?;
-        let all = runs::run_all(&obj, &cfg.settings, tracker)?;
-        variants.push(Variant {
-            name: name.into(),
-            epochs: obj.epochs().len(),
-            objective_raw_deg: obj.eval(&raw.to_q()).to_degrees(),
-            corrected,
-        });
-        for mr in all.iter().filter(|mr| !mr.runs.is_empty()) {
-            rows.push(model_row(&log, &sections, vi, name, corrected, mr));
-        }
-        all_runs.push(all);
-    }
+    tracker.message("gyrocomp calibrate (defaults)");
+    let (pipeline, row) = pipeline_row(&log, checked, &sections)?;
+    tracker.add(PIPELINE_COST);
+    rows.push(row);
+    let (variants, all_runs) = eq5_rows(cfg, &log, &prep, &sections, tracker, &mut rows)?;
     let geometry = sections
         .iter()
-        .filter(|s| s.is_turn())
-        .map(|s| (s.name.clone(), turn_geometry(&log, s)))
+        .filter(|s| is_turn(s))
+        .map(|s| (s.name.clone(), turn_geometry(checked, s)))
         .collect();
     Ok(Outcome {
         config: cfg.clone(),
         samples: log.len(),
         duration_s: log.duration(),
-        poses: pose_accels(&log, &sections, acc.as_ref()),
+        poses: pose_accels(&log, &sections, prep.accel.as_ref()),
         log: log_traces(&log, &sections),
-        accel: acc,
+        accel: prep.accel.clone(),
+        prepare_warnings: prep.warnings.clone(),
+        pipeline,
         variants,
         runs: all_runs,
         rows,
@@ -311,7 +305,80 @@ pub fn compute(cfg: &Config, tracker: &Tracker) -> Result<Outcome> {
     })
 }
 
-/// The row of a method's best run on variant `vi`.
+/// What `gyrocomp calibrate` does with its defaults on `log` with its `sections`, and
+/// its row, checked on `checked` (the log with the accelerometer calibrated).
+pub fn pipeline_row(
+    log: &ImuLog,
+    checked: &ImuLog,
+    sections: &[Section],
+) -> Result<(RealCalibration, ModelRow)> {
+    let mut opts = PipelineOptions::default();
+    opts.prepare.sections = Some(sections.to_vec());
+    let r = calibrate_logs(std::slice::from_ref(log), &opts).context("gyrocomp calibrate")?;
+    let what = match &r.poses {
+        Some(p) => format!("pose to pose, {}", p.family.name()),
+        None => format!("eq. 5, {}", r.calibration.method.label()),
+    };
+    let row = ModelRow {
+        name: format!("gyrocomp calibrate (defaults: {what})"),
+        source: RowSource::Pipeline,
+        calibration: Some(r.calibration.clone()),
+        checks: checks(checked, sections, &r.calibration.model),
+        spread: None,
+        corrected: r.accel.is_some(),
+    };
+    Ok((r, row))
+}
+
+/// The paper's eq. 5 variants: all epochs and static-only on the raw accelerometer, and
+/// (when the session module calibrated it) on the calibrated one; each method's best
+/// run is pushed to `rows`, checked on the calibrated log.
+fn eq5_rows(
+    cfg: &Config,
+    log: &ImuLog,
+    prep: &Prepared,
+    sections: &[Section],
+    tracker: &Tracker,
+    rows: &mut Vec<ModelRow>,
+) -> Result<(Vec<Variant>, Vec<Vec<MethodRuns>>)> {
+    let static_opts = ObjectiveOptions {
+        static_only: true,
+        ..Default::default()
+    };
+    let mut plans = vec![
+        ("all epochs", ObjectiveOptions::default(), false),
+        ("static-only", static_opts, false),
+    ];
+    if prep.accel.is_some() {
+        plans.push((
+            "all epochs, accel. corrected",
+            ObjectiveOptions::default(),
+            true,
+        ));
+        plans.push(("static-only, accel. corrected", static_opts, true));
+    }
+    let raw = ErrorModel::nominal();
+    let mut variants = Vec::new();
+    let mut all_runs = Vec::new();
+    for (vi, (name, opts, corrected)) in plans.into_iter().enumerate() {
+        let src = if corrected { &prep.log } else { log };
+        let obj = Objective::new(src, &opts).with_context(|| format!("objective ({name})"))?;
+        let all = runs::run_all(&obj, &cfg.settings, tracker)?;
+        variants.push(Variant {
+            name: name.into(),
+            epochs: obj.epochs().len(),
+            objective_raw_deg: obj.eval(&raw.to_q()).to_degrees(),
+            corrected,
+        });
+        for mr in all.iter().filter(|mr| !mr.runs.is_empty()) {
+            rows.push(model_row(&prep.log, sections, vi, name, corrected, mr));
+        }
+        all_runs.push(all);
+    }
+    Ok((variants, all_runs))
+}
+
+/// The row of a method's best run on variant `vi`, checked on `log`.
 fn model_row(
     log: &ImuLog,
     sections: &[Section],
@@ -347,7 +414,10 @@ fn model_row(
     };
     ModelRow {
         name,
-        source: Some((vi, mr.method)),
+        source: RowSource::Variant {
+            variant: vi,
+            method: mr.method,
+        },
         calibration: Some(c.clone()),
         checks: checks(log, sections, &c.model),
         spread,
@@ -355,21 +425,17 @@ fn model_row(
     }
 }
 
-/// Each static pose's mean specific force, raw and corrected.
-fn pose_accels(
-    log: &ImuLog,
-    sections: &[Section],
-    acc: Option<&AccelCorrection>,
-) -> Vec<PoseAccel> {
+/// Each static pose's mean specific force, raw and calibrated by `accel`.
+fn pose_accels(log: &ImuLog, sections: &[Section], accel: Option<&AccelFit>) -> Vec<PoseAccel> {
     sections
         .iter()
-        .filter(|s| !s.is_turn())
+        .filter(|s| !is_turn(s))
         .map(|s| {
             let f = mean_accel(log, s);
             let fv = Vector3::from(f);
-            let (corrected_norm, dir) = match acc {
+            let (corrected_norm, dir) = match accel {
                 Some(a) => {
-                    let c = Vector3::from(a.apply(&f));
+                    let c = Vector3::from(a.model.apply(f));
                     (Some(c.norm()), fv.angle(&c).to_degrees())
                 }
                 None => (None, f64::NAN),
@@ -413,23 +479,60 @@ mod tests {
     use super::*;
 
     #[test]
-    fn sections_parse_and_check() {
-        let s = parse_sections(
-            r#"{"z_rot":{"start":50,"end":60},"x_p":{"start":0,"end":10}}"#,
-            100,
-            "s.json",
-        )
-        .unwrap();
-        assert_eq!(s[0].name, "x_p");
-        assert!(s[1].is_turn() && s[1].axis() == Some(2));
-        assert!(parse_sections(r#"{"a":{"start":5,"end":500}}"#, 100, "s.json").is_err());
-        assert!(parse_sections(r#"[1]"#, 100, "s.json").is_err());
-    }
-
-    #[test]
     fn a_missing_data_folder_is_bad_input() {
         let dir = tempfile::tempdir().unwrap();
         let e = check_data(dir.path()).unwrap_err();
         assert_eq!(e.kind(), crate::error::Kind::BadInput);
+    }
+
+    /// The headline row on the real log: `gyrocomp calibrate` with its defaults meets the
+    /// pipeline's targets (every known turn within 0.05 % of its angle, every static
+    /// section's mean rate under 0.01 deg/s on each axis), checked as the report checks
+    /// it (on the log with the session module's accelerometer calibration).
+    #[test]
+    fn the_pipeline_row_meets_its_targets_on_the_real_log() {
+        let data = resolve_data(Path::new(DEFAULT_DATA)).unwrap();
+        let (log, sections) = load(&data).unwrap();
+        let prep = prepare(
+            &log,
+            &PrepareOptions {
+                sections: Some(sections.clone()),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(prep.accel.is_some(), "{:?}", prep.warnings);
+        let (r, row) = pipeline_row(&log, &prep.log, &sections).unwrap();
+        let c = &row.checks;
+        eprintln!(
+            "{}: worst turn {:.4} %, worst static {:.5} deg/s, off-axis {:.2} deg, {:.2} s\n\
+             turns {:?}\nstatics {:?}\nwarnings {:#?}",
+            row.name,
+            100.0 * c.worst_turn_rel,
+            c.worst_static_deg_s,
+            c.worst_off_axis_deg,
+            r.elapsed_s,
+            c.turns,
+            c.statics,
+            r.warnings
+        );
+        assert_eq!(row.source, RowSource::Pipeline);
+        assert!(r.poses.is_some(), "{}", r.objective_reason);
+        let turns: Vec<&Section> = sections.iter().filter(|s| is_turn(s)).collect();
+        assert_eq!(turns.len(), 3);
+        assert_eq!(c.turns.len(), turns.len());
+        for (s, (name, i)) in turns.iter().zip(&c.turns) {
+            assert_eq!(&s.name, name);
+            let (a, angle) = (turn_axis(s).unwrap(), s.known_angle_deg().unwrap());
+            let err = (i[a].abs() - angle).abs() / angle;
+            assert!(err <= STRICT_TURN_TOL, "{name}: {:.4} %", 100.0 * err);
+        }
+        assert_eq!(c.statics.len(), 6);
+        for (name, rate) in &c.statics {
+            for v in rate {
+                assert!(v.abs() < STRICT_STATIC_TOL_DEG_S, "{name}: {rate:?} deg/s");
+            }
+        }
+        assert!(c.strict_ok());
     }
 }

@@ -2,10 +2,15 @@
 //! the turns against gravity, the static poses, Figures 5 and 6, `report.md` and
 //! `summary.json`.
 
-use super::{ModelRow, Outcome, RATE_HZ, STATIC_TOL_DEG_S, TURN_TOL};
+use super::{
+    is_turn, turn_axis, ModelRow, Outcome, RowSource, RATE_HZ, STATIC_TOL_DEG_S,
+    STRICT_STATIC_TOL_DEG_S, STRICT_TURN_TOL, TURN_TOL,
+};
 use crate::calibrate::MethodKind;
 use crate::error::Result;
 use crate::experiment::common::{self, Meta};
+use crate::model::ErrorModel;
+use crate::pipeline::check::SelfCheck;
 use crate::report::figure::{colors, LegendPos, Panel, Series, Style};
 use crate::report::{self, Figure, Table};
 use std::fmt::Write;
@@ -26,8 +31,11 @@ const ROW_COLORS: [(u8, u8, u8); 8] = [
 /// A model's colour in the figures.
 fn row_color(r: &ModelRow) -> (u8, u8, u8) {
     match r.source {
-        None => colors::RAW,
-        Some((vi, m)) => ROW_COLORS[(2 * vi + usize::from(m != MethodKind::Lm)) % ROW_COLORS.len()],
+        RowSource::Raw => colors::RAW,
+        RowSource::Pipeline => colors::MOA,
+        RowSource::Variant { variant, method } => {
+            ROW_COLORS[(2 * variant + usize::from(method != MethodKind::Lm)) % ROW_COLORS.len()]
+        }
     }
 }
 
@@ -35,7 +43,7 @@ fn row_color(r: &ModelRow) -> (u8, u8, u8) {
 fn turn_names(o: &Outcome) -> Vec<String> {
     o.sections
         .iter()
-        .filter(|s| s.is_turn())
+        .filter(|s| is_turn(s))
         .map(|s| s.name.clone())
         .collect()
 }
@@ -81,7 +89,10 @@ fn shown_row(o: &Outcome, r: &ModelRow) -> Vec<String> {
     let j = r
         .calibration
         .as_ref()
-        .map(|c| format!("{:.3}", c.objective.to_degrees()))
+        .map(|c| match r.source {
+            RowSource::Pipeline => format!("{:.3} (pose-to-pose)", c.objective.to_degrees()),
+            _ => format!("{:.3}", c.objective.to_degrees()),
+        })
         .unwrap_or_else(|| {
             o.variants
                 .iter()
@@ -95,7 +106,7 @@ fn shown_row(o: &Outcome, r: &ModelRow) -> Vec<String> {
             .sections
             .iter()
             .find(|s| &s.name == name)
-            .and_then(|s| s.axis())
+            .and_then(turn_axis)
             .unwrap_or(0);
         cells.push(format!("{:+.1}", i[a]));
     }
@@ -247,12 +258,15 @@ fn summary(o: &Outcome, meta: &Meta) -> serde_json::Value {
         "samples": o.samples,
         "rate_hz": RATE_HZ,
         "sections": o.sections,
+        "accel_fit": o.accel,
+        "prepare_warnings": o.prepare_warnings,
+        "pipeline": o.pipeline.to_json(),
         "settings": o.config.settings.to_json(),
         "objectives": o.variants.iter().map(|v| serde_json::json!({
             "variant": v.name, "epochs": v.epochs, "objective_raw_deg": v.objective_raw_deg})).collect::<Vec<_>>(),
         "turn_geometry": o.geometry.iter().map(|(n, g)| serde_json::json!({"turn": n, "geometry": g})).collect::<Vec<_>>(),
         "models": o.rows.iter().map(|r| serde_json::json!({
-            "name": r.name, "checks": r.checks,
+            "name": r.name, "source": r.source, "checks": r.checks,
             "turns_ok": r.checks.turns_ok(), "statics_ok": r.checks.statics_ok(),
             "objective_deg": r.calibration.as_ref().map(|c| c.objective.to_degrees()),
             "identifiable": r.calibration.as_ref().map(|c| c.identifiability.identifiable),
@@ -262,28 +276,182 @@ fn summary(o: &Outcome, meta: &Meta) -> serde_json::Value {
     })
 }
 
-/// `report.md`.
-fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
+/// The self-check of the pipeline: every family on the held-out data.
+fn self_check_table(c: &SelfCheck) -> Table {
+    let mut t = Table::new(&[
+        "family",
+        "held-out transition RMS (deg)",
+        "held-out worst static |mean rate| (deg/s)",
+        "held-out χ (1 = noise floor)",
+        "beaten by another family",
+        "log-likelihood (all data)",
+        "verdict",
+    ]);
+    for f in &c.scores {
+        let verdict = match (f.family == c.chosen, f.family == c.best) {
+            (true, true) => "chosen; best held-out",
+            (true, false) => "chosen",
+            (false, true) => "best held-out",
+            (false, false) => "",
+        };
+        t.push([
+            f.family.name().to_string(),
+            format!("{:.3}", f.transition_rms_deg),
+            format!("{:.4}", f.max_static_deg_s),
+            format!("{:.2}", f.chi),
+            if f.worse_than_best { "yes" } else { "no" }.to_string(),
+            format!("{:.1}", f.log_lik),
+            verdict.to_string(),
+        ]);
+    }
+    t
+}
+
+/// The model of a calibration in one line: scales, bias, g-sensitivity.
+fn model_line(m: &ErrorModel) -> String {
+    let b = m.bias.map(f64::to_degrees);
+    let g = match &m.g_sens {
+        Some(g) => format!(
+            "G up to {:.4} deg/s per g",
+            g.iter().fold(0.0f64, |a, v| a.max(v.abs())).to_degrees()
+        ),
+        None => "no g-sensitivity".to_string(),
+    };
+    format!(
+        "scale factors (diagonal of P) {:.5}, {:.5}, {:.5}; largest cross-axis term {:.5}; \
+         bias {:+.4}, {:+.4}, {:+.4} deg/s; {g}",
+        m.p[(0, 0)],
+        m.p[(1, 1)],
+        m.p[(2, 2)],
+        (0..3)
+            .flat_map(|r| (0..3).filter(move |&c| c != r).map(move |c| (r, c)))
+            .fold(0.0f64, |a, rc| a.max(m.p[rc].abs())),
+        b.x,
+        b.y,
+        b.z,
+    )
+}
+
+/// The section on `gyrocomp calibrate` with its defaults: objective, family and why, the
+/// self-check, the checks against the targets, the warnings, the wall time.
+fn pipeline_section(o: &Outcome) -> String {
+    let r = &o.pipeline;
+    let mut s = format!(
+        "### `gyrocomp calibrate` with its defaults\n\n\
+         What `gyrocomp calibrate --sections sections.json` does on this log with every other \
+         option at its default (`pipeline::calibrate_logs`, `PipelineOptions::default()` with \
+         the sections): the session step (clock, statics, the accelerometer fit described \
+         below), then the objective the log supports.\n\n\
+         - Objective: {}.\n",
+        r.objective_reason
+    );
+    if let Some(p) = &r.poses {
+        let global = match &p.global {
+            None => "not needed".to_string(),
+            Some(g) if g.kept => format!("ran ({}) and was kept", g.calibration.method.label()),
+            Some(g) => format!(
+                "ran ({}), LM from the start was better",
+                g.calibration.method.label()
+            ),
+        };
+        let _ = writeln!(
+            s,
+            "- Model family: **{}**. {}.\n\
+             - Stages: the start (P = I, bias from the static poses) leaves the transitions at \
+             {:.1} times their noise floor; the global stage {global}; the final fit at {:.2}{}.",
+            p.family.name(),
+            p.family_reason.trim_end_matches('.'),
+            p.start_chi,
+            p.transition_chi,
+            if p.far {
+                " (far above the noise floor)"
+            } else {
+                ""
+            }
+        );
+    }
+    let _ = writeln!(s, "- Model: {}.", model_line(&r.calibration.model));
+    if let Some(row) = o.pipeline_row() {
+        let c = &row.checks;
+        let _ = writeln!(
+            s,
+            "- Against the known truth: worst turn error {:.3} % (target {:.2} %), worst static \
+             |mean rate| {:.4} deg/s (target {} deg/s), worst off-axis ∫ {:.1} deg: the \
+             pipeline's targets are {}.",
+            100.0 * c.worst_turn_rel,
+            100.0 * STRICT_TURN_TOL,
+            c.worst_static_deg_s,
+            STRICT_STATIC_TOL_DEG_S,
+            c.worst_off_axis_deg,
+            if c.strict_ok() { "met" } else { "not met" }
+        );
+        s.push_str(
+            "- These checks are in-sample for this row: the pose-to-pose objective has each \
+             static section's mean rate and each known turn's 360 deg among its residuals \
+             (the eq. 5 rows never see the turn angles). What the calibration is worth on \
+             data it did not fit is the self-check below.\n",
+        );
+    }
+    let _ = writeln!(s, "- Wall time: {:.2} s.", r.elapsed_s);
+    if r.warnings.is_empty() {
+        s.push_str("- Warnings: none.\n");
+    } else {
+        s.push_str("- Warnings:\n");
+        for w in &r.warnings {
+            let _ = writeln!(s, "  - {w}");
+        }
+    }
+    if let Some(c) = r.poses.as_ref().and_then(|p| p.check.as_ref()) {
+        let _ = write!(
+            s,
+            "\nThe self-check, each family fitted without the items it is scored on: {}; \
+             {} held-out items.\n\n{}\n",
+            c.split,
+            c.held_out_items,
+            self_check_table(c).to_markdown()
+        );
+        for t in &c.lr_tests {
+            let _ = writeln!(
+                s,
+                "- Likelihood-ratio test {} → {}: p = {:.3e}.",
+                t.from.name(),
+                t.to.name(),
+                t.p_value
+            );
+        }
+    }
+    s.push('\n');
+    s
+}
+
+/// The report's setup section.
+fn setup(o: &Outcome) -> String {
     let cfg = &o.config;
     let s = &cfg.settings;
-    let mut md = report::header(
-        "Experiment 3: the real hand-held log (imucal Ferraris session)",
-        &meta.command,
-        &meta.machine,
-        &meta.date,
-    );
-    let _ = write!(
-        md,
+    let accel = match &o.accel {
+        Some(a) => format!(
+            "calibrated by the session module from the {} static sections ({} parameters)",
+            a.poses, a.parameters
+        ),
+        None => "not calibrated (the static sections do not determine it)".to_string(),
+    };
+    format!(
         "## Setup\n\n\
-         - Log: `{}` ({} samples at {RATE_HZ} Hz, {:.1} s; gyro read as deg/s), sections from \
-         `sections.json`: {}\n\
-         - Objective: docs/design.md §5 defaults ({} epochs at 10 Hz over the whole log), and the same \
-         with `--static-only` (quasi-static epochs only: {} epochs). The log is moved by hand, \
-         so the 1 s low-pass accelerometer is not pure gravity while it turns.\n\
-         - LM once per objective; IMOA with {} seed(s) per objective (seeds {}..{}), the run with \
-         the lowest objective reported, pop {}, {} iterations\n\
-         - Targets: every turn within {:.0} % of 360 deg about its axis; every static mean rate \
-         under {} deg/s (Earth rate, ~0.004 deg/s, is left in)\n\n",
+         - Log: `{}` ({} samples at {RATE_HZ} Hz, {:.1} s; gyro read as deg/s), sections \
+         from `sections.json` (the session module's parser): {}\n\
+         - Accelerometer: {accel}\n\
+         - Headline: `gyrocomp calibrate` with its defaults on the log and its sections \
+         (the pipeline, section below)\n\
+         - Comparison, the paper's method: eq. 5 with docs/design.md §5 defaults ({} epochs \
+         at 10 Hz over the whole log), and the same with `--static-only` (quasi-static \
+         epochs only: {} epochs), each on the raw and on the calibrated accelerometer. The \
+         log is moved by hand, so the 1 s low-pass accelerometer is not pure gravity while \
+         it turns.\n\
+         - LM once per objective; IMOA with {} seed(s) per objective (seeds {}..{}), the run \
+         with the lowest objective reported, pop {}, {} iterations\n\
+         - Targets: every turn within {:.0} % of 360 deg about its axis; every static mean \
+         rate under {} deg/s (Earth rate, ~0.004 deg/s, is left in); the pipeline's own \
+         targets are {:.2} % and {} deg/s\n\n",
         cfg.data.join("session.csv").display(),
         o.samples,
         o.duration_s,
@@ -301,12 +469,27 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
         s.iters(),
         100.0 * TURN_TOL,
         STATIC_TOL_DEG_S,
+        100.0 * STRICT_TURN_TOL,
+        STRICT_STATIC_TOL_DEG_S,
+    )
+}
+
+/// `report.md`.
+fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
+    let mut md = report::header(
+        "Experiment 3: the real hand-held log (imucal Ferraris session)",
+        &meta.command,
+        &meta.machine,
+        &meta.date,
     );
+    md.push_str(&setup(o));
     let _ = write!(
         md,
         "## Results\n\n{}\n\
-         J: each model's own objective (the raw row gives J of the nominal model under both \
-         objectives). Turn error: |(|∫| - 360)| / 360 about the turn's axis{}.\n\n",
+         J: each model's own objective (the raw row gives J of the nominal model under each \
+         eq. 5 variant; the pipeline's is its pose-to-pose objective). Turn error: \
+         |(|∫| - 360)| / 360 about the turn's axis{}. Every model is checked on the log with \
+         the accelerometer calibrated (a g-sensitivity compensated with it).\n\n",
         table.to_markdown(),
         if o.rows.iter().any(|r| r.spread.is_some()) {
             "; for IMOA also mean ± std over its runs"
@@ -314,12 +497,18 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
             ""
         }
     );
+    md.push_str(&pipeline_section(o));
     let _ = write!(
         md,
         "### The turns against gravity\n\n{}\n\
-         Best compensated = `{}` (smallest worst turn error + worst static rate).\n\n",
+         Best compensated = `{}` (smallest worst turn error + worst static rate{}).\n\n",
         turns_table(o).to_markdown(),
-        o.best_row().name
+        o.best_row().name,
+        if o.best_row().source == RowSource::Pipeline {
+            "; for this row the turns and statics are in-sample, see above"
+        } else {
+            ""
+        }
     );
     let _ = write!(
         md,
@@ -338,6 +527,12 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
     md
 }
 
+/// The rows of the paper's eq. 5 variants.
+fn eq5(rows: &[ModelRow]) -> impl Iterator<Item = &ModelRow> {
+    rows.iter()
+        .filter(|r| matches!(r.source, RowSource::Variant { .. }))
+}
+
 /// The compensated models (not the raw row) that pass a check, in words.
 fn reached_by(rows: &[ModelRow], pass: &dyn Fn(&ModelRow) -> bool) -> String {
     let ok: Vec<&str> = rows
@@ -353,29 +548,103 @@ fn reached_by(rows: &[ModelRow], pass: &dyn Fn(&ModelRow) -> bool) -> String {
     }
 }
 
+/// What the session module's accelerometer fit gave, and why the "accel. corrected"
+/// rows exist.
+fn accel_bullet(o: &Outcome) -> String {
+    let warned: Vec<&str> = o
+        .prepare_warnings
+        .iter()
+        .filter(|w| w.starts_with("accel:"))
+        .map(|w| w.trim_start_matches("accel:").trim())
+        .collect();
+    let warn = if warned.is_empty() {
+        String::new()
+    } else {
+        format!(" The fit warns: {}.", warned.join("; "))
+    };
+    let Some(a) = &o.accel else {
+        return format!(
+            "- The session module could not calibrate the accelerometer from the static \
+             sections, so the \"accel. corrected\" variants are left out and every model is \
+             checked on the raw accelerometer.{warn}\n"
+        );
+    };
+    let m = &a.model;
+    let (b, k, t) = (m.bias(), m.scale(), m.misalignment().map(f64::to_degrees));
+    let mut values = format!("biases ({:+.3}, {:+.3}, {:+.3}) m/s²", b[0], b[1], b[2]);
+    if a.parameters >= 6 {
+        let _ = write!(
+            values,
+            ", scales K ({:.4}, {:.4}, {:.4}) (they multiply: 1 / the per-axis gain)",
+            k[0], k[1], k[2]
+        );
+    }
+    if a.parameters >= 9 {
+        let _ = write!(
+            values,
+            ", misalignments t10, t20, t21 ({:+.3}, {:+.3}, {:+.3}) deg",
+            t[0], t[1], t[2]
+        );
+    }
+    let what = match a.parameters {
+        9 => "all 9 parameters (biases, scales and the three misalignments of T)".to_string(),
+        6 => "6 parameters, a fallback from 9 (biases and scales; T = I, the poses do not \
+              determine the misalignments)"
+            .to_string(),
+        n => format!(
+            "{n} parameters, a fallback from 9 (the biases only; T = K = I, the poses do not \
+             determine the scales)"
+        ),
+    };
+    let how = if a.uses_directions {
+        "each pose against its known up direction, `x_p` reading +g on x and so on, and \
+         against |a| = g"
+    } else {
+        "|a| = g in each pose"
+    };
+    let worst = o
+        .poses
+        .iter()
+        .map(|p| p.direction_error_deg)
+        .fold(0.0f64, f64::max);
+    let ms2 = |v: f64| {
+        if v < 5e-5 {
+            "< 0.0001".to_string()
+        } else {
+            format!("{v:.4}")
+        }
+    };
+    let vector = a
+        .vector_after
+        .map(|v| {
+            format!(
+                ", and |a_cal - g u| (the known up direction u) up to {} m/s²",
+                ms2(v.max_m_s2)
+            )
+        })
+        .unwrap_or_default();
+    format!(
+        "- The reference itself is off: this accelerometer is not calibrated. The session \
+         module (`session::prepare` with the sections: the accelerometer step `gyrocomp \
+         calibrate` runs too) fits `a_cal = T K (a_raw - b)` to the {} static sections, \
+         {how}, with {what}: {values}. Over the poses ||a| - g| goes from up to {} m/s² raw \
+         to {} m/s² calibrated{vector}; the raw accelerometer's gravity direction is up to \
+         {worst:.2} deg off the calibrated one (table above).{warn} The gyro fit has to \
+         explain those direction errors with gyro parameters, which corrupts them: the \
+         \"accel. corrected\" rows repeat the eq. 5 calibration on the log with this \
+         calibration applied, and every model is checked on that log (which matters only \
+         for a model with a g-sensitivity).\n",
+        a.poses,
+        ms2(a.norm_before.max_m_s2),
+        ms2(a.norm_after.max_m_s2),
+    )
+}
+
 /// The paragraph on which targets gravity can reach, from the numbers.
 fn explain(o: &Outcome) -> String {
     let rows = &o.rows;
     let mut s = String::new();
-    if let Some(a) = &o.accel {
-        let worst = o
-            .poses
-            .iter()
-            .map(|p| p.direction_error_deg)
-            .fold(0.0f64, |m, e| m.max(e));
-        let _ = writeln!(
-            s,
-            "- The reference itself is off: this accelerometer is not calibrated. From the \
-             six static poses its biases are ({:+.3}, {:+.3}, {:+.3}) m/s² and its scales \
-             ({:.4}, {:.4}, {:.4}); in the static poses the raw accelerometer's gravity \
-             direction is up to {worst:.2} deg off (table above). The gyro fit has to explain \
-             those direction errors with gyro parameters, which corrupts them: the \
-             \"accel. corrected\" rows repeat the calibration with the accelerometer \
-             corrected per axis from the poses first (`f' = (f - bias) / scale`, the \
-             accelerometer step of a Ferraris calibration; cross-axis terms not corrected).",
-            a.bias[0], a.bias[1], a.bias[2], a.scale[0], a.scale[1], a.scale[2],
-        );
-    }
+    s.push_str(&accel_bullet(o));
     let _ = writeln!(
         s,
         "- Static target ({} deg/s): {}.",
@@ -396,11 +665,11 @@ fn explain(o: &Outcome) -> String {
             100.0 * g.vertical_fraction,
             if g.axis_gravity_deg < 30.0 {
                 "This turn is about a near-vertical axis: it hardly moves gravity in the tool \
-                 frame, so the objective cannot see its angle, and the scale factor of this \
-                 axis is not checked by it."
+                 frame, so eq. 5 cannot see its angle, and the scale factor of this axis is \
+                 not checked by it."
             } else if g.axis_gravity_deg > 60.0 {
                 "This turn is about a near-horizontal axis: gravity sweeps through the tool \
-                 frame, so the objective sees the turn angle and the axis' scale factor."
+                 frame, so eq. 5 sees the turn angle and the axis' scale factor."
             } else {
                 "This turn is partly visible to gravity."
             }
@@ -408,24 +677,23 @@ fn explain(o: &Outcome) -> String {
     }
     s.push_str(&vertical_turns(o));
     let raw_off = rows[0].checks.worst_off_axis_deg;
-    let best_off = rows
-        .iter()
-        .skip(1)
+    let best_off = eq5(rows)
         .map(|r| r.checks.worst_off_axis_deg)
         .fold(f64::INFINITY, f64::min);
     if best_off > raw_off {
         let _ = writeln!(
             s,
-            "- No model improves the off-axis integrals (truth 0; raw worst {raw_off:.1} deg, \
-             best compensated worst {best_off:.1} deg): the cross-couplings between an axis \
-             turned about the vertical and the other two are the weakest part of this fit.",
+            "- No eq. 5 model improves the off-axis integrals (truth 0; raw worst \
+             {raw_off:.1} deg, best eq. 5 worst {best_off:.1} deg): the cross-couplings \
+             between an axis turned about the vertical and the other two are the weakest \
+             part of this fit.",
         );
     }
     let _ = writeln!(
         s,
         "- The hand-held turns also accelerate the tool: during a turn the accelerometer \
-         reads gravity plus the hand's acceleration, which biases the all-epochs objective; \
-         the static-only objective avoids that but then relies on the attitude carried \
+         reads gravity plus the hand's acceleration, which biases eq. 5's all-epochs \
+         objective; the static-only objective avoids that but then relies on the attitude carried \
          through the turns by the gyro alone."
     );
     s
@@ -443,24 +711,21 @@ fn vertical_turns(o: &Outcome) -> String {
     if names.is_empty() {
         return String::new();
     }
-    let reached: Vec<&str> = rows
-        .iter()
-        .skip(1)
+    let reached: Vec<&str> = eq5(rows)
         .filter(|r| r.checks.turns_ok())
         .map(|r| r.name.as_str())
         .collect();
     let tail = if reached.is_empty() {
-        "Here that is not enough to reach the 1 % target; a reference that sees heading \
-         (the known 360 deg of each turn, a magnetometer, or a turntable rate) is needed."
+        "Here that is not enough for eq. 5 to reach the 1 % target; a reference that sees \
+         heading (the known 360 deg of each turn, a magnetometer, or a turntable rate) is \
+         needed."
             .to_string()
     } else {
-        let uncorrected: Vec<&ModelRow> = rows
-            .iter()
-            .skip(1)
+        let uncorrected: Vec<&ModelRow> = eq5(rows)
             .filter(|r| r.checks.turns_ok() && !r.corrected)
             .collect();
         let mut t = format!(
-            "That is how {} reach the 1 % target on turns the objective hardly sees. \
+            "That is how {} reach the 1 % target on turns eq. 5 hardly sees. \
              The pose changes are measured by the accelerometer's gravity directions, \
              so its errors go straight into the scale factors",
             reached.join("; ")
@@ -485,13 +750,20 @@ fn vertical_turns(o: &Outcome) -> String {
         }
         t
     };
+    let pipeline = if o.pipeline_row().is_some() {
+        " The pipeline does not rely on gravity for them: its pose-to-pose objective has \
+         each known turn's 360 deg as a residual (the reference that sees heading), so its \
+         turn check is in-sample."
+    } else {
+        ""
+    };
     format!(
         "- The turns {} are about a near-vertical axis (that is how a Ferraris session \
          is recorded: each axis is turned while it points up), so gravity hardly sees their \
-         angle: only their small off-vertical part informs the objective. Gravity can still \
+         angle: only their small off-vertical part informs eq. 5. Gravity can still \
          fix the scale factors through the pose changes between the static poses: those are \
          rotations of 90-180 deg about horizontal axes with a static, well-known attitude \
-         before and after, which gravity does see. {tail}\n",
+         before and after, which gravity does see. {tail}{pipeline}\n",
         names.join(", ")
     )
 }
@@ -548,15 +820,15 @@ fn log_figure(o: &Outcome) -> Figure {
 
 /// Figure 6: turn errors and static residual rates of each model, with the targets.
 fn checks_figure(o: &Outcome) -> Figure {
-    let turns: Vec<_> = o.sections.iter().filter(|s| s.is_turn()).collect();
-    let poses: Vec<_> = o.sections.iter().filter(|s| !s.is_turn()).collect();
+    let turns: Vec<_> = o.sections.iter().filter(|s| is_turn(s)).collect();
+    let poses: Vec<_> = o.sections.iter().filter(|s| !is_turn(s)).collect();
     let n = o.rows.len() as f64;
     let off = |i: usize| (i as f64 - (n - 1.0) / 2.0) * 0.6 / n.max(1.0);
     let mut p1 = Panel {
         title: "each turn: |∫ rate about its axis| − 360 deg".into(),
         x_label: "turn".into(),
         y_label: "turn error (deg)".into(),
-        x_range: Some((-0.5, turns.len() as f64 + 1.3)),
+        x_range: Some((-0.5, turns.len() as f64 + 1.8)),
         x_ticks: Some(
             turns
                 .iter()
@@ -580,12 +852,27 @@ fn checks_figure(o: &Outcome) -> Figure {
             .with_style(Style::Dashed)
             .with_width(1),
     );
+    let strict = 360.0 * STRICT_TURN_TOL;
+    p1.series.push(
+        Series::line(
+            "±0.05 % (pipeline target)",
+            colors::RAW,
+            vec![(xr.0, strict), (xr.1, strict)],
+        )
+        .with_style(Style::Dashed)
+        .with_width(1),
+    );
+    p1.series.push(
+        Series::line("", colors::RAW, vec![(xr.0, -strict), (xr.1, -strict)])
+            .with_style(Style::Dashed)
+            .with_width(1),
+    );
     let mut p2 = Panel {
         title: "each static pose: largest |mean rate| over the axes (log scale)".into(),
         x_label: "static pose".into(),
         y_label: "|mean rate| (deg/s)".into(),
         log_y: true,
-        x_range: Some((-0.5, poses.len() as f64 + 2.2)),
+        x_range: Some((-0.5, poses.len() as f64 + 3.6)),
         x_ticks: Some(
             poses
                 .iter()
@@ -606,13 +893,26 @@ fn checks_figure(o: &Outcome) -> Figure {
         .with_style(Style::Dashed)
         .with_width(1),
     );
+    p2.series.push(
+        Series::line(
+            "0.01 deg/s (pipeline target)",
+            colors::RAW,
+            vec![
+                (xr2.0, STRICT_STATIC_TOL_DEG_S),
+                (xr2.1, STRICT_STATIC_TOL_DEG_S),
+            ],
+        )
+        .with_style(Style::Dashed)
+        .with_width(1),
+    );
     for (i, r) in o.rows.iter().enumerate() {
         let pts: Vec<(f64, f64)> = turns
             .iter()
             .enumerate()
             .map(|(k, s)| {
-                let a = s.axis().unwrap_or(0);
-                (k as f64 + off(i), r.checks.turns[k].1[a].abs() - 360.0)
+                let a = turn_axis(s).unwrap_or(0);
+                let angle = s.known_angle_deg().unwrap_or(f64::NAN);
+                (k as f64 + off(i), r.checks.turns[k].1[a].abs() - angle)
             })
             .collect();
         p1.series
