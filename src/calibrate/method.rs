@@ -346,7 +346,7 @@ fn meta_stage(res: OptimResult, cx: &RunContext<'_, '_>) -> Stage {
     // it could have kept (with no iterations its random initial best can be)
     let nominal = ErrorModel::nominal().to_q();
     let j0 = cx.obj.eval(&nominal);
-    if !(objective <= j0) {
+    if objective.is_nan() || objective > j0 {
         q = nominal;
         objective = j0;
     }

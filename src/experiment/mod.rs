@@ -10,7 +10,7 @@
 //! - [`real`]: the real hand-held log, turn integrals and static rates;
 //! - [`demo`]: all three with fewer runs; [`bench`](mod@bench): this machine's speed;
 //! - [`settings`]: what runs; [`runs`]: every method over independent seeds, in
-//!   parallel, with progress; [`stats`]: summaries and the rank-sum test;
+//!   parallel, with progress (statistics: [`crate::stats`]);
 //!   [`ident`]: the identifiable subspace and the parameter-error split;
 //!   [`common`]: labels, colours and the figures the experiments share.
 pub mod bench;
