@@ -120,8 +120,15 @@ fn multiaxis_lm_recovers_every_entry_and_turntable_is_rank_deficient() {
     ]);
     let p = json(&out);
     let ident = p["identifiability"]["identifiable"].as_u64().unwrap();
-    assert_eq!(ident, 2, "turntable identifiable {ident}");
-    assert!(String::from_utf8_lossy(&o.stderr).contains("warning: this log identifies only"));
+    // the two tilt directions and at most the weak z-scale one
+    assert!((2..=3).contains(&ident), "turntable identifiable {ident}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("warning: this log determines only"));
+    // an undetermined parameter is marked as such, without a standard error
+    for prm in p["parameters"].as_array().unwrap() {
+        if !prm["determined"].as_bool().unwrap() {
+            assert!(prm["standard_error"].is_null(), "{prm}");
+        }
+    }
 }
 
 #[test]

@@ -6,42 +6,58 @@ use super::refine::NUIS_SCALE;
 use super::scaled::Bounds;
 use crate::model::{NQ, Q_NAMES};
 use crate::objective::{Objective, NNUIS};
+use crate::stats::integrated_autocorr_time;
 use nalgebra::{DMatrix, SymmetricEigen};
 use serde::Serialize;
 
-/// Default relative singular-value threshold of the identifiability report: a direction
-/// of the scaled residual Jacobian is identifiable when `σ_i > 0.03 σ_max`. Measured on
-/// the default simulations (`gyrocomp calibrate --method lm`): the level turntable has
-/// σ/σ_max = 1, 1, then 0.022 (a z-scale direction seen only through the accelerometer
-/// bias's misalignment) and below 5e-4; the multi-axis log's smallest is 0.095; the
-/// drilling log 1, 0.97, 0.25, 0.052, then 0.006. So 0.03 reports 2, 12 and 4, the
-/// counts the physics predicts (docs/design.md §5).
-pub const IDENT_REL_THRESHOLD: f64 = 0.03;
+/// Default standard-error limit of the identifiability report, in scaled coordinates (a
+/// fraction of the box half-width): a direction, or a parameter, is determined when the
+/// standard error the log's own residual noise implies for it is at most a tenth of the
+/// error the box allows (0.01 on a P entry, 0.2 deg/s on a bias with the default box).
+/// A statistical criterion: a log with more samples or less noise determines more,
+/// whatever the ratio of its singular values.
+pub const IDENT_SE_LIMIT: f64 = 0.1;
 
-/// Which combinations of Q the log determines (singular values of the scaled residual
-/// Jacobian at the solution) and how well.
+/// Which combinations of Q the log determines and how well: the spectrum of the scaled
+/// residual Jacobian at the solution, with the standard errors the log's residual noise
+/// implies, judged against a fraction of the box ([`IDENT_SE_LIMIT`]).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Identifiability {
     /// Singular values of the residual Jacobian in scaled coordinates, descending.
     pub singular_values: Vec<f64>,
-    /// The relative threshold used.
-    pub rel_threshold: f64,
-    /// Number of identifiable directions (of 12).
+    /// The standard-error limit used (scaled coordinates: a fraction of the box).
+    pub se_limit: f64,
+    /// Each eigen-direction's standard error in scaled coordinates, `σ / sqrt(λ_i)`, in
+    /// the order of `singular_values` (infinite for λ = 0).
+    pub direction_standard_errors: Vec<f64>,
+    /// Number of determined directions: those with a standard error at most `se_limit`.
     pub identifiable: usize,
-    /// Parameters more than half of whose axis lies in the unidentifiable subspace.
+    /// The parameters that are not determined.
     pub poorly_determined: Vec<String>,
-    /// Per parameter: the fraction (0-1) of its axis inside the identifiable subspace.
+    /// Per parameter: determined, i.e. its marginal standard error (over every
+    /// direction) is at most `se_limit` times its half-width.
+    pub determined: Vec<bool>,
+    /// Per parameter: the fraction (0-1) of its axis inside the determined subspace.
     pub visibility: Vec<f64>,
-    /// Standard errors in natural units (P unitless, bias rad/s), from
-    /// `σ² (JᵀJ)⁺` on the identifiable subspace, `None` for poorly determined ones.
-    /// Epochs are treated as independent, which is optimistic when filter windows
-    /// overlap.
+    /// Standard errors in natural units (P unitless, bias rad/s), from `σ² (JᵀJ)⁻¹`;
+    /// `None` for the parameters that are not determined. Epochs are treated as
+    /// independent, which is optimistic when filter windows overlap.
     pub standard_errors: Vec<Option<f64>>,
     /// Residual RMS per component (rad), the σ of the covariance.
     pub residual_rms: f64,
     /// True if the nuisance unknowns (initial roll/pitch, reference offset) were
     /// treated as unknown and projected out.
     pub with_nuisance: bool,
+    /// The residuals' integrated autocorrelation time the standard errors carry (1:
+    /// independent residuals).
+    pub autocorr_time: f64,
+    /// Per parameter: the marginal standard error in scaled coordinates (infinite when
+    /// not determined at all).
+    #[serde(skip)]
+    pub scaled_standard_errors: Vec<f64>,
+    /// The parameters' names.
+    #[serde(skip)]
+    pub names: Vec<String>,
 }
 
 /// The identifiability of Q on a log at the candidate `q` (nuisance values `att`); with
@@ -53,7 +69,7 @@ pub fn identifiability(
     att: &[f64; NNUIS],
     bounds: &Bounds,
     active: &[usize],
-    rel_threshold: f64,
+    se_limit: f64,
 ) -> Identifiability {
     let nuisance = !active.is_empty();
     let (r, j) = scaled_jacobian(obj, q, att, nuisance, bounds);
@@ -64,41 +80,48 @@ pub fn identifiability(
         for (c, &k) in active.iter().enumerate() {
             ja.set_column(c, &(j.column(NQ + k) * NUIS_SCALE));
         }
-        // project out the nuisance columns: (I - Ja Ja⁺) Jq, with a pseudo-inverse (a
-        // nuisance the log cannot see, e.g. the reference offset along gravity, is a
-        // zero column)
-        let svd = ja.clone().svd(true, false);
-        if let Some(u) = svd.u {
-            let smax = svd.singular_values.max();
-            for (k, sv) in svd.singular_values.iter().enumerate() {
-                if *sv > 1e-9 * smax && smax > 0.0 {
-                    let uk = u.column(k).into_owned();
-                    let proj = uk.transpose() * &jq;
-                    jq -= &uk * proj;
-                }
-            }
-        }
+        project_out(&mut jq, &ja);
     }
     let names: Vec<&str> = Q_NAMES.to_vec();
-    report(&r, &jq, &h, &names, rel_threshold, nuisance)
+    let tau = residual_correlation_time(obj, &r);
+    let mut id = report(&r, &jq, &h, &names, se_limit, nuisance);
+    id.inflate(tau);
+    id
 }
 
 /// The identifiability report of a residual vector `r` and its Jacobian `jq` in scaled
-/// coordinates (columns scaled by the half-widths `h`, named `names`).
+/// coordinates (columns scaled by the half-widths `h`, named `names`): the residual
+/// noise `σ² = RSS / (m - p)`, each direction's standard error `σ / sqrt(λ_i)`, each
+/// parameter's `σ sqrt(Σ_i v_ki² / λ_i)`, each against `se_limit`.
 pub fn report(
     r: &[f64],
     jq: &DMatrix<f64>,
     h: &[f64],
     names: &[&str],
-    rel_threshold: f64,
+    se_limit: f64,
     with_nuisance: bool,
 ) -> Identifiability {
     let np = jq.ncols();
-    let spec = spectrum(jq.transpose() * jq, rel_threshold);
-    let ident: Vec<usize> = (0..spec.identifiable).collect();
+    let spec = spectrum(jq.transpose() * jq, 0.0);
     let m = r.len();
-    let dof = m.saturating_sub(ident.len()).max(1);
+    let dof = m.saturating_sub(np).max(1);
     let sigma2 = r.iter().map(|v| v * v).sum::<f64>() / dof as f64;
+    let sigma = sigma2.sqrt();
+    let lmax = spec.eigenvalues.first().copied().unwrap_or(0.0);
+    // an eigenvalue at rounding level of the largest is a zero: the direction is unseen
+    let positive = |l: f64| l > 1e-13 * lmax && l > 0.0;
+    let direction_se: Vec<f64> = spec
+        .eigenvalues
+        .iter()
+        .map(|&l| {
+            if positive(l) {
+                sigma / l.sqrt()
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect();
+    let ident: Vec<usize> = (0..np).filter(|&i| direction_se[i] <= se_limit).collect();
     let visibility: Vec<f64> = (0..np)
         .map(|k| {
             ident
@@ -107,31 +130,120 @@ pub fn report(
                 .sum::<f64>()
         })
         .collect();
-    let standard_errors = (0..np)
+    let marginal: Vec<f64> = (0..np)
         .map(|k| {
-            if visibility[k] < 0.5 {
-                return None;
-            }
-            let var: f64 = ident
-                .iter()
-                .map(|&i| spec.vectors[(k, i)].powi(2) / spec.eigenvalues[i])
+            let var: f64 = (0..np)
+                .map(|i| {
+                    let w = spec.vectors[(k, i)].powi(2);
+                    if w < 1e-24 {
+                        0.0
+                    } else if positive(spec.eigenvalues[i]) {
+                        w / spec.eigenvalues[i]
+                    } else {
+                        f64::INFINITY
+                    }
+                })
                 .sum::<f64>()
                 * sigma2;
-            Some(var.sqrt() * h[k])
+            var.sqrt()
         })
         .collect();
+    let determined: Vec<bool> = marginal.iter().map(|&se| se <= se_limit).collect();
     Identifiability {
         singular_values: spec.singular_values,
-        rel_threshold,
+        se_limit,
+        direction_standard_errors: direction_se,
         identifiable: ident.len(),
         poorly_determined: (0..np)
-            .filter(|&k| visibility[k] < 0.5)
+            .filter(|&k| !determined[k])
             .map(|k| names[k].to_string())
             .collect(),
+        standard_errors: (0..np)
+            .map(|k| determined[k].then(|| marginal[k] * h[k]))
+            .collect(),
+        determined,
         visibility,
-        standard_errors,
         residual_rms: (sigma2 * dof as f64 / m.max(1) as f64).sqrt(),
         with_nuisance,
+        autocorr_time: 1.0,
+        scaled_standard_errors: marginal,
+        names: names.iter().map(|n| n.to_string()).collect(),
+    }
+}
+
+/// Project the columns of `ja` out of `jq`: `(I - Ja Ja⁺) Jq`, with a pseudo-inverse (a
+/// nuisance the log cannot see, e.g. the reference offset along gravity, is a zero
+/// column). What remains is what the data determine about `jq`'s unknowns when `ja`'s
+/// are unknown too.
+pub fn project_out(jq: &mut DMatrix<f64>, ja: &DMatrix<f64>) {
+    if ja.ncols() == 0 {
+        return;
+    }
+    let svd = ja.clone().svd(true, false);
+    if let Some(u) = svd.u {
+        let smax = svd.singular_values.max();
+        for (k, sv) in svd.singular_values.iter().enumerate() {
+            if *sv > 1e-9 * smax && smax > 0.0 {
+                let uk = u.column(k).into_owned();
+                let proj = uk.transpose() * &*jq;
+                *jq -= &uk * proj;
+            }
+        }
+    }
+}
+
+/// How many consecutive epochs' residuals carry one epoch's worth of independent
+/// information: the larger of what the filter makes certain (epochs whose windows
+/// overlap share their samples: a moving average over w samples of white noise has an
+/// autocorrelation time of w, in epochs w / spacing) and what the residuals themselves
+/// show (the largest integrated autocorrelation time of the three components).
+fn residual_correlation_time(obj: &Objective, r: &[f64]) -> f64 {
+    let ep = obj.epochs();
+    let by_filter = if ep.len() > 1 {
+        let window = ep.iter().map(|e| (e.hi - e.lo + 1) as f64).sum::<f64>() / ep.len() as f64;
+        let spacing = (ep[ep.len() - 1].sample - ep[0].sample) as f64 / (ep.len() - 1) as f64;
+        (window / spacing.max(1.0)).max(1.0)
+    } else {
+        1.0
+    };
+    let measured = (0..3)
+        .map(|c| {
+            let series: Vec<f64> = r.iter().skip(c).step_by(3).copied().collect();
+            integrated_autocorr_time(&series)
+        })
+        .fold(1.0, f64::max);
+    by_filter.max(measured)
+}
+
+impl Identifiability {
+    /// Scale every standard error by `sqrt(tau)` for residuals correlated over `tau`
+    /// samples (their integrated autocorrelation time), and re-judge them.
+    pub fn inflate(&mut self, tau: f64) {
+        let f = tau.max(1.0).sqrt();
+        self.autocorr_time = tau.max(1.0);
+        for se in &mut self.direction_standard_errors {
+            *se *= f;
+        }
+        self.identifiable = self
+            .direction_standard_errors
+            .iter()
+            .filter(|se| **se <= self.se_limit)
+            .count();
+        let mut poorly = Vec::new();
+        for (k, se) in self.standard_errors.iter_mut().enumerate() {
+            // a stored SE is natural units; its scaled value is marginal / half-width
+            if let Some(v) = se {
+                *v *= f;
+            }
+            let scaled = self.scaled_standard_errors[k] * f;
+            self.scaled_standard_errors[k] = scaled;
+            self.determined[k] = scaled <= self.se_limit;
+            if !self.determined[k] {
+                *se = None;
+                poorly.push(self.names[k].clone());
+            }
+        }
+        self.poorly_determined = poorly;
     }
 }
 

@@ -15,13 +15,13 @@ pub mod refine;
 pub mod scaled;
 
 pub use ident::{
-    identifiability, scaled_jacobian, spectrum, Identifiability, Spectrum, IDENT_REL_THRESHOLD,
+    identifiability, scaled_jacobian, spectrum, Identifiability, Spectrum, IDENT_SE_LIMIT,
 };
 pub use method::{ImoaReference, ImoaSettings, Method, MethodKind, MethodSet, RunContext, Stage};
 pub use refine::{active_nuisance, lm_refine, LmMode, LmOutcome, LmSettings, LM_REL_THRESHOLD};
 pub use scaled::{Bounds, GyroProblem};
 
-use crate::model::ErrorModel;
+use crate::model::{ErrorModel, NQ};
 use crate::objective::{Objective, ObjectiveError, NNUIS};
 use crate::optim::{HistoryPoint, ParamError, State, Termination};
 use std::time::Instant;
@@ -68,7 +68,7 @@ impl Default for CalibOptions {
             budget: Termination::iters(500),
             seed: 1,
             bounds: Bounds::default(),
-            ident_threshold: IDENT_REL_THRESHOLD,
+            ident_threshold: IDENT_SE_LIMIT,
             team: true,
         }
     }
@@ -79,9 +79,9 @@ impl CalibOptions {
     pub fn check(&self) -> Result<(), CalibError> {
         self.bounds.check().map_err(CalibError::Option)?;
         self.method.check()?;
-        if !(self.ident_threshold > 0.0 && self.ident_threshold < 1.0) {
+        if !(self.ident_threshold > 0.0 && self.ident_threshold.is_finite()) {
             return Err(CalibError::Option(format!(
-                "--ident-threshold must be in (0, 1), got {}",
+                "--ident-se must be a standard error > 0 (a fraction of the box half-width), got {}",
                 self.ident_threshold
             )));
         }
@@ -242,6 +242,27 @@ pub fn refine_with_lm(
 }
 
 impl Calibration {
+    /// Each of the 12 parameters: its value, whether the log determines it, and its
+    /// standard error (only when determined: an undetermined value is not an estimate).
+    pub fn parameters_json(&self) -> Vec<serde_json::Value> {
+        let q = self.model.to_q();
+        let id = &self.identifiability;
+        (0..NQ)
+            .map(|k| {
+                let det = id.determined.get(k).copied().unwrap_or(false);
+                let mut v = serde_json::json!({
+                    "name": crate::model::Q_NAMES[k],
+                    "value": q[k],
+                    "determined": det,
+                });
+                if let Some(Some(se)) = id.standard_errors.get(k).filter(|_| det) {
+                    v["standard_error"] = serde_json::json!(se);
+                }
+                v
+            })
+            .collect()
+    }
+
     /// The `params.json` document (docs/design.md §7).
     pub fn to_json(&self) -> serde_json::Value {
         let m = self.model.to_json();
@@ -267,6 +288,7 @@ impl Calibration {
             "initial_attitude_offset_deg": [deg(self.nuisance[0]), deg(self.nuisance[1])],
             "reference_offset_mg": [self.nuisance[2] * 1e3, self.nuisance[3] * 1e3, self.nuisance[4] * 1e3],
             "identifiability": self.identifiability,
+            "parameters": self.parameters_json(),
             "history": self.history.iter().map(|h| serde_json::json!({
                 "iter": h.iter, "evals": h.evals, "best_deg": deg(h.best_f)
             })).collect::<Vec<_>>(),

@@ -9,7 +9,7 @@
 //! start, so LM starts at 0. The residuals are already normalised by the logs' own noise
 //! floors: at a model that explains the logs their RMS is about 1.
 
-use super::ident::{report, Identifiability};
+use super::ident::{project_out, report, Identifiability};
 use super::refine::{LmMode, LmOutcome, LmSettings, LM_REL_THRESHOLD};
 use super::scaled::Bounds;
 use crate::dual::{Dual, Real};
@@ -476,14 +476,18 @@ pub fn lm_poses(
     }
 }
 
-/// What the sessions determine about `family`'s unknowns at `model`.
-pub fn family_identifiability(
+/// What the sessions determine about the paper's 12 parameters of the first session
+/// (P and its bias) at `model`, with the g-sensitivity (when `with_g`) and the other
+/// sessions' biases unknown too (projected out); and, with `with_g`, what they determine
+/// about G with Q unknown too.
+pub fn q_identifiability(
     sessions: &[&PoseObjective],
-    family: Family,
     model: &SessionModels,
     bounds: &Bounds,
-    rel_threshold: f64,
-) -> Identifiability {
+    se_limit: f64,
+    with_g: bool,
+) -> (Identifiability, Option<Identifiability>) {
+    let family = if with_g { Family::FullG } else { Family::Full };
     let prob = PoseProblem {
         sessions,
         inflation: vec![Inflation::default(); sessions.len()],
@@ -495,31 +499,32 @@ pub fn family_identifiability(
     };
     let np = prob.n_params();
     let (r, j) = prob.residuals_jacobian(&vec![0.0; np]);
-    let mut h = Vec::new();
-    let mut names: Vec<String> = Vec::new();
-    for &k in family.p_free() {
-        h.push(bounds.p_half);
-        names.push(Q_NAMES[k].into());
-    }
-    if family.fits_g() {
-        h.extend([G_SCALE; NG]);
-        names.extend(G_NAMES.iter().map(|n| n.to_string()));
-    }
-    if family.fits_bias() {
-        for s in 0..sessions.len() {
-            for (c, axis) in ["bx", "by", "bz"].iter().enumerate() {
-                let _ = c;
-                h.push(bounds.bias_half_rad_s);
-                names.push(if sessions.len() > 1 {
-                    format!("{axis}[{}]", s + 1)
-                } else {
-                    axis.to_string()
-                });
+    let ng = if with_g { NG } else { 0 };
+    // columns: P (9), G (ng), then 3 biases per session
+    let q_cols: Vec<usize> = (0..9).chain(9 + ng..9 + ng + 3).collect();
+    let g_cols: Vec<usize> = (9..9 + ng).collect();
+    let other_bias: Vec<usize> = (9 + ng + 3..np).collect();
+    let pick = |cols: &[usize]| DMatrix::from_fn(j.nrows(), cols.len(), |i, c| j[(i, cols[c])]);
+    let mut jq = pick(&q_cols);
+    let nuis: Vec<usize> = g_cols.iter().chain(&other_bias).copied().collect();
+    project_out(&mut jq, &pick(&nuis));
+    let h: Vec<f64> = (0..NQ)
+        .map(|k| {
+            if k < 9 {
+                bounds.p_half
+            } else {
+                bounds.bias_half_rad_s
             }
-        }
-    }
-    let names: Vec<&str> = names.iter().map(String::as_str).collect();
-    report(&r, &j, &h, &names, rel_threshold, false)
+        })
+        .collect();
+    let q_report = report(&r, &jq, &h, &Q_NAMES, se_limit, !nuis.is_empty());
+    let g_report = with_g.then(|| {
+        let mut jg = pick(&g_cols);
+        let rest: Vec<usize> = q_cols.iter().chain(&other_bias).copied().collect();
+        project_out(&mut jg, &pick(&rest));
+        report(&r, &jg, &[G_SCALE; NG], &G_NAMES, se_limit, true)
+    });
+    (q_report, g_report)
 }
 
 /// The leverage of every residual (transitions, poses, turns of each session in turn;
@@ -565,23 +570,22 @@ pub fn leverages(
         .collect()
 }
 
-/// What one log's pose objective determines about Q (and G when it is fitted) at `q`,
-/// `g`.
+/// What one log's pose objective determines about Q at `q` (with G, when it is
+/// fitted, unknown too).
 pub fn pose_identifiability(
     po: &PoseObjective,
     q: &[f64; NQ],
     g: Option<&[f64; NG]>,
     bounds: &Bounds,
     fit_g: bool,
-    rel_threshold: f64,
+    se_limit: f64,
 ) -> Identifiability {
     let model = SessionModels {
         p: core::array::from_fn(|k| q[k]),
         g: g.copied().unwrap_or([0.0; NG]),
         biases: vec![[q[9], q[10], q[11]]],
     };
-    let family = if fit_g { Family::FullG } else { Family::Full };
-    family_identifiability(&[po], family, &model, bounds, rel_threshold)
+    q_identifiability(&[po], &model, bounds, se_limit, fit_g).0
 }
 
 #[cfg(test)]
@@ -666,7 +670,9 @@ mod tests {
                 t
             );
         }
-        assert_eq!(cal.identifiability.singular_values.len(), 21);
+        // the report is of the paper's 12, with G unknown too: all determined here
+        assert_eq!(cal.identifiability.singular_values.len(), 12);
+        assert_eq!(cal.identifiability.identifiable, 12);
     }
 
     #[test]

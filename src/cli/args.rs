@@ -4,7 +4,7 @@
 use super::sim_args::ScenarioArgs;
 use crate::attitude::AlignOptions;
 use crate::calibrate::{
-    Bounds, CalibOptions, ImoaReference, LmMode, MethodKind, MethodSet, IDENT_REL_THRESHOLD,
+    Bounds, CalibOptions, ImoaReference, LmMode, MethodKind, MethodSet, IDENT_SE_LIMIT,
 };
 use crate::experiment::settings::Settings;
 use crate::imu::{AccelUnit, GyroUnit, Plausibility, ReadOptions};
@@ -312,8 +312,9 @@ pub struct OptimArgs {
     /// IMOA's eq. 6: the working reading, or the form as printed in the paper.
     #[arg(long, value_enum, default_value = "working")]
     pub eq6: Eq6Form,
-    /// Relative singular-value threshold for identifiability.
-    #[arg(long, default_value_t = IDENT_REL_THRESHOLD)]
+    /// A parameter (or direction) is determined when its standard error, from the log's
+    /// own residual noise, is at most this fraction of the box half-width.
+    #[arg(long = "ident-se", default_value_t = IDENT_SE_LIMIT)]
     pub ident_threshold: f64,
     /// Hand each batch to rayon's pool instead of a team of threads that stay awake
     /// between batches (same results; for comparing the two)

@@ -143,21 +143,34 @@ pub fn summarise(cal: &Calibration, log: &ImuLog) {
     );
     let p = cal.model.p_rows();
     let b = cal.model.bias_deg_h();
+    // an entry the log does not determine is not an estimate: marked, not printed bare
+    let det = |k: usize| id.determined.get(k).copied().unwrap_or(false);
+    let mark = |k: usize| if det(k) { ' ' } else { '*' };
     for r in 0..3 {
         eprintln!(
-            "  P[{r}] = [{:+.6} {:+.6} {:+.6}]   b[{r}] = {:+.3} deg/h",
-            p[r][0], p[r][1], p[r][2], b[r]
+            "  P[{r}] = [{:+.6}{} {:+.6}{} {:+.6}{}]   b[{r}] = {:+.3} deg/h{}",
+            p[r][0],
+            mark(3 * r),
+            p[r][1],
+            mark(3 * r + 1),
+            p[r][2],
+            mark(3 * r + 2),
+            b[r],
+            mark(9 + r)
         );
+    }
+    if (0..12).any(|k| !det(k)) {
+        eprintln!("  * not determined by this log (not an estimate; see params.json `parameters`)");
     }
     if id.identifiable < 12 {
         eprintln!(
-            "warning: this log identifies only {} of the 12 parameter directions (singular values \
-             below {:.0e} of the largest are unidentifiable); poorly determined: {}. \
-             The log does not determine them: LM leaves them at the nominal model, and a \
-             metaheuristic's values for them are arbitrary. A multi-axis log \
-             (gyrocomp simulate multiaxis) identifies all 12.",
+            "warning: this log determines only {} of the 12 parameter directions (to a \
+             standard error of {} of the box half-width, from its own residual noise); not \
+             determined singly: {}. Their values are not estimates: LM leaves them near the nominal \
+             model, and a metaheuristic's values for them are arbitrary. A multi-axis log \
+             (gyrocomp simulate multiaxis) determines all 12.",
             id.identifiable,
-            id.rel_threshold,
+            id.se_limit,
             if id.poorly_determined.is_empty() {
                 "none singly (only combinations)".to_string()
             } else {
@@ -165,7 +178,11 @@ pub fn summarise(cal: &Calibration, log: &ImuLog) {
             }
         );
     } else {
-        eprintln!("  all 12 parameter directions are identifiable on this log");
+        eprintln!(
+            "  all 12 parameter directions are determined on this log (standard errors within \
+             {} of the box half-width)",
+            id.se_limit
+        );
     }
 }
 

@@ -242,8 +242,9 @@ pub fn identifiability_text(all: &[MethodRuns]) -> (usize, String) {
     if let Some(l) = &lm {
         s.push_str(&format!(
             "**This log determines {} of the 12 parameter directions** (LM's calibration: \
-             singular values of the scaled residual Jacobian at its estimate{}, relative \
-             threshold {:.0e}: {}; poorly determined: {}).",
+             singular values of the scaled residual Jacobian at its estimate{}; a direction \
+             counts when its standard error from the log's residual noise is at most {} of \
+             the box half-width: {}; not determined: {}).",
             l.identifiable,
             if l.with_nuisance {
                 ", with its nuisance unknowns (the initial roll and pitch; with \
@@ -252,7 +253,7 @@ pub fn identifiability_text(all: &[MethodRuns]) -> (usize, String) {
             } else {
                 ""
             },
-            l.rel_threshold,
+            l.se_limit,
             sv_list(&l.singular_values),
             poorly(l),
         ));

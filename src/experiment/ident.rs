@@ -2,8 +2,8 @@
 //! those it does not.
 //!
 //! In the optimisers' scaled coordinates `x = (Q - Q_nominal) / h` (h = box half-widths),
-//! the identifiable subspace is spanned by the eigenvectors of `JᵀJ` whose singular
-//! value `sqrt(λ)` exceeds `rel_threshold` times the largest, with `J` the residual
+//! the identifiable subspace is spanned by the eigenvectors of `JᵀJ` whose
+//! standard error `σ / sqrt(λ)` is at most the report's limit, with `J` the residual
 //! Jacobian (columns scaled by h) at the true Q and the aligned initial attitude. The
 //! error `e = x_est - x_true` is projected onto that subspace (`e_id = V Vᵀ e`) and its
 //! complement (`e_un = e - e_id`). Norms are in half-widths: 1 = one box half-width.
@@ -84,17 +84,17 @@ pub struct Split {
     pub unidentifiable: f64,
 }
 
-/// The identifiable subspace at `q` (usually the truth), Q columns only.
-pub fn subspace_at(
-    obj: &Objective,
-    q: &[f64; NQ],
-    bounds: &Bounds,
-    rel_threshold: f64,
-) -> Subspace {
-    let (_, j) =
+/// The determined subspace at `q` (usually the truth), Q columns only: the directions
+/// whose standard error from the residual noise at `q` is at most `se_limit` (scaled
+/// coordinates, as the calibration's report).
+pub fn subspace_at(obj: &Objective, q: &[f64; NQ], bounds: &Bounds, se_limit: f64) -> Subspace {
+    let (r, j) =
         crate::calibrate::scaled_jacobian(obj, q, &[0.0; crate::objective::NNUIS], false, bounds);
-    let spec = crate::calibrate::spectrum(j.transpose() * &j, rel_threshold);
-    let basis = spec.vectors.columns(0, spec.identifiable).into_owned();
+    let h = bounds.half_widths();
+    let names = crate::model::Q_NAMES.to_vec();
+    let id = crate::calibrate::ident::report(&r, &j, &h, &names, se_limit, false);
+    let spec = crate::calibrate::spectrum(j.transpose() * &j, 0.0);
+    let basis = spec.vectors.columns(0, id.identifiable).into_owned();
     let sv = spec.singular_values;
     Subspace {
         basis,

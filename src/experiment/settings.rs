@@ -2,7 +2,7 @@
 //! which budget and box. Plain data with `Default` (the command line's defaults) and one
 //! check.
 
-use crate::calibrate::{Bounds, CalibOptions, MethodKind, MethodSet, IDENT_REL_THRESHOLD};
+use crate::calibrate::{Bounds, CalibOptions, MethodKind, MethodSet, IDENT_SE_LIMIT};
 use crate::error::{Error, Result};
 use crate::optim::Termination;
 
@@ -39,7 +39,7 @@ impl Default for Settings {
             first_seed: 1,
             budget: Termination::iters(500),
             bounds: Bounds::default(),
-            ident_threshold: IDENT_REL_THRESHOLD,
+            ident_threshold: IDENT_SE_LIMIT,
             threads: None,
         }
     }

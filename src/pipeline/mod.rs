@@ -20,7 +20,7 @@ pub mod prep;
 
 pub use options::{ObjectiveChoice, ObjectiveKind, PipelineOptions};
 
-use crate::calibrate::pose_fit::{family_identifiability, Family};
+use crate::calibrate::pose_fit::{q_identifiability, Family};
 use crate::calibrate::{calibrate, CalibOptions, Calibration, MethodKind};
 use crate::error::{Error, Result};
 use crate::imu::ImuLog;
@@ -314,13 +314,14 @@ fn pose_calibration(run: &PoseRun, pos: &[&PoseObjective], calib: &CalibOptions)
         iterations,
         elapsed_s: 0.0,
         bounds: calib.bounds,
-        identifiability: family_identifiability(
+        identifiability: q_identifiability(
             pos,
-            run.family,
             m,
             &calib.bounds,
             calib.ident_threshold,
-        ),
+            run.family.fits_g(),
+        )
+        .0,
         history,
         nuisance: [0.0; crate::objective::NNUIS],
     }

@@ -3,12 +3,15 @@
 //!
 //! - [`samples`]: mean, spread, quantiles; Wilcoxon's rank-sum test (independent runs).
 //! - [`signed_rank`]: Wilcoxon's signed-rank test (paired items).
+//! - [`autocorr`]: the integrated autocorrelation time of a series;
 //! - [`dist`]: log-gamma, the incomplete beta function and the F distribution's tail.
 
+pub mod autocorr;
 pub mod dist;
 pub mod samples;
 pub mod signed_rank;
 
+pub use autocorr::integrated_autocorr_time;
 pub use dist::{chi2_survival, f_survival, gamma_q, inc_beta, ln_gamma};
 pub use samples::*;
 pub use signed_rank::signed_rank_z;

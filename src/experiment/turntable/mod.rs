@@ -340,7 +340,7 @@ mod tests {
     use crate::optim::Termination;
 
     #[test]
-    fn turntable_outcome_says_two_directions_and_every_method_beats_raw_j() {
+    fn turntable_outcome_sees_two_or_three_directions_and_every_method_beats_raw_j() {
         let mut cfg = Config::new(
             Settings {
                 methods: MethodSet::default().with_pop(8),
@@ -353,7 +353,12 @@ mod tests {
         cfg.params.samples = 900;
         let o = compute(&cfg, &Tracker::silent()).unwrap();
         assert_eq!(o.rows.len(), 5);
-        assert_eq!(o.subspace.rank, 2, "{:?}", o.subspace.singular_values);
+        // the two tilt directions, and at most the weak z-scale one (docs/design.md §5)
+        assert!(
+            (2..=3).contains(&o.subspace.rank),
+            "{:?}",
+            o.subspace.singular_values
+        );
         for r in &o.rows {
             assert!(
                 r.objective_deg.mean <= o.raw.objective_deg,
