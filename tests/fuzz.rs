@@ -183,10 +183,12 @@ fn exercise(log: &ImuLog, case: usize, lm: bool) {
         );
     }
     if lm {
-        let mut o = PipelineOptions::default();
-        o.calib = CalibOptions {
-            method: MethodSet::default().method(MethodKind::Lm),
-            ..CalibOptions::default()
+        let o = PipelineOptions {
+            calib: CalibOptions {
+                method: MethodSet::default().method(MethodKind::Lm),
+                ..CalibOptions::default()
+            },
+            ..PipelineOptions::default()
         };
         assert!(matches!(o.calib.method, Method::Lm(_)));
         match calibrate_logs(std::slice::from_ref(log), &o) {

@@ -94,6 +94,9 @@ fn objective(a: ObjectiveCmd) -> Result<()> {
     let log = load_log(&a.log)?;
     let model = load_model(a.params.as_deref())?;
     let obj = build_objective(&log, &a.objective)?;
+    for w in obj.warnings() {
+        eprintln!("warning: {w}");
+    }
     let j = obj.eval(&model.to_q()).to_degrees();
     if !j.is_finite() {
         return Err(Error::bad_input(format!(

@@ -57,8 +57,11 @@ pub struct Track {
     pub max_open: usize,
     /// Samples at which the propagated gravity restarts from a given unit direction
     /// (the pose-to-pose objective: each transition starts from its pose's measured
-    /// gravity), sorted by sample; only with point epochs and without Earth rate.
+    /// gravity; eq. 5 after a fault, [`super::faults`]), sorted by sample; only without
+    /// Earth rate, and never inside an epoch's window.
     pub resets: Vec<Reset>,
+    /// The log's faults in words, one line each ([`super::faults`]).
+    pub warnings: Vec<String>,
 }
 
 /// A restart of the propagated gravity: at `sample`, before its epoch and its step, the
@@ -82,7 +85,58 @@ impl Track {
                 "fewer than 2 samples".into(),
             ));
         }
-        let epochs = reference_epochs(log, opts)?;
+        let faults = super::faults::detect(log);
+        let mut epochs = reference_epochs(log, opts)?;
+        let regions = faults.regions();
+        let first = faults.quiet_start.unwrap_or(0);
+        let before = epochs.len();
+        epochs.retain(|e| e.lo >= first && !regions.iter().any(|&(a, b)| a <= e.hi && e.lo < b));
+        if epochs.is_empty() {
+            return Err(ObjectiveError::NoEpochs(
+                log.name(),
+                format!(
+                    "every one of the {before} epochs touches a fault: {}",
+                    faults.warnings.join("; ")
+                ),
+            ));
+        }
+        let mut warnings = faults.warnings.clone();
+        let restarts: Vec<usize> = faults
+            .quiet_start
+            .into_iter()
+            .chain(regions.iter().map(|&(_, b)| b))
+            .filter(|&b| b < n)
+            .collect();
+        let resets = if opts.latitude_deg.is_none() {
+            // the accelerometer's gravity right at the restart (20 ms: the tool may be
+            // turning, and a longer mean would blur the direction)
+            let w = ((log.rate_hz() * 0.02).round() as usize).max(1);
+            restarts
+                .iter()
+                .filter_map(|&b| {
+                    let mut f = Vector3::zeros();
+                    for a in &log.accel[b..(b + w).min(n)] {
+                        f += Vector3::from(*a);
+                    }
+                    let g = -f;
+                    (g.norm() > 0.0).then(|| {
+                        let u = g / g.norm();
+                        Reset {
+                            sample: b,
+                            g: [u.x, u.y, u.z],
+                        }
+                    })
+                })
+                .collect()
+        } else {
+            if !restarts.is_empty() {
+                warnings.push(
+                    "with --latitude the propagated gravity is not restarted after a fault:                      the epochs after it still carry it"
+                        .into(),
+                );
+            }
+            Vec::new()
+        };
         let (events, max_open) = window_events(&epochs, n);
         let steps = (0..n)
             .map(|k| {
@@ -101,7 +155,8 @@ impl Track {
             q0: initial_alignment(log, &opts.align),
             events,
             max_open,
-            resets: Vec::new(),
+            resets,
+            warnings,
         })
     }
 }

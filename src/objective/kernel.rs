@@ -456,7 +456,14 @@ fn propagate_windows<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
     let mut epoch = 0usize;
     let mut block = [[zero; 3]; BLOCK];
     let mut nblock = 0usize;
+    let mut resets = obj.resets.iter();
+    let mut next_reset = resets.next();
     for (i, s) in obj.steps.iter().enumerate() {
+        // a restart after a fault: no window is open across it (the track drops them)
+        if let Some(r) = next_reset.filter(|r| r.sample == i) {
+            state.reset(r.g);
+            next_reset = resets.next();
+        }
         let [opening, closing] = obj.events[i];
         let g = state.gravity(i);
         for _ in 0..opening {
@@ -933,6 +940,58 @@ mod tests {
                 })
                 .fold(0.0, f64::max);
             assert!(fastest > SERIES_MAX_PHI2, "{fastest}");
+        }
+    }
+
+    /// A log with a time gap and a saturated run: the track drops the epochs touching
+    /// them and restarts gravity after each; the fast path (windowed and point epochs)
+    /// agrees with the exact one, and the truth still fits.
+    #[test]
+    fn faults_restart_gravity_on_both_paths() {
+        let mut log = wobble_log(3000, 100.0);
+        for t in &mut log.t[1201..] {
+            *t += 0.4;
+        }
+        let ext = log.gyro.iter().map(|g| g[2].abs()).fold(0.0f64, f64::max);
+        let clip = 0.95 * ext;
+        let mut clipped = 0;
+        for g in &mut log.gyro {
+            if g[2].abs() > clip {
+                g[2] = clip.copysign(g[2]);
+                clipped += 1;
+            }
+        }
+        assert!(clipped >= 5, "{clipped}");
+        for opts in [
+            ObjectiveOptions::default(),
+            ObjectiveOptions {
+                epoch_every: Some(2),
+                accel_window_s: 0.0,
+                ..Default::default()
+            },
+        ] {
+            let obj = Track::build(&log, &opts).unwrap();
+            assert!(obj.resets.len() >= 2, "{:?}", obj.resets);
+            assert!(obj.warnings.iter().any(|w| w.contains("gap")));
+            assert!(obj.warnings.iter().any(|w| w.contains("saturates")));
+            for e in &obj.epochs {
+                assert!(!(e.lo <= 1201 && 1200 <= e.hi), "an epoch spans the gap");
+            }
+            for qs in populations() {
+                let mut out = vec![0.0; qs.len()];
+                eval_batch(&obj, &qs, &mut out, None);
+                for (i, q) in qs.iter().enumerate() {
+                    let r = obj.eval_reference(q);
+                    assert!(
+                        (out[i] - r).abs() <= 1e-11 * r.max(1e-3),
+                        "{i}: {} vs {r}",
+                        out[i]
+                    );
+                }
+            }
+            // the nominal model is the truth of wobble_log: near zero away from the faults
+            let j = obj.eval_reference(&crate::model::ErrorModel::nominal().to_q());
+            assert!(j.to_degrees() < 0.05, "J = {} deg", j.to_degrees());
         }
     }
 

@@ -10,6 +10,7 @@
 //!
 //! The parts, each importing only those listed before it:
 //! - [`options`]: the settings and their check;
+//! - [`faults`]: gaps, saturation, a disturbed start, found in the log;
 //! - [`epochs`]: the log as the objective sees it ([`Track`]);
 //! - [`simd`]: f64 lanes (AVX-512, AVX2, portable; bit-identical);
 //! - [`kernel`]: the fast path, a whole population in one pass over the log per SIMD
@@ -25,6 +26,7 @@
 
 pub mod epochs;
 pub mod exact;
+pub mod faults;
 pub mod kernel;
 pub mod options;
 pub mod poses;
@@ -50,6 +52,9 @@ use nalgebra::{DMatrix, UnitQuaternion};
 /// Which objective: the paper's gravity angle over the whole log (eq. 5), or the
 /// pose-to-pose objective of a log of static poses.
 #[derive(Clone, Debug)]
+// the track is the hot object of every evaluation; boxing it would add an indirection
+// for the sake of a size that does not matter (one Objective per log)
+#[allow(clippy::large_enum_variant)]
 enum Form {
     Gravity(Track),
     Poses(Box<PoseObjective>),
@@ -72,6 +77,14 @@ impl Objective {
             form: Form::Gravity(Track::build(log, opts)?),
             name: log.name(),
         })
+    }
+
+    /// The faults found in the log, one line each (eq. 5 only; see [`faults`]).
+    pub fn warnings(&self) -> &[String] {
+        match &self.form {
+            Form::Gravity(t) => &t.warnings,
+            Form::Poses(_) => &[],
+        }
     }
 
     /// The pose-to-pose objective of a log of static `poses` (and known `turns`).

@@ -643,6 +643,7 @@ impl TrackBuilder {
                 events,
                 max_open: 1,
                 resets: self.resets,
+                warnings: Vec::new(),
             },
             self.force_dt,
         )

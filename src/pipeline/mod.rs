@@ -88,6 +88,11 @@ pub struct RealCalibration {
     pub elapsed_s: f64,
 }
 
+/// The gains P may give a rotation (its singular values) in a calibration that is
+/// trusted: a MEMS gyro's scale error is tens of per cent at worst; beyond a factor of 2
+/// the fit has found a degenerate minimum (P shrinking to hide a bias), not a gyro.
+pub const PLAUSIBLE_P_GAIN: (f64, f64) = (0.5, 2.0);
+
 /// Calibrate `logs` of one sensor (see the module docs).
 pub fn calibrate_logs(logs: &[ImuLog], opts: &PipelineOptions) -> Result<RealCalibration> {
     calibrate_logs_observed(logs, opts, None)
@@ -141,14 +146,33 @@ fn gravity(
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<RealCalibration> {
     let obj = Objective::new(&log.prepared.log, &opts.gravity)?;
-    let calibration = calibrate(&obj, &opts.calib, observer)?;
-    let report = log_report(
+    let mut calibration = calibrate(&obj, &opts.calib, observer)?;
+    let mut implausible = None;
+    let sv = calibration.model.p.singular_values();
+    if !(sv.min() >= PLAUSIBLE_P_GAIN.0 && sv.max() <= PLAUSIBLE_P_GAIN.1) {
+        implausible = Some(format!(
+            "the fit's P scales rotations by {:.3} to {:.3}, outside any gyro's [{}, {}]: the \
+             log does not constrain it (saturated or missing rotations?); the calibration is \
+             not trusted and the nominal model is written",
+            sv.min(),
+            sv.max(),
+            PLAUSIBLE_P_GAIN.0,
+            PLAUSIBLE_P_GAIN.1
+        ));
+        calibration.model = ErrorModel::nominal();
+        calibration.objective = calibration.objective_initial;
+    }
+    let mut report = log_report(
         log,
         calibration.model.to_q()[9..12]
             .try_into()
             .unwrap_or([0.0; 3]),
         None,
     );
+    report
+        .warnings
+        .extend(obj.warnings().iter().map(|w| format!("objective: {w}")));
+    report.warnings.extend(implausible);
     Ok(RealCalibration {
         objective: ObjectiveKind::Gravity,
         objective_reason: reason,

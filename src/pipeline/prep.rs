@@ -26,6 +26,9 @@ pub struct PreparedLog {
     pub turns: Vec<KnownTurn>,
     /// The log's name.
     pub name: String,
+    /// Saturated gyro runs `[start, end)` ([`crate::objective::faults`]): no transition
+    /// is carried through one.
+    pub saturated: Vec<(usize, usize)>,
 }
 
 /// Prepare `log`: clock, statics, and the accelerometer (fitted, or `opts.accel` when
@@ -60,11 +63,20 @@ pub fn prepare_log(log: &ImuLog, opts: &PipelineOptions) -> Result<PreparedLog> 
         Some(sections) => merge_sections(sections, &detected),
         None => (detected, Vec::new()),
     };
+    let faults = crate::objective::faults::detect(&prepared.log);
+    prepared.warnings.extend(
+        faults
+            .warnings
+            .iter()
+            .filter(|w| w.starts_with("the gyro saturates"))
+            .map(|w| format!("gyro: {w}")),
+    );
     Ok(PreparedLog {
         accel,
         poses,
         turns,
         name: log.name(),
+        saturated: faults.saturated,
         prepared,
     })
 }
@@ -105,14 +117,19 @@ fn merge_sections(sections: &[Section], detected: &[PoseSpan]) -> (Vec<PoseSpan>
 impl PreparedLog {
     /// The pose-to-pose objective of this log (gaps from its clock).
     pub fn pose_objective(&self, opts: &PoseOptions) -> Result<Objective> {
+        // no transition is carried across dropped samples or a saturated gyro run
+        let mut gaps: Vec<usize> = self
+            .prepared
+            .clock
+            .gaps
+            .iter()
+            .map(|g| g.after_sample)
+            .collect();
+        gaps.extend(self.saturated.iter().flat_map(|&(a, b)| a..b));
+        gaps.sort_unstable();
+        gaps.dedup();
         let o = PoseOptions {
-            gaps: self
-                .prepared
-                .clock
-                .gaps
-                .iter()
-                .map(|g| g.after_sample)
-                .collect(),
+            gaps,
             ..opts.clone()
         };
         Ok(Objective::from_poses(
