@@ -1,5 +1,15 @@
 //! Surveys: inclination, gravity toolface and magnetic azimuth every N seconds, from the
 //! accelerometer and from the (compensated) gyro-propagated attitude (docs/design.md §4).
+//!
+//! The accelerometer measures gravity only at rest: while the string rotates, vibrates or
+//! accelerates, its inclination carries the disturbance over g (0.1 g sideways is 5.7°).
+//! A station is **quasi-static** when its accelerometer window passes the static test of
+//! [`crate::session::detect_statics`] on this log: every axis' std within the noise floor
+//! the log measures at its own rest plus 5 spreads, and the gyro mean within 5 standard
+//! errors of the rest bias. Only there is the accelerometer a fair reference for the gyro
+//! ([`Comparison`]). A log with no rest of its own (a rough rest bias beyond
+//! [`crate::session::PLAUSIBLE_BIAS_DEG_S`], or too few quiet blocks to measure a floor)
+//! has no quasi-static station.
 
 use crate::attitude::{
     earth_rate_ned, gravity_in_body, gravity_toolface, inclination, initial_alignment,
@@ -7,6 +17,7 @@ use crate::attitude::{
 };
 use crate::imu::ImuLog;
 use crate::model::ErrorModel;
+use crate::session::{detect_statics, StaticOptions, StaticReport, PLAUSIBLE_BIAS_DEG_S};
 use nalgebra::Vector3;
 
 /// Options of a survey.
@@ -48,6 +59,50 @@ pub struct Station {
     pub gtf_gyro_deg: f64,
     /// Magnetic azimuth from accelerometer and magnetometer, deg (when the log has one).
     pub azi_mag_deg: Option<f64>,
+    /// True when the tool is at rest over the accelerometer window (module docs): only
+    /// then is `inc_accel_deg` a fair reference for `inc_gyro_deg`.
+    pub quasi_static: bool,
+}
+
+/// The gyro's inclination against the accelerometer's at the quasi-static stations.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Comparison {
+    /// Stations compared (the quasi-static ones).
+    pub stations: usize,
+    /// Stations in all.
+    pub of: usize,
+    /// RMS of gyro minus accelerometer inclination over them, deg (`None` without any).
+    pub rms_deg: Option<f64>,
+    /// Largest |gyro minus accelerometer inclination| over them, deg.
+    pub max_deg: Option<f64>,
+}
+
+/// Compare gyro and accelerometer inclination where the accelerometer is a fair
+/// reference (the quasi-static stations only).
+pub fn compare_at_rest(stations: &[Station]) -> Comparison {
+    let at_rest: Vec<&Station> = stations.iter().filter(|s| s.quasi_static).collect();
+    let d: Vec<f64> = at_rest
+        .iter()
+        .map(|s| s.inc_gyro_deg - s.inc_accel_deg)
+        .collect();
+    let n = d.len();
+    Comparison {
+        stations: n,
+        of: stations.len(),
+        rms_deg: (n > 0).then(|| (d.iter().map(|x| x * x).sum::<f64>() / n as f64).sqrt()),
+        max_deg: (n > 0).then(|| d.iter().fold(0.0f64, |m, x| m.max(x.abs()))),
+    }
+}
+
+/// The log's own rest test, when it has rest to measure a floor from.
+fn rest_test(log: &ImuLog) -> Option<StaticReport> {
+    let rep = detect_statics(log, &StaticOptions::default()).ok()?;
+    let plausible = rep
+        .floor
+        .gyro_bias_deg_s
+        .iter()
+        .all(|b| b.abs() <= PLAUSIBLE_BIAS_DEG_S);
+    (plausible && !rep.intervals.is_empty()).then_some(rep)
 }
 
 /// Survey stations at `t0, t0 + every, ...` (every station whose time is in the log):
@@ -59,6 +114,7 @@ pub fn survey(log: &ImuLog, model: &ErrorModel, opts: &SurveyOptions) -> Vec<Sta
     let rate = log.rate_hz();
     let half = (opts.accel_window_s * rate / 2.0).round() as usize;
     let t0 = log.t[0];
+    let rest = rest_test(log);
     let mut out = Vec::new();
     let mut k = 0usize;
     let mut station = 0usize;
@@ -92,6 +148,9 @@ pub fn survey(log: &ImuLog, model: &ErrorModel, opts: &SurveyOptions) -> Vec<Sta
             inc_gyro_deg: inclination(&g_gyro).to_degrees(),
             gtf_gyro_deg: gravity_toolface(&g_gyro).to_degrees(),
             azi_mag_deg: azi,
+            quasi_static: rest
+                .as_ref()
+                .is_some_and(|r| hi > lo && r.is_static(log, lo..hi + 1).unwrap_or(false)),
         });
         station += 1;
         if opts.every_s <= 0.0 {
@@ -101,18 +160,24 @@ pub fn survey(log: &ImuLog, model: &ErrorModel, opts: &SurveyOptions) -> Vec<Sta
     out
 }
 
-/// The survey as CSV text: `t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg[,azi_mag_deg]`.
+/// The survey as CSV text:
+/// `t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg,quasi_static[,azi_mag_deg]`
+/// (`quasi_static` 1 or 0).
 pub fn to_csv(stations: &[Station]) -> String {
     let mag = stations.iter().any(|s| s.azi_mag_deg.is_some());
-    let mut s = String::from("t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg");
+    let mut s = String::from("t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg,quasi_static");
     if mag {
         s.push_str(",azi_mag_deg");
     }
     s.push('\n');
     for st in stations {
         s.push_str(&format!(
-            "{},{},{},{}",
-            st.t_s, st.inc_accel_deg, st.inc_gyro_deg, st.gtf_gyro_deg
+            "{},{},{},{},{}",
+            st.t_s,
+            st.inc_accel_deg,
+            st.inc_gyro_deg,
+            st.gtf_gyro_deg,
+            u8::from(st.quasi_static)
         ));
         if mag {
             s.push_str(&format!(",{}", st.azi_mag_deg.unwrap_or(f64::NAN)));
@@ -155,7 +220,7 @@ mod tests {
         let st = survey(&log, &m, &SurveyOptions::default());
         assert!(st.iter().all(|s| s.inc_gyro_deg.abs() < 1e-9));
         let csv = to_csv(&st);
-        assert!(csv.starts_with("t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg\n"));
+        assert!(csv.starts_with("t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg,quasi_static\n"));
         assert_eq!(csv.lines().count(), 13);
     }
 }

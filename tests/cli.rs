@@ -192,14 +192,57 @@ fn survey_and_compensate() {
     );
     let log = dr.join("imu.csv");
     let sv = d.path().join("survey.csv");
-    ok(&["survey", s(&log), "--every", "30", "--out", s(&sv)]);
+    let truth = dr.join("truth_inclination.csv");
+    let o = ok(&[
+        "survey",
+        s(&log),
+        "--every",
+        "30",
+        "--truth",
+        s(&truth),
+        "--json",
+        "--out",
+        s(&sv),
+    ]);
     let text = std::fs::read_to_string(&sv).unwrap();
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg")
+        Some("t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg,quasi_static")
     );
     assert_eq!(lines.count(), 5); // 0, 30, 60, 90, 120 s
+                                  // the summary compares with the accelerometer only at the quasi-static stations (the
+                                  // start at rest at least, and not all: the string rotates at some), and with the truth
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let n = v["gyro_vs_accel_at_rest"]["stations"].as_u64().unwrap();
+    assert!((1..5).contains(&n), "{v}");
+    assert_eq!(v["truth"]["stations"], 5);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("quasi-static stations of 5"), "{err}");
+    // the true model brings the gyro to the truth, far below raw
+    let raw_rms = v["truth"]["gyro_rms_deg"].as_f64().unwrap();
+    let o = ok(&[
+        "survey",
+        s(&log),
+        "--params",
+        s(&dr.join("truth.json")),
+        "--truth",
+        s(&truth),
+        "--json",
+        "--out",
+        s(&sv),
+    ]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let cal_rms = v["truth"]["gyro_rms_deg"].as_f64().unwrap();
+    assert!(
+        cal_rms < 0.35 && cal_rms < raw_rms,
+        "{cal_rms} vs raw {raw_rms}"
+    );
+    // a truth file without the columns is bad input
+    let bad = write(d.path(), "bad_truth.csv", "t,inc\n0,1\n");
+    let o = run(&["survey", s(&log), "--truth", s(&bad), "--out", s(&sv)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("line 1"));
     let comp = d.path().join("comp.csv");
     ok(&[
         "compensate",
@@ -600,4 +643,107 @@ fn the_trust_reproducers_exit_2_with_nothing_written() {
         );
         assert!(j <= j0, "{m}: {j} > nominal {j0}");
     }
+}
+
+/// Mean of the compensated gyro (rad/s) over samples `a..b` of a canonical CSV's rows.
+fn mean_rate(rows: &[Vec<f64>], a: usize, b: usize) -> [f64; 3] {
+    let n = (b - a) as f64;
+    core::array::from_fn(|k| rows[a..b].iter().map(|r| r[1 + k]).sum::<f64>() / n)
+}
+
+#[test]
+fn the_real_log_round_trips_through_params_json() {
+    // what calibrate writes, compensate and objective read back: the g-sensitivity
+    // (the self-check picks it on this log), the accelerometer block, the objective kind
+    let d = tmp();
+    let real = real_dir();
+    let (log, sec) = (real.join("session.csv"), real.join("sections.json"));
+    let unit = ["--gyro-unit", "deg/s", "--rate-hz", "102.4"];
+    let p = d.path().join("p.json");
+    let mut args = vec!["calibrate", s(&log), "--sections", s(&sec), "--out", s(&p)];
+    args.extend_from_slice(&unit);
+    ok(&args);
+    let doc = json(&p);
+    assert_eq!(doc["model_family"]["family"], "full_g");
+    assert!(doc["G_rad_s_per_g"].is_array(), "params.json holds G");
+    // objective --params reproduces objective_deg (pose to pose, found from the file)
+    let mut args = vec![
+        "objective",
+        s(&log),
+        "--params",
+        s(&p),
+        "--sections",
+        s(&sec),
+    ];
+    args.extend_from_slice(&unit);
+    args.push("--json");
+    let v: Value = serde_json::from_slice(&ok(&args).stdout).unwrap();
+    assert_eq!(v["objective"], "pose to pose");
+    let (got, want) = (
+        v["objective_deg"].as_f64().unwrap(),
+        doc["objective_deg"].as_f64().unwrap(),
+    );
+    assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
+    // compensate applies P, b, G and the accelerometer: at rest in imucal's six poses
+    // the rate is zero to the statics' noise (calibrate's own check: < 0.005 deg/s),
+    // and the three known turns integrate to 360 deg (within 0.001 deg)
+    let comp = d.path().join("comp.csv");
+    let mut args = vec!["compensate", s(&log), "--params", s(&p), "--out", s(&comp)];
+    args.extend_from_slice(&unit);
+    ok(&args);
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(&comp)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let sections = json(&sec);
+    let dt = 1.0 / 102.4;
+    for (name, span) in sections.as_object().unwrap() {
+        let (a, b) = (
+            span["start"].as_u64().unwrap() as usize,
+            span["end"].as_u64().unwrap() as usize,
+        );
+        if name.ends_with("_rot") {
+            let axis = ["x_rot", "y_rot", "z_rot"]
+                .iter()
+                .position(|n| n == name)
+                .unwrap();
+            let turn = mean_rate(&rows, a, b)[axis] * (b - a) as f64 * dt;
+            assert!(
+                (turn.abs().to_degrees() - 360.0).abs() < 1e-3,
+                "{name}: {}",
+                turn.to_degrees()
+            );
+        } else {
+            let m = mean_rate(&rows, a, b);
+            assert!(
+                m.iter().all(|v| v.to_degrees().abs() < 0.005),
+                "{name}: {m:?}"
+            );
+        }
+    }
+    // the paper's eq. 5 with LM: its nuisance values are stored and reproduced too
+    let p5 = d.path().join("p5.json");
+    let mut args = vec![
+        "calibrate",
+        s(&log),
+        "--method",
+        "lm",
+        "--objective",
+        "eq5",
+        "--out",
+        s(&p5),
+    ];
+    args.extend_from_slice(&unit);
+    ok(&args);
+    let doc = json(&p5);
+    let mut args = vec!["objective", s(&log), "--params", s(&p5), "--json"];
+    args.extend_from_slice(&unit);
+    let v: Value = serde_json::from_slice(&ok(&args).stdout).unwrap();
+    let (got, want) = (
+        v["objective_deg"].as_f64().unwrap(),
+        doc["objective_deg"].as_f64().unwrap(),
+    );
+    assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
 }

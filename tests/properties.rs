@@ -64,3 +64,27 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+
+    /// A station the survey calls quasi-static has an accelerometer inclination within
+    /// 0.1 deg of the truth (the accelerometer noise over a 1 s window and the simulated
+    /// accelerometer errors are a few hundredths): the marking is what makes the
+    /// accelerometer a fair reference there. The start and the connection are at rest,
+    /// so some station is quasi-static; 30 s stations every 10 s over 150 s of drilling
+    /// leave some moving ones too.
+    #[test]
+    fn quasi_static_stations_have_a_fair_accelerometer(seed in 1u64..1000) {
+        let sim = simulate(&short_drilling(1), seed).unwrap();
+        let true_inc: Vec<f64> = sim.truth_angles().iter().map(|r| r.1).collect();
+        let opts = SurveyOptions { every_s: 10.0, ..SurveyOptions::default() };
+        let st = survey(&sim.log, &ErrorModel::nominal(), &opts);
+        let rest: Vec<_> = st.iter().filter(|s| s.quasi_static).collect();
+        prop_assert!(!rest.is_empty() && rest.len() < st.len(), "{} of {}", rest.len(), st.len());
+        for s in rest {
+            let e = s.inc_accel_deg - true_inc[s.sample];
+            prop_assert!(e.abs() < 0.1, "accelerometer off by {e} deg at {} s", s.t_s);
+        }
+    }
+}

@@ -267,7 +267,7 @@ impl Calibration {
     pub fn to_json(&self) -> serde_json::Value {
         let m = self.model.to_json();
         let deg = |v: f64| v.to_degrees();
-        serde_json::json!({
+        let mut doc = serde_json::json!({
             "method": self.method.name(),
             "seed": self.seed,
             "P": m.p,
@@ -292,7 +292,13 @@ impl Calibration {
             "history": self.history.iter().map(|h| serde_json::json!({
                 "iter": h.iter, "evals": h.evals, "best_deg": deg(h.best_f)
             })).collect::<Vec<_>>(),
-        })
+        });
+        // the g-sensitivity, when the model has one (compensate and survey apply it)
+        if let Some(g) = m.g_rad_s_per_g {
+            doc["G_rad_s_per_g"] = serde_json::json!(g);
+            doc["G_deg_s_per_g"] = serde_json::json!(m.g_deg_s_per_g);
+        }
+        doc
     }
 }
 

@@ -243,6 +243,14 @@ pub struct ObjectiveCmd {
     /// A model: any JSON object with `P` and `bias_rad_s`, or `q` [default: nominal].
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Which objective: eq5 (the paper's), poses (pose to pose), or auto: the one the
+    /// params file records (`objective.kind`), eq5 without one.
+    #[arg(long = "objective", value_enum, default_value = "auto")]
+    pub objective_kind: ObjectiveArg,
+    /// Sections file (imucal's JSON) for the pose objective; its static sections are the
+    /// poses (give the one `calibrate` was given).
+    #[arg(long)]
+    pub sections: Option<PathBuf>,
     /// Print {"objective_deg": ...} on stdout.
     #[arg(long)]
     pub json: bool,
@@ -520,7 +528,15 @@ pub struct SurveyCmd {
     /// Latitude for the Earth-rate correction, deg.
     #[arg(long, allow_negative_numbers = true)]
     pub latitude: Option<f64>,
-    /// Output CSV: t_s, inc_accel_deg, inc_gyro_deg, gtf_gyro_deg [, azi_mag_deg].
+    /// A true inclination to compare with (CSV with `t_s` and `inc_true_deg` columns, as
+    /// `simulate` writes truth_inclination.csv), interpolated at each station.
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+    /// Print the summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Output CSV: t_s, inc_accel_deg, inc_gyro_deg, gtf_gyro_deg, quasi_static
+    /// [, azi_mag_deg].
     #[arg(long)]
     pub out: PathBuf,
 }

@@ -91,13 +91,98 @@ fn build_objective(log: &ImuLog, o: &ObjectiveArgs) -> Result<Objective> {
 }
 
 fn objective(a: ObjectiveCmd) -> Result<()> {
-    let log = load_log(&a.log)?;
+    let raw = load_log(&a.log)?;
     let model = load_model(a.params.as_deref())?;
+    let poses = match a.objective_kind {
+        ObjectiveArg::Poses => true,
+        ObjectiveArg::Eq5 => false,
+        ObjectiveArg::Auto => match a.params.as_deref() {
+            Some(p) => recorded_kind(p)?.as_deref() == Some("poses"),
+            None => false,
+        },
+    };
+    if poses {
+        return pose_objective(&a, &raw, &model);
+    }
+    if a.sections.is_some() {
+        return Err(Error::bad_input(
+            "--sections belongs to the pose objective: add --objective poses (or drop it)",
+        ));
+    }
+    // with a params file, the log as the calibration saw it: its clock decision and its
+    // accelerometer block applied, and LM's nuisance values (the initial attitude offset,
+    // the reference offset), so that params.json's objective_deg is reproduced
+    let (log, nuisance) = match a.params.as_deref() {
+        Some(p) => {
+            let accel = load_accel(p)?;
+            let ap = apply_calibration(&raw, &model, accel.as_ref(), &ApplyOptions::default())?;
+            (ap.log, load_nuisance(p)?)
+        }
+        None => (raw, [0.0; crate::objective::NNUIS]),
+    };
     let obj = build_objective(&log, &a.objective)?;
     for w in obj.warnings() {
         eprintln!("warning: {w}");
     }
-    let j = obj.eval(&model.to_q()).to_degrees();
+    let q = model.to_q();
+    let j = if nuisance == [0.0; crate::objective::NNUIS] {
+        obj.eval(&q)
+    } else {
+        obj.eval_with_nuisance(&q, &nuisance)
+    }
+    .to_degrees();
+    report_objective(&a, &log, j, obj.epochs().len(), "eq. 5", "epochs")
+}
+
+/// The pose-to-pose objective of a log under a model (with its G), on the log prepared
+/// as `calibrate` prepares it: the clock decision, the params file's accelerometer block
+/// (fitted from the poses when the file has none), the statics or the given sections.
+fn pose_objective(a: &ObjectiveCmd, raw: &ImuLog, model: &ErrorModel) -> Result<()> {
+    let mut opts = crate::pipeline::PipelineOptions::default();
+    if let Some(p) = &a.sections {
+        opts.prepare.sections = Some(crate::session::read_sections(p, raw.len())?);
+    }
+    if let Some(p) = a.params.as_deref() {
+        opts.accel = load_accel(p)?;
+    }
+    opts.poses.latitude_deg = a.objective.latitude;
+    let pl = crate::pipeline::prep::prepare_log(raw, &opts)?;
+    for w in &pl.prepared.warnings {
+        eprintln!("warning: {w}");
+    }
+    let obj = pl.pose_objective(&opts.poses)?;
+    let po = obj
+        .poses()
+        .ok_or_else(|| Error::Internal("the pose objective has no poses".into()))?;
+    if po.transitions.is_empty() {
+        return Err(Error::bad_input(format!(
+            "{}: no pose-to-pose transition to evaluate ({} static poses found): give              --sections, or use --objective eq5",
+            raw.name(),
+            pl.poses.len()
+        )));
+    }
+    let j = po
+        .eval_reference(&model.to_q(), &model.g_vec())
+        .to_degrees();
+    report_objective(
+        a,
+        &pl.prepared.log,
+        j,
+        po.transitions.len(),
+        "pose to pose",
+        "transitions",
+    )
+}
+
+/// Print J (refusing a NaN), as JSON too when asked.
+fn report_objective(
+    a: &ObjectiveCmd,
+    log: &ImuLog,
+    j: f64,
+    items: usize,
+    kind: &str,
+    what: &str,
+) -> Result<()> {
     if !j.is_finite() {
         return Err(Error::bad_input(format!(
             "{}: the objective is not a number under this model (a degenerate log or model)",
@@ -107,16 +192,47 @@ fn objective(a: ObjectiveCmd) -> Result<()> {
     if a.json {
         println!(
             "{}",
-            serde_json::json!({ "objective_deg": j, "epochs": obj.epochs().len() })
+            serde_json::json!({ "objective_deg": j, "objective": kind, what: items })
         );
     }
     eprintln!(
-        "{}: J = {j:.6} deg over {} epochs ({} samples)",
+        "{}: J = {j:.6} deg ({kind}) over {items} {what} ({} samples)",
         log.name(),
-        obj.epochs().len(),
         log.len()
     );
     Ok(())
+}
+
+/// The objective kind a params file records (`objective.kind`), if any.
+fn recorded_kind(p: &Path) -> Result<Option<String>> {
+    let doc = read_json(p)?;
+    Ok(doc["objective"]["kind"].as_str().map(str::to_string))
+}
+
+/// A JSON file.
+fn read_json(p: &Path) -> Result<serde_json::Value> {
+    let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read", e))?;
+    serde_json::from_str(&text)
+        .map_err(|e| Error::bad_input(format!("{}: not JSON: {e}", p.display())))
+}
+
+/// LM's nuisance values stored in a params file (zeros when absent): the initial
+/// attitude offset about body x and y (deg) and the reference offset (mg).
+fn load_nuisance(p: &Path) -> Result<[f64; crate::objective::NNUIS]> {
+    let doc = read_json(p)?;
+    let num = |v: &serde_json::Value| v.as_f64().filter(|x| x.is_finite() && x.abs() < 1e3);
+    let mut n = [0.0; crate::objective::NNUIS];
+    if let Some(a) = doc["initial_attitude_offset_deg"].as_array() {
+        for (k, v) in a.iter().take(2).enumerate() {
+            n[k] = num(v).unwrap_or(0.0).to_radians();
+        }
+    }
+    if let Some(a) = doc["reference_offset_mg"].as_array() {
+        for (k, v) in a.iter().take(3).enumerate() {
+            n[2 + k] = num(v).unwrap_or(0.0) * 1e-3;
+        }
+    }
+    Ok(n)
 }
 
 /// The objective options as JSON (recorded in params.json).
@@ -265,24 +381,132 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
         },
         latitude_deg: a.latitude,
     };
+    let truth = a.truth.as_deref().map(read_truth).transpose()?;
     let st = survey(&log, &model, &opts);
     write_atomic(&a.out, crate::survey::to_csv(&st).as_bytes())
         .map_err(|e| Error::io(&a.out, "cannot write", e))?;
-    let inc_g: Vec<f64> = st.iter().map(|s| s.inc_gyro_deg).collect();
-    let inc_a: Vec<f64> = st.iter().map(|s| s.inc_accel_deg).collect();
+    let cmp = crate::survey::compare_at_rest(&st);
+    let mut doc = serde_json::json!({ "stations": st.len(), "every_s": a.every,
+        "gyro_vs_accel_at_rest": cmp });
     eprintln!(
-        "{} stations every {} s; gyro vs accelerometer inclination: RMS {:.3} deg, max {:.3} deg -> {}",
+        "{} stations every {} s -> {}",
         st.len(),
         a.every,
-        crate::survey::rms_diff(&inc_g, &inc_a),
-        inc_g
-            .iter()
-            .zip(&inc_a)
-            .map(|(g, a)| (g - a).abs())
-            .fold(0.0, f64::max),
         a.out.display()
     );
+    match (cmp.rms_deg, cmp.max_deg) {
+        (Some(rms), Some(max)) => eprintln!(
+            "gyro vs accelerometer inclination at the {} quasi-static stations of {} (the \
+             accelerometer is a fair reference only at rest): RMS {rms:.3} deg, max {max:.3} deg",
+            cmp.stations, cmp.of
+        ),
+        _ => eprintln!(
+            "no station is quasi-static (the tool moves at each one, or the log has no rest \
+             to measure its noise from): the accelerometer is no fair reference for the gyro \
+             here, so they are not compared{}",
+            if truth.is_none() {
+                "; give --truth to compare with a known inclination"
+            } else {
+                ""
+            }
+        ),
+    }
+    if let Some(tr) = &truth {
+        let at = |t: f64| interpolate(tr, t);
+        let (mut sg, mut sa, mut n) = (0.0, 0.0, 0usize);
+        for s in &st {
+            if let Some(v) = at(s.t_s + log.t[0]) {
+                sg += (s.inc_gyro_deg - v).powi(2);
+                sa += (s.inc_accel_deg - v).powi(2);
+                n += 1;
+            }
+        }
+        if n == 0 {
+            return Err(Error::bad_input(format!(
+                "{}: its times do not overlap the log's",
+                a.truth.as_deref().unwrap_or(Path::new("")).display()
+            )));
+        }
+        let (rg, ra) = ((sg / n as f64).sqrt(), (sa / n as f64).sqrt());
+        eprintln!(
+            "against the truth at {n} stations: gyro inclination RMS {rg:.3} deg, accelerometer \
+             {ra:.3} deg"
+        );
+        doc["truth"] =
+            serde_json::json!({ "stations": n, "gyro_rms_deg": rg, "accel_rms_deg": ra });
+    }
+    if a.json {
+        println!("{doc}");
+    }
     Ok(())
+}
+
+/// A true inclination series: (t s, inclination deg), time increasing.
+fn read_truth(p: &Path) -> Result<Vec<(f64, f64)>> {
+    let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read", e))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::trim)
+        .collect();
+    let col = |name: &str| {
+        header.iter().position(|h| *h == name).ok_or_else(|| {
+            Error::bad_input(format!(
+                "{}: line 1: expected a `{name}` column (header: {})",
+                p.display(),
+                header.join(",")
+            ))
+        })
+    };
+    let (ct, ci) = (col("t_s")?, col("inc_true_deg")?);
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (i, l) in lines.enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = l.split(',').collect();
+        let num = |c: usize| -> Result<f64> {
+            f.get(c)
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    Error::bad_input(format!(
+                        "{}: line {}, column {}: expected a finite number",
+                        p.display(),
+                        i + 2,
+                        c + 1
+                    ))
+                })
+        };
+        let (t, v) = (num(ct)?, num(ci)?);
+        if out.last().is_some_and(|&(t0, _)| t <= t0) {
+            return Err(Error::bad_input(format!(
+                "{}: line {}: time does not increase",
+                p.display(),
+                i + 2
+            )));
+        }
+        out.push((t, v));
+    }
+    if out.is_empty() {
+        return Err(Error::bad_input(format!("{}: no rows", p.display())));
+    }
+    Ok(out)
+}
+
+/// Linear interpolation of a series at `t` (`None` outside its span).
+fn interpolate(s: &[(f64, f64)], t: f64) -> Option<f64> {
+    let k = s.partition_point(|&(ti, _)| ti <= t);
+    if k == 0 {
+        return (s[0].0 == t).then_some(s[0].1);
+    }
+    if k == s.len() {
+        return (s[k - 1].0 >= t - 1e-9).then_some(s[k - 1].1);
+    }
+    let ((t0, v0), (t1, v1)) = (s[k - 1], s[k]);
+    Some(v0 + (v1 - v0) * (t - t0) / (t1 - t0))
 }
 
 fn create_dir(dir: &Path) -> Result<()> {

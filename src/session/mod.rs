@@ -55,6 +55,7 @@ pub use error::SessionError;
 pub use sections::{parse_sections, read_sections, Axis, Section, SectionKind};
 pub use statics::{
     detect_statics, NoiseFloor, StaticInterval, StaticOptions, StaticReport, Thresholds,
+    PLAUSIBLE_BIAS_DEG_S,
 };
 
 use crate::imu::ImuLog;
