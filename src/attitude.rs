@@ -229,13 +229,27 @@ pub fn propagate(
     earth_ned: Option<&Vector3<f64>>,
 ) -> Vec<UnitQuaternion<f64>> {
     let mut out = Vec::with_capacity(log.len());
+    propagate_visit(log, model, q0, earth_ned, |_, q| out.push(*q));
+    out
+}
+
+/// [`propagate`] without storing it: `visit(k, q_k)` sees the attitude of every sample in
+/// order (memory independent of the log's length).
+pub fn propagate_visit(
+    log: &ImuLog,
+    model: &ErrorModel,
+    q0: &UnitQuaternion<f64>,
+    earth_ned: Option<&Vector3<f64>>,
+    mut visit: impl FnMut(usize, &UnitQuaternion<f64>),
+) {
     let mut q = Quat::<f64>::from_unit(q0);
     for k in 0..log.len() {
         let qb = q.to_unit();
-        out.push(match earth_ned {
+        let qk = match earth_ned {
             None => qb,
             Some(e) => UnitQuaternion::from_scaled_axis(-e * (log.t[k] - log.t[0])) * qb,
-        });
+        };
+        visit(k, &qk);
         let dt = log.dt(k);
         let w =
             model.compensate_with_force(&Vector3::from(log.gyro[k]), &Vector3::from(log.accel[k]));
@@ -244,7 +258,6 @@ pub fn propagate(
             q = q.normalized();
         }
     }
-    out
 }
 
 /// Inclination (rad) of a tool-frame gravity direction G: `atan2(sqrt(Gx²+Gy²), Gz)`

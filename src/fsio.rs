@@ -111,6 +111,16 @@ pub fn check_writable(path: &Path) -> std::io::Result<()> {
 /// The temporary file is `.{name}.tmp.{pid}.{seq}` next to `path`; it is fsynced before
 /// the rename and removed on any failure, so on error no file is created or changed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_with(path, |w| w.write_all(bytes))
+}
+
+/// [`write_atomic`] for output written piece by piece: `fill` writes into a buffered
+/// writer on the temporary file (so an output of any size never sits whole in memory);
+/// an error from `fill` removes the temporary file like any other failure.
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     static SEQ: AtomicU64 = AtomicU64::new(0);
     let name = path.file_name().ok_or_else(|| {
         std::io::Error::new(
@@ -141,13 +151,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
             Err(e) => return Err(e),
         }
     };
-    let result = file
-        .write_all(bytes)
-        .and_then(|()| file.sync_all())
-        .and_then(|()| {
-            drop(file);
-            std::fs::rename(&tmp, path)
-        });
+    let result = {
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, &mut file);
+        fill(&mut w).and_then(|()| w.flush())
+    }
+    .and_then(|()| file.sync_all())
+    .and_then(|()| {
+        drop(file);
+        std::fs::rename(&tmp, path)
+    });
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
         unregister(&tmp);

@@ -13,7 +13,7 @@
 
 use crate::attitude::{
     earth_rate_ned, gravity_in_body, gravity_toolface, inclination, initial_alignment,
-    magnetic_azimuth, propagate, AlignOptions,
+    magnetic_azimuth, propagate_visit, AlignOptions,
 };
 use crate::imu::ImuLog;
 use crate::model::ErrorModel;
@@ -110,50 +110,69 @@ fn rest_test(log: &ImuLog) -> Option<StaticReport> {
 pub fn survey(log: &ImuLog, model: &ErrorModel, opts: &SurveyOptions) -> Vec<Station> {
     let q0 = initial_alignment(log, &opts.align);
     let earth = opts.latitude_deg.map(earth_rate_ned);
-    let att = propagate(log, model, &q0, earth.as_ref());
+    let samples = station_samples(log, opts.every_s);
+    // the gyro's gravity at the stations only (no attitude kept per sample)
+    let mut g_gyro: Vec<Vector3<f64>> = Vec::with_capacity(samples.len());
+    let mut next = samples.iter().peekable();
+    propagate_visit(log, model, &q0, earth.as_ref(), |k, q| {
+        while next.next_if(|&&s| s == k).is_some() {
+            g_gyro.push(gravity_in_body(q));
+        }
+    });
     let rate = log.rate_hz();
     let half = (opts.accel_window_s * rate / 2.0).round() as usize;
     let t0 = log.t[0];
     let rest = rest_test(log);
+    samples
+        .iter()
+        .zip(&g_gyro)
+        .map(|(&k, g_gyro)| {
+            let lo = k.saturating_sub(half);
+            let hi = (k + half).min(log.len() - 1);
+            let mut f = Vector3::zeros();
+            for a in &log.accel[lo..=hi] {
+                f += Vector3::from(*a);
+            }
+            let g_acc = -f;
+            let azi = log.mag.as_ref().map(|m| {
+                let mut b = Vector3::zeros();
+                for v in &m[lo..=hi] {
+                    b += Vector3::from(*v);
+                }
+                magnetic_azimuth(&g_acc, &b).to_degrees()
+            });
+            Station {
+                t_s: log.t[k] - t0,
+                sample: k,
+                inc_accel_deg: inclination(&g_acc).to_degrees(),
+                inc_gyro_deg: inclination(g_gyro).to_degrees(),
+                gtf_gyro_deg: gravity_toolface(g_gyro).to_degrees(),
+                azi_mag_deg: azi,
+                quasi_static: rest
+                    .as_ref()
+                    .is_some_and(|r| hi > lo && r.is_static(log, lo..hi + 1).unwrap_or(false)),
+            }
+        })
+        .collect()
+}
+
+/// The sample nearest each station time `t0, t0 + every, ...` within the log.
+fn station_samples(log: &ImuLog, every_s: f64) -> Vec<usize> {
+    let t0 = log.t[0];
     let mut out = Vec::new();
     let mut k = 0usize;
     let mut station = 0usize;
     loop {
-        let ts = t0 + station as f64 * opts.every_s;
+        let ts = t0 + station as f64 * every_s;
         if ts > log.t[log.len() - 1] + 1e-9 {
             break;
         }
         while k + 1 < log.len() && (log.t[k + 1] - ts).abs() <= (log.t[k] - ts).abs() {
             k += 1;
         }
-        let lo = k.saturating_sub(half);
-        let hi = (k + half).min(log.len() - 1);
-        let mut f = Vector3::zeros();
-        for a in &log.accel[lo..=hi] {
-            f += Vector3::from(*a);
-        }
-        let g_acc = -f;
-        let g_gyro = gravity_in_body(&att[k]);
-        let azi = log.mag.as_ref().map(|m| {
-            let mut b = Vector3::zeros();
-            for v in &m[lo..=hi] {
-                b += Vector3::from(*v);
-            }
-            magnetic_azimuth(&g_acc, &b).to_degrees()
-        });
-        out.push(Station {
-            t_s: log.t[k] - t0,
-            sample: k,
-            inc_accel_deg: inclination(&g_acc).to_degrees(),
-            inc_gyro_deg: inclination(&g_gyro).to_degrees(),
-            gtf_gyro_deg: gravity_toolface(&g_gyro).to_degrees(),
-            azi_mag_deg: azi,
-            quasi_static: rest
-                .as_ref()
-                .is_some_and(|r| hi > lo && r.is_static(log, lo..hi + 1).unwrap_or(false)),
-        });
+        out.push(k);
         station += 1;
-        if opts.every_s <= 0.0 {
+        if every_s <= 0.0 {
             break;
         }
     }

@@ -309,3 +309,66 @@ fn number_spans(t: &str) -> Vec<(usize, usize)> {
     }
     out
 }
+
+/// CRLF line ends on some lines, a quoted cell, a line end at the very end or not.
+fn line_ends(text: &str, rng: &mut ChaCha8Rng) -> String {
+    let mut out = String::new();
+    for l in text.lines() {
+        out.push_str(l);
+        match rng.gen_range(0..12) {
+            0 => out.push_str("\r\n"),
+            1 => out.push('\r'),
+            2 => out.push_str(" \t\n"),
+            3 => out.push_str(",\"1\"\n"),
+            _ => out.push('\n'),
+        }
+    }
+    if rng.gen_bool(0.3) {
+        out.pop();
+    }
+    out
+}
+
+#[test]
+fn the_streaming_reader_and_the_csv_crate_agree() {
+    // the same log, or the same error message, for every mutated file, read in blocks of
+    // random size (lines straddle blocks) and in the default block
+    use gyrocomp::imu::{read_csv_str_by_csv_crate, read_csv_str_in_blocks};
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let opts = ReadOptions::default();
+    let (mut same_ok, mut same_err) = (0, 0);
+    for case in 0..LOG_CASES {
+        let n = [10, 12, 30][rng.gen_range(0..3)];
+        let base = base_log(n, &mut rng);
+        let mut text = mutate(&base, &mut rng);
+        if rng.gen_bool(0.3) {
+            text = line_ends(&text, &mut rng);
+        }
+        let block = [1, 2, 3, 7, 64, 1 << 20][rng.gen_range(0..6)];
+        let fast = read_csv_str_in_blocks(&text, "f.csv", &opts, block);
+        let slow = read_csv_str_by_csv_crate(&text, "f.csv", &opts);
+        match (fast, slow) {
+            (Ok(a), Ok(b)) => {
+                assert!(
+                    a == b,
+                    "case {case} (block {block}): the logs differ\n{text:?}"
+                );
+                same_ok += 1;
+            }
+            (Err(a), Err(b)) => {
+                assert_eq!(
+                    a.to_string(),
+                    b.to_string(),
+                    "case {case} (block {block}): {text:?}"
+                );
+                same_err += 1;
+            }
+            (a, b) => panic!(
+                "case {case} (block {block}): streaming {:?} vs csv crate {:?}\n{text:?}",
+                a.map(|l| l.len()),
+                b.map(|l| l.len())
+            ),
+        }
+    }
+    assert!(same_ok > 1000 && same_err > 1000, "{same_ok} {same_err}");
+}

@@ -11,7 +11,9 @@ use crate::fsio::write_atomic;
 use crate::imu::{read_csv, write_csv, ImuLog};
 use crate::model::ErrorModel;
 use crate::objective::Objective;
-use crate::pipeline::apply::{apply_calibration, load_accel, Applied, ApplyOptions};
+use crate::pipeline::apply::{
+    apply_calibration, apply_calibration_owned, load_accel, Applied, ApplyOptions,
+};
 use crate::sim::{Scenario, Sensor};
 use crate::survey::{survey, SurveyOptions};
 use std::path::Path;
@@ -335,7 +337,7 @@ fn applied(
         latitude_deg: latitude,
         ..ApplyOptions::default()
     };
-    let a = apply_calibration(&raw, &model, accel.as_ref(), &opts)?;
+    let a = apply_calibration_owned(raw, &model, accel.as_ref(), &opts)?;
     for n in &a.notes {
         eprintln!("{n}");
     }
@@ -349,8 +351,8 @@ fn compensate(a: CompensateCmd) -> Result<()> {
     check_out(&a.out)?;
     let ap = applied(&a.log, Some(&a.params), &a.apply, a.latitude)?;
     let mut log = ap.log;
-    let accel = log.accel.clone();
-    ap.model.compensate_all(&mut log.gyro, &accel);
+    let ImuLog { gyro, accel, .. } = &mut log;
+    ap.model.compensate_all(gyro, accel);
     write_csv(&a.out, &log)?;
     eprintln!("compensated {} samples -> {}", log.len(), a.out.display());
     Ok(())

@@ -21,6 +21,8 @@ pub use error::ImuError;
 pub use log::{ImuLog, G0, MIN_SAMPLES};
 pub use options::{AccelUnit, GyroUnit, Plausibility, ReadOptions};
 pub use parse::{read_csv, read_csv_str};
+#[doc(hidden)]
+pub use parse::{read_csv_str_by_csv_crate, read_csv_str_in_blocks};
 pub use write::write_csv;
 
 #[cfg(test)]

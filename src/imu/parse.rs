@@ -9,22 +9,43 @@
 //! - `rate_hz` given otherwise: `t = row / rate`, row = 0, 1, 2, ... over the samples;
 //! - no `rate_hz`, a time column in seconds: that column (converted from ms/µs/ns);
 //! - no `rate_hz` and only a sample index, or no time column: [`ImuError::RateRequired`].
+//!
+//! **Two paths, one result.** A file is streamed in blocks of [`BLOCK`] bytes and its
+//! lines split by hand (`,` between fields, `\n` or `\r\n` between rows): the file is
+//! never held whole, and the log is the only thing that grows with it (56 bytes a sample
+//! without magnetometer and temperature). Only the CSV that needs a real CSV parser falls
+//! back to the `csv` crate over the whole file: a quote `"` in a data row, or a lone `\r`
+//! line end. Both paths feed the same row checks ([`Rows`]), so they accept and reject the
+//! same files with the same messages (a test holds them to it on mutated logs).
 
 use super::columns::{accepted_list, parse_header, Col, Layout, Role};
 use super::error::ImuError;
 use super::log::ImuLog;
+use super::options::Plausibility;
 use super::options::ReadOptions;
-use super::validate::validate;
+use super::validate::{validate, GyroPeak, GYRO_LIMIT_RAD_S};
+use std::io::Read;
 use std::path::{Path, PathBuf};
+
+/// Bytes read from a file at a time by the streaming path.
+pub const BLOCK: usize = 1 << 20;
 
 /// Read and validate a log from a CSV file.
 pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
-    let bytes = std::fs::read(path).map_err(|e| ImuError::Io {
+    let io = |e: std::io::Error| ImuError::Io {
         path: path.to_path_buf(),
         msg: format!("cannot read: {e}"),
-    })?;
+    };
     let name = path.display().to_string();
-    let mut log = read_bytes(&bytes, &name, opts)?;
+    let file = std::fs::File::open(path).map_err(io)?;
+    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let mut log = match read_stream(file, size, &name, opts, BLOCK)? {
+        Some(log) => log,
+        None => {
+            let bytes = std::fs::read(path).map_err(io)?;
+            read_bytes(&bytes, &name, opts)?
+        }
+    };
     log.source = Some(path.to_path_buf());
     Ok(log)
 }
@@ -32,6 +53,39 @@ pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
 /// Read and validate a log from CSV text; `name` is used in messages (and as the log's
 /// `source`, unless empty).
 pub fn read_csv_str(text: &str, name: &str, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
+    let mut log = match read_stream(text.as_bytes(), text.len() as u64, name, opts, BLOCK)? {
+        Some(log) => log,
+        None => read_bytes(text.as_bytes(), name, opts)?,
+    };
+    log.source = (!name.is_empty()).then(|| PathBuf::from(name));
+    Ok(log)
+}
+
+/// [`read_csv_str`] with the streaming path's blocks of `block` bytes (for tests of lines
+/// that straddle blocks).
+#[doc(hidden)]
+pub fn read_csv_str_in_blocks(
+    text: &str,
+    name: &str,
+    opts: &ReadOptions,
+    block: usize,
+) -> Result<ImuLog, ImuError> {
+    let mut log = match read_stream(text.as_bytes(), text.len() as u64, name, opts, block.max(1))? {
+        Some(log) => log,
+        None => read_bytes(text.as_bytes(), name, opts)?,
+    };
+    log.source = (!name.is_empty()).then(|| PathBuf::from(name));
+    Ok(log)
+}
+
+/// [`read_csv_str`] through the `csv` crate path alone (for tests that hold the two
+/// paths to the same result).
+#[doc(hidden)]
+pub fn read_csv_str_by_csv_crate(
+    text: &str,
+    name: &str,
+    opts: &ReadOptions,
+) -> Result<ImuLog, ImuError> {
     let mut log = read_bytes(text.as_bytes(), name, opts)?;
     log.source = (!name.is_empty()).then(|| PathBuf::from(name));
     Ok(log)
@@ -41,6 +95,7 @@ pub fn read_csv_str(text: &str, name: &str, opts: &ReadOptions) -> Result<ImuLog
 const ROW_NUMBER: &str = "<row number>";
 
 /// How sample times are obtained.
+#[derive(Clone)]
 enum TimeSource {
     /// A column in seconds (after the column's own conversion).
     Seconds(Col),
@@ -51,6 +106,7 @@ enum TimeSource {
 }
 
 /// The columns a row is read from.
+#[derive(Clone)]
 struct RowColumns {
     time: TimeSource,
     gyro: Vec<Col>,
@@ -59,15 +115,33 @@ struct RowColumns {
     temp: Option<Col>,
 }
 
-fn read_bytes(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
-    if let Some(rate) = opts.rate_hz {
-        if !(rate.is_finite() && rate > 0.0) {
-            return Err(ImuError::InvalidRate {
-                file: file.into(),
-                rate,
-            });
-        }
+impl RowColumns {
+    fn new(layout: &Layout, file: &str, opts: &ReadOptions) -> Result<Self, ImuError> {
+        Ok(RowColumns {
+            time: time_source(layout, file, opts)?,
+            gyro: layout.gyro.iter().flatten().cloned().collect(),
+            accel: layout.accel.iter().flatten().cloned().collect(),
+            mag: layout.mag[0]
+                .as_ref()
+                .map(|_| layout.mag.iter().flatten().cloned().collect()),
+            temp: layout.temp.clone(),
+        })
     }
+}
+
+fn check_rate(file: &str, opts: &ReadOptions) -> Result<(), ImuError> {
+    match opts.rate_hz {
+        Some(rate) if !(rate.is_finite() && rate > 0.0) => Err(ImuError::InvalidRate {
+            file: file.into(),
+            rate,
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// The `csv` crate path over a whole file.
+fn read_bytes(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
+    check_rate(file, opts)?;
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
@@ -76,18 +150,259 @@ fn read_bytes(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<ImuLog, Im
         .from_reader(bytes);
     let headers = read_header(&mut rdr, file)?;
     let layout = parse_header(&headers, file, opts)?;
-    let cols = RowColumns {
-        time: time_source(&layout, file, opts)?,
-        gyro: layout.gyro.iter().flatten().cloned().collect(),
-        accel: layout.accel.iter().flatten().cloned().collect(),
-        mag: layout.mag[0]
-            .as_ref()
-            .map(|_| layout.mag.iter().flatten().cloned().collect()),
-        temp: layout.temp.clone(),
-    };
-    let (log, lines) = read_rows(&mut rdr, bytes, file, headers.len(), &cols, &opts.limits)?;
-    validate(&log, &layout, &lines, file, opts)?;
+    let cols = RowColumns::new(&layout, file, opts)?;
+    let mut rows = Rows::new(cols, file, headers.len(), opts.limits, 0);
+    let mut lines_seen = LineCounter::new(bytes);
+    let mut rec = csv::ByteRecord::new();
+    let mut last_line = 1;
+    loop {
+        match rdr.read_byte_record(&mut rec) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(csv_error(e, file, last_line + 1)),
+        }
+        if is_blank(&rec) {
+            continue;
+        }
+        let line = lines_seen.line_of(rec.position().map_or(0, |p| p.byte()));
+        let cells: Vec<&[u8]> = rec.iter().collect();
+        rows.push(&cells, line)?;
+        last_line = line;
+    }
+    let (log, peak) = rows.finish();
+    validate(&log, &layout, peak, file, opts)?;
     Ok(log)
+}
+
+/// The streaming path (module docs): `Ok(None)` when the file needs the `csv` crate.
+/// `size` (bytes, 0 if unknown) sizes the log once, from the first block's line length.
+fn read_stream(
+    mut src: impl Read,
+    size: u64,
+    file: &str,
+    opts: &ReadOptions,
+    block: usize,
+) -> Result<Option<ImuLog>, ImuError> {
+    check_rate(file, opts)?;
+    let io = |e: std::io::Error| ImuError::Io {
+        path: PathBuf::from(file),
+        msg: format!("cannot read: {e}"),
+    };
+    let mut buf: Vec<u8> = Vec::new();
+    let (mut pos, mut line, mut eof, mut first) = (0usize, 0u64, false, true);
+    let mut header: Option<Layout> = None;
+    let mut rows: Option<Rows> = None;
+    while !eof {
+        // keep the unprocessed tail, read one more block
+        buf.drain(..pos);
+        pos = 0;
+        let have = buf.len();
+        buf.resize(have + block, 0);
+        let mut got = 0;
+        while have + got < buf.len() {
+            match src.read(&mut buf[have + got..]) {
+                Ok(0) => {
+                    eof = true;
+                    break;
+                }
+                Ok(n) => got += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(io(e)),
+            }
+        }
+        buf.truncate(have + got);
+        if first && (buf.len() >= 3 || eof) {
+            first = false;
+            if buf.starts_with(b"\xEF\xBB\xBF") {
+                pos = 3;
+            }
+        }
+        if first {
+            continue; // fewer than 3 bytes so far: the byte-order mark is undecided
+        }
+        let data: &[u8] = &buf;
+        let mut cells: Vec<&[u8]> = Vec::with_capacity(16);
+        // every complete line (and the last one, unterminated, at the end of the file)
+        loop {
+            let rest = &data[pos..];
+            let (end, next) = match memchr::memchr(b'\n', rest) {
+                Some(k) => (k, k + 1),
+                None if eof && !rest.is_empty() => (rest.len(), rest.len()),
+                None => break,
+            };
+            let text = &rest[..end];
+            let text = text.strip_suffix(b"\r").unwrap_or(text);
+            if memchr::memchr(b'\r', text).is_some() {
+                return Ok(None);
+            }
+            pos += next;
+            line += 1;
+            split_cells(text, &mut cells);
+            if cells.iter().all(|c| c.is_empty()) {
+                continue;
+            }
+            if memchr::memchr(b'"', text).is_some() {
+                return Ok(None);
+            }
+            match rows.as_mut() {
+                Some(r) => r.push(&cells, line)?,
+                None => {
+                    let headers: Vec<String> = cells
+                        .iter()
+                        .map(|c| String::from_utf8_lossy(c).into_owned())
+                        .collect();
+                    let layout = parse_header(&headers, file, opts)?;
+                    let cols = RowColumns::new(&layout, file, opts)?;
+                    // the rows the file holds, from this block's mean line length
+                    let tail = &data[pos..];
+                    let n = memchr::memchr_iter(b'\n', tail).count();
+                    let guess = if n > 0 && size > 0 {
+                        (size as f64 * n as f64 / tail.len() as f64 * 1.02) as usize + 16
+                    } else {
+                        0
+                    };
+                    rows = Some(Rows::new(cols, file, headers.len(), opts.limits, guess));
+                    header = Some(layout);
+                }
+            }
+        }
+    }
+    let (Some(layout), Some(rows)) = (header, rows) else {
+        return Err(ImuError::Empty { file: file.into() });
+    };
+    let (log, peak) = rows.finish();
+    validate(&log, &layout, peak, file, opts)?;
+    Ok(Some(log))
+}
+
+/// Split a line at `,` into trimmed cells.
+fn split_cells<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) {
+    cells.clear();
+    cells.extend(text.split(|&b| b == b',').map(<[u8]>::trim_ascii));
+}
+
+/// The rows read so far, each checked as it comes: field count, time increasing with a
+/// plausible step, every cell a finite number, the accelerometer within range; the
+/// largest out-of-range gyro value is kept for [`validate`].
+struct Rows<'a> {
+    cols: RowColumns,
+    file: &'a str,
+    expected: usize,
+    limits: Plausibility,
+    log: ImuLog,
+    /// Previous raw time value (column unit) for the non-increasing message.
+    prev_raw: f64,
+    peak: Option<GyroPeak>,
+}
+
+impl<'a> Rows<'a> {
+    fn new(
+        cols: RowColumns,
+        file: &'a str,
+        expected: usize,
+        limits: Plausibility,
+        capacity: usize,
+    ) -> Self {
+        let capacity = capacity.min(1 << 31);
+        let log = ImuLog {
+            t: Vec::with_capacity(capacity),
+            gyro: Vec::with_capacity(capacity),
+            accel: Vec::with_capacity(capacity),
+            mag: cols.mag.as_ref().map(|_| Vec::with_capacity(capacity)),
+            temp_c: cols.temp.as_ref().map(|_| Vec::with_capacity(capacity)),
+            source: None,
+        };
+        Rows {
+            cols,
+            file,
+            expected,
+            limits,
+            log,
+            prev_raw: f64::NAN,
+            peak: None,
+        }
+    }
+
+    /// One sample row of `cells` at file line `line`.
+    fn push(&mut self, cells: &[&[u8]], line: u64) -> Result<(), ImuError> {
+        let (file, cols, limits) = (self.file, &self.cols, &self.limits);
+        if cells.len() != self.expected {
+            return Err(ImuError::FieldCount {
+                file: file.into(),
+                line,
+                expected: self.expected,
+                found: cells.len(),
+            });
+        }
+        let row = Row { cells, file, line };
+        let log = &mut self.log;
+        let (t, raw) = row.time(&cols.time, log.len())?;
+        if let Some(&t_prev) = log.t.last() {
+            if t <= t_prev {
+                return Err(ImuError::NonIncreasingTime {
+                    file: file.into(),
+                    line,
+                    column: time_column_name(&cols.time),
+                    prev: self.prev_raw,
+                    value: raw,
+                });
+            }
+            let step = t - t_prev;
+            if !(limits.min_step_s..=limits.max_step_s).contains(&step) {
+                return Err(ImuError::ImplausibleStep {
+                    file: file.into(),
+                    line,
+                    column: time_column_name(&cols.time),
+                    step,
+                    min: limits.min_step_s,
+                    max: limits.max_step_s,
+                });
+            }
+        }
+        let g = row.vec3(&cols.gyro)?;
+        let a = row.vec3(&cols.accel)?;
+        if let Some(c) = a.iter().position(|v| v.abs() > limits.max_accel_m_s2) {
+            return Err(ImuError::ImplausibleAccel {
+                file: file.into(),
+                line,
+                column: cols.accel[c].header.clone(),
+                value: a[c],
+                limit: limits.max_accel_m_s2,
+            });
+        }
+        if let (Some(c), Some(out)) = (&cols.mag, log.mag.as_mut()) {
+            out.push(row.vec3(c)?);
+        }
+        if let (Some(c), Some(out)) = (&cols.temp, log.temp_c.as_mut()) {
+            out.push(row.si(c)?);
+        }
+        for (axis, &v) in g.iter().enumerate() {
+            if v.abs() > GYRO_LIMIT_RAD_S && self.peak.is_none_or(|p| v.abs() > p.value.abs()) {
+                self.peak = Some(GyroPeak {
+                    axis,
+                    value: v,
+                    line,
+                });
+            }
+        }
+        log.t.push(t);
+        log.gyro.push(g);
+        log.accel.push(a);
+        self.prev_raw = raw;
+        Ok(())
+    }
+
+    /// The log (its vectors trimmed to their length when sized too generously) and the
+    /// gyro's out-of-range peak.
+    fn finish(self) -> (ImuLog, Option<GyroPeak>) {
+        let mut log = self.log;
+        if log.t.capacity() > log.t.len() + log.t.len() / 8 + 16 {
+            log.t.shrink_to_fit();
+            log.gyro.shrink_to_fit();
+            log.accel.shrink_to_fit();
+        }
+        (log, self.peak)
+    }
 }
 
 fn csv_error(e: csv::Error, file: &str, fallback: u64) -> ImuError {
@@ -148,100 +463,6 @@ fn time_source(layout: &Layout, file: &str, opts: &ReadOptions) -> Result<TimeSo
     }
 }
 
-/// Every sample row, each cell checked; also the physical line of every sample.
-fn read_rows(
-    rdr: &mut csv::Reader<&[u8]>,
-    bytes: &[u8],
-    file: &str,
-    expected: usize,
-    cols: &RowColumns,
-    limits: &super::options::Plausibility,
-) -> Result<(ImuLog, Vec<u64>), ImuError> {
-    let mut log = ImuLog {
-        mag: cols.mag.as_ref().map(|_| Vec::new()),
-        temp_c: cols.temp.as_ref().map(|_| Vec::new()),
-        ..ImuLog::default()
-    };
-    let mut lines: Vec<u64> = Vec::new();
-    // Previous raw time value (column unit) for the non-increasing message.
-    let mut prev_raw = f64::NAN;
-    let mut lines_seen = LineCounter::new(bytes);
-    let mut rec = csv::ByteRecord::new();
-    loop {
-        match rdr.read_byte_record(&mut rec) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => {
-                let fallback = lines.last().map_or(2, |l| l + 1);
-                return Err(csv_error(e, file, fallback));
-            }
-        }
-        if is_blank(&rec) {
-            continue;
-        }
-        let line = lines_seen.line_of(rec.position().map_or(0, |p| p.byte()));
-        if rec.len() != expected {
-            return Err(ImuError::FieldCount {
-                file: file.into(),
-                line,
-                expected,
-                found: rec.len(),
-            });
-        }
-        let row = Row {
-            rec: &rec,
-            file,
-            line,
-        };
-        let (t, raw) = row.time(&cols.time, log.len())?;
-        if let Some(&t_prev) = log.t.last() {
-            if t <= t_prev {
-                return Err(ImuError::NonIncreasingTime {
-                    file: file.into(),
-                    line,
-                    column: time_column_name(&cols.time),
-                    prev: prev_raw,
-                    value: raw,
-                });
-            }
-            let step = t - t_prev;
-            if !(limits.min_step_s..=limits.max_step_s).contains(&step) {
-                return Err(ImuError::ImplausibleStep {
-                    file: file.into(),
-                    line,
-                    column: time_column_name(&cols.time),
-                    step,
-                    min: limits.min_step_s,
-                    max: limits.max_step_s,
-                });
-            }
-        }
-        let g = row.vec3(&cols.gyro)?;
-        let a = row.vec3(&cols.accel)?;
-        if let Some(c) = a.iter().position(|v| v.abs() > limits.max_accel_m_s2) {
-            return Err(ImuError::ImplausibleAccel {
-                file: file.into(),
-                line,
-                column: cols.accel[c].header.clone(),
-                value: a[c],
-                limit: limits.max_accel_m_s2,
-            });
-        }
-        if let (Some(c), Some(out)) = (&cols.mag, log.mag.as_mut()) {
-            out.push(row.vec3(c)?);
-        }
-        if let (Some(c), Some(out)) = (&cols.temp, log.temp_c.as_mut()) {
-            out.push(row.si(c)?);
-        }
-        log.t.push(t);
-        log.gyro.push(g);
-        log.accel.push(a);
-        lines.push(line);
-        prev_raw = raw;
-    }
-    Ok((log, lines))
-}
-
 fn time_column_name(time: &TimeSource) -> String {
     match time {
         TimeSource::Seconds(c) | TimeSource::Index(c, _) => c.header.clone(),
@@ -251,15 +472,15 @@ fn time_column_name(time: &TimeSource) -> String {
 
 /// One sample row being read.
 struct Row<'a> {
-    rec: &'a csv::ByteRecord,
+    cells: &'a [&'a [u8]],
     file: &'a str,
     line: u64,
 }
 
 impl Row<'_> {
-    /// The raw value of a column (`idx < expected == rec.len()`, so the field exists).
+    /// The raw value of a column (`idx < expected == cells.len()`, so the cell exists).
     fn raw(&self, c: &Col) -> Result<f64, ImuError> {
-        let cell = self.rec.get(c.idx).unwrap_or(b"");
+        let cell = self.cells.get(c.idx).copied().unwrap_or(b"");
         parse_cell(cell, self.file, self.line, &c.header)
     }
 

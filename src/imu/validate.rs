@@ -11,11 +11,23 @@ use super::options::{AccelUnit, ReadOptions};
 /// Largest |gyro rate| accepted, rad/s (about 2865 deg/s; beyond any MEMS gyro).
 pub(super) const GYRO_LIMIT_RAD_S: f64 = 50.0;
 
-/// Check a freshly read log; `lines[k]` is the file line of sample `k`.
+/// The largest |gyro value| beyond [`GYRO_LIMIT_RAD_S`] (the first, among equals), found
+/// as the rows are read.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct GyroPeak {
+    /// The axis, 0..3.
+    pub axis: usize,
+    /// The value, rad/s.
+    pub value: f64,
+    /// Its file line.
+    pub line: u64,
+}
+
+/// Check a freshly read log; `peak` is its gyro's out-of-range peak, if any.
 pub(super) fn validate(
     log: &ImuLog,
     layout: &Layout,
-    lines: &[u64],
+    peak: Option<GyroPeak>,
     file: &str,
     opts: &ReadOptions,
 ) -> Result<(), ImuError> {
@@ -27,7 +39,7 @@ pub(super) fn validate(
         });
     }
     check_accel_norm(log, layout, file, opts)?;
-    check_gyro_range(log, layout, lines, file)
+    check_gyro_range(peak, layout, file)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -83,21 +95,13 @@ fn check_accel_norm(
 }
 
 /// Nothing MEMS measures beyond ~2900 deg/s; more is a unit or scale error.
-fn check_gyro_range(
-    log: &ImuLog,
-    layout: &Layout,
-    lines: &[u64],
-    file: &str,
-) -> Result<(), ImuError> {
-    let mut worst: Option<(usize, usize, f64)> = None;
-    for (k, g) in log.gyro.iter().enumerate() {
-        for (a, &v) in g.iter().enumerate() {
-            if v.abs() > GYRO_LIMIT_RAD_S && worst.is_none_or(|(_, _, w)| v.abs() > w.abs()) {
-                worst = Some((k, a, v));
-            }
-        }
-    }
-    let Some((k, a, v)) = worst else {
+fn check_gyro_range(peak: Option<GyroPeak>, layout: &Layout, file: &str) -> Result<(), ImuError> {
+    let Some(GyroPeak {
+        axis: a,
+        value: v,
+        line,
+    }) = peak
+    else {
         return Ok(());
     };
     let Some(col) = layout.gyro[a].as_ref() else {
@@ -116,7 +120,7 @@ fn check_gyro_range(
     };
     Err(ImuError::GyroOutOfRange {
         file: file.into(),
-        line: lines[k],
+        line,
         column: col.header.clone(),
         max: v,
         limit: GYRO_LIMIT_RAD_S,

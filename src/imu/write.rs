@@ -5,24 +5,27 @@
 
 use super::error::ImuError;
 use super::log::ImuLog;
-use crate::fsio::write_atomic;
+use crate::fsio::write_atomic_with;
 use std::fmt::Write as _;
+use std::io::Write;
 use std::path::Path;
 
-/// Write a log in the canonical format, atomically.
+/// Write a log in the canonical format, atomically, streamed row by row (the text is
+/// never held whole: memory stays that of the log).
 pub fn write_csv(path: &Path, log: &ImuLog) -> Result<(), ImuError> {
-    let text = format_csv(log).map_err(|reason| ImuError::InvalidLog {
+    let invalid = |reason| ImuError::InvalidLog {
         file: path.display().to_string(),
         reason,
-    })?;
-    write_atomic(path, text.as_bytes()).map_err(|e| ImuError::Io {
+    };
+    let header = check(log).map_err(invalid)?;
+    write_atomic_with(path, |w| write_rows(w, log, &header)).map_err(|e| ImuError::Io {
         path: path.to_path_buf(),
         msg: format!("cannot write: {e}"),
     })
 }
 
-/// The canonical CSV text of a log, or why the log cannot be written.
-fn format_csv(log: &ImuLog) -> Result<String, String> {
+/// The header of a log that can be written: equal lengths, every value finite.
+fn check(log: &ImuLog) -> Result<Vec<&'static str>, String> {
     let n = log.t.len();
     let check_len = |what: &str, len: usize| {
         if len == n {
@@ -46,32 +49,47 @@ fn format_csv(log: &ImuLog) -> Result<String, String> {
     if log.temp_c.is_some() {
         header.push("temp_c");
     }
-    let mut out = String::with_capacity(32 + n * 20 * header.len());
-    out.push_str(&header.join(","));
-    out.push('\n');
     let mut row: Vec<f64> = Vec::with_capacity(header.len());
     for k in 0..n {
-        row.clear();
-        row.push(log.t[k]);
-        row.extend(log.gyro[k]);
-        row.extend(log.accel[k]);
-        if let Some(m) = &log.mag {
-            row.extend(m[k]);
+        fill_row(&mut row, log, k);
+        if let Some((j, v)) = row.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(format!("sample {k}: `{}` is {v}", header[j]));
         }
-        if let Some(tc) = &log.temp_c {
-            row.push(tc[k]);
-        }
+    }
+    Ok(header)
+}
+
+/// The values of sample `k`, in the header's order.
+fn fill_row(row: &mut Vec<f64>, log: &ImuLog, k: usize) {
+    row.clear();
+    row.push(log.t[k]);
+    row.extend(log.gyro[k]);
+    row.extend(log.accel[k]);
+    if let Some(m) = &log.mag {
+        row.extend(m[k]);
+    }
+    if let Some(tc) = &log.temp_c {
+        row.push(tc[k]);
+    }
+}
+
+/// The header and every row (values checked by [`check`]).
+fn write_rows(w: &mut dyn Write, log: &ImuLog, header: &[&str]) -> std::io::Result<()> {
+    writeln!(w, "{}", header.join(","))?;
+    let mut row: Vec<f64> = Vec::with_capacity(header.len());
+    let mut line = String::with_capacity(256);
+    for k in 0..log.t.len() {
+        fill_row(&mut row, log, k);
+        line.clear();
         for (j, v) in row.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(format!("sample {k}: `{}` is {v}", header[j]));
-            }
             if j > 0 {
-                out.push(',');
+                line.push(',');
             }
             // `{:?}` is the shortest text that parses back to the same f64.
-            let _ = write!(out, "{v:?}");
+            let _ = write!(line, "{v:?}");
         }
-        out.push('\n');
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
     }
-    Ok(out)
+    Ok(())
 }

@@ -18,11 +18,22 @@ impl Track {
     /// Window sums of the propagated gravity direction, one per epoch, on the
     /// straightforward path: exact exponential map (libm sin/cos) per sample, from the
     /// initial attitude `q0`, with compensation `ω = P (ω_raw - b)` (paper eq. 2).
+    ///
+    /// Memory: the samples of the widest window only (a ring of `max(hi - lo + 1)`
+    /// directions), not one direction per sample (with dual numbers of 17 derivatives
+    /// that was 432 bytes a sample); each window is summed in sample order, as before.
     pub fn epoch_sums<T: Real>(&self, q: &[T; NQ], q0: Quat<T>) -> Vec<[T; 3]> {
-        let n = self.steps.len();
-        let mut g = Vec::with_capacity(n);
-        let mut att = q0;
         let zero = T::cst(0.0);
+        let width = self
+            .epochs
+            .iter()
+            .map(|e| e.hi + 1 - e.lo)
+            .max()
+            .unwrap_or(1);
+        let mut ring: Vec<[T; 3]> = vec![[zero; 3]; width];
+        let mut out: Vec<[T; 3]> = Vec::with_capacity(self.epochs.len());
+        let mut next = self.epochs.iter().peekable();
+        let mut att = q0;
         let mut resets = self.resets.iter().peekable();
         for (k, s) in self.steps.iter().enumerate() {
             if let Some(r) = resets.next_if(|r| r.sample == k) {
@@ -32,7 +43,18 @@ impl Track {
                 None => att.down_in_body(),
                 Some(v) => att.to_body([T::cst(v[k][0]), T::cst(v[k][1]), T::cst(v[k][2])]),
             };
-            g.push(d);
+            ring[k % width] = d;
+            // the windows that close at this sample (hi non-decreasing)
+            while let Some(ep) = next.next_if(|ep| ep.hi == k) {
+                let mut acc = [zero; 3];
+                for j in ep.lo..=ep.hi {
+                    let v = &ring[j % width];
+                    acc[0] += v[0];
+                    acc[1] += v[1];
+                    acc[2] += v[2];
+                }
+                out.push(acc);
+            }
             // θ = P (ω_raw dt - b dt)
             let (rx, ry, rz, dt) = (s[0], s[1], s[2], s[3]);
             let ux = q[9] * (-dt) + rx;
@@ -45,18 +67,9 @@ impl Track {
             ];
             att = att.mul(&Quat::exp_rotvec(th));
         }
-        self.epochs
-            .iter()
-            .map(|ep| {
-                let mut acc = [zero; 3];
-                for v in &g[ep.lo..=ep.hi] {
-                    acc[0] += v[0];
-                    acc[1] += v[1];
-                    acc[2] += v[2];
-                }
-                acc
-            })
-            .collect()
+        // a window past the last sample (not built so, but never silently dropped)
+        out.extend(next.map(|_| [zero; 3]));
+        out
     }
 
     /// Per-epoch angles θ_m (rad) of one candidate Q, on the straightforward path.

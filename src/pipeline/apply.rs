@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::imu::ImuLog;
 use crate::model::ErrorModel;
 use crate::objective::{pose_stats, rebias, PoseSpan};
-use crate::session::{prepare, AccelModel, ClockOptions, PrepareOptions, StaticOptions};
+use crate::session::{prepare_owned, AccelModel, ClockOptions, PrepareOptions, StaticOptions};
 use std::path::Path;
 
 /// How a calibration is applied.
@@ -74,13 +74,24 @@ pub fn apply_calibration(
     accel: Option<&AccelModel>,
     opts: &ApplyOptions,
 ) -> Result<Applied> {
+    apply_calibration_owned(log.clone(), model, accel, opts)
+}
+
+/// [`apply_calibration`] on a log it may keep (changed in place: no copy of the samples).
+pub fn apply_calibration_owned(
+    log: ImuLog,
+    model: &ErrorModel,
+    accel: Option<&AccelModel>,
+    opts: &ApplyOptions,
+) -> Result<Applied> {
+    let name = log.name();
     let popts = PrepareOptions {
         clock: opts.clock.clone(),
         statics: opts.statics.clone(),
         no_accel_fit: true,
         ..PrepareOptions::default()
     };
-    let prepared = prepare(log, &popts)?;
+    let mut prepared = prepare_owned(log, &popts)?;
     let mut notes = Vec::new();
     let mut warnings: Vec<String> = Vec::new();
     // the clock step's own lines say when the fitted clock replaced the times
@@ -91,10 +102,10 @@ pub fn apply_calibration(
             .filter(|w| w.starts_with("clock:"))
             .cloned(),
     );
-    let mut out = prepared.log.clone();
+    let mut out = std::mem::take(&mut prepared.log);
     match (accel, opts.no_accel) {
         (Some(a), false) => {
-            out = a.apply_log(&out);
+            a.apply_in_place(&mut out);
             notes.push("accel: the params file's accelerometer calibration is applied".into());
         }
         (Some(_), true) => notes.push("accel: left uncalibrated (--no-accel)".into()),
@@ -126,7 +137,7 @@ pub fn apply_calibration(
         let Some(b) = rebias(&poses, &p, &g) else {
             return Err(Error::bad_input(format!(
                 "{}: --rebias needs static intervals in the log, and none was found",
-                log.name()
+                name
             )));
         };
         let old = [q[9], q[10], q[11]];

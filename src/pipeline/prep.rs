@@ -41,7 +41,7 @@ pub fn prepare_log(log: &ImuLog, opts: &PipelineOptions) -> Result<PreparedLog> 
     let mut prepared = prepare(log, &popts)?;
     let accel = match &opts.accel {
         Some(m) => {
-            prepared.log = m.apply_log(&prepared.log);
+            m.apply_in_place(&mut prepared.log);
             Some(m.clone())
         }
         None => prepared.accel.as_ref().map(|f| f.model.clone()),

@@ -215,8 +215,13 @@ impl AccelModel {
     /// A copy of `log` with every accelerometer sample calibrated.
     pub fn apply_log(&self, log: &ImuLog) -> ImuLog {
         let mut out = log.clone();
-        out.accel.iter_mut().for_each(|a| *a = self.apply(*a));
+        self.apply_in_place(&mut out);
         out
+    }
+
+    /// Calibrate every accelerometer sample of `log` in place (no copy of the log).
+    pub fn apply_in_place(&self, log: &mut ImuLog) {
+        log.accel.iter_mut().for_each(|a| *a = self.apply(*a));
     }
 
     fn from_params(x: &[f64; 9]) -> Self {

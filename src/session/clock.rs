@@ -160,6 +160,13 @@ impl ClockReport {
     /// `log` with the decided times: the fitted ones when `applied` is `Fit`, else as they
     /// are (the gap list stays in this report).
     pub fn apply(&self, log: &ImuLog) -> Result<ImuLog, SessionError> {
+        let mut out = log.clone();
+        self.apply_in_place(&mut out)?;
+        Ok(out)
+    }
+
+    /// [`ClockReport::apply`] on the log itself (no copy).
+    pub fn apply_in_place(&self, log: &mut ImuLog) -> Result<(), SessionError> {
         if log.len() != self.samples || self.sample_numbers.len() != self.samples {
             return Err(SessionError::LogMismatch {
                 log: log.name(),
@@ -168,13 +175,12 @@ impl ClockReport {
                 found: log.len(),
             });
         }
-        let mut out = log.clone();
         if self.applied == ClockMode::Fit {
-            for (t, &n) in out.t.iter_mut().zip(&self.sample_numbers) {
+            for (t, &n) in log.t.iter_mut().zip(&self.sample_numbers) {
                 *t = self.offset_s + self.period_s * n as f64;
             }
         }
-        Ok(out)
+        Ok(())
     }
 }
 

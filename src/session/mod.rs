@@ -125,8 +125,16 @@ pub struct Prepared {
 /// parts or whose poses do not determine the accelerometer gives warnings instead.
 pub fn prepare(log: &ImuLog, opts: &PrepareOptions) -> Result<Prepared, SessionError> {
     opts.check()?;
-    let clock = analyse_clock(log, &opts.clock)?;
-    let mut out = clock.apply(log)?;
+    prepare_owned(log.clone(), opts)
+}
+
+/// [`prepare`] on a log it may keep (the prepared log is this one, changed in place: no
+/// copy of the samples).
+pub fn prepare_owned(log: ImuLog, opts: &PrepareOptions) -> Result<Prepared, SessionError> {
+    opts.check()?;
+    let clock = analyse_clock(&log, &opts.clock)?;
+    let mut out = log;
+    clock.apply_in_place(&mut out)?;
     let mut warnings: Vec<String> = clock
         .warnings
         .iter()
@@ -168,7 +176,7 @@ pub fn prepare(log: &ImuLog, opts: &PrepareOptions) -> Result<Prepared, SessionE
         match fit {
             Ok(f) => {
                 warnings.extend(f.warnings.iter().map(|w| format!("accel: {w}")));
-                out = f.model.apply_log(&out);
+                f.model.apply_in_place(&mut out);
                 accel = Some(f);
             }
             Err(

@@ -327,18 +327,42 @@ fn channels(log: &ImuLog, a: usize, b: usize) -> Vec<[f64; 6]> {
         .collect()
 }
 
+/// The six channels of a log, read in place (no copy of the samples).
+#[derive(Clone, Copy)]
+struct Ch<'a>(&'a ImuLog);
+
+impl Ch<'_> {
+    /// Sample `k` as (accel m/s², gyro rad/s).
+    #[inline]
+    fn at(&self, k: usize) -> [f64; 6] {
+        let (f, w) = (self.0.accel[k], self.0.gyro[k]);
+        [f[0], f[1], f[2], w[0], w[1], w[2]]
+    }
+
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+}
+
 /// Mean and sample std (two-pass) of each channel of `x` (>= 2 rows).
 fn range_stats(x: &[[f64; 6]]) -> ([f64; 6], [f64; 6]) {
-    let n = x.len().max(1) as f64;
+    range_stats_by(x.len(), |k| x[k])
+}
+
+/// [`range_stats`] of the `n` rows `row(0..n)`.
+fn range_stats_by(n_rows: usize, row: impl Fn(usize) -> [f64; 6]) -> ([f64; 6], [f64; 6]) {
+    let n = n_rows.max(1) as f64;
     let mut mean = [0.0; 6];
-    for r in x {
+    for k in 0..n_rows {
+        let r = row(k);
         for c in 0..6 {
             mean[c] += r[c];
         }
     }
     mean.iter_mut().for_each(|m| *m /= n);
     let mut var = [0.0; 6];
-    for r in x {
+    for k in 0..n_rows {
+        let r = row(k);
         for c in 0..6 {
             var[c] += (r[c] - mean[c]).powi(2);
         }
@@ -348,11 +372,12 @@ fn range_stats(x: &[[f64; 6]]) -> ([f64; 6], [f64; 6]) {
 }
 
 /// Quantisation noise `LSB/√12` of each channel (LSB: smallest non-zero step).
-fn quantisation_noise(x: &[[f64; 6]]) -> [f64; 6] {
+fn quantisation_noise(x: Ch) -> [f64; 6] {
     let mut lsb = [f64::INFINITY; 6];
-    for w in x.windows(2) {
+    for k in 1..x.len() {
+        let (a, b) = (x.at(k - 1), x.at(k));
         for c in 0..6 {
-            let d = (w[1][c] - w[0][c]).abs();
+            let d = (b[c] - a[c]).abs();
             if d > 0.0 && d < lsb[c] {
                 lsb[c] = d;
             }
@@ -385,8 +410,8 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
         });
     }
     let w = w as usize;
-    let x = channels(log, 0, n);
-    let (floor, noise) = noise_floor(log, &x, w, opts.threshold_sigmas)?;
+    let x = Ch(log);
+    let (floor, noise) = noise_floor(log, x, w, opts.threshold_sigmas)?;
     let thresholds = thresholds(&floor, opts);
     let mut report = StaticReport {
         intervals: Vec::new(),
@@ -399,11 +424,11 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
     };
     let mut limits = report.limits();
     limits.noise = noise;
-    let cover = static_cover(&x, w, &limits);
+    let cover = static_cover(x, w, &limits);
     let guard = (opts.edge_guard_s * rate).round() as usize;
     let mut short = 0;
     for (s, e) in runs(&cover) {
-        let (mut s, mut e) = trim(&x, s, e, w, &limits, opts.edge_sigmas);
+        let (mut s, mut e) = trim(x, s, e, w, &limits, opts.edge_sigmas);
         if s > 0 {
             s = s.saturating_add(guard);
         }
@@ -446,15 +471,17 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
 }
 
 /// Block statistics of `x` for blocks of `w` samples.
-fn blocks(x: &[[f64; 6]], w: usize) -> Vec<([f64; 6], [f64; 6])> {
-    x.chunks_exact(w).map(range_stats).collect()
+fn blocks(x: Ch, w: usize) -> Vec<([f64; 6], [f64; 6])> {
+    (0..x.len() / w)
+        .map(|b| range_stats_by(w, |i| x.at(b * w + i)))
+        .collect()
 }
 
 /// Measure the noise floor from the quiet blocks (module docs); also the noise std per
 /// channel in SI (accel m/s², gyro rad/s) with the quantisation and numerical floors.
 fn noise_floor(
     log: &ImuLog,
-    x: &[[f64; 6]],
+    x: Ch,
     w: usize,
     k: f64,
 ) -> Result<(NoiseFloor, [f64; 6]), SessionError> {
@@ -548,18 +575,18 @@ fn thresholds(f: &NoiseFloor, opts: &StaticOptions) -> Thresholds {
 
 /// Which samples some static window covers. Moving sums are restarted every `w` windows
 /// about a fresh reference, so their rounding error stays at the level of `w` samples.
-fn static_cover(x: &[[f64; 6]], w: usize, l: &Limits) -> Vec<bool> {
+fn static_cover(x: Ch, w: usize, l: &Limits) -> Vec<bool> {
     let n = x.len();
     let nw = n + 1 - w;
-    let mut delta = vec![0i64; n + 1];
+    let mut delta = vec![0i32; n + 1];
     let (mut s1, mut s2, mut rf) = ([0.0; 6], [0.0; 6], [0.0; 6]);
     let inv = 1.0 / w as f64;
     for j in 0..nw {
         if j % w == 0 {
-            rf = x[j];
+            rf = x.at(j);
             s1 = [0.0; 6];
             s2 = [0.0; 6];
-            for r in &x[j..j + w] {
+            for r in (j..j + w).map(|k| x.at(k)) {
                 for c in 0..6 {
                     let d = r[c] - rf[c];
                     s1[c] += d;
@@ -567,7 +594,7 @@ fn static_cover(x: &[[f64; 6]], w: usize, l: &Limits) -> Vec<bool> {
                 }
             }
         } else {
-            let (old, new) = (&x[j - 1], &x[j + w - 1]);
+            let (old, new) = (x.at(j - 1), x.at(j + w - 1));
             for c in 0..6 {
                 let (a, b) = (old[c] - rf[c], new[c] - rf[c]);
                 s1[c] += b - a;
@@ -586,7 +613,7 @@ fn static_cover(x: &[[f64; 6]], w: usize, l: &Limits) -> Vec<bool> {
             delta[j + w] -= 1;
         }
     }
-    let mut acc = 0i64;
+    let mut acc = 0i32;
     (0..n)
         .map(|k| {
             acc += delta[k];
@@ -613,13 +640,13 @@ fn runs(cover: &[bool]) -> Vec<(usize, usize)> {
 }
 
 /// Trim transition samples off both ends of the run `[s, e)` (module docs).
-fn trim(x: &[[f64; 6]], s: usize, e: usize, w: usize, l: &Limits, edge: f64) -> (usize, usize) {
+fn trim(x: Ch, s: usize, e: usize, w: usize, l: &Limits, edge: f64) -> (usize, usize) {
     let mut med = [0.0; 3];
     for (c, m) in med.iter_mut().enumerate() {
-        *m = median(&x[s..e].iter().map(|r| r[c]).collect::<Vec<_>>());
+        *m = median(&(s..e).map(|k| x.at(k)[c]).collect::<Vec<_>>());
     }
     let bad = |k: usize| {
-        let r = &x[k];
+        let r = x.at(k);
         (0..3).any(|c| {
             (r[c] - med[c]).abs() > edge * l.noise[c]
                 || (r[c + 3] - l.bias[c]).abs() > edge * l.noise[c + 3] + l.rate[c]
