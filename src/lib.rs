@@ -25,7 +25,7 @@
 //! - `report`: tables, figures, markdown, machine metadata.
 //! - the core, itself ordered (each imports only modules listed before it):
 //!   `dual`, `fsio`, `optim` (no gyro knowledge) / `imu` / `model` / `attitude` /
-//!   `objective` / `calibrate` / `survey` / `sim` / `error` (the one error type, on top
+//!   `objective` / `calibrate` / `survey` / `noise` / `sim` / `error` (the one error type, on top
 //!   of the core because it gathers every module's error).
 //!
 //! Inside a folder module, `mod.rs` is the top: its children import each other in the
@@ -65,6 +65,7 @@ pub mod experiment;
 pub mod fsio;
 pub mod imu;
 pub mod model;
+pub mod noise;
 pub mod objective;
 pub mod optim;
 pub mod pipeline;

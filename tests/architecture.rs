@@ -25,6 +25,7 @@ const CORE_ORDER: &[&str] = &[
     "objective",
     "calibrate",
     "survey",
+    "noise",
     "sim",
     "error",
     "pipeline",

@@ -747,3 +747,27 @@ fn the_real_log_round_trips_through_params_json() {
     );
     assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
 }
+
+#[test]
+fn allan_reports_every_axis_and_writes_its_files() {
+    let d = tmp();
+    let log = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/allan_input.csv");
+    let out = d.path().join("noise");
+    let o = ok(&["allan", s(&log), "--out", s(&out), "--json"]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let axes = v["axes"].as_array().unwrap();
+    assert_eq!(axes.len(), 6);
+    // gyro x: white noise of 2e-3 rad/s per sample at 100 Hz (scripts/allan_reference.py)
+    // is an angle random walk of 2e-3 * sqrt(0.01) rad/sqrt(s) = 0.6875 deg/sqrt(h)
+    let arw = axes[0]["white"]["value"].as_f64().unwrap();
+    assert!((arw / 0.6875 - 1.0).abs() < 0.1, "ARW {arw}");
+    assert_eq!(axes[0]["white"]["determined"], true);
+    for f in ["allan.csv", "allan.json", "allan.svg", "allan.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("ARW") && err.contains("deg/sqrt(h)"), "{err}");
+    // bad input: exit 2
+    let bad = write(d.path(), "bad.csv", "t,gx\n0,1\n");
+    assert_eq!(run(&["allan", s(&bad)]).status.code(), Some(2));
+}

@@ -41,6 +41,8 @@ pub enum Command {
     Compensate(CompensateCmd),
     /// Inclination, toolface (and azimuth) every N seconds, accelerometer vs gyro.
     Survey(SurveyCmd),
+    /// Noise of a static log: Allan deviation per axis, random walks, bias instability.
+    Allan(AllanCmd),
     /// Run one of the paper's experiments with statistics, figures and a report.
     Experiment(ExperimentCmd),
     /// Both experiments and the real log with fewer runs: the built-in showcase.
@@ -598,6 +600,23 @@ pub struct DemoCmd {
     /// The real log's folder.
     #[arg(long, default_value = crate::experiment::real::DEFAULT_DATA)]
     pub data: PathBuf,
+}
+
+/// `gyrocomp allan`.
+#[derive(Args, Debug)]
+pub struct AllanCmd {
+    /// Reading options.
+    #[command(flatten)]
+    pub log: LogArgs,
+    /// Folder for allan.csv (the curves), allan.json and allan.svg/png (the figure).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 /// `gyrocomp bench`.

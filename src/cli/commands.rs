@@ -27,6 +27,7 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::CalibrateAccel(a) => super::calibrate::calibrate_accel_cmd(a),
         Command::Compensate(a) => compensate(a),
         Command::Survey(a) => survey_cmd(a),
+        Command::Allan(a) => allan_cmd(a),
         Command::Experiment(a) => experiment(a),
         Command::Demo(a) => demo_cmd(a),
         Command::Bench(a) => bench_cmd(a),
@@ -509,6 +510,39 @@ fn interpolate(s: &[(f64, f64)], t: f64) -> Option<f64> {
     }
     let ((t0, v0), (t1, v1)) = (s[k - 1], s[k]);
     Some(v0 + (v1 - v0) * (t - t0) / (t1 - t0))
+}
+
+/// `gyrocomp allan`.
+fn allan_cmd(a: AllanCmd) -> Result<()> {
+    if let Some(d) = &a.out {
+        create_dir(d)?;
+        check_out(&d.join("allan.json"))?;
+    }
+    let log = load_log(&a.log)?;
+    let start = std::time::Instant::now();
+    let r = with_threads(a.threads, || crate::noise::analyse(&log))?;
+    let elapsed = start.elapsed().as_secs_f64();
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    eprint!("{}", r.to_text());
+    eprintln!("{elapsed:.3} s (Allan deviation of 6 axes)");
+    let doc = serde_json::to_value(&r).map_err(|e| Error::Internal(e.to_string()))?;
+    if let Some(d) = &a.out {
+        write_atomic(&d.join("allan.csv"), r.to_csv().as_bytes())
+            .map_err(|e| Error::io(&d.join("allan.csv"), "cannot write", e))?;
+        crate::report::write_json(&d.join("allan.json"), &doc)?;
+        let fig = crate::report::noise::allan_figure(&r);
+        crate::report::figure::save(&fig, d, "allan")?;
+        eprintln!(
+            "wrote allan.csv, allan.json, allan.svg, allan.png -> {}",
+            d.display()
+        );
+    }
+    if a.json {
+        println!("{doc}");
+    }
+    Ok(())
 }
 
 fn create_dir(dir: &Path) -> Result<()> {

@@ -6,6 +6,7 @@
 
 pub mod figure;
 pub mod files;
+pub mod noise;
 pub mod table;
 
 pub use figure::{Figure, Panel, Series, Style};

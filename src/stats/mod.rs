@@ -4,8 +4,10 @@
 //! - [`samples`]: mean, spread, quantiles; Wilcoxon's rank-sum test (independent runs).
 //! - [`signed_rank`]: Wilcoxon's signed-rank test (paired items).
 //! - [`autocorr`]: the integrated autocorrelation time of a series;
-//! - [`dist`]: log-gamma, the incomplete beta function and the F distribution's tail.
+//! - [`dist`]: log-gamma, the incomplete beta function and the F distribution's tail;
+//! - [`allan`]: the overlapping Allan deviation and the noise terms on its slopes.
 
+pub mod allan;
 pub mod autocorr;
 pub mod dist;
 pub mod samples;
