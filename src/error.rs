@@ -62,6 +62,9 @@ pub enum Error {
     /// Preparing a real log (clock, statics, accelerometer, sections).
     #[error(transparent)]
     Session(#[from] SessionError),
+    /// Reading or writing another tool's calibration file.
+    #[error(transparent)]
+    Interop(#[from] crate::interop::InteropError),
     /// An option or input the user can fix, in words.
     #[error("{0}")]
     BadInput(String),
@@ -125,6 +128,7 @@ impl Error {
             Error::Session(SessionError::Io { .. }) => Kind::Io,
             Error::Session(e) if !e.is_bad_input() => Kind::Internal,
             Error::Session(_) => Kind::BadInput,
+            Error::Interop(_) => Kind::BadInput,
             Error::Io { .. } => Kind::Io,
             Error::Internal(_) => Kind::Internal,
             Error::Context { source, .. } => source.kind(),

@@ -25,7 +25,7 @@
 //! - `report`: tables, figures, markdown, machine metadata.
 //! - the core, itself ordered (each imports only modules listed before it):
 //!   `dual`, `fsio`, `optim` (no gyro knowledge) / `imu` / `model` / `attitude` /
-//!   `objective` / `calibrate` / `survey` / `noise` / `sim` / `error` (the one error type, on top
+//!   `objective` / `calibrate` / `survey` / `noise` / `interop` / `sim` / `error` (the one error type, on top
 //!   of the core because it gathers every module's error).
 //!
 //! Inside a folder module, `mod.rs` is the top: its children import each other in the
@@ -64,6 +64,7 @@ pub mod error;
 pub mod experiment;
 pub mod fsio;
 pub mod imu;
+pub mod interop;
 pub mod model;
 pub mod noise;
 pub mod objective;

@@ -26,6 +26,7 @@ const CORE_ORDER: &[&str] = &[
     "calibrate",
     "survey",
     "noise",
+    "interop",
     "sim",
     "error",
     "pipeline",

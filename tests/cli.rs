@@ -61,6 +61,9 @@ fn every_command_has_help() {
         "calibrate-accel",
         "compensate",
         "survey",
+        "allan",
+        "export",
+        "import",
         "experiment",
         "demo",
         "bench",
@@ -770,4 +773,134 @@ fn allan_reports_every_axis_and_writes_its_files() {
     // bad input: exit 2
     let bad = write(d.path(), "bad.csv", "t,gx\n0,1\n");
     assert_eq!(run(&["allan", s(&bad)]).status.code(), Some(2));
+}
+
+/// The rows of a canonical CSV as numbers.
+fn csv_rows(p: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+/// Every value of `a` within `tol` (relative to the value, absolute below 1) of `b`.
+fn rows_close(a: &[Vec<f64>], b: &[Vec<f64>], tol: f64, what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: rows");
+    for (k, (ra, rb)) in a.iter().zip(b).enumerate() {
+        for (x, y) in ra.iter().zip(rb) {
+            assert!(
+                (x - y).abs() <= tol * x.abs().max(1.0),
+                "{what}: row {k}: {x} vs {y}"
+            );
+        }
+    }
+}
+
+#[test]
+fn exported_calibrations_apply_as_their_tools_apply_them() {
+    // the committed exports are what gyrocomp writes, and imucal (the package) and imu_tk's
+    // model (scripts/interop_reference.py) applied to them give gyrocomp's compensated log
+    let d = tmp();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let params = data.join("interop_params.json");
+    let raw = data.join("interop_raw.csv");
+    let cal = d.path().join("cal.json");
+    ok(&["export", s(&params), "--format", "imucal", "--out", s(&cal)]);
+    assert_eq!(json(&cal), json(&data.join("interop_imucal.json")));
+    let prefix = d.path().join("tk");
+    let o = ok(&[
+        "export",
+        s(&params),
+        "--format",
+        "imu_tk",
+        "--out",
+        s(&prefix),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no g-sensitivity"));
+    for f in ["gyro", "acc"] {
+        let ours = std::fs::read_to_string(d.path().join(format!("tk_{f}.calib"))).unwrap();
+        let committed = std::fs::read_to_string(data.join(format!("interop_{f}.calib"))).unwrap();
+        assert_eq!(ours, committed, "{f}");
+    }
+    // imucal: P, b, G and the accelerometer block, as gyrocomp's compensate
+    let comp = d.path().join("comp.csv");
+    ok(&[
+        "compensate",
+        s(&raw),
+        "--params",
+        s(&params),
+        "--clock",
+        "as-is",
+        "--out",
+        s(&comp),
+    ]);
+    rows_close(
+        &csv_rows(&comp),
+        &csv_rows(&data.join("interop_applied_imucal.csv")),
+        1e-12,
+        "imucal",
+    );
+    // imu_tk has no G: compare with the params it gives back (G dropped)
+    let back = d.path().join("back.json");
+    ok(&[
+        "import",
+        s(&d.path().join("tk_gyro.calib")),
+        "--accel",
+        s(&d.path().join("tk_acc.calib")),
+        "--format",
+        "imu_tk",
+        "--out",
+        s(&back),
+    ]);
+    ok(&[
+        "compensate",
+        s(&raw),
+        "--params",
+        s(&back),
+        "--clock",
+        "as-is",
+        "--out",
+        s(&comp),
+    ]);
+    rows_close(
+        &csv_rows(&comp),
+        &csv_rows(&data.join("interop_applied_imu_tk.csv")),
+        1e-12,
+        "imu_tk",
+    );
+    // import then export round trip: the same params to 1e-12
+    ok(&["import", s(&cal), "--format", "imucal", "--out", s(&back)]);
+    let (a, b) = (q_of(&json(&params)), q_of(&json(&back)));
+    for k in 0..12 {
+        assert!((a[k] - b[k]).abs() < 1e-12, "q[{k}] {} vs {}", a[k], b[k]);
+    }
+    // Kalibr: noise from a static log, in Kalibr's keys
+    let yaml = d.path().join("imu.yaml");
+    ok(&[
+        "export",
+        s(&data.join("allan_input.csv")),
+        "--format",
+        "kalibr",
+        "--out",
+        s(&yaml),
+    ]);
+    let y = std::fs::read_to_string(&yaml).unwrap();
+    for key in [
+        "gyroscope_noise_density:",
+        "gyroscope_random_walk:",
+        "accelerometer_noise_density:",
+        "update_rate: 100",
+    ] {
+        assert!(y.contains(key), "{key}\n{y}");
+    }
+    // bad files: exit 2
+    let bad = write(d.path(), "bad.calib", "1 2 x\n");
+    assert_eq!(
+        run(&["import", s(&bad), "--format", "imu_tk", "--out", s(&back)])
+            .status
+            .code(),
+        Some(2)
+    );
 }

@@ -43,6 +43,10 @@ pub enum Command {
     Survey(SurveyCmd),
     /// Noise of a static log: Allan deviation per axis, random walks, bias instability.
     Allan(AllanCmd),
+    /// Write a calibration in another tool's format (imu_tk, imucal; Kalibr's noise yaml).
+    Export(ExportCmd),
+    /// Read another tool's calibration file into a params.json.
+    Import(ImportCmd),
     /// Run one of the paper's experiments with statistics, figures and a report.
     Experiment(ExperimentCmd),
     /// Both experiments and the real log with fewer runs: the built-in showcase.
@@ -617,6 +621,54 @@ pub struct AllanCmd {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+}
+
+/// The formats of `export` and `import`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum InteropFormat {
+    /// imu_tk's CalibratedTriad text files: X = T K (X_raw - B).
+    #[value(name = "imu_tk")]
+    ImuTk,
+    /// imucal's calibration JSON (Ferraris, format 2.0.0).
+    Imucal,
+    /// Kalibr's imu.yaml noise model (export only, from a static log).
+    Kalibr,
+}
+
+/// `gyrocomp export`.
+#[derive(Args, Debug)]
+pub struct ExportCmd {
+    /// params.json (imu_tk, imucal), or a static IMU log (kalibr: its Allan deviation).
+    pub input: PathBuf,
+    /// The format.
+    #[arg(long, value_enum)]
+    pub format: InteropFormat,
+    /// Output: a file (imucal, kalibr) or a prefix (imu_tk: PREFIX_gyro.calib,
+    /// PREFIX_acc.calib).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Reading options of the static log (kalibr).
+    #[command(flatten)]
+    pub read: ReadArgs,
+    /// The IMU topic written into Kalibr's yaml.
+    #[arg(long, default_value = "/imu0")]
+    pub topic: String,
+}
+
+/// `gyrocomp import`.
+#[derive(Args, Debug)]
+pub struct ImportCmd {
+    /// The other tool's file (imu_tk: the gyro's CalibratedTriad file).
+    pub input: PathBuf,
+    /// The format (imu_tk or imucal).
+    #[arg(long, value_enum)]
+    pub format: InteropFormat,
+    /// imu_tk: the accelerometer's CalibratedTriad file.
+    #[arg(long)]
+    pub accel: Option<PathBuf>,
+    /// The params.json to write.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// `gyrocomp bench`.

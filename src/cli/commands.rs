@@ -28,6 +28,8 @@ pub fn run(cmd: Command) -> Result<()> {
         Command::Compensate(a) => compensate(a),
         Command::Survey(a) => survey_cmd(a),
         Command::Allan(a) => allan_cmd(a),
+        Command::Export(a) => export_cmd(a),
+        Command::Import(a) => import_cmd(a),
         Command::Experiment(a) => experiment(a),
         Command::Demo(a) => demo_cmd(a),
         Command::Bench(a) => bench_cmd(a),
@@ -510,6 +512,101 @@ fn interpolate(s: &[(f64, f64)], t: f64) -> Option<f64> {
     }
     let ((t0, v0), (t1, v1)) = (s[k - 1], s[k]);
     Some(v0 + (v1 - v0) * (t - t0) / (t1 - t0))
+}
+
+/// `gyrocomp export`.
+fn export_cmd(a: ExportCmd) -> Result<()> {
+    use crate::interop::{export_imu_tk, export_imucal, export_kalibr, Bundle};
+    let write = |p: &Path, text: &str| -> Result<()> {
+        write_atomic(p, text.as_bytes()).map_err(|e| Error::io(p, "cannot write", e))?;
+        eprintln!("wrote {}", p.display());
+        Ok(())
+    };
+    if a.format == InteropFormat::Kalibr {
+        check_out(&a.out)?;
+        let log = read_csv(&a.input, &a.read.options())?;
+        let r = crate::noise::analyse(&log);
+        return write(&a.out, &export_kalibr(&r, &a.topic));
+    }
+    let bundle = Bundle {
+        gyro: load_model(Some(&a.input))?,
+        accel: load_accel(&a.input)?,
+    };
+    match a.format {
+        InteropFormat::Imucal => {
+            check_out(&a.out)?;
+            write(&a.out, &export_imucal(&bundle)?)
+        }
+        _ => {
+            let name = a
+                .out
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let gyro_path = a.out.with_file_name(format!("{name}_gyro.calib"));
+            let acc_path = a.out.with_file_name(format!("{name}_acc.calib"));
+            check_out(&gyro_path)?;
+            let (g, acc, warnings) = export_imu_tk(&bundle)?;
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
+            write(&gyro_path, &g)?;
+            if let Some(t) = acc {
+                write(&acc_path, &t)?;
+            }
+            eprintln!("imu_tk applies X = T K (X_raw - B) to each sensor");
+            Ok(())
+        }
+    }
+}
+
+/// `gyrocomp import`.
+fn import_cmd(a: ImportCmd) -> Result<()> {
+    use crate::interop::{import_imu_tk, import_imucal};
+    check_out(&a.out)?;
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read", e));
+    let name = a.input.display().to_string();
+    let (bundle, warnings) = match a.format {
+        InteropFormat::ImuTk => {
+            let g = read(&a.input)?;
+            let acc = a.accel.as_deref().map(read).transpose()?;
+            let acc_name = a
+                .accel
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default();
+            (
+                import_imu_tk((&g, &name), acc.as_deref().map(|t| (t, acc_name.as_str())))?,
+                Vec::new(),
+            )
+        }
+        InteropFormat::Imucal => import_imucal(&read(&a.input)?, &name)?,
+        InteropFormat::Kalibr => {
+            return Err(Error::bad_input(
+                "Kalibr's imu.yaml holds noise densities, not a calibration: nothing to import",
+            ))
+        }
+    };
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    let m = &bundle.gyro;
+    let p = m.p;
+    let cond = p.singular_values().max() / p.singular_values().min();
+    if !m.is_finite() || cond.is_nan() || cond > 1e3 {
+        return Err(Error::bad_input(format!(
+            "{name}: the imported P is not plausible (condition number {cond:.3e})"
+        )));
+    }
+    let mut doc = serde_json::to_value(m.to_json()).map_err(|e| Error::Internal(e.to_string()))?;
+    doc["accel"] = serde_json::to_value(&bundle.accel).unwrap_or_default();
+    doc["imported_from"] =
+        serde_json::json!({ "file": name, "format": format!("{:?}", a.format).to_lowercase() });
+    doc["warnings"] = serde_json::json!(warnings);
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::Internal(e.to_string()))?;
+    write_atomic(&a.out, text.as_bytes()).map_err(|e| Error::io(&a.out, "cannot write", e))?;
+    eprintln!("wrote {} (w = P (w_raw - b - G f))", a.out.display());
+    Ok(())
 }
 
 /// `gyrocomp allan`.
