@@ -345,6 +345,12 @@ fn the_streaming_reader_and_the_csv_crate_agree() {
             text = line_ends(&text, &mut rng);
         }
         let block = [1, 2, 3, 7, 64, 1 << 20][rng.gen_range(0..6)];
+        // a header without a comma makes a whitespace-separated file, which only the
+        // streaming path reads (the csv crate splits at commas): nothing to compare
+        let first = text.lines().find(|l| !l.trim().is_empty());
+        if first.is_some_and(|l| !l.contains(',')) {
+            continue;
+        }
         let fast = read_csv_str_in_blocks(&text, "f.csv", &opts, block);
         let slow = read_csv_str_by_csv_crate(&text, "f.csv", &opts);
         match (fast, slow) {

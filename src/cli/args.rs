@@ -77,6 +77,19 @@ pub struct ReadArgs {
     /// Longest time step accepted, s.
     #[arg(long, default_value_t = Plausibility::default().max_step_s)]
     pub max_step_s: f64,
+    /// Raw counts: gyro unit per count (value = (count - zero offset) * scale).
+    #[arg(long, allow_negative_numbers = true)]
+    pub gyro_scale: Option<f64>,
+    /// Raw counts: accelerometer unit per count.
+    #[arg(long, allow_negative_numbers = true)]
+    pub accel_scale: Option<f64>,
+    /// Raw counts: the zero offset subtracted from every gyro and accelerometer count.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub zero_offset: f64,
+    /// imu_tk's pair of ASCII files: the log is the gyro file and this the
+    /// accelerometer's, each line `t x y z` (no header, `#` comments).
+    #[arg(long)]
+    pub accel_file: Option<PathBuf>,
 }
 
 impl ReadArgs {
@@ -91,7 +104,18 @@ impl ReadArgs {
                 min_step_s: self.min_step_s,
                 max_step_s: self.max_step_s,
             },
+            gyro_scale: self.gyro_scale,
+            accel_scale: self.accel_scale,
+            zero_offset: self.zero_offset,
         }
+    }
+
+    /// Read a log with these options (imu_tk's pair when `--accel-file` is given).
+    pub fn read(&self, path: &std::path::Path) -> crate::error::Result<crate::imu::ImuLog> {
+        Ok(match &self.accel_file {
+            Some(a) => crate::imu::read_imu_tk_pair(path, a, &self.options())?,
+            None => crate::imu::read_csv(path, &self.options())?,
+        })
     }
 }
 
@@ -508,6 +532,9 @@ pub struct CompensateCmd {
     /// Output CSV (canonical columns, rad/s and m/s^2).
     #[arg(long)]
     pub out: PathBuf,
+    /// Print a summary as JSON on stdout (samples, output, the model applied, notes).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `gyrocomp survey`.

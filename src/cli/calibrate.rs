@@ -7,7 +7,7 @@ use super::progress::Progress;
 use crate::calibrate::MethodKind;
 use crate::error::{Error, Result};
 use crate::fsio::write_atomic;
-use crate::imu::{read_csv, ImuLog};
+use crate::imu::ImuLog;
 use crate::pipeline::apply::load_accel;
 use crate::pipeline::prep::prepare_log;
 use crate::pipeline::{
@@ -83,7 +83,7 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
     let logs: Vec<ImuLog> = a
         .logs
         .iter()
-        .map(|p| Ok(read_csv(p, &a.read.options())?))
+        .map(|p| a.read.read(p))
         .collect::<Result<_>>()?;
     let opts = pipeline_options(&a, &logs)?;
     opts.calib.check()?;
@@ -224,7 +224,7 @@ pub fn summarise_real(r: &RealCalibration, first: &ImuLog) {
 /// `gyrocomp calibrate-accel`.
 pub fn calibrate_accel_cmd(a: CalibrateAccelCmd) -> Result<()> {
     super::commands::check_out(&a.out)?;
-    let log = read_csv(&a.log.log, &a.log.read_options())?;
+    let log = a.log.read.read(&a.log.log)?;
     let mut prepare = PrepareOptions {
         clock: a.clock.options(),
         ..PrepareOptions::default()

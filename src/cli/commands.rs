@@ -8,7 +8,7 @@ use crate::experiment::common::Meta;
 use crate::experiment::runs::Tracker;
 use crate::experiment::{bench, demo, drilling, real, turntable};
 use crate::fsio::write_atomic;
-use crate::imu::{read_csv, write_csv, ImuLog};
+use crate::imu::{write_csv, ImuLog};
 use crate::model::ErrorModel;
 use crate::objective::Objective;
 use crate::pipeline::apply::{
@@ -38,7 +38,7 @@ pub fn run(cmd: Command) -> Result<()> {
 
 /// Read a log with the user's reading options.
 pub fn load_log(a: &LogArgs) -> Result<ImuLog> {
-    Ok(read_csv(&a.log, &a.read_options())?)
+    a.read.read(&a.log)
 }
 
 /// Read a model file, or the nominal model.
@@ -358,6 +358,16 @@ fn compensate(a: CompensateCmd) -> Result<()> {
     ap.model.compensate_all(gyro, accel);
     write_csv(&a.out, &log)?;
     eprintln!("compensated {} samples -> {}", log.len(), a.out.display());
+    if a.json {
+        let doc = serde_json::json!({
+            "samples": log.len(),
+            "out": a.out.display().to_string(),
+            "model": ap.model.to_json(),
+            "notes": ap.notes,
+            "warnings": ap.warnings,
+        });
+        println!("{doc}");
+    }
     Ok(())
 }
 
@@ -524,7 +534,7 @@ fn export_cmd(a: ExportCmd) -> Result<()> {
     };
     if a.format == InteropFormat::Kalibr {
         check_out(&a.out)?;
-        let log = read_csv(&a.input, &a.read.options())?;
+        let log = a.read.read(&a.input)?;
         let r = crate::noise::analyse(&log);
         return write(&a.out, &export_kalibr(&r, &a.topic));
     }

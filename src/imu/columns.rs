@@ -289,13 +289,20 @@ pub(super) struct Col {
     pub(super) header: String,
     /// Conversion to SI: multiply by this ...
     pub(super) mul: f64,
-    /// ... then divide by this.
+    /// ... then divide by this ...
     div: f64,
+    /// ... after subtracting this (raw counts' zero offset).
+    offset: f64,
 }
 
 impl Col {
     /// The value in SI units.
     pub(super) fn convert(&self, v: f64) -> f64 {
+        let v = if self.offset == 0.0 {
+            v
+        } else {
+            v - self.offset
+        };
         if self.div == 1.0 {
             v * self.mul
         } else {
@@ -391,11 +398,18 @@ pub(super) fn parse_header(
                 Some(_) => {}
             }
         }
+        // raw counts: (value - zero offset) * scale, in the column's unit
+        let (scale, offset) = match role {
+            Role::Gyro(_) => (opts.gyro_scale.unwrap_or(1.0), opts.zero_offset),
+            Role::Accel(_) => (opts.accel_scale.unwrap_or(1.0), opts.zero_offset),
+            _ => (1.0, 0.0),
+        };
         let col = Col {
             idx,
             header: header.clone(),
-            mul,
+            mul: mul * scale,
             div,
+            offset,
         };
         let slot = layout.slot(role);
         if let Some(prev) = slot {

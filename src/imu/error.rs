@@ -211,6 +211,28 @@ pub enum ImuError {
         rate: f64,
     },
 
+    /// A reading option out of its range (raw-count scale or offset).
+    #[error("{file}: invalid {option} {value}: it must be {expected}")]
+    InvalidOption {
+        /// The file.
+        file: String,
+        /// The option, as on the command line.
+        option: &'static str,
+        /// The value given.
+        value: f64,
+        /// What it must be.
+        expected: &'static str,
+    },
+
+    /// Two files of one log (imu_tk's pair) that do not match row for row.
+    #[error("{file}: {msg}")]
+    PairMismatch {
+        /// The files.
+        file: String,
+        /// What does not match, with the line.
+        msg: String,
+    },
+
     /// The accelerometer norm is far from g everywhere (median outside [0.5 g, 2 g]):
     /// most likely a wrong unit.
     #[error(

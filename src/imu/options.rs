@@ -35,6 +35,13 @@ pub struct ReadOptions {
     pub rate_hz: Option<f64>,
     /// What a sensor can physically read.
     pub limits: Plausibility,
+    /// Raw counts: the gyro columns hold `(value - zero_offset) * gyro_scale` in the gyro
+    /// unit (`None`: 1).
+    pub gyro_scale: Option<f64>,
+    /// Raw counts: the same for the accelerometer columns (`None`: 1).
+    pub accel_scale: Option<f64>,
+    /// Raw counts: subtracted from every gyro and accelerometer value before its scale.
+    pub zero_offset: f64,
 }
 
 /// The physical range of a log's values: beyond it a value is a unit error, a corrupt

@@ -16,7 +16,14 @@
 //! without magnetometer and temperature). Only the CSV that needs a real CSV parser falls
 //! back to the `csv` crate over the whole file: a quote `"` in a data row, or a lone `\r`
 //! line end. Both paths feed the same row checks ([`Rows`]), so they accept and reject the
-//! same files with the same messages (a test holds them to it on mutated logs).
+//! same comma-separated files with the same messages (a test holds them to it on mutated
+//! logs).
+//!
+//! **Other layouts.** A header line may start with `#` (dropped). A header without a
+//! comma and with several names makes a whitespace-separated file: runs of blanks or tabs
+//! separate the values, and later `#` lines are comments (streaming path only). Raw
+//! counts take `gyro_scale`, `accel_scale` and `zero_offset` ([`ReadOptions`]); imu_tk's
+//! pair of ASCII files is read by [`read_imu_tk_pair`].
 
 use super::columns::{accepted_list, parse_header, Col, Layout, Role};
 use super::error::ImuError;
@@ -59,6 +66,91 @@ pub fn read_csv_str(text: &str, name: &str, opts: &ReadOptions) -> Result<ImuLog
     };
     log.source = (!name.is_empty()).then(|| PathBuf::from(name));
     Ok(log)
+}
+
+/// Read imu_tk's pair of ASCII files (its `importAsciiData`): the gyro's and the
+/// accelerometer's, each line `t x y z` separated by blanks or commas, `#` lines and
+/// blank lines skipped, rows matched one to one (the times of a row must agree to a
+/// tenth of the median step). The pair then goes through the same checks as a CSV log
+/// (units, rate and raw-count options apply); a later message names the pair and the
+/// data row plus one as its line.
+pub fn read_imu_tk_pair(gyro: &Path, accel: &Path, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
+    let g = read_triples(gyro)?;
+    let a = read_triples(accel)?;
+    let name = format!("{}+{}", gyro.display(), accel.display());
+    if g.len() != a.len() {
+        return Err(ImuError::PairMismatch {
+            file: name,
+            msg: format!("{} gyro rows but {} accelerometer rows", g.len(), a.len()),
+        });
+    }
+    let mut steps: Vec<f64> = g.windows(2).map(|w| w[1].1[0] - w[0].1[0]).collect();
+    let tol = if steps.is_empty() {
+        0.0
+    } else {
+        let mid = steps.len() / 2;
+        0.1 * steps.select_nth_unstable_by(mid, f64::total_cmp).1.abs()
+    };
+    let mut text = String::with_capacity(g.len() * 120);
+    text.push_str("t,gx,gy,gz,ax,ay,az\n");
+    for ((gl, gv), (al, av)) in g.iter().zip(&a) {
+        if (gv[0] - av[0]).abs() > tol {
+            return Err(ImuError::PairMismatch {
+                file: name,
+                msg: format!(
+                    "gyro line {gl} at t = {} but accelerometer line {al} at t = {}: the rows \
+                     do not match one to one",
+                    gv[0], av[0]
+                ),
+            });
+        }
+        text.push_str(&format!(
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?}\n",
+            gv[0], gv[1], gv[2], gv[3], av[1], av[2], av[3]
+        ));
+    }
+    let mut log = read_bytes(text.as_bytes(), &name, opts)?;
+    log.source = Some(PathBuf::from(name));
+    Ok(log)
+}
+
+/// The `t x y z` rows of one imu_tk file with their lines.
+fn read_triples(path: &Path) -> Result<Vec<(u64, [f64; 4])>, ImuError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ImuError::Io {
+        path: path.to_path_buf(),
+        msg: format!("cannot read: {e}"),
+    })?;
+    let mut out = Vec::new();
+    for (i, l) in text.lines().enumerate() {
+        let line = i as u64 + 1;
+        let t = l.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let words: Vec<&str> = t
+            .split(|c: char| c == ',' || c.is_ascii_whitespace())
+            .filter(|w| !w.is_empty())
+            .collect();
+        if words.len() != 4 {
+            return Err(ImuError::FieldCount {
+                file,
+                line,
+                expected: 4,
+                found: words.len(),
+            });
+        }
+        let mut v = [0.0; 4];
+        for (k, w) in words.iter().enumerate() {
+            let column = ["t", "x", "y", "z"][k];
+            v[k] = parse_cell(w.as_bytes(), &file, line, column)?;
+        }
+        out.push((line, v));
+    }
+    if out.is_empty() {
+        return Err(ImuError::Empty { file });
+    }
+    Ok(out)
 }
 
 /// [`read_csv_str`] with the streaming path's blocks of `block` bytes (for tests of lines
@@ -130,6 +222,27 @@ impl RowColumns {
 }
 
 fn check_rate(file: &str, opts: &ReadOptions) -> Result<(), ImuError> {
+    let bad = |option, value, expected| {
+        Err(ImuError::InvalidOption {
+            file: file.into(),
+            option,
+            value,
+            expected,
+        })
+    };
+    for (option, v) in [
+        ("--gyro-scale", opts.gyro_scale),
+        ("--accel-scale", opts.accel_scale),
+    ] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v != 0.0) {
+                return bad(option, v, "a finite number other than 0");
+            }
+        }
+    }
+    if !opts.zero_offset.is_finite() {
+        return bad("--zero-offset", opts.zero_offset, "a finite number");
+    }
     match opts.rate_hz {
         Some(rate) if !(rate.is_finite() && rate > 0.0) => Err(ImuError::InvalidRate {
             file: file.into(),
@@ -190,6 +303,7 @@ fn read_stream(
     };
     let mut buf: Vec<u8> = Vec::new();
     let (mut pos, mut line, mut eof, mut first) = (0usize, 0u64, false, true);
+    let mut ws = false;
     let mut header: Option<Layout> = None;
     let mut rows: Option<Rows> = None;
     while !eof {
@@ -232,21 +346,44 @@ fn read_stream(
             };
             let text = &rest[..end];
             let text = text.strip_suffix(b"\r").unwrap_or(text);
-            if memchr::memchr(b'\r', text).is_some() {
+            if !ws && memchr::memchr(b'\r', text).is_some() {
                 return Ok(None);
             }
             pos += next;
             line += 1;
-            split_cells(text, &mut cells);
-            if cells.iter().all(|c| c.is_empty()) {
-                continue;
-            }
-            if memchr::memchr(b'"', text).is_some() {
-                return Ok(None);
+            if ws {
+                // whitespace-separated: `#` lines are comments, runs of blanks separate
+                let t = text.trim_ascii_start();
+                if t.is_empty() || t.starts_with(b"#") {
+                    continue;
+                }
+                split_words(text, &mut cells);
+            } else {
+                split_cells(text, &mut cells);
+                if cells.iter().all(|c| c.is_empty()) {
+                    continue;
+                }
+                if memchr::memchr(b'"', text).is_some() {
+                    return Ok(None);
+                }
             }
             match rows.as_mut() {
                 Some(r) => r.push(&cells, line)?,
                 None => {
+                    // the header: a leading `#` is dropped; without a comma and with
+                    // several names, the file is whitespace-separated
+                    let h = text.trim_ascii();
+                    let h = h.strip_prefix(b"#").unwrap_or(h);
+                    ws = !h.contains(&b',')
+                        && h.split(u8::is_ascii_whitespace)
+                            .filter(|w| !w.is_empty())
+                            .count()
+                            >= 2;
+                    if ws {
+                        split_words(h, &mut cells);
+                    } else {
+                        split_cells(h, &mut cells);
+                    }
                     let headers: Vec<String> = cells
                         .iter()
                         .map(|c| String::from_utf8_lossy(c).into_owned())
@@ -273,6 +410,15 @@ fn read_stream(
     let (log, peak) = rows.finish();
     validate(&log, &layout, peak, file, opts)?;
     Ok(Some(log))
+}
+
+/// Split a line at runs of ASCII blanks into words.
+fn split_words<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) {
+    cells.clear();
+    cells.extend(
+        text.split(u8::is_ascii_whitespace)
+            .filter(|w| !w.is_empty()),
+    );
 }
 
 /// Split a line at `,` into trimmed cells.
@@ -425,10 +571,17 @@ fn read_header(rdr: &mut csv::Reader<&[u8]>, file: &str) -> Result<Vec<String>, 
             Ok(false) => return Err(ImuError::Empty { file: file.into() }),
             Ok(true) if is_blank(&rec) => continue,
             Ok(true) => {
-                return Ok(rec
+                let mut h: Vec<String> = rec
                     .iter()
                     .map(|f| String::from_utf8_lossy(f).into_owned())
-                    .collect())
+                    .collect();
+                // a leading `#` (a commented header line) is dropped
+                if let Some(f) = h.first_mut() {
+                    if let Some(rest) = f.strip_prefix('#') {
+                        *f = rest.trim().to_string();
+                    }
+                }
+                return Ok(h);
             }
             Err(e) => return Err(csv_error(e, file, 1)),
         }

@@ -626,3 +626,99 @@ proptest::proptest! {
         let _ = read(&with_line(line, &cell));
     }
 }
+
+#[test]
+fn whitespace_logs_with_a_commented_header_read_as_csv() {
+    let csv = good_text(20);
+    let want = read(&csv).unwrap();
+    // `# t gx ...` header, blanks and tabs between values, a comment line, CRLF
+    let mut ws = String::new();
+    for (i, l) in csv.lines().enumerate() {
+        if i == 0 {
+            ws.push_str("# ");
+        }
+        ws.push_str(&l.replace(',', if i % 2 == 0 { "  " } else { "\t" }));
+        ws.push_str(if i % 3 == 0 { "\r\n" } else { "\n" });
+        if i == 5 {
+            ws.push_str("# a comment\n");
+        }
+    }
+    let got = read_csv_str(&ws, "test.csv", &opts()).unwrap();
+    assert_eq!(got, want);
+    // a `#` header in a CSV, on both reading paths
+    let hashed = format!("#{csv}");
+    assert_eq!(read(&hashed).unwrap(), want);
+    assert_eq!(
+        read_csv_str_by_csv_crate(&hashed, "test.csv", &opts()).unwrap(),
+        want
+    );
+    // a bad word names its line and column
+    let bad = ws.replacen("-0.002", "x", 1);
+    let e = read_csv_str(&bad, "test.csv", &opts())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 2") && e.contains("`gy`"), "{e}");
+}
+
+#[test]
+fn raw_counts_take_a_scale_and_a_zero_offset() {
+    // 16-bit counts around 32768: gyro 0.01 deg/s per count, accel 1 mg per count
+    let mut s = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..20 {
+        let _ = writeln!(
+            s,
+            "{},32868,32768,32668,32768,32768,{}",
+            k as f64 / 100.0,
+            32768 - 1000
+        );
+    }
+    let o = ReadOptions {
+        gyro_unit: GyroUnit::DegPerS,
+        accel_unit: AccelUnit::G,
+        gyro_scale: Some(0.01),
+        accel_scale: Some(1e-3),
+        zero_offset: 32768.0,
+        ..opts()
+    };
+    let log = read_csv_str(&s, "c.csv", &o).unwrap();
+    let deg = std::f64::consts::PI / 180.0;
+    assert!(
+        (log.gyro[0][0] - 1.0 * deg).abs() < 1e-15 && (log.gyro[0][2] + 1.0 * deg).abs() < 1e-15
+    );
+    assert!((log.accel[0][2] + G0).abs() < 1e-12 && log.accel[0][0] == 0.0);
+    // without the options the counts are far beyond any gyro: refused with a hint
+    assert!(read_csv_str(&s, "c.csv", &opts()).is_err());
+    let bad = ReadOptions {
+        gyro_scale: Some(0.0),
+        ..o
+    };
+    let e = read_csv_str(&s, "c.csv", &bad).unwrap_err().to_string();
+    assert!(e.contains("--gyro-scale"), "{e}");
+}
+
+#[test]
+fn imu_tk_pairs_are_matched_row_by_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let (g, a) = (dir.path().join("gyro.mat"), dir.path().join("acc.mat"));
+    let mut gs = String::from("# imu_tk gyro\n");
+    let mut acc = String::new();
+    for k in 0..20 {
+        let t = 0.5 + k as f64 * 0.01;
+        let _ = writeln!(gs, "{t} 0.01 -0.02 {}", 0.001 * k as f64);
+        let _ = writeln!(acc, "{t}   0.1 -0.2 -9.8");
+    }
+    std::fs::write(&g, &gs).unwrap();
+    std::fs::write(&a, &acc).unwrap();
+    let log = read_imu_tk_pair(&g, &a, &opts()).unwrap();
+    assert_eq!(log.len(), 20);
+    assert_eq!(log.gyro[3], [0.01, -0.02, 0.003]);
+    assert_eq!(log.accel[3], [0.1, -0.2, -9.8]);
+    assert!((log.t[0] - 0.5).abs() < 1e-15);
+    // rows that do not match, a short row: named with their lines
+    std::fs::write(&a, acc.replacen("0.51 ", "0.58 ", 1)).unwrap();
+    let e = read_imu_tk_pair(&g, &a, &opts()).unwrap_err().to_string();
+    assert!(e.contains("line 3") && e.contains("line 2"), "{e}");
+    std::fs::write(&a, acc.replacen("0.1 -0.2 -9.8", "0.1 -0.2", 1)).unwrap();
+    let e = read_imu_tk_pair(&g, &a, &opts()).unwrap_err().to_string();
+    assert!(e.contains("acc.mat") && e.contains("line 1"), "{e}");
+}
