@@ -25,7 +25,7 @@
 //! - `report`: tables, figures, markdown, machine metadata.
 //! - the core, itself ordered (each imports only modules listed before it):
 //!   `dual`, `fsio`, `optim` (no gyro knowledge) / `imu` / `model` / `attitude` /
-//!   `objective` / `calibrate` / `survey` / `noise` / `interop` / `sim` / `error` (the one error type, on top
+//!   `objective` / `calibrate` / `wellpath` / `survey` / `noise` / `interop` / `sim` / `error` (the one error type, on top
 //!   of the core because it gathers every module's error).
 //!
 //! Inside a folder module, `mod.rs` is the top: its children import each other in the
@@ -75,5 +75,6 @@ pub mod session;
 pub mod sim;
 pub mod stats;
 pub mod survey;
+pub mod wellpath;
 
 pub use error::{Error, Kind, Result};

@@ -179,6 +179,138 @@ fn station_samples(log: &ImuLog, every_s: f64) -> Vec<usize> {
     out
 }
 
+/// One station of a survey by measured depth: the gyro's inclination and azimuth of the
+/// tool axis (body z, down-hole) under the raw and the compensated gyro, and the
+/// minimum-curvature positions of both.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct DepthStation {
+    /// Measured depth, m.
+    pub md_m: f64,
+    /// Time since the log's start, s.
+    pub t_s: f64,
+    /// Sample index.
+    pub sample: usize,
+    /// Inclination from the accelerometer, deg.
+    pub inc_accel_deg: f64,
+    /// Raw gyro: inclination and azimuth of the tool axis, deg.
+    pub raw: (f64, f64),
+    /// Compensated gyro: inclination and azimuth, deg.
+    pub cal: (f64, f64),
+    /// Raw gyro position.
+    pub raw_pos: crate::wellpath::Position,
+    /// Compensated gyro position.
+    pub cal_pos: crate::wellpath::Position,
+}
+
+/// Stations every `every_m` metres of measured depth (the first sample at or past each
+/// multiple of `every_m` from the log's first depth; `None` without an md column or with
+/// fewer than two stations), positioned by minimum curvature from each gyro's
+/// inclination and azimuth (the azimuth is the propagated heading: magnetic when the
+/// log's magnetometer aligned it, else relative to the start).
+pub fn survey_by_depth(
+    log: &ImuLog,
+    model: &ErrorModel,
+    opts: &SurveyOptions,
+    every_m: f64,
+) -> Option<Vec<DepthStation>> {
+    let md = log.md.as_ref()?;
+    if !(every_m > 0.0 && every_m.is_finite()) {
+        return None;
+    }
+    let mut samples = Vec::new();
+    let mut next = (md[0] / every_m).ceil() * every_m;
+    for (k, &d) in md.iter().enumerate() {
+        if d >= next {
+            samples.push(k);
+            while next <= d {
+                next += every_m;
+            }
+        }
+    }
+    if samples.len() < 2 {
+        return None;
+    }
+    let q0 = initial_alignment(log, &opts.align);
+    let earth = opts.latitude_deg.map(earth_rate_ned);
+    let axis = |m: &ErrorModel| -> Vec<(f64, f64)> {
+        let mut out = Vec::with_capacity(samples.len());
+        let mut it = samples.iter().peekable();
+        propagate_visit(log, m, &q0, earth.as_ref(), |k, q| {
+            while it.next_if(|&&s| s == k).is_some() {
+                let d = q.transform_vector(&Vector3::z());
+                let inc = d.z.clamp(-1.0, 1.0).acos();
+                let azi = d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU);
+                out.push((inc, azi));
+            }
+        });
+        out
+    };
+    let (raw, cal) = (axis(&ErrorModel::nominal()), axis(model));
+    let path = |a: &[(f64, f64)]| {
+        let st: Vec<crate::wellpath::SurveyStation> = samples
+            .iter()
+            .zip(a)
+            .map(|(&k, &(inc, azi))| crate::wellpath::SurveyStation {
+                md_m: md[k],
+                inc_rad: inc,
+                azi_rad: azi,
+            })
+            .collect();
+        crate::wellpath::minimum_curvature(&st)
+    };
+    let (rp, cp) = (path(&raw), path(&cal));
+    let half = (opts.accel_window_s * log.rate_hz() / 2.0).round() as usize;
+    Some(
+        samples
+            .iter()
+            .enumerate()
+            .map(|(i, &k)| {
+                let (lo, hi) = (k.saturating_sub(half), (k + half).min(log.len() - 1));
+                let f: Vector3<f64> = log.accel[lo..=hi].iter().map(|a| Vector3::from(*a)).sum();
+                let deg = |(a, b): (f64, f64)| (a.to_degrees(), b.to_degrees());
+                DepthStation {
+                    md_m: md[k],
+                    t_s: log.t[k] - log.t[0],
+                    sample: k,
+                    inc_accel_deg: inclination(&-f).to_degrees(),
+                    raw: deg(raw[i]),
+                    cal: deg(cal[i]),
+                    raw_pos: rp[i],
+                    cal_pos: cp[i],
+                }
+            })
+            .collect(),
+    )
+}
+
+/// The depth survey as CSV text.
+pub fn depth_csv(st: &[DepthStation]) -> String {
+    let mut s = String::from(
+        "md_m,t_s,inc_accel_deg,inc_raw_deg,azi_raw_deg,inc_cal_deg,azi_cal_deg,\
+         tvd_raw_m,north_raw_m,east_raw_m,tvd_cal_m,north_cal_m,east_cal_m,dls_cal_deg_30m\n",
+    );
+    for d in st {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            d.md_m,
+            d.t_s,
+            d.inc_accel_deg,
+            d.raw.0,
+            d.raw.1,
+            d.cal.0,
+            d.cal.1,
+            d.raw_pos.tvd_m,
+            d.raw_pos.north_m,
+            d.raw_pos.east_m,
+            d.cal_pos.tvd_m,
+            d.cal_pos.north_m,
+            d.cal_pos.east_m,
+            d.cal_pos.dls_deg_30m
+        ));
+    }
+    s
+}
+
 /// The survey as CSV text:
 /// `t_s,inc_accel_deg,inc_gyro_deg,gtf_gyro_deg,quasi_static[,azi_mag_deg]`
 /// (`quasi_static` 1 or 0).

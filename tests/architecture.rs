@@ -24,6 +24,7 @@ const CORE_ORDER: &[&str] = &[
     "session",
     "objective",
     "calibrate",
+    "wellpath",
     "survey",
     "noise",
     "interop",

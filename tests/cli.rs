@@ -904,3 +904,63 @@ fn exported_calibrations_apply_as_their_tools_apply_them() {
         Some(2)
     );
 }
+
+#[test]
+fn a_drilling_log_with_depth_is_surveyed_by_measured_depth() {
+    // the simulator's md column (rate of penetration while rotating); stations every 5 m,
+    // positions by minimum curvature: with the true model the near-vertical hole (0.3 deg
+    // mean inclination, 0.15 deg wobble) stays within 1 deg of vertical, the raw gyro's
+    // drift moves it by metres
+    let d = tmp();
+    let dr = simulate(
+        d.path(),
+        "drilling",
+        3,
+        &["--duration-s", "1200", "--rop-m-h", "60"],
+    );
+    let log = dr.join("imu.csv");
+    let head = std::fs::read_to_string(&log).unwrap();
+    assert!(head.lines().next().unwrap().ends_with(",md"));
+    let out = d.path().join("depth.csv");
+    let o = ok(&[
+        "survey",
+        s(&log),
+        "--every-m",
+        "5",
+        "--params",
+        s(&dr.join("truth.json")),
+        "--json",
+        "--out",
+        s(&out),
+    ]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["stations"].as_u64().unwrap() >= 3, "{v}");
+    let last = &v["last"];
+    let dmd = last["md_m"].as_f64().unwrap() - 1000.0;
+    let cal = &last["compensated"];
+    let horiz = cal["north_m"]
+        .as_f64()
+        .unwrap()
+        .hypot(cal["east_m"].as_f64().unwrap());
+    assert!(
+        horiz < dmd * 1f64.to_radians().sin(),
+        "compensated drifts {horiz} m over {dmd} m"
+    );
+    assert!((cal["tvd_m"].as_f64().unwrap() - dmd).abs() < 0.01, "{cal}");
+    assert!(
+        last["raw_minus_compensated_m"].as_f64().unwrap() > 10.0 * horiz,
+        "{v}"
+    );
+    // a log without depth: bad input
+    let tt = simulate(d.path(), "turntable", 1, &[]);
+    let o = run(&[
+        "survey",
+        s(&tt.join("imu.csv")),
+        "--every-m",
+        "5",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("measured-depth"));
+}

@@ -561,6 +561,11 @@ pub struct SurveyCmd {
     /// Latitude for the Earth-rate correction, deg.
     #[arg(long, allow_negative_numbers = true)]
     pub latitude: Option<f64>,
+    /// Stations every M metres of measured depth instead of every N seconds (the log
+    /// needs an `md` column): MD, inclination and azimuth, minimum-curvature positions of
+    /// the raw and the compensated gyro.
+    #[arg(long)]
+    pub every_m: Option<f64>,
     /// A true inclination to compare with (CSV with `t_s` and `inc_true_deg` columns, as
     /// `simulate` writes truth_inclination.csv), interpolated at each station.
     #[arg(long)]

@@ -396,6 +396,9 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
         },
         latitude_deg: a.latitude,
     };
+    if let Some(m) = a.every_m {
+        return depth_survey(&a, &log, &model, &opts, m);
+    }
     let truth = a.truth.as_deref().map(read_truth).transpose()?;
     let st = survey(&log, &model, &opts);
     write_atomic(&a.out, crate::survey::to_csv(&st).as_bytes())
@@ -452,6 +455,69 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
     }
     if a.json {
         println!("{doc}");
+    }
+    Ok(())
+}
+
+/// `survey --every-m`: stations by measured depth, positions raw and compensated.
+fn depth_survey(
+    a: &SurveyCmd,
+    log: &ImuLog,
+    model: &ErrorModel,
+    opts: &SurveyOptions,
+    every_m: f64,
+) -> Result<()> {
+    if !(every_m > 0.0 && every_m.is_finite()) {
+        return Err(Error::bad_input(format!(
+            "--every-m must be > 0 m, got {every_m}"
+        )));
+    }
+    if log.md.is_none() {
+        return Err(Error::bad_input(format!(
+            "{}: --every-m needs a measured-depth column (md, md_m, md_ft, depth, ...)",
+            log.name()
+        )));
+    }
+    let st = crate::survey::survey_by_depth(log, model, opts, every_m).ok_or_else(|| {
+        Error::bad_input(format!(
+            "{}: fewer than two stations every {every_m} m of measured depth",
+            log.name()
+        ))
+    })?;
+    write_atomic(&a.out, crate::survey::depth_csv(&st).as_bytes())
+        .map_err(|e| Error::io(&a.out, "cannot write", e))?;
+    let (f, l) = (&st[0], &st[st.len() - 1]);
+    let d = |p: &crate::wellpath::Position, q: &crate::wellpath::Position| {
+        ((p.tvd_m - q.tvd_m).powi(2)
+            + (p.north_m - q.north_m).powi(2)
+            + (p.east_m - q.east_m).powi(2))
+        .sqrt()
+    };
+    let shift = d(&l.raw_pos, &l.cal_pos);
+    eprintln!(
+        "{} stations every {every_m} m from {:.1} to {:.1} m MD -> {}",
+        st.len(),
+        f.md_m,
+        l.md_m,
+        a.out.display()
+    );
+    eprintln!(
+        "at the last station: compensated TVD {:.3} m, N {:.3} m, E {:.3} m; the raw gyro \
+         puts it {shift:.3} m away (TVD {:+.3} m, N {:+.3} m, E {:+.3} m)",
+        l.cal_pos.tvd_m,
+        l.cal_pos.north_m,
+        l.cal_pos.east_m,
+        l.raw_pos.tvd_m - l.cal_pos.tvd_m,
+        l.raw_pos.north_m - l.cal_pos.north_m,
+        l.raw_pos.east_m - l.cal_pos.east_m
+    );
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({ "stations": st.len(), "every_m": every_m,
+                "last": { "md_m": l.md_m, "raw": l.raw_pos, "compensated": l.cal_pos,
+                          "raw_minus_compensated_m": shift } })
+        );
     }
     Ok(())
 }

@@ -276,6 +276,12 @@ pub struct DrillingArgs {
     /// Typical shock peak, g (each drawn in 0.5-1.5 times this)
     #[arg(long, default_value_t = DrillingParams::default().shock_g)]
     pub shock_g: f64,
+    /// Rate of penetration while the string rotates, m/h (the md column)
+    #[arg(long, default_value_t = DrillingParams::default().rop_m_h)]
+    pub rop_m_h: f64,
+    /// Measured depth at the log's start, m
+    #[arg(long, default_value_t = DrillingParams::default().start_md_m)]
+    pub start_md_m: f64,
     /// Magnetometer options.
     #[command(flatten)]
     pub mag: MagArgs,
@@ -303,6 +309,8 @@ impl From<DrillingArgs> for DrillingParams {
             vib_axial_g: a.vib_axial_g,
             shocks_per_min: a.shocks_per_min,
             shock_g: a.shock_g,
+            rop_m_h: a.rop_m_h,
+            start_md_m: a.start_md_m,
             mag: a.mag.into(),
             tool: a.tool.into(),
         }

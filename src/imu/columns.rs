@@ -14,6 +14,7 @@
 //! | accel | `a{a} a_{a} acc_{a} acc{a} accel_{a} accel{a} accelerometer_{a} acceleration_{a} f{a} f_{a} sf_{a} specific_force_{a}` | `_m_s2 _m_s_2 _m_s² _ms2 _mps2 _m_s_s` (m/s^2), `_g` (g), `_mg` (milli-g) |
 //! | magnetometer | `m{a} m_{a} mag_{a} mag{a} magn_{a} magn{a} magnetometer_{a} magnetic_{a}` | `_ut _nt _t _gauss _g _mgauss _mg _raw _counts` (no conversion) |
 //! | temperature, °C | `temp temperature tmp` | `_c _degc _deg_c _°c _celsius` |
+//! | measured depth, m | `md measured_depth depth bit_depth hole_depth` | `_m _meters _metres` (m), `_ft _feet` (ft) |
 //!
 //! Units: a unit suffix in a column name wins; otherwise [`ReadOptions::gyro_unit`] and
 //! [`ReadOptions::accel_unit`] apply. A non-default option that contradicts a column
@@ -39,6 +40,8 @@ pub(super) enum Role {
     Mag(usize),
     /// Temperature, deg C.
     Temp,
+    /// Measured depth along the hole, m (or ft by suffix).
+    Depth,
 }
 
 /// How a unit suffix converts a column: multiply by `mul`, then divide by `div`.
@@ -185,6 +188,16 @@ const TEMP_SUFFIXES: &[Suffix] = &[
     sfx("_celsius", "degC", 1.0, 1.0),
 ];
 
+const DEPTH_BASES: &[&str] = &["md", "measured_depth", "depth", "bit_depth", "hole_depth"];
+const DEPTH_SUFFIXES: &[Suffix] = &[
+    NO_SUFFIX,
+    sfx("_m", "m", 1.0, 1.0),
+    sfx("_meters", "m", 1.0, 1.0),
+    sfx("_metres", "m", 1.0, 1.0),
+    sfx("_ft", "ft", 0.3048, 1.0),
+    sfx("_feet", "ft", 0.3048, 1.0),
+];
+
 /// Normalise a header name: lower case, runs of other characters -> `_`, trimmed `_`.
 fn normalize(name: &str) -> String {
     let mut out = String::with_capacity(name.len());
@@ -218,10 +231,11 @@ pub(super) fn role_aliases(role: Role) -> (Vec<String>, &'static [Suffix]) {
         Role::Accel(a) => (expand(ACCEL_TEMPLATES, a), ACCEL_SUFFIXES),
         Role::Mag(a) => (expand(MAG_TEMPLATES, a), MAG_SUFFIXES),
         Role::Temp => (owned(TEMP_BASES), TEMP_SUFFIXES),
+        Role::Depth => (owned(DEPTH_BASES), DEPTH_SUFFIXES),
     }
 }
 
-pub(super) const ALL_ROLES: [Role; 12] = [
+pub(super) const ALL_ROLES: [Role; 13] = [
     Role::Time,
     Role::Index,
     Role::Gyro(0),
@@ -234,6 +248,7 @@ pub(super) const ALL_ROLES: [Role; 12] = [
     Role::Mag(1),
     Role::Mag(2),
     Role::Temp,
+    Role::Depth,
 ];
 
 /// The role and unit suffix of a header name, if it is a known column.
@@ -263,6 +278,7 @@ fn canonical(role: Role) -> (String, String) {
         ),
         Role::Mag(a) => (format!("m{}", AXES[a]), format!("magnetometer {}", AXES[a])),
         Role::Temp => ("temp_c".into(), "temperature, deg C".into()),
+        Role::Depth => ("md".into(), "measured depth, m".into()),
     }
 }
 
@@ -320,6 +336,7 @@ pub(super) struct Layout {
     pub(super) accel: [Option<Col>; 3],
     pub(super) mag: [Option<Col>; 3],
     pub(super) temp: Option<Col>,
+    pub(super) depth: Option<Col>,
 }
 
 impl Layout {
@@ -331,6 +348,7 @@ impl Layout {
             Role::Accel(a) => &mut self.accel[a],
             Role::Mag(a) => &mut self.mag[a],
             Role::Temp => &mut self.temp,
+            Role::Depth => &mut self.depth,
         }
     }
 }

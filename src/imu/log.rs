@@ -23,6 +23,8 @@ pub struct ImuLog {
     pub mag: Option<Vec<[f64; 3]>>,
     /// Temperature, deg C (optional).
     pub temp_c: Option<Vec<f64>>,
+    /// Measured depth along the hole, m (optional; MWD logs).
+    pub md: Option<Vec<f64>>,
     /// Where the log came from (for messages); `None` for in-memory logs.
     pub source: Option<PathBuf>,
 }
@@ -79,6 +81,7 @@ impl ImuLog {
             accel: self.accel[range.clone()].to_vec(),
             mag: self.mag.as_ref().map(|m| m[range.clone()].to_vec()),
             temp_c: self.temp_c.as_ref().map(|m| m[range.clone()].to_vec()),
+            md: self.md.as_ref().map(|m| m[range.clone()].to_vec()),
             source: self.source.clone(),
         }
     }

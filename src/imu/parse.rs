@@ -205,6 +205,7 @@ struct RowColumns {
     accel: Vec<Col>,
     mag: Option<Vec<Col>>,
     temp: Option<Col>,
+    depth: Option<Col>,
 }
 
 impl RowColumns {
@@ -217,6 +218,7 @@ impl RowColumns {
                 .as_ref()
                 .map(|_| layout.mag.iter().flatten().cloned().collect()),
             temp: layout.temp.clone(),
+            depth: layout.depth.clone(),
         })
     }
 }
@@ -456,6 +458,7 @@ impl<'a> Rows<'a> {
             accel: Vec::with_capacity(capacity),
             mag: cols.mag.as_ref().map(|_| Vec::with_capacity(capacity)),
             temp_c: cols.temp.as_ref().map(|_| Vec::with_capacity(capacity)),
+            md: cols.depth.as_ref().map(|_| Vec::with_capacity(capacity)),
             source: None,
         };
         Rows {
@@ -520,6 +523,9 @@ impl<'a> Rows<'a> {
             out.push(row.vec3(c)?);
         }
         if let (Some(c), Some(out)) = (&cols.temp, log.temp_c.as_mut()) {
+            out.push(row.si(c)?);
+        }
+        if let (Some(c), Some(out)) = (&cols.depth, log.md.as_mut()) {
             out.push(row.si(c)?);
         }
         for (axis, &v) in g.iter().enumerate() {

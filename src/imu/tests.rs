@@ -722,3 +722,25 @@ fn imu_tk_pairs_are_matched_row_by_row() {
     let e = read_imu_tk_pair(&g, &a, &opts()).unwrap_err().to_string();
     assert!(e.contains("acc.mat") && e.contains("line 1"), "{e}");
 }
+
+#[test]
+fn a_depth_column_is_read_in_metres_or_feet() {
+    let mut s = String::from("t,gx,gy,gz,ax,ay,az,MD (ft)\n");
+    for k in 0..20 {
+        let _ = writeln!(
+            s,
+            "{},0,0,0,0,0,-9.8,{}",
+            k as f64 / 100.0,
+            1000.0 + k as f64
+        );
+    }
+    let log = read(&s).unwrap();
+    let md = log.md.as_ref().unwrap();
+    assert!((md[0] - 304.8).abs() < 1e-12 && (md[1] - 1001.0 * 0.3048).abs() < 1e-12);
+    // and written back as `md` in metres, read back exactly
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("x.csv");
+    write_csv(&p, &log).unwrap();
+    let back = read_csv(&p, &opts()).unwrap();
+    assert_eq!(back.md, log.md);
+}

@@ -1,4 +1,4 @@
-//! Writing a log: canonical columns `t,gx,gy,gz,ax,ay,az` (+ `mx,my,mz`, + `temp_c`), SI
+//! Writing a log: canonical columns `t,gx,gy,gz,ax,ay,az` (+ `mx,my,mz`, + `temp_c`, + `md`), SI
 //! units, each value in Rust's shortest round-trip form (`{:?}`, e.g. `0.01`, `-1.5e-7`),
 //! so a write/read round trip is bit-exact. The file is written atomically
 //! ([`crate::fsio::write_atomic`]).
@@ -42,12 +42,18 @@ fn check(log: &ImuLog) -> Result<Vec<&'static str>, String> {
     if let Some(tc) = &log.temp_c {
         check_len("temp_c", tc.len())?;
     }
+    if let Some(md) = &log.md {
+        check_len("md", md.len())?;
+    }
     let mut header = vec!["t", "gx", "gy", "gz", "ax", "ay", "az"];
     if log.mag.is_some() {
         header.extend(["mx", "my", "mz"]);
     }
     if log.temp_c.is_some() {
         header.push("temp_c");
+    }
+    if log.md.is_some() {
+        header.push("md");
     }
     let mut row: Vec<f64> = Vec::with_capacity(header.len());
     for k in 0..n {
@@ -70,6 +76,9 @@ fn fill_row(row: &mut Vec<f64>, log: &ImuLog, k: usize) {
     }
     if let Some(tc) = &log.temp_c {
         row.push(tc[k]);
+    }
+    if let Some(md) = &log.md {
+        row.push(md[k]);
     }
 }
 

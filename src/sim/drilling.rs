@@ -67,10 +67,24 @@ pub struct DrillingParams {
     pub shocks_per_min: f64,
     /// Typical shock peak, g (each drawn in 0.5-1.5 times this)
     pub shock_g: f64,
+    /// Rate of penetration while the string rotates (none while it rests), m/h
+    #[serde(default = "default_rop")]
+    pub rop_m_h: f64,
+    /// Measured depth at the log's start, m
+    #[serde(default = "default_start_md")]
+    pub start_md_m: f64,
     /// Magnetometer options.
     pub mag: MagParams,
     /// Tool and environment options.
     pub tool: ToolParams,
+}
+
+fn default_rop() -> f64 {
+    30.0
+}
+
+fn default_start_md() -> f64 {
+    1000.0
 }
 
 impl Default for DrillingParams {
@@ -92,6 +106,8 @@ impl Default for DrillingParams {
             vib_axial_g: 0.15,
             shocks_per_min: 4.0,
             shock_g: 30.0,
+            rop_m_h: default_rop(),
+            start_md_m: default_start_md(),
             mag: Default::default(),
             tool: Default::default(),
         }
@@ -132,6 +148,8 @@ impl DrillingParams {
         check_range("vib-axial-g", self.vib_axial_g, 0.0, 20.0)?;
         check_range("shocks-per-min", self.shocks_per_min, 0.0, 600.0)?;
         check_range("shock-g", self.shock_g, 0.0, 500.0)?;
+        check_range("rop-m-h", self.rop_m_h, 0.0, 1000.0)?;
+        check_range("start-md-m", self.start_md_m, 0.0, 20_000.0)?;
         // peak rate (1 + 1.2 * stick_slip) * mean must stay below 90 deg per sample
         let peak_deg_per_sample = self.rpm * 6.0 * (1.0 + 1.2 * self.stick_slip) / self.rate_hz;
         if peak_deg_per_sample >= 90.0 {
@@ -201,6 +219,16 @@ pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
     let q = attitudes(p, &env, &t, &mut mrng);
     let (extra, shocks) = vibration_and_shocks(p, &env, &t, &mut mrng);
+    // the depth channel: the bit advances at the rate of penetration while rotating
+    let mut depth = p.start_md_m;
+    let md: Vec<f64> = t
+        .iter()
+        .map(|&tk| {
+            let d = depth;
+            depth += p.rop_m_h / 3600.0 * env.at(tk) * dt;
+            d
+        })
+        .collect();
     Ok(assemble(Parts {
         scenario: "drilling",
         seed,
@@ -215,6 +243,7 @@ pub fn simulate(p: &DrillingParams, seed: u64) -> Result<SimOutput, SimError> {
         mag_field_n: p.mag.field_n(),
         shock_times_s: shocks,
         params: serde_json::to_value(p).expect("params serialise"),
+        md: Some(md),
     }))
 }
 

@@ -214,6 +214,7 @@ pub fn simulate(p: &HandheldParams, seed: u64) -> Result<SimOutput, SimError> {
         mag_field_n: p.mag.field_n(),
         shock_times_s: Vec::new(),
         params: serde_json::to_value(p).expect("params serialise"),
+        md: None,
     }))
 }
 

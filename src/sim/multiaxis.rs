@@ -214,6 +214,7 @@ pub fn simulate(p: &MultiaxisParams, seed: u64) -> Result<SimOutput, SimError> {
         phases,
         shock_times_s: Vec::new(),
         params: serde_json::to_value(p).expect("params serialise"),
+        md: None,
     }))
 }
 

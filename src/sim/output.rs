@@ -181,6 +181,8 @@ pub struct Parts<'a> {
     pub shock_times_s: Vec<f64>,
     /// The scenario's parameters (written into the truth).
     pub params: serde_json::Value,
+    /// Measured depth of every sample, m (drilling), if the scenario has one.
+    pub md: Option<Vec<f64>>,
 }
 
 /// Apply the sensor to a prescribed attitude series and build the output: the sensor
@@ -224,6 +226,7 @@ pub fn assemble(p: Parts<'_>) -> SimOutput {
         accel,
         mag,
         temp_c: temp,
+        md: p.md.clone(),
         source: None,
     };
     let mut truth = truth_of(&p, &sensor, n);
@@ -367,13 +370,15 @@ fn host_clock(
     log.gyro = pick(&log.gyro);
     log.accel = pick(&log.accel);
     log.mag = log.mag.as_deref().map(pick);
-    log.temp_c = log.temp_c.map(|v| {
+    let pick1 = |v: Vec<f64>| -> Vec<f64> {
         v.into_iter()
             .zip(&keep)
             .filter(|(_, k)| **k)
             .map(|(x, _)| x)
             .collect()
-    });
+    };
+    log.temp_c = log.temp_c.map(pick1);
+    log.md = log.md.map(pick1);
     log.t = stamps;
     let q = q
         .into_iter()

@@ -111,6 +111,7 @@ pub fn simulate(p: &TurntableParams, seed: u64) -> Result<SimOutput, SimError> {
         }],
         shock_times_s: Vec::new(),
         params: serde_json::to_value(p).expect("params serialise"),
+        md: None,
     }))
 }
 
