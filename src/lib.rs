@@ -24,9 +24,10 @@
 //!   (plain data), then `report(&Outcome)`.
 //! - `report`: tables, figures, markdown, machine metadata.
 //! - the core, itself ordered (each imports only modules listed before it):
-//!   `dual`, `fsio`, `optim` (no gyro knowledge) / `imu` / `model` / `attitude` /
-//!   `objective` / `calibrate` / `wellpath` / `survey` / `noise` / `interop` / `sim` / `error` (the one error type, on top
-//!   of the core because it gathers every module's error).
+//!   `dual`, `stats`, `fsio`, `optim` (no gyro knowledge) / `imu` / `model` /
+//!   `attitude` / `session` / `objective` / `calibrate` / `wellpath` / `survey` /
+//!   `noise` / `interop` / `sim` / `error` (the one error type, on top of the core
+//!   because it gathers every module's error) / `pipeline`.
 //!
 //! Inside a folder module, `mod.rs` is the top: its children import each other in the
 //! order its docs list them and never import `mod.rs`. `tests/architecture.rs` reads the

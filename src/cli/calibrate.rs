@@ -119,8 +119,59 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
     Ok(())
 }
 
+/// What the calibration did and how far to trust it, in words: the first lines of the
+/// summary (the statistics follow).
+fn in_short(r: &RealCalibration) -> String {
+    let mut s = String::from("in short: ");
+    let first = r.logs.first();
+    match (
+        &r.poses,
+        first.and_then(|l| l.raw.as_ref().zip(l.calibrated.as_ref())),
+    ) {
+        (Some(p), Some((raw, cal))) => {
+            s.push_str(&format!(
+                "the gyro was calibrated with {} from its rests and rotations; at rest it now \
+                 reads {:.4} deg/s at most (raw {:.4})",
+                p.family.name(),
+                cal.max_static_deg_s,
+                raw.max_static_deg_s
+            ));
+            if let (Some(a), Some(b)) = (raw.worst_turn_error_pct, cal.worst_turn_error_pct) {
+                s.push_str(&format!(
+                    ", and its known turns are {b:.4} % off (raw {a:.2} %)"
+                ));
+            }
+            s.push_str(&format!(
+                "; pose to pose it carries gravity to {:.3} deg RMS (raw {:.3})",
+                cal.pose_rms_deg, raw.pose_rms_deg
+            ));
+        }
+        _ => {
+            let c = &r.calibration;
+            s.push_str(&format!(
+                "the gyro was calibrated on the paper's gravity objective: J {:.4} -> {:.4} \
+                 deg; {} of 12 parameters are determined by this log",
+                c.objective_initial.to_degrees(),
+                c.objective.to_degrees(),
+                c.identifiability.identifiable
+            ));
+        }
+    }
+    if first.is_some_and(|l| l.accel.get("norm_after").is_some()) {
+        s.push_str("; the accelerometer was calibrated first");
+    }
+    let n = r.warnings.len();
+    s.push_str(&if n == 0 {
+        ". No warning.".to_string()
+    } else {
+        format!(". {n} warning(s) at the end say what to be careful about.")
+    });
+    s
+}
+
 /// The summary of a pipeline calibration on stderr.
 pub fn summarise_real(r: &RealCalibration, first: &ImuLog) {
+    eprintln!("{}", in_short(r));
     eprintln!("objective: {}", r.objective_reason);
     for l in &r.logs {
         let c = &l.clock;

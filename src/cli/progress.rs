@@ -1,7 +1,10 @@
-//! Progress bars on stderr that appear only for runs longer than a second.
+//! Progress on stderr for runs longer than a second: a bar on a terminal; otherwise (a
+//! log file, CI, a pipe) one line at each further 10 % with the elapsed time and the
+//! time left, `gyrocomp: imoa 40 % (3.1 s, 4.6 s left)`.
 
 use crate::experiment::runs::ProgressSink;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -10,6 +13,11 @@ pub struct Progress {
     bar: ProgressBar,
     start: Instant,
     shown: bool,
+    /// Lines instead of a bar (stderr is not a terminal).
+    lines: bool,
+    /// The last tenth printed as a line.
+    tenth: u64,
+    msg: String,
 }
 
 impl Progress {
@@ -26,12 +34,32 @@ impl Progress {
             bar,
             start: Instant::now(),
             shown: false,
+            lines: !std::io::stderr().is_terminal(),
+            tenth: 0,
+            msg: msg.to_string(),
         }
     }
 
-    /// Set the position; the bar appears once a second has passed.
+    /// Set the position; the bar (or the first line) appears once a second has passed.
     pub fn set(&mut self, pos: u64) {
-        if !self.shown && self.start.elapsed() > Duration::from_secs(1) {
+        let late = self.start.elapsed() > Duration::from_secs(1);
+        if self.lines {
+            self.bar.set_position(pos);
+            let len = self.bar.length().unwrap_or(1).max(1);
+            let tenth = (pos.min(len) * 10 / len).min(10);
+            if late && tenth > self.tenth && tenth < 10 {
+                self.tenth = tenth;
+                let el = self.start.elapsed().as_secs_f64();
+                let left = el * (len - pos.min(len)) as f64 / pos.max(1) as f64;
+                eprintln!(
+                    "gyrocomp: {} {} % ({el:.1} s, {left:.1} s left)",
+                    self.msg,
+                    tenth * 10
+                );
+            }
+            return;
+        }
+        if !self.shown && late {
             self.bar.set_draw_target(ProgressDrawTarget::stderr());
             self.shown = true;
         }
@@ -49,8 +77,12 @@ impl Progress {
         self.set(p);
     }
 
-    /// Change the message.
-    pub fn message(&self, msg: &str) {
+    /// Change the message (a new stage: its lines start again from 0 %).
+    pub fn message(&mut self, msg: &str) {
+        if self.lines && msg != self.msg {
+            self.tenth = 0;
+        }
+        self.msg = msg.to_string();
         self.bar.set_message(msg.to_string());
     }
 
@@ -85,7 +117,7 @@ impl ProgressSink for Bar {
         }
     }
     fn message(&self, msg: &str) {
-        if let Ok(b) = self.0.lock() {
+        if let Ok(mut b) = self.0.lock() {
             b.message(msg);
         }
     }
