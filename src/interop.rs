@@ -336,8 +336,23 @@ pub fn import_imucal(text: &str, file: &str) -> Result<(Bundle, Vec<String>), In
     Ok((Bundle { gyro, accel }, warnings))
 }
 
-/// Kalibr's `imu.yaml` from an Allan report (module docs).
-pub fn export_kalibr(r: &NoiseReport, topic: &str) -> String {
+/// Kalibr's `imu.yaml` from an Allan report (module docs); an error when some axis has
+/// too few points to fit its noise (a log far too short).
+pub fn export_kalibr(r: &NoiseReport, topic: &str) -> Result<String, InteropError> {
+    if let Some(a) = r
+        .axes
+        .iter()
+        .find(|a| a.white.is_none() || a.random_walk.is_none())
+    {
+        return Err(InteropError::Unrepresentable {
+            format: "kalibr",
+            msg: format!(
+                "{}: {} has too few Allan points to fit its noise ({} samples): record a \
+                 longer static log",
+                r.log, a.axis, r.samples
+            ),
+        });
+    }
     // back to SI: the report's white terms are per sqrt(h), random walks per sqrt(h)
     let deg = std::f64::consts::PI / 180.0;
     let worst = |range: std::ops::Range<usize>,
@@ -365,7 +380,7 @@ pub fn export_kalibr(r: &NoiseReport, topic: &str) -> String {
             "  # an upper bound: the log does not determine it"
         }
     };
-    format!(
+    Ok(format!(
         "# Kalibr IMU noise model, exported by gyrocomp from the Allan deviation of {log}\n\
          # ({samples} samples at {rate:.3} Hz): the largest of the three axes per term.\n\
          # No calibration matrices here: gyrocomp applies w = P (w_raw - b - G f) (params.json).\n\
@@ -382,7 +397,7 @@ pub fn export_kalibr(r: &NoiseReport, topic: &str) -> String {
         n2 = note(awd),
         n3 = note(gnd),
         n4 = note(gwd),
-    )
+    ))
 }
 
 #[cfg(test)]

@@ -895,6 +895,12 @@ fn exported_calibrations_apply_as_their_tools_apply_them() {
     ] {
         assert!(y.contains(key), "{key}\n{y}");
     }
+    // a log too short to fit its noise: refused, not written as zeros
+    let text = std::fs::read_to_string(data.join("allan_input.csv")).unwrap();
+    let tiny: String = text.lines().take(12).map(|l| format!("{l}\n")).collect();
+    let tiny = write(d.path(), "tiny.csv", &tiny);
+    let o = run(&["export", s(&tiny), "--format", "kalibr", "--out", s(&yaml)]);
+    assert_eq!(o.status.code(), Some(2));
     // bad files: exit 2
     let bad = write(d.path(), "bad.calib", "1 2 x\n");
     assert_eq!(

@@ -602,7 +602,7 @@ fn export_cmd(a: ExportCmd) -> Result<()> {
         check_out(&a.out)?;
         let log = a.read.read(&a.input)?;
         let r = crate::noise::analyse(&log);
-        return write(&a.out, &export_kalibr(&r, &a.topic));
+        return write(&a.out, &export_kalibr(&r, &a.topic)?);
     }
     let bundle = Bundle {
         gyro: load_model(Some(&a.input))?,
