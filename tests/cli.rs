@@ -770,6 +770,20 @@ fn allan_reports_every_axis_and_writes_its_files() {
     }
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("ARW") && err.contains("deg/sqrt(h)"), "{err}");
+    // a window of the log: its samples only; an empty or reversed one is bad input
+    let o = ok(&[
+        "allan",
+        s(&log),
+        "--start-s",
+        "10",
+        "--end-s",
+        "30",
+        "--json",
+    ]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["samples"], 2001);
+    let o = run(&["allan", s(&log), "--start-s", "30", "--end-s", "10"]);
+    assert_eq!(o.status.code(), Some(2));
     // bad input: exit 2
     let bad = write(d.path(), "bad.csv", "t,gx\n0,1\n");
     assert_eq!(run(&["allan", s(&bad)]).status.code(), Some(2));

@@ -644,6 +644,13 @@ pub struct AllanCmd {
     /// Reading options.
     #[command(flatten)]
     pub log: LogArgs,
+    /// Use the log from this time on, s after its first sample (a static stretch of a
+    /// longer log).
+    #[arg(long)]
+    pub start_s: Option<f64>,
+    /// Use the log up to this time, s after its first sample.
+    #[arg(long)]
+    pub end_s: Option<f64>,
     /// Folder for allan.csv (the curves), allan.json and allan.svg/png (the figure).
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -692,6 +692,28 @@ fn allan_cmd(a: AllanCmd) -> Result<()> {
         check_out(&d.join("allan.json"))?;
     }
     let log = load_log(&a.log)?;
+    let log = if a.start_s.is_some() || a.end_s.is_some() {
+        let (t0, dur) = (log.t[0], log.duration());
+        let (s0, s1) = (a.start_s.unwrap_or(0.0), a.end_s.unwrap_or(dur));
+        if !(s0.is_finite() && s1.is_finite() && 0.0 <= s0 && s0 < s1) {
+            return Err(Error::bad_input(format!(
+                "--start-s {s0} / --end-s {s1}: expected 0 <= start < end (the log lasts {dur:.3} s)"
+            )));
+        }
+        let lo = log.t.partition_point(|&t| t - t0 < s0);
+        let hi = log.t.partition_point(|&t| t - t0 <= s1);
+        if hi < lo + crate::imu::MIN_SAMPLES {
+            return Err(Error::bad_input(format!(
+                "{}: {s0}-{s1} s holds {} samples, fewer than {}",
+                log.name(),
+                hi.saturating_sub(lo),
+                crate::imu::MIN_SAMPLES
+            )));
+        }
+        log.slice(lo..hi)
+    } else {
+        log
+    };
     let start = std::time::Instant::now();
     let r = with_threads(a.threads, || crate::noise::analyse(&log))?;
     let elapsed = start.elapsed().as_secs_f64();
