@@ -11,8 +11,11 @@
 //!
 //! The curve is in deg/h (gyro) or mg (accelerometer) and the terms are fitted to it
 //! ([`noise_terms`]); then `N` per √s over 60 is per √h, `K` per √s times 60 is per √h,
-//! `Q` in deg/h·s over 3600 is deg. The deviation assumes uniform sampling at the log's mean rate; steps
-//! more than 1 % from their median are warned about.
+//! `Q` in deg/h·s over 3600 is deg.
+//!
+//! The deviation assumes uniform sampling at the log's mean rate (steps more than 1 % from
+//! their median are warned about) and a tool at rest (a log the static detector finds at
+//! rest in less than 90 % of its samples is warned about).
 
 use crate::imu::{ImuLog, G0};
 use crate::stats::allan::{noise_terms, overlapping_adev, AllanPoint, NoiseTerm, NoiseTerms};
@@ -132,8 +135,26 @@ pub fn analyse(log: &ImuLog) -> NoiseReport {
         rate_hz: log.rate_hz(),
         duration_s: log.duration(),
         axes,
-        warnings: uniformity_warning(log).into_iter().collect(),
+        warnings: uniformity_warning(log)
+            .into_iter()
+            .chain(rest_warning(log))
+            .collect(),
     }
+}
+
+/// A warning when the static detector finds the tool moving in much of the log (the
+/// Allan deviation of a moving log is its motion, not the sensor's noise).
+fn rest_warning(log: &ImuLog) -> Option<String> {
+    let rep =
+        crate::session::detect_statics(log, &crate::session::StaticOptions::default()).ok()?;
+    (rep.static_fraction < 0.9).then(|| {
+        format!(
+            "the static detector finds the tool at rest in only {:.0} % of the log: the \
+             Allan deviation of motion is not the sensor's noise (use --start-s/--end-s on a \
+             static stretch)",
+            100.0 * rep.static_fraction
+        )
+    })
 }
 
 /// A number in 4 significant digits, in exponent form when far from 1.

@@ -770,6 +770,16 @@ fn allan_reports_every_axis_and_writes_its_files() {
     }
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("ARW") && err.contains("deg/sqrt(h)"), "{err}");
+    assert!(!err.contains("at rest in only"), "{err}");
+    // a drilling log is mostly motion: said so
+    let dr = simulate(
+        d.path(),
+        "drilling",
+        1,
+        &["--duration-s", "120", "--connection-at-s", "60"],
+    );
+    let o = ok(&["allan", s(&dr.join("imu.csv"))]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("at rest in only"));
     // a window of the log: its samples only; an empty or reversed one is bad input
     let o = ok(&[
         "allan",
