@@ -66,6 +66,12 @@ fn fmt_block(m: &[[f64; 3]; 3]) -> String {
         .collect()
 }
 
+/// The accelerometer's misalignment `T` as a matrix.
+fn misalignment(a: &AccelModel) -> Matrix3<f64> {
+    let t = a.t_matrix();
+    Matrix3::from_fn(|r, c| t[r][c])
+}
+
 fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
     core::array::from_fn(|r| core::array::from_fn(|c| m[(r, c)]))
 }
@@ -104,8 +110,11 @@ pub fn export_imu_tk(b: &Bundle) -> Result<(String, Option<String>, Vec<String>)
     }
     let gyro = imu_tk_triad(&t, &k, &b.gyro.bias);
     let accel = b.accel.as_ref().map(|a| {
-        let t = Matrix3::from_fn(|r, c| a.t_matrix()[r][c]);
-        imu_tk_triad(&t, &Vector3::from(a.scale()), &Vector3::from(a.bias()))
+        imu_tk_triad(
+            &misalignment(a),
+            &Vector3::from(a.scale()),
+            &Vector3::from(a.bias()),
+        )
     });
     Ok((gyro, accel, warnings))
 }
@@ -210,10 +219,7 @@ fn k_r(m: &Matrix3<f64>, what: &str) -> Result<(Matrix3<f64>, Matrix3<f64>), Int
 pub fn export_imucal(b: &Bundle) -> Result<String, InteropError> {
     let (kg, rg) = k_r(&b.gyro.p, "P")?;
     let am = match &b.accel {
-        Some(a) => {
-            Matrix3::from_fn(|r, c| a.t_matrix()[r][c])
-                * Matrix3::from_diagonal(&Vector3::from(a.scale()))
-        }
+        Some(a) => misalignment(a) * Matrix3::from_diagonal(&Vector3::from(a.scale())),
         None => Matrix3::identity(),
     };
     let ba = b.accel.as_ref().map_or([0.0; 3], |a| a.bias());

@@ -19,7 +19,7 @@
 //! ```
 //!
 //! - `cli` (with `main.rs`): parsing, commands, progress bars. The only layer that
-//!   names clap.
+//!   names the argument parser and the application error crate.
 //! - `experiment`: the paper's experiments, the demo, the bench: `compute -> Outcome`
 //!   (plain data), then `report(&Outcome)`.
 //! - `report`: tables, figures, markdown, machine metadata.

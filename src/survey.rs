@@ -108,31 +108,15 @@ fn rest_test(log: &ImuLog) -> Option<StaticReport> {
 /// Survey stations at `t0, t0 + every, ...` (every station whose time is in the log):
 /// accelerometer inclination, gyro inclination and toolface with `model` applied.
 pub fn survey(log: &ImuLog, model: &ErrorModel, opts: &SurveyOptions) -> Vec<Station> {
-    let q0 = initial_alignment(log, &opts.align);
-    let earth = opts.latitude_deg.map(earth_rate_ned);
     let samples = station_samples(log, opts.every_s);
-    // the gyro's gravity at the stations only (no attitude kept per sample)
-    let mut g_gyro: Vec<Vector3<f64>> = Vec::with_capacity(samples.len());
-    let mut next = samples.iter().peekable();
-    propagate_visit(log, model, &q0, earth.as_ref(), |k, q| {
-        while next.next_if(|&&s| s == k).is_some() {
-            g_gyro.push(gravity_in_body(q));
-        }
-    });
-    let rate = log.rate_hz();
-    let half = (opts.accel_window_s * rate / 2.0).round() as usize;
+    let g_gyro = at_samples(log, model, opts, &samples, gravity_in_body);
     let t0 = log.t[0];
     let rest = rest_test(log);
     samples
         .iter()
         .zip(&g_gyro)
         .map(|(&k, g_gyro)| {
-            let lo = k.saturating_sub(half);
-            let hi = (k + half).min(log.len() - 1);
-            let mut f = Vector3::zeros();
-            for a in &log.accel[lo..=hi] {
-                f += Vector3::from(*a);
-            }
+            let (lo, hi, f) = accel_window(log, opts, k);
             let g_acc = -f;
             let azi = log.mag.as_ref().map(|m| {
                 let mut b = Vector3::zeros();
@@ -154,6 +138,40 @@ pub fn survey(log: &ImuLog, model: &ErrorModel, opts: &SurveyOptions) -> Vec<Sta
             }
         })
         .collect()
+}
+
+/// `f` of the attitude propagated with `model` (aligned and Earth-rate corrected as
+/// `opts` say) at each of `samples` (non-decreasing), in one pass that keeps nothing per
+/// sample.
+fn at_samples<T>(
+    log: &ImuLog,
+    model: &ErrorModel,
+    opts: &SurveyOptions,
+    samples: &[usize],
+    f: impl Fn(&nalgebra::UnitQuaternion<f64>) -> T,
+) -> Vec<T> {
+    let q0 = initial_alignment(log, &opts.align);
+    let earth = opts.latitude_deg.map(earth_rate_ned);
+    let mut out = Vec::with_capacity(samples.len());
+    let mut next = samples.iter().peekable();
+    propagate_visit(log, model, &q0, earth.as_ref(), |k, q| {
+        while next.next_if(|&&s| s == k).is_some() {
+            out.push(f(q));
+        }
+    });
+    out
+}
+
+/// The accelerometer window of a station at sample `k` (`opts.accel_window_s` wide):
+/// its first and last samples and the sum of the specific force over it.
+fn accel_window(log: &ImuLog, opts: &SurveyOptions, k: usize) -> (usize, usize, Vector3<f64>) {
+    let half = (opts.accel_window_s * log.rate_hz() / 2.0).round() as usize;
+    let (lo, hi) = (k.saturating_sub(half), (k + half).min(log.len() - 1));
+    let mut f = Vector3::zeros();
+    for a in &log.accel[lo..=hi] {
+        f += Vector3::from(*a);
+    }
+    (lo, hi, f)
 }
 
 /// The sample nearest each station time `t0, t0 + every, ...` within the log.
@@ -230,20 +248,13 @@ pub fn survey_by_depth(
     if samples.len() < 2 {
         return None;
     }
-    let q0 = initial_alignment(log, &opts.align);
-    let earth = opts.latitude_deg.map(earth_rate_ned);
-    let axis = |m: &ErrorModel| -> Vec<(f64, f64)> {
-        let mut out = Vec::with_capacity(samples.len());
-        let mut it = samples.iter().peekable();
-        propagate_visit(log, m, &q0, earth.as_ref(), |k, q| {
-            while it.next_if(|&&s| s == k).is_some() {
-                let d = q.transform_vector(&Vector3::z());
-                let inc = d.z.clamp(-1.0, 1.0).acos();
-                let azi = d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU);
-                out.push((inc, azi));
-            }
-        });
-        out
+    // inclination and azimuth of the tool axis (body z) in the navigation frame
+    let axis = |m: &ErrorModel| {
+        at_samples(log, m, opts, &samples, |q| {
+            let d = q.transform_vector(&Vector3::z());
+            let inc = d.z.clamp(-1.0, 1.0).acos();
+            (inc, d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU))
+        })
     };
     let (raw, cal) = (axis(&ErrorModel::nominal()), axis(model));
     let path = |a: &[(f64, f64)]| {
@@ -259,14 +270,12 @@ pub fn survey_by_depth(
         crate::wellpath::minimum_curvature(&st)
     };
     let (rp, cp) = (path(&raw), path(&cal));
-    let half = (opts.accel_window_s * log.rate_hz() / 2.0).round() as usize;
     Some(
         samples
             .iter()
             .enumerate()
             .map(|(i, &k)| {
-                let (lo, hi) = (k.saturating_sub(half), (k + half).min(log.len() - 1));
-                let f: Vector3<f64> = log.accel[lo..=hi].iter().map(|a| Vector3::from(*a)).sum();
+                let (_, _, f) = accel_window(log, opts, k);
                 let deg = |(a, b): (f64, f64)| (a.to_degrees(), b.to_degrees());
                 DepthStation {
                     md_m: md[k],
@@ -336,12 +345,6 @@ pub fn to_csv(stations: &[Station]) -> String {
         s.push('\n');
     }
     s
-}
-
-/// RMS of `a - b` over paired values.
-pub fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len()).max(1) as f64;
-    (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / n).sqrt()
 }
 
 #[cfg(test)]

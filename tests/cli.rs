@@ -694,12 +694,7 @@ fn the_real_log_round_trips_through_params_json() {
     let mut args = vec!["compensate", s(&log), "--params", s(&p), "--out", s(&comp)];
     args.extend_from_slice(&unit);
     ok(&args);
-    let rows: Vec<Vec<f64>> = std::fs::read_to_string(&comp)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
+    let rows = csv_rows(&comp);
     let sections = json(&sec);
     let dt = 1.0 / 102.4;
     for (name, span) in sections.as_object().unwrap() {

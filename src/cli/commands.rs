@@ -12,7 +12,7 @@ use crate::imu::{write_csv, ImuLog};
 use crate::model::ErrorModel;
 use crate::objective::Objective;
 use crate::pipeline::apply::{
-    apply_calibration, apply_calibration_owned, load_accel, Applied, ApplyOptions,
+    apply_calibration, apply_calibration_owned, load_accel, read_json, Applied, ApplyOptions,
 };
 use crate::sim::{Scenario, Sensor};
 use crate::survey::{survey, SurveyOptions};
@@ -98,13 +98,14 @@ fn build_objective(log: &ImuLog, o: &ObjectiveArgs) -> Result<Objective> {
 fn objective(a: ObjectiveCmd) -> Result<()> {
     let raw = load_log(&a.log)?;
     let model = load_model(a.params.as_deref())?;
+    let doc = a.params.as_deref().map(read_json).transpose()?;
     let poses = match a.objective_kind {
         ObjectiveArg::Poses => true,
         ObjectiveArg::Eq5 => false,
-        ObjectiveArg::Auto => match a.params.as_deref() {
-            Some(p) => recorded_kind(p)?.as_deref() == Some("poses"),
-            None => false,
-        },
+        // the objective the params file records
+        ObjectiveArg::Auto => doc
+            .as_ref()
+            .is_some_and(|d| d["objective"]["kind"].as_str() == Some("poses")),
     };
     if poses {
         return pose_objective(&a, &raw, &model);
@@ -117,13 +118,13 @@ fn objective(a: ObjectiveCmd) -> Result<()> {
     // with a params file, the log as the calibration saw it: its clock decision and its
     // accelerometer block applied, and LM's nuisance values (the initial attitude offset,
     // the reference offset), so that params.json's objective_deg is reproduced
-    let (log, nuisance) = match a.params.as_deref() {
-        Some(p) => {
+    let (log, nuisance) = match (a.params.as_deref(), &doc) {
+        (Some(p), Some(doc)) => {
             let accel = load_accel(p)?;
             let ap = apply_calibration(&raw, &model, accel.as_ref(), &ApplyOptions::default())?;
-            (ap.log, load_nuisance(p)?)
+            (ap.log, nuisance_of(doc))
         }
-        None => (raw, [0.0; crate::objective::NNUIS]),
+        _ => (raw, [0.0; crate::objective::NNUIS]),
     };
     let obj = build_objective(&log, &a.objective)?;
     for w in obj.warnings() {
@@ -161,7 +162,8 @@ fn pose_objective(a: &ObjectiveCmd, raw: &ImuLog, model: &ErrorModel) -> Result<
         .ok_or_else(|| Error::Internal("the pose objective has no poses".into()))?;
     if po.transitions.is_empty() {
         return Err(Error::bad_input(format!(
-            "{}: no pose-to-pose transition to evaluate ({} static poses found): give              --sections, or use --objective eq5",
+            "{}: no pose-to-pose transition to evaluate ({} static poses found): give \
+             --sections, or use --objective eq5",
             raw.name(),
             pl.poses.len()
         )));
@@ -208,23 +210,9 @@ fn report_objective(
     Ok(())
 }
 
-/// The objective kind a params file records (`objective.kind`), if any.
-fn recorded_kind(p: &Path) -> Result<Option<String>> {
-    let doc = read_json(p)?;
-    Ok(doc["objective"]["kind"].as_str().map(str::to_string))
-}
-
-/// A JSON file.
-fn read_json(p: &Path) -> Result<serde_json::Value> {
-    let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read", e))?;
-    serde_json::from_str(&text)
-        .map_err(|e| Error::bad_input(format!("{}: not JSON: {e}", p.display())))
-}
-
 /// LM's nuisance values stored in a params file (zeros when absent): the initial
 /// attitude offset about body x and y (deg) and the reference offset (mg).
-fn load_nuisance(p: &Path) -> Result<[f64; crate::objective::NNUIS]> {
-    let doc = read_json(p)?;
+fn nuisance_of(doc: &serde_json::Value) -> [f64; crate::objective::NNUIS] {
     let num = |v: &serde_json::Value| v.as_f64().filter(|x| x.is_finite() && x.abs() < 1e3);
     let mut n = [0.0; crate::objective::NNUIS];
     if let Some(a) = doc["initial_attitude_offset_deg"].as_array() {
@@ -237,7 +225,7 @@ fn load_nuisance(p: &Path) -> Result<[f64; crate::objective::NNUIS]> {
             n[2 + k] = num(v).unwrap_or(0.0) * 1e-3;
         }
     }
-    Ok(n)
+    n
 }
 
 /// The objective options as JSON (recorded in params.json).
@@ -667,13 +655,11 @@ fn import_cmd(a: ImportCmd) -> Result<()> {
         eprintln!("warning: {w}");
     }
     let m = &bundle.gyro;
-    let p = m.p;
-    let cond = p.singular_values().max() / p.singular_values().min();
-    if !m.is_finite() || cond.is_nan() || cond > 1e3 {
-        return Err(Error::bad_input(format!(
-            "{name}: the imported P is not plausible (condition number {cond:.3e})"
-        )));
-    }
+    m.check_plausible().map_err(|e| {
+        Error::bad_input(format!(
+            "{name}: the imported calibration is not plausible: {e}"
+        ))
+    })?;
     let mut doc = serde_json::to_value(m.to_json()).map_err(|e| Error::Internal(e.to_string()))?;
     doc["accel"] = serde_json::to_value(&bundle.accel).unwrap_or_default();
     doc["imported_from"] =

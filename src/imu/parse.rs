@@ -60,12 +60,7 @@ pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
 /// Read and validate a log from CSV text; `name` is used in messages (and as the log's
 /// `source`, unless empty).
 pub fn read_csv_str(text: &str, name: &str, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
-    let mut log = match read_stream(text.as_bytes(), text.len() as u64, name, opts, BLOCK)? {
-        Some(log) => log,
-        None => read_bytes(text.as_bytes(), name, opts)?,
-    };
-    log.source = (!name.is_empty()).then(|| PathBuf::from(name));
-    Ok(log)
+    read_csv_str_in_blocks(text, name, opts, BLOCK)
 }
 
 /// Read imu_tk's pair of ASCII files (its `importAsciiData`): the gyro's and the
@@ -187,7 +182,6 @@ pub fn read_csv_str_by_csv_crate(
 const ROW_NUMBER: &str = "<row number>";
 
 /// How sample times are obtained.
-#[derive(Clone)]
 enum TimeSource {
     /// A column in seconds (after the column's own conversion).
     Seconds(Col),
@@ -198,7 +192,6 @@ enum TimeSource {
 }
 
 /// The columns a row is read from.
-#[derive(Clone)]
 struct RowColumns {
     time: TimeSource,
     gyro: Vec<Col>,
@@ -223,7 +216,8 @@ impl RowColumns {
     }
 }
 
-fn check_rate(file: &str, opts: &ReadOptions) -> Result<(), ImuError> {
+/// The reading options' own checks: raw-count scales and offset, the declared rate.
+fn check_options(file: &str, opts: &ReadOptions) -> Result<(), ImuError> {
     let bad = |option, value, expected| {
         Err(ImuError::InvalidOption {
             file: file.into(),
@@ -256,7 +250,7 @@ fn check_rate(file: &str, opts: &ReadOptions) -> Result<(), ImuError> {
 
 /// The `csv` crate path over a whole file.
 fn read_bytes(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
-    check_rate(file, opts)?;
+    check_options(file, opts)?;
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
@@ -298,7 +292,7 @@ fn read_stream(
     opts: &ReadOptions,
     block: usize,
 ) -> Result<Option<ImuLog>, ImuError> {
-    check_rate(file, opts)?;
+    check_options(file, opts)?;
     let io = |e: std::io::Error| ImuError::Io {
         path: PathBuf::from(file),
         msg: format!("cannot read: {e}"),
@@ -306,8 +300,8 @@ fn read_stream(
     let mut buf: Vec<u8> = Vec::new();
     let (mut pos, mut line, mut eof, mut first) = (0usize, 0u64, false, true);
     let mut ws = false;
-    let mut header: Option<Layout> = None;
-    let mut rows: Option<Rows> = None;
+    // the header's layout and the rows read under it, once the header is read
+    let mut state: Option<(Layout, Rows)> = None;
     while !eof {
         // keep the unprocessed tail, read one more block
         buf.drain(..pos);
@@ -369,21 +363,16 @@ fn read_stream(
                     return Ok(None);
                 }
             }
-            match rows.as_mut() {
-                Some(r) => r.push(&cells, line)?,
+            match state.as_mut() {
+                Some((_, r)) => r.push(&cells, line)?,
                 None => {
                     // the header: a leading `#` is dropped; without a comma and with
                     // several names, the file is whitespace-separated
                     let h = text.trim_ascii();
                     let h = h.strip_prefix(b"#").unwrap_or(h);
-                    ws = !h.contains(&b',')
-                        && h.split(u8::is_ascii_whitespace)
-                            .filter(|w| !w.is_empty())
-                            .count()
-                            >= 2;
-                    if ws {
-                        split_words(h, &mut cells);
-                    } else {
+                    split_words(h, &mut cells);
+                    ws = !h.contains(&b',') && cells.len() >= 2;
+                    if !ws {
                         split_cells(h, &mut cells);
                     }
                     let headers: Vec<String> = cells
@@ -400,13 +389,13 @@ fn read_stream(
                     } else {
                         0
                     };
-                    rows = Some(Rows::new(cols, file, headers.len(), opts.limits, guess));
-                    header = Some(layout);
+                    let rows = Rows::new(cols, file, headers.len(), opts.limits, guess);
+                    state = Some((layout, rows));
                 }
             }
         }
     }
-    let (Some(layout), Some(rows)) = (header, rows) else {
+    let Some((layout, rows)) = state else {
         return Err(ImuError::Empty { file: file.into() });
     };
     let (log, peak) = rows.finish();

@@ -46,9 +46,7 @@ pub struct Applied {
 
 /// The `accel` block of a params file (`None` when absent or null).
 pub fn load_accel(path: &Path) -> Result<Option<AccelModel>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))?;
-    let doc: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::bad_input(format!("{}: not JSON: {e}", path.display())))?;
+    let doc = read_json(path)?;
     // a params.json holds the block under "accel"; calibrate-accel writes the model alone
     let block = match doc.get("accel") {
         Some(b) => b.clone(),
@@ -65,6 +63,13 @@ pub fn load_accel(path: &Path) -> Result<Option<AccelModel>> {
         ))
     })?;
     Ok(Some(m))
+}
+
+/// A JSON file, or an error naming it.
+pub fn read_json(path: &Path) -> Result<serde_json::Value> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))?;
+    serde_json::from_str(&text)
+        .map_err(|e| Error::bad_input(format!("{}: not JSON: {e}", path.display())))
 }
 
 /// Apply `model` (and the accelerometer model `accel`) to `log` as the module docs say.

@@ -218,7 +218,7 @@ impl StaticInterval {
     /// The statistics of samples `[start, end)` of `log` (range checked, >= 2 samples).
     pub fn from_range(log: &ImuLog, start: usize, end: usize) -> Result<Self, SessionError> {
         check_range(log, start, end)?;
-        let (mean, std) = range_stats(&channels(log, start, end));
+        let (mean, std) = Ch(log).range_stats(start..end);
         Ok(StaticInterval {
             start,
             end,
@@ -294,7 +294,7 @@ impl StaticReport {
         range: std::ops::Range<usize>,
     ) -> Result<bool, SessionError> {
         check_range(log, range.start, range.end)?;
-        let (mean, std) = range_stats(&channels(log, range.start, range.end));
+        let (mean, std) = Ch(log).range_stats(range);
         Ok(window_is_static(&mean, &std, &self.limits()))
     }
 }
@@ -317,16 +317,6 @@ fn check_range(log: &ImuLog, start: usize, end: usize) -> Result<(), SessionErro
     Ok(())
 }
 
-/// Samples `[a, b)` as six channels (accel m/s², gyro rad/s).
-fn channels(log: &ImuLog, a: usize, b: usize) -> Vec<[f64; 6]> {
-    (a..b)
-        .map(|k| {
-            let (f, w) = (log.accel[k], log.gyro[k]);
-            [f[0], f[1], f[2], w[0], w[1], w[2]]
-        })
-        .collect()
-}
-
 /// The six channels of a log, read in place (no copy of the samples).
 #[derive(Clone, Copy)]
 struct Ch<'a>(&'a ImuLog);
@@ -342,14 +332,14 @@ impl Ch<'_> {
     fn len(&self) -> usize {
         self.0.len()
     }
+
+    /// Mean and sample std (two-pass) of each channel over samples `range` (>= 2).
+    fn range_stats(&self, range: std::ops::Range<usize>) -> ([f64; 6], [f64; 6]) {
+        range_stats_by(range.len(), |i| self.at(range.start + i))
+    }
 }
 
-/// Mean and sample std (two-pass) of each channel of `x` (>= 2 rows).
-fn range_stats(x: &[[f64; 6]]) -> ([f64; 6], [f64; 6]) {
-    range_stats_by(x.len(), |k| x[k])
-}
-
-/// [`range_stats`] of the `n` rows `row(0..n)`.
+/// Mean and sample std (two-pass) of each channel of the `n_rows` rows `row(0..n_rows)`.
 fn range_stats_by(n_rows: usize, row: impl Fn(usize) -> [f64; 6]) -> ([f64; 6], [f64; 6]) {
     let n = n_rows.max(1) as f64;
     let mut mean = [0.0; 6];
@@ -473,7 +463,7 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
 /// Block statistics of `x` for blocks of `w` samples.
 fn blocks(x: Ch, w: usize) -> Vec<([f64; 6], [f64; 6])> {
     (0..x.len() / w)
-        .map(|b| range_stats_by(w, |i| x.at(b * w + i)))
+        .map(|b| x.range_stats(b * w..(b + 1) * w))
         .collect()
 }
 

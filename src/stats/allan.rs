@@ -133,23 +133,22 @@ pub struct NoiseTerms {
 }
 
 impl NoiseTerms {
-    /// The fitted `σ(τ)` (all terms, determined or not, as fitted).
+    /// The fitted `σ(τ)` of the determined terms.
     pub fn sigma(&self, tau: f64) -> f64 {
         (0..4).map(|j| self.component(j, tau)).sum::<f64>().sqrt()
     }
 
-    /// Term `j`'s share of `σ²(τ)`: 0 quantisation, 1 white, 2 flicker, 3 random walk.
+    /// Term `j`'s share of `σ²(τ)` (0 quantisation, 1 white, 2 flicker, 3 random walk;
+    /// 0 when not determined): its coefficient squared times [`basis`] `j`.
     pub fn component(&self, j: usize, tau: f64) -> f64 {
-        let c = |t: Option<NoiseTerm>| t.map_or(0.0, |t| t.value * t.value);
-        match j {
-            0 if self.quantisation.is_some_and(|t| t.determined) => {
-                3.0 * c(self.quantisation) / (tau * tau)
-            }
-            1 if self.white.is_some_and(|t| t.determined) => c(self.white) / tau,
-            2 if self.flicker.is_some_and(|t| t.determined) => {
-                c(self.flicker) * FLICKER_FLOOR * FLICKER_FLOOR
-            }
-            3 if self.random_walk.is_some_and(|t| t.determined) => c(self.random_walk) * tau / 3.0,
+        let terms = [
+            self.quantisation,
+            self.white,
+            self.flicker,
+            self.random_walk,
+        ];
+        match terms.get(j).copied().flatten() {
+            Some(t) if t.determined => t.value * t.value * basis(tau)[j],
             _ => 0.0,
         }
     }
