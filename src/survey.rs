@@ -378,3 +378,219 @@ mod tests {
         assert_eq!(csv.lines().count(), 13);
     }
 }
+
+/// One sample as a streaming survey keeps it.
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    accel: [f64; 3],
+    gyro: [f64; 3],
+    mag: Option<[f64; 3]>,
+}
+
+/// A station waiting for the rest of its accelerometer window.
+#[derive(Clone, Debug)]
+struct Open {
+    k: usize,
+    t: f64,
+    g_gyro: Vector3<f64>,
+    rows: Vec<Row>,
+    need: usize,
+}
+
+/// [`survey`] of a log handed over chunk by chunk ([`StreamSurvey::push`]), keeping
+/// only the attitude, the last half accelerometer window and the open stations: the same
+/// stations, the same numbers, as [`survey`] on the whole log with the same rest test.
+#[derive(Clone, Debug)]
+pub struct StreamSurvey<'a> {
+    model: &'a ErrorModel,
+    opts: SurveyOptions,
+    rest: Option<StaticReport>,
+    half: usize,
+    earth: Option<Vector3<f64>>,
+    q: crate::attitude::Quat<f64>,
+    t0: Option<f64>,
+    /// The previous chunk's last sample, waiting for the next time.
+    pending: Option<(usize, f64, Row)>,
+    station: usize,
+    history: std::collections::VecDeque<Row>,
+    open: Vec<Open>,
+    out: Vec<Station>,
+}
+
+impl<'a> StreamSurvey<'a> {
+    /// A survey with `model` of a log of `rate_hz` (its whole-log rate), quasi-static
+    /// stations judged by `rest` (the log's own rest test, `None` when it has no rest).
+    pub fn new(
+        model: &'a ErrorModel,
+        opts: &SurveyOptions,
+        rate_hz: f64,
+        rest: Option<StaticReport>,
+    ) -> Self {
+        let plausible = rest.filter(|r| {
+            r.floor
+                .gyro_bias_deg_s
+                .iter()
+                .all(|b| b.abs() <= PLAUSIBLE_BIAS_DEG_S)
+        });
+        StreamSurvey {
+            model,
+            opts: *opts,
+            rest: plausible,
+            half: (opts.accel_window_s * rate_hz / 2.0).round() as usize,
+            earth: opts.latitude_deg.map(earth_rate_ned),
+            q: crate::attitude::Quat::from_unit(&nalgebra::UnitQuaternion::identity()),
+            t0: None,
+            pending: None,
+            station: 0,
+            history: std::collections::VecDeque::new(),
+            open: Vec::new(),
+            out: Vec::new(),
+        }
+    }
+
+    /// The next chunk, whose first sample is sample `first` of the log (the first chunk
+    /// aligns the attitude: it must hold the alignment window).
+    pub fn push(&mut self, first: usize, log: &ImuLog) {
+        if log.is_empty() {
+            return;
+        }
+        if self.t0.is_none() {
+            self.t0 = Some(log.t[0]);
+            self.q = crate::attitude::Quat::from_unit(&initial_alignment(log, &self.opts.align));
+        }
+        if let Some((k, t, row)) = self.pending.take() {
+            self.sample(k, t, row, Some(log.t[0]));
+        }
+        let n = log.len();
+        for i in 0..n {
+            let row = Row {
+                accel: log.accel[i],
+                gyro: log.gyro[i],
+                mag: log.mag.as_ref().map(|m| m[i]),
+            };
+            if i + 1 < n {
+                self.sample(first + i, log.t[i], row, Some(log.t[i + 1]));
+            } else {
+                self.pending = Some((first + i, log.t[i], row));
+            }
+        }
+    }
+
+    /// The stations, after the last chunk, and the log's first time (s; the stations'
+    /// `t_s` count from it).
+    pub fn finish(mut self) -> (Vec<Station>, f64) {
+        if let Some((k, t, row)) = self.pending.take() {
+            self.sample(k, t, row, None);
+        }
+        for o in std::mem::take(&mut self.open) {
+            self.close(o);
+        }
+        self.out.sort_by_key(|s| s.sample);
+        (self.out, self.t0.unwrap_or(0.0))
+    }
+
+    /// Sample `k` at time `t`; `next` the next sample's time (`None` for the last).
+    fn sample(&mut self, k: usize, t: f64, row: Row, next: Option<f64>) {
+        let t0 = self.t0.unwrap_or(t);
+        let qb = self.q.to_unit();
+        let qk = match &self.earth {
+            None => qb,
+            Some(e) => nalgebra::UnitQuaternion::from_scaled_axis(-e * (t - t0)) * qb,
+        };
+        // this sample completes the windows of earlier stations
+        let mut still = Vec::with_capacity(self.open.len());
+        for mut o in std::mem::take(&mut self.open) {
+            o.rows.push(row);
+            o.need -= 1;
+            if o.need == 0 {
+                self.close(o);
+            } else {
+                still.push(o);
+            }
+        }
+        self.open = still;
+        // stations whose nearest sample this is
+        loop {
+            let ts = t0 + self.station as f64 * self.opts.every_s;
+            let here = match next {
+                Some(tn) => (tn - ts).abs() > (t - ts).abs(),
+                None => ts <= t + 1e-9,
+            };
+            if !here {
+                break;
+            }
+            let mut rows: Vec<Row> = self.history.iter().copied().collect();
+            rows.push(row);
+            let o = Open {
+                k,
+                t: t - t0,
+                g_gyro: gravity_in_body(&qk),
+                rows,
+                need: self.half,
+            };
+            if o.need == 0 {
+                self.close(o);
+            } else {
+                self.open.push(o);
+            }
+            self.station += 1;
+            if self.opts.every_s <= 0.0 {
+                self.station = usize::MAX / 2;
+                break;
+            }
+        }
+        if self.half > 0 {
+            if self.history.len() == self.half {
+                self.history.pop_front();
+            }
+            self.history.push_back(row);
+        }
+        // the attitude of the next sample
+        let dt = next.map_or(0.0, |tn| tn - t);
+        let w = self
+            .model
+            .compensate_with_force(&Vector3::from(row.gyro), &Vector3::from(row.accel));
+        self.q = self.q.mul(&crate::attitude::Quat::exp_rotvec([
+            w.x * dt,
+            w.y * dt,
+            w.z * dt,
+        ]));
+        if k % 1024 == 1023 {
+            self.q = self.q.normalized();
+        }
+    }
+
+    /// A station whose window is complete (or cut by the log's end).
+    fn close(&mut self, o: Open) {
+        let mut f = Vector3::zeros();
+        for r in &o.rows {
+            f += Vector3::from(r.accel);
+        }
+        let g_acc = -f;
+        let azi = o.rows[0].mag.map(|_| {
+            let mut b = Vector3::zeros();
+            for r in &o.rows {
+                b += Vector3::from(r.mag.unwrap_or_default());
+            }
+            magnetic_azimuth(&g_acc, &b).to_degrees()
+        });
+        let quasi_static = self.rest.as_ref().is_some_and(|r| {
+            let w = ImuLog {
+                t: (0..o.rows.len()).map(|i| i as f64).collect(),
+                gyro: o.rows.iter().map(|r| r.gyro).collect(),
+                accel: o.rows.iter().map(|r| r.accel).collect(),
+                ..Default::default()
+            };
+            o.rows.len() > 1 && r.is_static(&w, 0..w.len()).unwrap_or(false)
+        });
+        self.out.push(Station {
+            t_s: o.t,
+            sample: o.k,
+            inc_accel_deg: inclination(&g_acc).to_degrees(),
+            inc_gyro_deg: inclination(&o.g_gyro).to_degrees(),
+            gtf_gyro_deg: gravity_toolface(&o.g_gyro).to_degrees(),
+            azi_mag_deg: azi,
+            quasi_static,
+        });
+    }
+}

@@ -8,12 +8,14 @@ use crate::experiment::common::Meta;
 use crate::experiment::runs::Tracker;
 use crate::experiment::{bench, demo, drilling, real, turntable};
 use crate::fsio::write_atomic;
-use crate::imu::{write_csv, ImuLog};
+use crate::imu::{read_csv_bounded, write_csv, Bounded, ImuLog};
 use crate::model::ErrorModel;
 use crate::objective::Objective;
 use crate::pipeline::apply::{
     apply_calibration, apply_calibration_owned, load_accel, read_json, Applied, ApplyOptions,
 };
+use crate::pipeline::stream::{compensate_long, survey_long, WHOLE_LIMIT};
+use crate::session::AccelModel;
 use crate::sim::{Scenario, Sensor};
 use crate::survey::{survey, SurveyOptions};
 use std::path::Path;
@@ -303,14 +305,12 @@ pub fn check_out(out: &Path) -> Result<()> {
     crate::fsio::check_writable(out).map_err(|e| Error::io(out, "cannot write", e))
 }
 
-/// The log read and the params file applied to it (clock, accel block, rebias).
-fn applied(
-    log: &LogArgs,
+/// The model, the accelerometer block and the apply options of a params file.
+fn apply_setup(
     params: Option<&Path>,
     apply: &ApplyArgs,
     latitude: Option<f64>,
-) -> Result<Applied> {
-    let raw = load_log(log)?;
+) -> Result<(ErrorModel, Option<AccelModel>, ApplyOptions)> {
     let model = load_model(params)?;
     let accel = match params {
         Some(p) => load_accel(p)?,
@@ -328,31 +328,79 @@ fn applied(
         latitude_deg: latitude,
         ..ApplyOptions::default()
     };
+    Ok((model, accel, opts))
+}
+
+/// The log read and the params file applied to it (clock, accel block, rebias).
+fn applied_to(
+    raw: ImuLog,
+    params: Option<&Path>,
+    apply: &ApplyArgs,
+    latitude: Option<f64>,
+) -> Result<Applied> {
+    let (model, accel, opts) = apply_setup(params, apply, latitude)?;
     let a = apply_calibration_owned(raw, &model, accel.as_ref(), &opts)?;
-    for n in &a.notes {
+    print_lines(&a.notes, &a.warnings);
+    Ok(a)
+}
+
+fn print_lines(notes: &[String], warnings: &[String]) {
+    for n in notes {
         eprintln!("{n}");
     }
-    for w in &a.warnings {
+    for w in warnings {
         eprintln!("warning: {w}");
     }
-    Ok(a)
+}
+
+/// The log whole when it is short (or needs the whole: `--rebias`, imu_tk's pair), else
+/// its chunks ([`crate::pipeline::stream`]).
+fn read_bounded(log: &LogArgs, whole: bool) -> Result<Bounded> {
+    if whole || log.read.accel_file.is_some() {
+        return Ok(Bounded::Whole(load_log(log)?));
+    }
+    Ok(read_csv_bounded(
+        &log.log,
+        &log.read_options(),
+        WHOLE_LIMIT,
+    )?)
 }
 
 fn compensate(a: CompensateCmd) -> Result<()> {
     check_out(&a.out)?;
-    let ap = applied(&a.log, Some(&a.params), &a.apply, a.latitude)?;
-    let mut log = ap.log;
-    let ImuLog { gyro, accel, .. } = &mut log;
-    ap.model.compensate_all(gyro, accel);
-    write_csv(&a.out, &log)?;
-    eprintln!("compensated {} samples -> {}", log.len(), a.out.display());
+    let (samples, model, notes, warnings) = match read_bounded(&a.log, a.apply.rebias)? {
+        Bounded::Whole(raw) => {
+            let ap = applied_to(raw, Some(&a.params), &a.apply, a.latitude)?;
+            let mut log = ap.log;
+            let ImuLog { gyro, accel, .. } = &mut log;
+            ap.model.compensate_all(gyro, accel);
+            write_csv(&a.out, &log)?;
+            (log.len(), ap.model, ap.notes, ap.warnings)
+        }
+        Bounded::Long(chunks) => {
+            let (model, accel, opts) = apply_setup(Some(&a.params), &a.apply, a.latitude)?;
+            let read = a.log.read_options();
+            let (n, notes, warnings) = compensate_long(
+                &a.log.log,
+                &read,
+                chunks,
+                &model,
+                accel.as_ref(),
+                &opts,
+                &a.out,
+            )?;
+            print_lines(&notes, &warnings);
+            (n, model, notes, warnings)
+        }
+    };
+    eprintln!("compensated {samples} samples -> {}", a.out.display());
     if a.json {
         let doc = serde_json::json!({
-            "samples": log.len(),
+            "samples": samples,
             "out": a.out.display().to_string(),
-            "model": ap.model.to_json(),
-            "notes": ap.notes,
-            "warnings": ap.warnings,
+            "model": model.to_json(),
+            "notes": notes,
+            "warnings": warnings,
         });
         println!("{doc}");
     }
@@ -373,8 +421,6 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
         )));
     }
     check_out(&a.out)?;
-    let ap = applied(&a.log, a.params.as_deref(), &a.apply, a.latitude)?;
-    let (log, model) = (ap.log, ap.model);
     let opts = SurveyOptions {
         every_s: a.every,
         accel_window_s: a.accel_window,
@@ -384,11 +430,32 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
         },
         latitude_deg: a.latitude,
     };
-    if let Some(m) = a.every_m {
-        return depth_survey(&a, &log, &model, &opts, m);
-    }
     let truth = a.truth.as_deref().map(read_truth).transpose()?;
-    let st = survey(&log, &model, &opts);
+    let whole = a.apply.rebias || a.every_m.is_some();
+    let (st, t0) = match read_bounded(&a.log, whole)? {
+        Bounded::Whole(raw) => {
+            let ap = applied_to(raw, a.params.as_deref(), &a.apply, a.latitude)?;
+            if let Some(m) = a.every_m {
+                return depth_survey(&a, &ap.log, &ap.model, &opts, m);
+            }
+            (survey(&ap.log, &ap.model, &opts), ap.log.t[0])
+        }
+        Bounded::Long(chunks) => {
+            let (model, accel, apply) = apply_setup(a.params.as_deref(), &a.apply, a.latitude)?;
+            let read = a.log.read_options();
+            let r = survey_long(
+                &a.log.log,
+                &read,
+                chunks,
+                &model,
+                accel.as_ref(),
+                &apply,
+                &opts,
+            )?;
+            print_lines(&r.notes, &r.warnings);
+            (r.stations, r.t0)
+        }
+    };
     write_atomic(&a.out, crate::survey::to_csv(&st).as_bytes())
         .map_err(|e| Error::io(&a.out, "cannot write", e))?;
     let cmp = crate::survey::compare_at_rest(&st);
@@ -421,7 +488,7 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
         let at = |t: f64| interpolate(tr, t);
         let (mut sg, mut sa, mut n) = (0.0, 0.0, 0usize);
         for s in &st {
-            if let Some(v) = at(s.t_s + log.t[0]) {
+            if let Some(v) = at(s.t_s + t0) {
                 sg += (s.inc_gyro_deg - v).powi(2);
                 sa += (s.inc_accel_deg - v).powi(2);
                 n += 1;

@@ -20,10 +20,10 @@ mod write;
 pub use error::ImuError;
 pub use log::{ImuLog, G0, MIN_SAMPLES};
 pub use options::{AccelUnit, GyroUnit, Plausibility, ReadOptions};
-pub use parse::{read_csv, read_csv_str, read_imu_tk_pair};
+pub use parse::{read_csv, read_csv_bounded, read_csv_str, read_imu_tk_pair, Bounded, LogChunks};
 #[doc(hidden)]
 pub use parse::{read_csv_str_by_csv_crate, read_csv_str_in_blocks};
-pub use write::write_csv;
+pub use write::{header_of, write_chunk, write_csv};
 
 #[cfg(test)]
 mod tests;

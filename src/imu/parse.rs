@@ -28,9 +28,10 @@
 use super::columns::{accepted_list, parse_header, Col, Layout, Role};
 use super::error::ImuError;
 use super::log::ImuLog;
+use super::log::MIN_SAMPLES;
 use super::options::Plausibility;
 use super::options::ReadOptions;
-use super::validate::{validate, GyroPeak, GYRO_LIMIT_RAD_S};
+use super::validate::{validate, validate_tallied, GyroPeak, NormTally, GYRO_LIMIT_RAD_S};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -146,6 +147,137 @@ fn read_triples(path: &Path) -> Result<Vec<(u64, [f64; 4])>, ImuError> {
         return Err(ImuError::Empty { file });
     }
     Ok(out)
+}
+
+/// A log file read whole when it is short, in chunks when it is long: see
+/// [`read_csv_bounded`].
+pub enum Bounded {
+    /// The whole log, read and validated exactly as [`read_csv`] reads it.
+    Whole(ImuLog),
+    /// A log longer than the limit, to be read chunk by chunk (boxed: the reader's state
+    /// is larger than a log's handles).
+    Long(Box<LogChunks>),
+}
+
+/// Read `path` whole when it holds at most `max_whole` samples (exactly [`read_csv`]);
+/// else return the reader positioned at its first chunk, so that a command can pass over
+/// a log of any length in memory bounded by the chunk.
+pub fn read_csv_bounded(
+    path: &Path,
+    opts: &ReadOptions,
+    max_whole: usize,
+) -> Result<Bounded, ImuError> {
+    let io = |e: std::io::Error| ImuError::Io {
+        path: path.to_path_buf(),
+        msg: format!("cannot read: {e}"),
+    };
+    let name = path.display().to_string();
+    check_options(&name, opts)?;
+    let f = std::fs::File::open(path).map_err(io)?;
+    let size = f.metadata().map(|m| m.len()).unwrap_or(0);
+    let mut s = Stream::new(f, size, &name, opts, BLOCK);
+    let max_whole = max_whole.max(MIN_SAMPLES);
+    if !s.pump(max_whole.saturating_add(1))? {
+        // quoted cells or bare CR: the csv crate reads the file whole
+        return Ok(Bounded::Whole(read_csv(path, opts)?));
+    }
+    if s.done() && s.held() <= max_whole {
+        let Some((layout, rows)) = s.state else {
+            return Err(ImuError::Empty { file: name });
+        };
+        let (mut log, peak) = rows.finish();
+        validate(&log, &layout, peak, &name, opts)?;
+        log.source = Some(path.to_path_buf());
+        return Ok(Bounded::Whole(log));
+    }
+    Ok(Bounded::Long(Box::new(LogChunks {
+        stream: s,
+        chunk: max_whole,
+        pending: true,
+        tally: NormTally::new(),
+        path: path.to_path_buf(),
+    })))
+}
+
+/// A log file handed out chunk by chunk ([`read_csv_bounded`]): every row checked as
+/// [`read_csv`] checks it, times increasing across chunks; the whole-log checks (enough
+/// samples, gravity, the gyro range) come with [`LogChunks::finish`], after the last
+/// chunk. Memory: one chunk (reused).
+pub struct LogChunks {
+    stream: Stream<std::fs::File>,
+    chunk: usize,
+    pending: bool,
+    tally: NormTally,
+    path: PathBuf,
+}
+
+impl LogChunks {
+    /// The next chunk of samples (`None` after the last), with its first sample's index
+    /// in the log. Its `source` is the file; the caller may change it in place (the
+    /// reader's checks of the next rows do not look at it).
+    pub fn next_chunk(&mut self) -> Result<Option<(usize, &mut ImuLog)>, ImuError> {
+        if !self.pending {
+            if let Some((_, r)) = self.stream.state.as_mut() {
+                r.before += r.log.len();
+                let l = &mut r.log;
+                l.t.clear();
+                l.gyro.clear();
+                l.accel.clear();
+                for v in [l.mag.as_mut()].into_iter().flatten() {
+                    v.clear();
+                }
+                for v in [l.temp_c.as_mut(), l.md.as_mut()].into_iter().flatten() {
+                    v.clear();
+                }
+            }
+            if !self.stream.pump(self.chunk)? {
+                return Err(ImuError::Csv {
+                    file: self.stream.file.clone(),
+                    line: self.stream.line,
+                    msg: "a quoted cell or a lone CR line end past the start of a long log:                           write it without quotes, with LF or CRLF line ends"
+                        .into(),
+                });
+            }
+        }
+        self.pending = false;
+        let Some((_, r)) = self.stream.state.as_mut() else {
+            return Ok(None);
+        };
+        if r.log.is_empty() {
+            return Ok(None);
+        }
+        self.tally.add(&r.log.accel);
+        r.log.source = Some(self.path.clone());
+        Ok(Some((r.before, &mut r.log)))
+    }
+
+    /// Samples handed out so far.
+    pub fn samples_read(&self) -> usize {
+        self.stream
+            .state
+            .as_ref()
+            .map_or(0, |(_, r)| r.before + r.log.len())
+    }
+
+    /// After the last chunk: the whole-log checks; the log's number of samples.
+    pub fn finish(mut self) -> Result<usize, ImuError> {
+        while self.next_chunk()?.is_some() {}
+        let n = self.samples_read();
+        let Some((layout, rows)) = self.stream.state.as_ref() else {
+            return Err(ImuError::Empty {
+                file: self.stream.file.clone(),
+            });
+        };
+        validate_tallied(
+            n,
+            &self.tally,
+            layout,
+            rows.peak,
+            &self.stream.file,
+            &self.stream.opts,
+        )?;
+        Ok(n)
+    }
 }
 
 /// [`read_csv_str`] with the streaming path's blocks of `block` bytes (for tests of lines
@@ -286,33 +418,103 @@ fn read_bytes(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<ImuLog, Im
 /// The streaming path (module docs): `Ok(None)` when the file needs the `csv` crate.
 /// `size` (bytes, 0 if unknown) sizes the log once, from the first block's line length.
 fn read_stream(
-    mut src: impl Read,
+    src: impl Read,
     size: u64,
     file: &str,
     opts: &ReadOptions,
     block: usize,
 ) -> Result<Option<ImuLog>, ImuError> {
     check_options(file, opts)?;
-    let io = |e: std::io::Error| ImuError::Io {
-        path: PathBuf::from(file),
-        msg: format!("cannot read: {e}"),
+    let mut s = Stream::new(src, size, file, opts, block);
+    if !s.pump(usize::MAX)? {
+        return Ok(None);
+    }
+    let Some((layout, rows)) = s.state else {
+        return Err(ImuError::Empty { file: file.into() });
     };
-    let mut buf: Vec<u8> = Vec::new();
-    let (mut pos, mut line, mut eof, mut first) = (0usize, 0u64, false, true);
-    let mut ws = false;
-    // the header's layout and the rows read under it, once the header is read
-    let mut state: Option<(Layout, Rows)> = None;
-    while !eof {
-        // keep the unprocessed tail, read one more block
-        buf.drain(..pos);
-        pos = 0;
-        let have = buf.len();
-        buf.resize(have + block, 0);
+    let (log, peak) = rows.finish();
+    validate(&log, &layout, peak, file, opts)?;
+    Ok(Some(log))
+}
+
+/// The streaming path's state: the unprocessed bytes, the line count and, once the
+/// header is read, its layout and the rows read under it.
+struct Stream<R> {
+    src: R,
+    size: u64,
+    file: String,
+    opts: ReadOptions,
+    block: usize,
+    buf: Vec<u8>,
+    pos: usize,
+    line: u64,
+    eof: bool,
+    first: bool,
+    ws: bool,
+    state: Option<(Layout, Rows)>,
+}
+
+impl<R: Read> Stream<R> {
+    fn new(src: R, size: u64, file: &str, opts: &ReadOptions, block: usize) -> Self {
+        Stream {
+            src,
+            size,
+            file: file.to_string(),
+            opts: *opts,
+            block: block.max(1),
+            buf: Vec::new(),
+            pos: 0,
+            line: 0,
+            eof: false,
+            first: true,
+            ws: false,
+            state: None,
+        }
+    }
+
+    /// Samples held by the rows now.
+    fn held(&self) -> usize {
+        self.state.as_ref().map_or(0, |(_, r)| r.log.len())
+    }
+
+    /// True when every line of the file has been read.
+    fn done(&self) -> bool {
+        self.eof && self.pos >= self.buf.len()
+    }
+
+    /// Read lines until the rows hold `target` samples or the file ends; `Ok(false)` when
+    /// the file needs the `csv` crate (a quote in a row, a lone CR).
+    fn pump(&mut self, target: usize) -> Result<bool, ImuError> {
+        loop {
+            if !self.first {
+                match self.lines(target)? {
+                    Some(true) => return Ok(true),
+                    Some(false) => {}
+                    None => return Ok(false),
+                }
+            }
+            if self.eof {
+                return Ok(true);
+            }
+            self.read_block()?;
+        }
+    }
+
+    /// Keep the unprocessed tail, read one more block (and settle the byte-order mark).
+    fn read_block(&mut self) -> Result<(), ImuError> {
+        let io = |e: std::io::Error| ImuError::Io {
+            path: PathBuf::from(&self.file),
+            msg: format!("cannot read: {e}"),
+        };
+        self.buf.drain(..self.pos);
+        self.pos = 0;
+        let have = self.buf.len();
+        self.buf.resize(have + self.block, 0);
         let mut got = 0;
-        while have + got < buf.len() {
-            match src.read(&mut buf[have + got..]) {
+        while have + got < self.buf.len() {
+            match self.src.read(&mut self.buf[have + got..]) {
                 Ok(0) => {
-                    eof = true;
+                    self.eof = true;
                     break;
                 }
                 Ok(n) => got += n,
@@ -320,34 +522,44 @@ fn read_stream(
                 Err(e) => return Err(io(e)),
             }
         }
-        buf.truncate(have + got);
-        if first && (buf.len() >= 3 || eof) {
-            first = false;
-            if buf.starts_with(b"\xEF\xBB\xBF") {
-                pos = 3;
+        self.buf.truncate(have + got);
+        if self.first && (self.buf.len() >= 3 || self.eof) {
+            self.first = false;
+            if self.buf.starts_with(b"\xEF\xBB\xBF") {
+                self.pos = 3;
             }
         }
-        if first {
-            continue; // fewer than 3 bytes so far: the byte-order mark is undecided
-        }
-        let data: &[u8] = &buf;
+        Ok(())
+    }
+
+    /// Every complete line of the buffer (and the last, unterminated, at the end of the
+    /// file) until the rows hold `target` samples: `Some(true)` then, `Some(false)` when
+    /// the buffer needs another block, `None` when the file needs the `csv` crate.
+    fn lines(&mut self, target: usize) -> Result<Option<bool>, ImuError> {
+        let data: &[u8] = &self.buf;
         let mut cells: Vec<&[u8]> = Vec::with_capacity(16);
-        // every complete line (and the last one, unterminated, at the end of the file)
         loop {
-            let rest = &data[pos..];
+            if self
+                .state
+                .as_ref()
+                .is_some_and(|(_, r)| r.log.len() >= target)
+            {
+                return Ok(Some(true));
+            }
+            let rest = &data[self.pos..];
             let (end, next) = match memchr::memchr(b'\n', rest) {
                 Some(k) => (k, k + 1),
-                None if eof && !rest.is_empty() => (rest.len(), rest.len()),
-                None => break,
+                None if self.eof && !rest.is_empty() => (rest.len(), rest.len()),
+                None => return Ok(Some(false)),
             };
             let text = &rest[..end];
             let text = text.strip_suffix(b"\r").unwrap_or(text);
-            if !ws && memchr::memchr(b'\r', text).is_some() {
+            if !self.ws && memchr::memchr(b'\r', text).is_some() {
                 return Ok(None);
             }
-            pos += next;
-            line += 1;
-            if ws {
+            self.pos += next;
+            self.line += 1;
+            if self.ws {
                 // whitespace-separated: `#` lines are comments, runs of blanks separate
                 let t = text.trim_ascii_start();
                 if t.is_empty() || t.starts_with(b"#") {
@@ -363,44 +575,39 @@ fn read_stream(
                     return Ok(None);
                 }
             }
-            match state.as_mut() {
-                Some((_, r)) => r.push(&cells, line)?,
+            match self.state.as_mut() {
+                Some((_, r)) => r.push(&cells, self.line)?,
                 None => {
                     // the header: a leading `#` is dropped; without a comma and with
                     // several names, the file is whitespace-separated
                     let h = text.trim_ascii();
                     let h = h.strip_prefix(b"#").unwrap_or(h);
                     split_words(h, &mut cells);
-                    ws = !h.contains(&b',') && cells.len() >= 2;
-                    if !ws {
+                    self.ws = !h.contains(&b',') && cells.len() >= 2;
+                    if !self.ws {
                         split_cells(h, &mut cells);
                     }
                     let headers: Vec<String> = cells
                         .iter()
                         .map(|c| String::from_utf8_lossy(c).into_owned())
                         .collect();
-                    let layout = parse_header(&headers, file, opts)?;
-                    let cols = RowColumns::new(&layout, file, opts)?;
+                    let layout = parse_header(&headers, &self.file, &self.opts)?;
+                    let cols = RowColumns::new(&layout, &self.file, &self.opts)?;
                     // the rows the file holds, from this block's mean line length
-                    let tail = &data[pos..];
+                    let tail = &data[self.pos..];
                     let n = memchr::memchr_iter(b'\n', tail).count();
-                    let guess = if n > 0 && size > 0 {
-                        (size as f64 * n as f64 / tail.len() as f64 * 1.02) as usize + 16
+                    let guess = if n > 0 && self.size > 0 {
+                        (self.size as f64 * n as f64 / tail.len() as f64 * 1.02) as usize + 16
                     } else {
                         0
                     };
-                    let rows = Rows::new(cols, file, headers.len(), opts.limits, guess);
-                    state = Some((layout, rows));
+                    let guess = guess.min(target);
+                    let rows = Rows::new(cols, &self.file, headers.len(), self.opts.limits, guess);
+                    self.state = Some((layout, rows));
                 }
             }
         }
     }
-    let Some((layout, rows)) = state else {
-        return Err(ImuError::Empty { file: file.into() });
-    };
-    let (log, peak) = rows.finish();
-    validate(&log, &layout, peak, file, opts)?;
-    Ok(Some(log))
 }
 
 /// Split a line at runs of ASCII blanks into words.
@@ -421,21 +628,25 @@ fn split_cells<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) {
 /// The rows read so far, each checked as it comes: field count, time increasing with a
 /// plausible step, every cell a finite number, the accelerometer within range; the
 /// largest out-of-range gyro value is kept for [`validate`].
-struct Rows<'a> {
+struct Rows {
     cols: RowColumns,
-    file: &'a str,
+    file: String,
     expected: usize,
     limits: Plausibility,
     log: ImuLog,
     /// Previous raw time value (column unit) for the non-increasing message.
     prev_raw: f64,
+    /// Previous time, s (also across a chunk handed out by [`LogChunks`]).
+    prev_t: Option<f64>,
+    /// Samples read before those in `log` (handed out as chunks).
+    before: usize,
     peak: Option<GyroPeak>,
 }
 
-impl<'a> Rows<'a> {
+impl Rows {
     fn new(
         cols: RowColumns,
-        file: &'a str,
+        file: &str,
         expected: usize,
         limits: Plausibility,
         capacity: usize,
@@ -452,18 +663,20 @@ impl<'a> Rows<'a> {
         };
         Rows {
             cols,
-            file,
+            file: file.to_string(),
             expected,
             limits,
             log,
             prev_raw: f64::NAN,
+            prev_t: None,
+            before: 0,
             peak: None,
         }
     }
 
     /// One sample row of `cells` at file line `line`.
     fn push(&mut self, cells: &[&[u8]], line: u64) -> Result<(), ImuError> {
-        let (file, cols, limits) = (self.file, &self.cols, &self.limits);
+        let (file, cols, limits) = (self.file.as_str(), &self.cols, &self.limits);
         if cells.len() != self.expected {
             return Err(ImuError::FieldCount {
                 file: file.into(),
@@ -474,8 +687,8 @@ impl<'a> Rows<'a> {
         }
         let row = Row { cells, file, line };
         let log = &mut self.log;
-        let (t, raw) = row.time(&cols.time, log.len())?;
-        if let Some(&t_prev) = log.t.last() {
+        let (t, raw) = row.time(&cols.time, self.before + log.len())?;
+        if let Some(t_prev) = self.prev_t {
             if t <= t_prev {
                 return Err(ImuError::NonIncreasingTime {
                     file: file.into(),
@@ -530,6 +743,7 @@ impl<'a> Rows<'a> {
         log.gyro.push(g);
         log.accel.push(a);
         self.prev_raw = raw;
+        self.prev_t = Some(t);
         Ok(())
     }
 

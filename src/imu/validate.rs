@@ -62,12 +62,21 @@ fn check_accel_norm(
     file: &str,
     opts: &ReadOptions,
 ) -> Result<(), ImuError> {
-    let norms: Vec<f64> = log
-        .accel
-        .iter()
-        .map(|a| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt())
-        .collect();
-    let med = median(norms);
+    let norms: Vec<f64> = log.accel.iter().map(norm).collect();
+    accel_median_verdict(median(norms), layout, file, opts)
+}
+
+fn norm(a: &[f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// The error for a median accelerometer norm `med` outside [0.5 g, 2 g], with a hint.
+fn accel_median_verdict(
+    med: f64,
+    layout: &Layout,
+    file: &str,
+    opts: &ReadOptions,
+) -> Result<(), ImuError> {
     let (lo, hi) = (0.5 * G0, 2.0 * G0);
     if (lo..=hi).contains(&med) {
         return Ok(());
@@ -92,6 +101,91 @@ fn check_accel_norm(
         median: med,
         hint,
     })
+}
+
+/// The accelerometer norms of a log read in chunks, tallied without keeping them: how
+/// many fall below 0.5 g and above 2 g (which decides the median test exactly, as the
+/// whole-log check does) and a histogram of 100 bins per octave (which places the median
+/// to 0.7 % for the message).
+#[derive(Clone, Debug)]
+pub(super) struct NormTally {
+    n: u64,
+    below: u64,
+    above: u64,
+    bins: Vec<u64>,
+}
+
+/// Histogram range of [`NormTally`]: octaves either side of g, bins per octave.
+const OCTAVES: i32 = 16;
+const PER_OCTAVE: f64 = 100.0;
+
+impl NormTally {
+    pub(super) fn new() -> Self {
+        NormTally {
+            n: 0,
+            below: 0,
+            above: 0,
+            bins: vec![0; (2 * OCTAVES) as usize * PER_OCTAVE as usize + 2],
+        }
+    }
+
+    /// Count the norms of `accel`.
+    pub(super) fn add(&mut self, accel: &[[f64; 3]]) {
+        let last = self.bins.len() - 1;
+        for a in accel {
+            let v = norm(a);
+            self.n += 1;
+            self.below += u64::from(v < 0.5 * G0);
+            self.above += u64::from(v > 2.0 * G0);
+            let x = ((v / G0).log2() + OCTAVES as f64) * PER_OCTAVE;
+            let b = if x.is_nan() || x < 0.0 {
+                0
+            } else {
+                (x as usize + 1).min(last)
+            };
+            self.bins[b] += 1;
+        }
+    }
+
+    /// The median from the histogram (the centre of its bin).
+    fn median(&self) -> f64 {
+        let half = self.n.div_ceil(2);
+        let mut acc = 0;
+        for (b, &c) in self.bins.iter().enumerate() {
+            acc += c;
+            if acc >= half.max(1) {
+                let x = (b as f64 - 0.5) / PER_OCTAVE - OCTAVES as f64;
+                return G0 * x.exp2();
+            }
+        }
+        f64::NAN
+    }
+}
+
+/// [`validate`] for a log read in chunks: `count` samples, their norms in `tally`.
+pub(super) fn validate_tallied(
+    count: usize,
+    tally: &NormTally,
+    layout: &Layout,
+    peak: Option<GyroPeak>,
+    file: &str,
+    opts: &ReadOptions,
+) -> Result<(), ImuError> {
+    if count < MIN_SAMPLES {
+        return Err(ImuError::TooFewSamples {
+            file: file.into(),
+            found: count,
+            min: MIN_SAMPLES,
+        });
+    }
+    // the median lies below 0.5 g (above 2 g) when more than half the norms do
+    let med = tally.median();
+    if 2 * tally.below > tally.n {
+        accel_median_verdict(med.min(0.499 * G0), layout, file, opts)?;
+    } else if 2 * tally.above > tally.n {
+        accel_median_verdict(med.max(2.001 * G0), layout, file, opts)?;
+    }
+    check_gyro_range(peak, layout, file)
 }
 
 /// Nothing MEMS measures beyond ~2900 deg/s; more is a unit or scale error.

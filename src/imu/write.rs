@@ -24,6 +24,42 @@ pub fn write_csv(path: &Path, log: &ImuLog) -> Result<(), ImuError> {
     })
 }
 
+/// The canonical header of a log with these optional columns.
+pub fn header_of(log: &ImuLog) -> Vec<&'static str> {
+    let mut header = vec!["t", "gx", "gy", "gz", "ax", "ay", "az"];
+    if log.mag.is_some() {
+        header.extend(["mx", "my", "mz"]);
+    }
+    if log.temp_c.is_some() {
+        header.push("temp_c");
+    }
+    if log.md.is_some() {
+        header.push("md");
+    }
+    header
+}
+
+/// Write `log`'s rows (one chunk of a longer log; no header) to `w` after checking them
+/// as [`write_csv`] does (equal lengths, every value finite, the columns `header` names).
+pub fn write_chunk(w: &mut dyn Write, log: &ImuLog, header: &[&str]) -> Result<(), ImuError> {
+    let invalid = |reason| ImuError::InvalidLog {
+        file: log.name(),
+        reason,
+    };
+    let h = check(log).map_err(invalid)?;
+    if h != header {
+        return Err(invalid(format!(
+            "the chunk has the columns {} but the file {}",
+            h.join(","),
+            header.join(",")
+        )));
+    }
+    write_body(w, log, header.len()).map_err(|e| ImuError::Io {
+        path: log.source.clone().unwrap_or_default(),
+        msg: format!("cannot write: {e}"),
+    })
+}
+
 /// The header of a log that can be written: equal lengths, every value finite.
 fn check(log: &ImuLog) -> Result<Vec<&'static str>, String> {
     let n = log.t.len();
@@ -45,16 +81,7 @@ fn check(log: &ImuLog) -> Result<Vec<&'static str>, String> {
     if let Some(md) = &log.md {
         check_len("md", md.len())?;
     }
-    let mut header = vec!["t", "gx", "gy", "gz", "ax", "ay", "az"];
-    if log.mag.is_some() {
-        header.extend(["mx", "my", "mz"]);
-    }
-    if log.temp_c.is_some() {
-        header.push("temp_c");
-    }
-    if log.md.is_some() {
-        header.push("md");
-    }
+    let header = header_of(log);
     let mut row: Vec<f64> = Vec::with_capacity(header.len());
     for k in 0..n {
         fill_row(&mut row, log, k);
@@ -85,7 +112,12 @@ fn fill_row(row: &mut Vec<f64>, log: &ImuLog, k: usize) {
 /// The header and every row (values checked by [`check`]).
 fn write_rows(w: &mut dyn Write, log: &ImuLog, header: &[&str]) -> std::io::Result<()> {
     writeln!(w, "{}", header.join(","))?;
-    let mut row: Vec<f64> = Vec::with_capacity(header.len());
+    write_body(w, log, header.len())
+}
+
+/// Every row of `log` in the canonical form.
+fn write_body(w: &mut dyn Write, log: &ImuLog, width: usize) -> std::io::Result<()> {
+    let mut row: Vec<f64> = Vec::with_capacity(width);
     let mut line = String::with_capacity(256);
     for k in 0..log.t.len() {
         fill_row(&mut row, log, k);

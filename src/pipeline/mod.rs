@@ -10,13 +10,14 @@
 //! happened is in the [`RealCalibration`], and its `to_json` is params.json.
 //!
 //! The parts, each importing only those listed before it: [`options`], [`apply`],
-//! [`prep`], [`check`], [`pose_path`].
+//! [`prep`], [`check`], [`pose_path`], [`stream`] (logs of any length).
 
 pub mod apply;
 pub mod check;
 pub mod options;
 pub mod pose_path;
 pub mod prep;
+pub mod stream;
 
 pub use options::{ObjectiveChoice, ObjectiveKind, PipelineOptions};
 

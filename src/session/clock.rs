@@ -302,7 +302,14 @@ fn find_steps(u: &[f64], l: usize, period: f64) -> Vec<(usize, i64)> {
 pub fn analyse_clock(log: &ImuLog, opts: &ClockOptions) -> Result<ClockReport, SessionError> {
     opts.check()?;
     check_log(log, crate::imu::MIN_SAMPLES)?;
-    let t = &log.t;
+    let r = analyse_times(&log.t, opts);
+    decide(&log.t, &log.name(), opts, r)
+}
+
+/// Steps 1-4 of the module docs on times `t` (at least [`crate::imu::MIN_SAMPLES`],
+/// increasing): the report before the decision, its reasons against uniformity in
+/// `warnings`.
+pub(super) fn analyse_times(t: &[f64], opts: &ClockOptions) -> ClockReport {
     let n = t.len();
     let dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     let dtm = median_mut(&mut dt.clone());
@@ -359,25 +366,21 @@ pub fn analyse_clock(log: &ImuLog, opts: &ClockOptions) -> Result<ClockReport, S
     if reasons.is_empty() && missing as f64 > opts.max_missing_fraction * n as f64 {
         reasons.push(format!("{missing} samples would be missing, more than {:.0} % of {n}: not a uniform clock with drops", 100.0 * opts.max_missing_fraction));
     }
-    decide(
-        log,
-        opts,
-        ClockReport {
-            samples: n,
-            period_s: period,
-            rate_hz: 1.0 / period,
-            offset_s: a,
-            resolution_s: resolution(&dt, t0),
-            jitter_rms_s: (resid.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt(),
-            jitter_max_s: resid.iter().fold(0.0f64, |m, r| m.max(r.abs())),
-            gaps: gaps(&inc, &numbers, a, period),
-            missing_samples: missing,
-            uniform: reasons.is_empty(),
-            applied: ClockMode::AsIs,
-            warnings: reasons,
-            sample_numbers: numbers,
-        },
-    )
+    ClockReport {
+        samples: n,
+        period_s: period,
+        rate_hz: 1.0 / period,
+        offset_s: a,
+        resolution_s: resolution(&dt, t0),
+        jitter_rms_s: (resid.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt(),
+        jitter_max_s: resid.iter().fold(0.0f64, |m, r| m.max(r.abs())),
+        gaps: gaps(&inc, &numbers, a, period),
+        missing_samples: missing,
+        uniform: reasons.is_empty(),
+        applied: ClockMode::AsIs,
+        warnings: reasons,
+        sample_numbers: numbers,
+    }
 }
 
 /// The time stamps' resolution: when the steps fall on at most 20 distinct values (to
@@ -474,17 +477,28 @@ fn drift(resid: &[f64], block: usize, t: &[f64], period: f64, tol: f64, reasons:
 }
 
 /// The decision of module docs, with its warnings.
-fn decide(
-    log: &ImuLog,
+pub(super) fn decide(
+    t: &[f64],
+    name: &str,
+    opts: &ClockOptions,
+    r: ClockReport,
+) -> Result<ClockReport, SessionError> {
+    decide_span(t[0], t[t.len() - 1], name, opts, r)
+}
+
+/// [`decide`] for times spanning `t0..=t1`.
+pub(super) fn decide_span(
+    t0: f64,
+    t1: f64,
+    name: &str,
     opts: &ClockOptions,
     mut r: ClockReport,
 ) -> Result<ClockReport, SessionError> {
-    let (t0, t1) = (log.t[0], log.t[log.len() - 1]);
     if !r.uniform {
         let reason = r.warnings.join("; ");
         if opts.mode == ClockMode::Fit {
             return Err(SessionError::ClockNotUniform {
-                log: log.name(),
+                log: name.to_string(),
                 reason,
             });
         }

@@ -40,7 +40,9 @@
 pub mod accel;
 pub mod clock;
 mod error;
+pub mod rest;
 pub mod sections;
+pub mod segments;
 pub mod statics;
 #[cfg(test)]
 pub(crate) mod synth;
@@ -52,7 +54,9 @@ pub use accel::{
 };
 pub use clock::{analyse_clock, ClockMode, ClockOptions, ClockReport, Gap};
 pub use error::SessionError;
+pub use rest::RestTally;
 pub use sections::{parse_sections, read_sections, Axis, Section, SectionKind};
+pub use segments::{ClockSegments, Numbering};
 pub use statics::{
     detect_statics, NoiseFloor, StaticInterval, StaticOptions, StaticReport, Thresholds,
     PLAUSIBLE_BIAS_DEG_S,

@@ -53,7 +53,7 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 /// Fraction of blocks whose std quantile seeds the quiet set.
 const QUIET_QUANTILE: f64 = 0.1;
 /// Fewest quiet blocks to measure a floor from.
-const MIN_QUIET_BLOCKS: usize = 3;
+pub(super) const MIN_QUIET_BLOCKS: usize = 3;
 /// Numerical noise floor, m/s² or rad/s.
 const MIN_NOISE: f64 = 1e-6;
 /// A rough gyro bias beyond this (deg/s) is implausible for a MEMS gyro and warned about.
@@ -340,7 +340,10 @@ impl Ch<'_> {
 }
 
 /// Mean and sample std (two-pass) of each channel of the `n_rows` rows `row(0..n_rows)`.
-fn range_stats_by(n_rows: usize, row: impl Fn(usize) -> [f64; 6]) -> ([f64; 6], [f64; 6]) {
+pub(super) fn range_stats_by(
+    n_rows: usize,
+    row: impl Fn(usize) -> [f64; 6],
+) -> ([f64; 6], [f64; 6]) {
     let n = n_rows.max(1) as f64;
     let mut mean = [0.0; 6];
     for k in 0..n_rows {
@@ -401,7 +404,13 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
     }
     let w = w as usize;
     let x = Ch(log);
-    let (floor, noise) = noise_floor(log, x, w, opts.threshold_sigmas)?;
+    let (floor, noise) = noise_floor(
+        &log.name(),
+        &blocks(x, w),
+        quantisation_noise(x),
+        w,
+        opts.threshold_sigmas,
+    )?;
     let thresholds = thresholds(&floor, opts);
     let mut report = StaticReport {
         intervals: Vec::new(),
@@ -469,14 +478,13 @@ fn blocks(x: Ch, w: usize) -> Vec<([f64; 6], [f64; 6])> {
 
 /// Measure the noise floor from the quiet blocks (module docs); also the noise std per
 /// channel in SI (accel m/s², gyro rad/s) with the quantisation and numerical floors.
-fn noise_floor(
-    log: &ImuLog,
-    x: Ch,
+pub(super) fn noise_floor(
+    name: &str,
+    blk: &[([f64; 6], [f64; 6])],
+    qn: [f64; 6],
     w: usize,
     k: f64,
 ) -> Result<(NoiseFloor, [f64; 6]), SessionError> {
-    let blk = blocks(x, w);
-    let qn = quantisation_noise(x);
     let mut q = [0.0; 6];
     for (c, qc) in q.iter_mut().enumerate() {
         let mut s: Vec<f64> = blk.iter().map(|b| b.1[c]).collect();
@@ -497,7 +505,7 @@ fn noise_floor(
     for pass in 0..2 {
         if quiet.len() < MIN_QUIET_BLOCKS {
             return Err(SessionError::NoStatics {
-                log: log.name(),
+                log: name.to_string(),
                 reason: format!(
                     "only {} quiet window(s) of {w} samples (at least {MIN_QUIET_BLOCKS} needed; \
                      about 10 % of the log must be at rest); give fixed thresholds or check the log",
@@ -540,7 +548,7 @@ fn noise_floor(
 }
 
 /// θ and ρ from the floor, or the options' fixed values.
-fn thresholds(f: &NoiseFloor, opts: &StaticOptions) -> Thresholds {
+pub(super) fn thresholds(f: &NoiseFloor, opts: &StaticOptions) -> Thresholds {
     let k = opts.threshold_sigmas;
     let adapt = |floor: [f64; 3], spread: [f64; 3]| [0, 1, 2].map(|c| floor[c] + k * spread[c]);
     Thresholds {
