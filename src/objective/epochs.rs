@@ -87,7 +87,7 @@ impl Track {
         }
         let faults = super::faults::detect(log);
         let mut epochs = reference_epochs(log, opts)?;
-        let regions = faults.regions();
+        let regions = through_to_rest(log, faults.regions());
         let first = faults.quiet_start.unwrap_or(0);
         let before = epochs.len();
         epochs.retain(|e| e.lo >= first && !regions.iter().any(|&(a, b)| a <= e.hi && e.lo < b));
@@ -108,14 +108,15 @@ impl Track {
             .filter(|&b| b < n)
             .collect();
         let resets = if opts.latitude_deg.is_none() {
-            // the accelerometer's gravity right at the restart (20 ms: the tool may be
-            // turning, and a longer mean would blur the direction)
-            let w = ((log.rate_hz() * 0.02).round() as usize).max(1);
+            // the accelerometer's gravity right at the restart (20 ms centred on it: the
+            // tool may be turning, and a longer mean would blur the direction, a window
+            // after it lead it)
+            let w = ((log.rate_hz() * 0.01).round() as usize).max(1);
             restarts
                 .iter()
                 .filter_map(|&b| {
                     let mut f = Vector3::zeros();
-                    for a in &log.accel[b..(b + w).min(n)] {
+                    for a in &log.accel[b.saturating_sub(w)..(b + w).min(n)] {
                         f += Vector3::from(*a);
                     }
                     let g = -f;
@@ -159,6 +160,41 @@ impl Track {
             warnings,
         })
     }
+}
+
+/// The fault regions extended through the rest of the motion they interrupt: each ends
+/// at the start of the log's next static interval ([`crate::session::detect_statics`])
+/// when the region ends in motion, so that the propagated gravity restarts where the
+/// accelerometer measures gravity alone, and a transition through a gap or a saturated
+/// run leaves the fit whole (restarting mid-motion from the accelerometer's gravity
+/// there biases the fit: on a multi-axis log clipped at 60 % of its peak rate, the
+/// scale came out 8 % low). Regions of a log without static intervals stay as they are.
+fn through_to_rest(log: &ImuLog, regions: Vec<(usize, usize)>) -> Vec<(usize, usize)> {
+    if regions.is_empty() {
+        return regions;
+    }
+    let Ok(statics) = crate::session::detect_statics(log, &Default::default()) else {
+        return regions;
+    };
+    let n = log.len();
+    let mut out: Vec<(usize, usize)> = Vec::with_capacity(regions.len());
+    for (a, b) in regions {
+        let at_rest = |iv: &&crate::session::StaticInterval| iv.start <= b && b < iv.end;
+        let end = if statics.intervals.iter().any(|iv| at_rest(&iv)) {
+            b
+        } else {
+            statics
+                .intervals
+                .iter()
+                .find(|iv| iv.start >= b)
+                .map_or(n, |iv| iv.start)
+        };
+        match out.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(end),
+            _ => out.push((a, end)),
+        }
+    }
+    out
 }
 
 /// Half the accelerometer window, samples (0 = unfiltered).

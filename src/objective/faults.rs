@@ -14,8 +14,9 @@
 //!   10 % from g (warned: the reference is mostly specific force, not gravity).
 //!
 //! Eq. 5 carries gravity from the start, so a fault corrupts everything after it. The
-//! track therefore drops every epoch whose window touches a gap or a saturated run, and
-//! restarts the propagated gravity after each at the accelerometer's gravity (a
+//! track therefore extends each gap or saturated run to the log's next static interval
+//! (the rest of the motion it interrupts), drops every epoch whose window touches it, and
+//! restarts the propagated gravity there at the accelerometer's gravity (a
 //! [`super::Reset`]), so that the rest of the log still counts.
 
 use crate::imu::{ImuLog, G0};
