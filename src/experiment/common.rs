@@ -3,7 +3,7 @@
 
 use super::runs::MethodRuns;
 use crate::calibrate::{Identifiability, MethodKind};
-use crate::report::figure::{colors, LegendPos, Panel, Series, Style};
+use crate::report::figure::{colors, Marker, Panel, Series, Style};
 use crate::report::{self, Figure, Machine};
 use crate::stats::{rank_sum, summary, RankSum, Summary};
 
@@ -98,21 +98,54 @@ pub fn summary_json(s: &Summary) -> serde_json::Value {
     serde_json::to_value(s).unwrap_or(serde_json::Value::Null)
 }
 
-/// Convergence: best objective (deg, log axis) vs iteration and vs evaluations; the
-/// median over runs with the min-max band for the metaheuristics, the final value of the
-/// LM methods as dashed lines.
+/// A method's markers: (shape, radius px, open). LM's is a large open diamond and
+/// IMOA+LM's a small dot, so that where IMOA+LM ends at LM's estimate (it often does)
+/// both stay visible, the dot inside the diamond.
+pub fn marker(m: MethodKind) -> (Marker, u32, bool) {
+    match m {
+        MethodKind::Pso => (Marker::Circle, 4, false),
+        MethodKind::Moa => (Marker::Square, 4, false),
+        MethodKind::Imoa => (Marker::Triangle, 5, false),
+        MethodKind::Lm => (Marker::Diamond, 7, true),
+        MethodKind::ImoaLm => (Marker::Circle, 3, false),
+    }
+}
+
+/// A method's series in its colour and markers, drawn with `style` (markers only where
+/// the style has them). LM's line is wide and translucent and IMOA+LM's dashed: when
+/// IMOA+LM lands on LM's estimate, the dashed line shows on top of the wide one.
+pub fn method_series(m: MethodKind, name: &str, points: Vec<(f64, f64)>, style: Style) -> Series {
+    let (shape, size, hollow) = marker(m);
+    let mut s = Series::line(name, color(m), points)
+        .with_style(style)
+        .with_marker(shape, size);
+    if hollow {
+        s = s.hollow();
+    }
+    match m {
+        MethodKind::Lm => s.underlay(),
+        MethodKind::ImoaLm if style == Style::LinePoints => s.with_style(Style::DashedPoints),
+        MethodKind::ImoaLm if style == Style::Line => s.with_style(Style::Dashed),
+        _ => s,
+    }
+}
+
+/// Convergence: best objective (deg, log axis) vs iteration and vs evaluations (log
+/// axis); the median over runs with the min-max band for the metaheuristics, the final
+/// value of the LM methods as horizontal lines (LM's from the evaluations it took).
 pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
     let mut by_iter = Panel {
         title: "vs iteration".into(),
         x_label: "iteration".into(),
-        y_label: "best objective J (deg)".into(),
+        y_label: "best objective J (deg, log scale)".into(),
         log_y: true,
         ..Default::default()
     };
     let mut by_eval = Panel {
-        title: "vs objective evaluations".into(),
+        title: "vs objective evaluations (log scale)".into(),
         x_label: "objective evaluations".into(),
-        y_label: "best objective J (deg)".into(),
+        y_label: "best objective J (deg, log scale)".into(),
+        log_x: true,
         log_y: true,
         ..Default::default()
     };
@@ -123,46 +156,11 @@ pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
         let m = mr.method;
         match m {
             MethodKind::Pso | MethodKind::Moa | MethodKind::Imoa => {
-                let len = mr.runs.iter().map(|c| c.history.len()).min().unwrap_or(0);
-                if len == 0 {
+                let Some((si, se, it, ev)) = median_curves(mr) else {
                     continue;
-                }
-                let mut med_i = Vec::with_capacity(len);
-                let mut band_i = Vec::with_capacity(len);
-                let mut med_e = Vec::with_capacity(len);
-                let mut band_e = Vec::with_capacity(len);
-                for k in 0..len {
-                    let f: Vec<f64> = mr
-                        .runs
-                        .iter()
-                        .map(|c| c.history[k].best_f.to_degrees())
-                        .collect();
-                    let e: Vec<f64> = mr.runs.iter().map(|c| c.history[k].evals as f64).collect();
-                    let s = summary(&f);
-                    let it = mr.runs[0].history[k].iter as f64;
-                    let ev = summary(&e).median;
-                    med_i.push((it, s.median));
-                    band_i.push((it, s.best, s.worst));
-                    med_e.push((ev, s.median));
-                    band_e.push((ev, s.best, s.worst));
-                    max_iter = max_iter.max(it);
-                    max_eval = max_eval.max(ev);
-                }
-                let name = if mr.runs.len() > 1 {
-                    format!(
-                        "{} (median, band: min-max of {} runs)",
-                        label(m),
-                        mr.runs.len()
-                    )
-                } else {
-                    label(m).to_string()
                 };
-                let mut si = Series::line(&name, color(m), med_i);
-                let mut se = Series::line(&name, color(m), med_e);
-                if mr.runs.len() > 1 {
-                    si = si.with_band(band_i);
-                    se = se.with_band(band_e);
-                }
+                max_iter = max_iter.max(it);
+                max_eval = max_eval.max(ev);
                 by_iter.series.push(si);
                 by_eval.series.push(se);
             }
@@ -181,23 +179,88 @@ pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
         } else {
             "IMOA+LM final (median)".to_string()
         };
-        let w = if m == MethodKind::Lm { 4 } else { 2 };
-        by_iter.series.push(
-            Series::line(&name, color(m), vec![(0.0, f), (max_iter, f)])
-                .with_style(Style::Dashed)
-                .with_width(w),
-        );
-        by_eval.series.push(
-            Series::line(&name, color(m), vec![(0.0, f), (max_eval.max(e), f)])
-                .with_style(Style::Dashed)
-                .with_width(w),
-        );
+        by_iter.series.push(method_series(
+            m,
+            &name,
+            vec![(0.0, f), (max_iter, f)],
+            Style::Line,
+        ));
+        let from = if m == MethodKind::Lm {
+            e.max(1.0)
+        } else {
+            by_eval_start(&by_eval)
+        };
+        by_eval.series.push(method_series(
+            m,
+            &name,
+            vec![(from, f), (max_eval.max(e), f)],
+            Style::Line,
+        ));
+        if m == MethodKind::Lm {
+            // where LM got there: its evaluations
+            by_eval
+                .series
+                .push(method_series(m, "", vec![(e.max(1.0), f)], Style::Points));
+        }
     }
-    by_iter.legend = LegendPos::UpperRight;
-    by_eval.legend = LegendPos::UpperRight;
-    let mut fig = Figure::new(title, vec![by_iter, by_eval]);
-    fig.row_height = 420;
+    let mut fig = Figure::new(title, vec![by_iter, by_eval]).with_shared_legend();
+    fig.row_height = 400;
     fig
+}
+
+/// The first evaluation count drawn in the panel (where a line across it starts).
+fn by_eval_start(p: &Panel) -> f64 {
+    p.series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|q| q.0))
+        .filter(|x| *x > 0.0)
+        .fold(f64::INFINITY, f64::min)
+        .min(1e300)
+}
+
+/// A metaheuristic's median best objective (with the min-max band over several runs)
+/// vs iteration and vs evaluations, and the last iteration and evaluation count.
+fn median_curves(mr: &MethodRuns) -> Option<(Series, Series, f64, f64)> {
+    let m = mr.method;
+    let len = mr.runs.iter().map(|c| c.history.len()).min().unwrap_or(0);
+    if len == 0 {
+        return None;
+    }
+    let (mut med_i, mut band_i, mut med_e, mut band_e) = (vec![], vec![], vec![], vec![]);
+    let (mut max_iter, mut max_eval) = (0.0f64, 0.0f64);
+    for k in 0..len {
+        let f: Vec<f64> = mr
+            .runs
+            .iter()
+            .map(|c| c.history[k].best_f.to_degrees())
+            .collect();
+        let e: Vec<f64> = mr.runs.iter().map(|c| c.history[k].evals as f64).collect();
+        let s = summary(&f);
+        let it = mr.runs[0].history[k].iter as f64;
+        let ev = summary(&e).median;
+        med_i.push((it, s.median));
+        band_i.push((it, s.best, s.worst));
+        med_e.push((ev, s.median));
+        band_e.push((ev, s.best, s.worst));
+        max_iter = max_iter.max(it);
+        max_eval = max_eval.max(ev);
+    }
+    let name = if mr.runs.len() > 1 {
+        format!(
+            "{} (median; band: min-max of {} runs)",
+            label(m),
+            mr.runs.len()
+        )
+    } else {
+        label(m).to_string()
+    };
+    let mut si = method_series(m, &name, med_i, Style::Line);
+    let mut se = method_series(m, &name, med_e, Style::Line);
+    if mr.runs.len() > 1 {
+        si = si.with_band(band_i);
+        se = se.with_band(band_e);
+    }
+    Some((si, se, max_iter, max_eval))
 }
 
 /// A markdown image line with the PNG, linking the SVG.

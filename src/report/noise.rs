@@ -1,69 +1,76 @@
 //! The figure of `gyrocomp allan`: each sensor's Allan deviation per axis on log-log
 //! axes, with the lines of the noise terms read off it (dashed, in the axis' colour).
 
-use super::figure::{Figure, LegendPos, Panel, Series, Style};
+use super::figure::{colors, Figure, Marker, Panel, Series, Style};
 use crate::noise::{AxisNoise, NoiseReport};
 
-/// Distinct colours for x, y, z.
-const AXIS_COLORS: [(u8, u8, u8); 3] = [(214, 39, 40), (44, 160, 44), (31, 119, 180)];
+/// The look of x, y, z: the axis colours, and nested markers and line widths (a large
+/// open circle and a wide line for x, an open square for y, a small filled triangle and
+/// a thin line for z), so that where the three curves coincide (the white-noise slope
+/// usually) all three stay visible.
+fn axis_series(k: usize, name: &str, pts: Vec<(f64, f64)>) -> Series {
+    let s = Series::line(name, colors::AXES[k], pts).with_style(Style::LinePoints);
+    match k {
+        0 => s.with_width(4).with_marker(Marker::Circle, 7).hollow(),
+        1 => s.with_width(2).with_marker(Marker::Square, 4).hollow(),
+        _ => s.with_width(1).with_marker(Marker::Triangle, 3),
+    }
+}
 
-/// The two panels (gyro, accelerometer); x is log10 of the cluster time, labelled in s.
+/// The two panels (gyro, accelerometer) on log-log axes over the curves' cluster times.
 pub fn allan_figure(r: &NoiseReport) -> Figure {
     let panel = |axes: &[AxisNoise], what: &str, unit: &str| {
-        let taus: Vec<f64> = axes
-            .iter()
-            .flat_map(|a| a.curve.iter().map(|p| p.tau_s.log10()))
-            .collect();
-        let lo = taus.iter().copied().fold(f64::INFINITY, f64::min).floor();
-        let hi = taus
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max)
-            .ceil();
+        let taus = axes.iter().flat_map(|a| a.curve.iter().map(|p| p.tau_s));
+        let (lo, hi) = taus.fold((f64::INFINITY, 0.0f64), |(a, b), t| (a.min(t), b.max(t)));
         let (lo, hi) = if lo.is_finite() && hi > lo {
             (lo, hi)
         } else {
-            (-2.0, 2.0)
+            (0.01, 100.0)
         };
-        // the lines stay within the curves' decade range (no axis stretched by a term
-        // that only matters outside it)
+        // the lines stay within the curves' ranges (no axis stretched by a term that
+        // only matters outside it)
         let ys = axes.iter().flat_map(|a| a.curve.iter().map(|p| p.adev));
         let (ymin, ymax) = ys.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
         let mut series = Vec::new();
-        for (a, &c) in axes.iter().zip(&AXIS_COLORS) {
-            let pts: Vec<(f64, f64)> = a.curve.iter().map(|p| (p.tau_s.log10(), p.adev)).collect();
-            series.push(Series::line(&a.axis, c, pts).with_style(Style::LinePoints));
+        for (k, a) in axes.iter().enumerate() {
             for line in term_lines(a, lo, hi) {
                 let line: Vec<(f64, f64)> = line
                     .into_iter()
                     .filter(|p| p.1 >= ymin / 3.0 && p.1 <= ymax * 3.0)
                     .collect();
                 series.push(
-                    Series::line("", c, line)
+                    Series::line("", colors::AXES[k], line)
                         .with_style(Style::Dashed)
                         .with_width(1),
                 );
             }
         }
+        for (k, a) in axes.iter().enumerate() {
+            let pts: Vec<(f64, f64)> = a.curve.iter().map(|p| (p.tau_s, p.adev)).collect();
+            let name = format!("{} axis", ["x", "y", "z"][k.min(2)]);
+            series.push(axis_series(k, &name, pts));
+        }
+        // a legend entry only: the dashed lines are in their axis' colour
+        series.push(
+            Series::line(
+                "fitted noise terms and their sum (dashed, the axis' colour)",
+                colors::RAW,
+                Vec::new(),
+            )
+            .with_style(Style::Dashed)
+            .with_width(1),
+        );
         Panel {
-            title: format!(
-                "{what}: the deviation (points) and the fitted noise terms with their sum (dashed)"
-            ),
+            title: format!("{what}: Allan deviation (markers) and the fitted noise terms (dashed)"),
             x_label: "cluster time tau (s, log scale)".into(),
-            y_label: format!("Allan deviation ({unit})"),
+            y_label: format!("Allan deviation ({unit}, log scale)"),
+            log_x: true,
             log_y: true,
-            x_range: Some((lo, hi)),
-            x_ticks: Some(
-                (lo as i32..=hi as i32)
-                    .map(|k| (k as f64, format!("{}", 10f64.powi(k))))
-                    .collect(),
-            ),
-            legend: LegendPos::UpperRight,
             series,
             ..Panel::default()
         }
     };
-    Figure::new(
+    let mut fig = Figure::new(
         &format!(
             "Overlapping Allan deviation of {} ({} samples, {:.0} s at {:.1} Hz)",
             r.log, r.samples, r.duration_s, r.rate_hz
@@ -73,26 +80,70 @@ pub fn allan_figure(r: &NoiseReport) -> Figure {
             panel(&r.axes[3..], "Accelerometer", "mg"),
         ],
     )
+    .with_shared_legend();
+    fig.row_height = 400;
+    fig
 }
 
 /// Each determined term's share of the curve, `sqrt(component)`, over the plot (in the
 /// curve's unit), and the whole fit.
 fn term_lines(a: &AxisNoise, lo: f64, hi: f64) -> Vec<Vec<(f64, f64)>> {
-    let xs: Vec<f64> = (0..=40).map(|i| lo + (hi - lo) * i as f64 / 40.0).collect();
+    let (l0, l1) = (lo.log10(), hi.log10());
+    let xs: Vec<f64> = (0..=40)
+        .map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / 40.0))
+        .collect();
     let mut out: Vec<Vec<(f64, f64)>> = (0..4)
-        .filter(|&j| xs.iter().any(|&x| a.fit.component(j, 10f64.powf(x)) > 0.0))
+        .filter(|&j| xs.iter().any(|&x| a.fit.component(j, x) > 0.0))
         .map(|j| {
             xs.iter()
-                .map(|&x| (x, a.fit.component(j, 10f64.powf(x)).sqrt()))
+                .map(|&x| (x, a.fit.component(j, x).sqrt()))
                 .collect()
         })
         .collect();
     if !out.is_empty() {
-        out.push(
-            xs.iter()
-                .map(|&x| (x, a.fit.sigma(10f64.powf(x))))
-                .collect(),
-        );
+        out.push(xs.iter().map(|&x| (x, a.fit.sigma(x))).collect());
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{turntable, TurntableParams};
+
+    /// The Allan figure of a static log reads well: the three axes' curves lie on top of
+    /// each other where white noise dominates, yet the nested markers keep them apart
+    /// (no look-alike entries), the legend is off the plots and the x axis ends where the
+    /// curves end.
+    #[test]
+    fn allan_figure_reads_well() {
+        let p = TurntableParams {
+            table_rate_deg_s: 0.0,
+            rate_hz: 100.0,
+            samples: 30_000,
+            ..Default::default()
+        };
+        let sim = turntable::simulate(&p, 3).unwrap();
+        let r = crate::noise::analyse(&sim.log);
+        let fig = allan_figure(&r);
+        assert_eq!(
+            crate::report::figure::problems(&fig).unwrap(),
+            Vec::<String>::new()
+        );
+        let rendered = crate::report::figure::render(&fig).unwrap();
+        let legend = rendered.legend.expect("one legend under both panels");
+        assert!(rendered.panels.iter().all(|l| !l.plot.overlaps(&legend)));
+        let panel = &fig.panels[0];
+        assert!(panel.log_x && panel.log_y && panel.x_range.is_none());
+        let last_tau = r.axes[0].curve.iter().map(|c| c.tau_s).fold(0.0, f64::max);
+        let xmax = panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|q| q.0))
+            .fold(0.0, f64::max);
+        assert!(
+            xmax <= last_tau * 1.0001,
+            "{xmax} beyond the last cluster time {last_tau}"
+        );
+    }
 }

@@ -249,13 +249,22 @@ fn parameter_table(o: &Outcome) -> Table {
 pub fn report(o: &Outcome, dir: &Path, meta: &Meta) -> Result<Table> {
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, "cannot create", e))?;
     let (table, csv) = tables(o);
-    report::figure::save(&log_figure(o), dir, "fig3_drilling_log")?;
-    report::figure::save(&error_figure(o), dir, "fig4_inclination_error")?;
+    for (stem, fig) in figures(o) {
+        report::figure::save(&fig, dir, stem)?;
+    }
     let md = markdown(o, &table, meta);
     report::write_file(&dir.join("report.md"), md.as_bytes())?;
     report::write_file(&dir.join("table.csv"), csv.to_csv().as_bytes())?;
     report::write_json(&dir.join("summary.json"), &summary(o, meta))?;
     Ok(table)
+}
+
+/// The report's figures with their file stems: Figure 3 (the log), Figure 4 (errors).
+pub fn figures(o: &Outcome) -> Vec<(&'static str, Figure)> {
+    vec![
+        ("fig3_drilling_log", log_figure(o)),
+        ("fig4_inclination_error", error_figure(o)),
+    ]
 }
 
 /// `summary.json`: the configuration, the baselines and every run.
@@ -509,27 +518,32 @@ fn log_figure(o: &Outcome) -> Figure {
         .iter()
         .flat_map(|&(a, b)| [(a, "connection".to_string()), (b, String::new())])
         .collect();
+    // one series, named by the panel's title and axis: no legend
     let p1 = Panel {
         title: "string rotation (raw gyro z, 0.1 s average)".into(),
         x_label: "time (s)".into(),
         y_label: "rotation rate (rpm)".into(),
         markers: markers.clone(),
-        legend: LegendPos::UpperRight,
-        series: vec![Series::line("gyro z", colors::PSO, l.rpm.clone()).with_width(1)],
+        legend: LegendPos::None,
+        series: vec![Series::line("gyro z", colors::QUALITATIVE[0], l.rpm.clone()).with_width(1)],
         ..Default::default()
     };
     let p2 = Panel {
-        title: "accelerometer norm per 0.5 s (log scale)".into(),
+        title: "accelerometer norm per 0.5 s".into(),
         x_label: "time (s)".into(),
-        y_label: "|f| (g)".into(),
+        y_label: "|f| (g, log scale)".into(),
         log_y: true,
         markers,
-        legend: LegendPos::UpperRight,
         series: vec![
-            Series::line("peak |f| (shocks)", colors::LM, l.peak_g.clone()).with_width(1),
+            Series::line(
+                "peak |f| (shocks)",
+                colors::QUALITATIVE[1],
+                l.peak_g.clone(),
+            )
+            .with_width(1),
             Series::line(
                 "RMS of |f| about its mean (vibration)",
-                colors::IMOA,
+                colors::QUALITATIVE[0],
                 l.vibration_g.clone(),
             )
             .with_width(1),
@@ -548,7 +562,6 @@ fn error_figure(o: &Outcome) -> Figure {
             title: title.into(),
             x_label: "time (s)".into(),
             y_label: "inclination error (deg)".into(),
-            legend: LegendPos::UpperLeft,
             ..Default::default()
         };
         for c in &o.errors {
@@ -568,11 +581,10 @@ fn error_figure(o: &Outcome) -> Figure {
                             .with_style(Style::LinePoints),
                     );
                 }
-                Curve::Method(m) => p.series.push(
-                    Series::line(&c.label, common::color(m), st)
-                        .with_style(Style::LinePoints)
-                        .with_width(2),
-                ),
+                Curve::Method(m) => {
+                    p.series
+                        .push(common::method_series(m, &c.label, st, Style::LinePoints))
+                }
                 Curve::Truth => p.series.push(
                     Series::line(&c.label, colors::TRUTH, st)
                         .with_style(Style::Dashed)
@@ -591,9 +603,10 @@ fn error_figure(o: &Outcome) -> Figure {
     let mut fig = Figure::new(
         "Figure 4: gyro inclination error (gyro minus true), survey every 30 s",
         panels,
-    );
+    )
+    .with_shared_legend();
     fig.cols = 2;
     fig.width = 1500;
-    fig.row_height = 430;
+    fig.row_height = 400;
     fig
 }

@@ -11,30 +11,30 @@ use crate::error::Result;
 use crate::experiment::common::{self, Meta};
 use crate::model::ErrorModel;
 use crate::pipeline::check::SelfCheck;
-use crate::report::figure::{colors, LegendPos, Panel, Series, Style};
+use crate::report::figure::{colors, Marker, Panel, Series, Style};
 use crate::report::{self, Figure, Table};
 use std::fmt::Write;
 use std::path::Path;
 
-/// Colours of the (variant, method) rows: LM then IMOA for each variant.
-const ROW_COLORS: [(u8, u8, u8); 8] = [
-    colors::LM,
-    colors::IMOA,
-    colors::IMOA_LM,
-    colors::EXTRA[2],
-    colors::EXTRA[0],
-    colors::EXTRA[3],
-    colors::EXTRA[1],
-    colors::PSO,
-];
-
-/// A model's colour in the figures.
-fn row_color(r: &ModelRow) -> (u8, u8, u8) {
+/// A model's look in Figure 6: colour by objective (the eq. 5 variant), marker by
+/// method (LM a filled square, IMOA an open triangle), the raw gyro a grey dot and the
+/// pipeline, the headline, a black diamond.
+fn row_series(r: &ModelRow, pts: Vec<(f64, f64)>) -> Series {
+    let s = Series::line(&r.name, colors::RAW, pts).with_style(Style::Points);
     match r.source {
-        RowSource::Raw => colors::RAW,
-        RowSource::Pipeline => colors::MOA,
+        RowSource::Raw => s.with_marker(Marker::Circle, 5),
+        RowSource::Pipeline => Series {
+            color: colors::TRUTH,
+            ..s.with_marker(Marker::Diamond, 6)
+        },
         RowSource::Variant { variant, method } => {
-            ROW_COLORS[(2 * variant + usize::from(method != MethodKind::Lm)) % ROW_COLORS.len()]
+            let c = colors::QUALITATIVE[variant % colors::QUALITATIVE.len()];
+            let s = Series { color: c, ..s };
+            if method == MethodKind::Lm {
+                s.with_marker(Marker::Square, 5)
+            } else {
+                s.with_marker(Marker::Triangle, 6).hollow()
+            }
         }
     }
 }
@@ -224,13 +224,22 @@ fn static_table(o: &Outcome) -> Table {
 pub fn report(o: &Outcome, dir: &Path, meta: &Meta) -> Result<Table> {
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, "cannot create", e))?;
     let (table, csv) = tables(o);
-    report::figure::save(&log_figure(o), dir, "fig5_real_log")?;
-    report::figure::save(&checks_figure(o), dir, "fig6_real_checks")?;
+    for (stem, fig) in figures(o) {
+        report::figure::save(&fig, dir, stem)?;
+    }
     let md = markdown(o, &table, meta);
     report::write_file(&dir.join("report.md"), md.as_bytes())?;
     report::write_file(&dir.join("table.csv"), csv.to_csv().as_bytes())?;
     report::write_json(&dir.join("summary.json"), &summary(o, meta))?;
     Ok(table)
+}
+
+/// The report's figures with their file stems: Figure 5 (the log), Figure 6 (checks).
+pub fn figures(o: &Outcome) -> Vec<(&'static str, Figure)> {
+    vec![
+        ("fig5_real_log", log_figure(o)),
+        ("fig6_real_checks", checks_figure(o)),
+    ]
 }
 
 /// `summary.json`: sections, variants, geometry, every model's checks and every run.
@@ -771,43 +780,28 @@ fn vertical_turns(o: &Outcome) -> String {
 /// Figure 5: the real log's gyro and accelerometer with the sections marked.
 fn log_figure(o: &Outcome) -> Figure {
     let l = &o.log;
-    let axis_colors = [colors::LM, colors::IMOA, colors::PSO];
     let names = ["x", "y", "z"];
     let mut p1 = Panel {
         title: "gyro (raw); shaded: the sections of sections.json".into(),
         x_label: "time (s)".into(),
         y_label: "rate (deg/s)".into(),
         spans: l.spans.clone(),
-        legend: LegendPos::LowerLeft,
         ..Default::default()
     };
     let mut p2 = Panel {
-        title: "accelerometer".into(),
+        title: "accelerometer (raw)".into(),
         x_label: "time (s)".into(),
         y_label: "specific force (m/s²)".into(),
         spans: l.spans.clone(),
-        legend: LegendPos::LowerLeft,
         ..Default::default()
     };
     let pts =
         |v: &[f64]| -> Vec<(f64, f64)> { l.t.iter().copied().zip(v.iter().copied()).collect() };
-    for a in 0..3 {
-        p1.series.push(
-            Series::line(
-                &format!("gyro {}", names[a]),
-                axis_colors[a],
-                pts(&l.gyro_deg_s[a]),
-            )
-            .with_width(1),
-        );
-        p2.series.push(
-            Series::line(
-                &format!("accel {}", names[a]),
-                axis_colors[a],
-                pts(&l.accel[a]),
-            )
-            .with_width(1),
-        );
+    for (a, (name, c)) in names.iter().zip(colors::AXES).enumerate() {
+        p1.series
+            .push(Series::line(name, c, pts(&l.gyro_deg_s[a])).with_width(1));
+        p2.series
+            .push(Series::line(name, c, pts(&l.accel[a])).with_width(1));
     }
     let mut fig = Figure::new(
         "Figure 5: the real hand-held log (imucal Ferraris session, 102.4 Hz)",
@@ -818,125 +812,127 @@ fn log_figure(o: &Outcome) -> Figure {
     fig
 }
 
-/// Figure 6: turn errors and static residual rates of each model, with the targets.
+/// Figure 6: each model's turn errors and static residual rates (log scales), with the
+/// targets.
 fn checks_figure(o: &Outcome) -> Figure {
     let turns: Vec<_> = o.sections.iter().filter(|s| is_turn(s)).collect();
     let poses: Vec<_> = o.sections.iter().filter(|s| !is_turn(s)).collect();
     let n = o.rows.len() as f64;
     let off = |i: usize| (i as f64 - (n - 1.0) / 2.0) * 0.6 / n.max(1.0);
-    let mut p1 = Panel {
-        title: "each turn: |∫ rate about its axis| − 360 deg".into(),
-        x_label: "turn".into(),
-        y_label: "turn error (deg)".into(),
-        x_range: Some((-0.5, turns.len() as f64 + 1.8)),
-        x_ticks: Some(
+    let ticks = |v: &[&crate::session::Section]| -> Vec<(f64, String)> {
+        v.iter()
+            .enumerate()
+            .map(|(i, s)| (i as f64, s.name.clone()))
+            .collect()
+    };
+    let (turn_floor, rate_floor) = (1e-3, 1e-4);
+    let turn_pts: Vec<Vec<(f64, f64)>> = o
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
             turns
                 .iter()
                 .enumerate()
-                .map(|(i, s)| (i as f64, s.name.clone()))
-                .collect(),
-        ),
-        legend: LegendPos::UpperRight,
-        ..Default::default()
-    };
-    let tol = 360.0 * TURN_TOL;
-    let xr = (-0.5, turns.len() as f64 - 0.5);
-    // the legend sits in the empty room right of the last category
-    p1.series.push(
-        Series::line("±1 % target", colors::TRUTH, vec![(xr.0, tol), (xr.1, tol)])
-            .with_style(Style::Dashed)
-            .with_width(1),
+                .map(|(k, s)| {
+                    let a = turn_axis(s).unwrap_or(0);
+                    let angle = s.known_angle_deg().unwrap_or(f64::NAN);
+                    (
+                        k as f64 + off(i),
+                        (r.checks.turns[k].1[a].abs() - angle).abs(),
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let rate_pts: Vec<Vec<(f64, f64)>> = o
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let worst = |v: &[f64; 3]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let st = r.checks.statics.iter().enumerate();
+            st.map(|(k, (_, v))| (k as f64 + off(i), worst(v)))
+                .collect()
+        })
+        .collect();
+    let mut p1 = checks_panel(
+        "each turn: how far |∫ rate about its axis| is from 360 deg",
+        ("turn", "|turn error| (deg, log scale)"),
+        ticks(&turns),
+        [360.0 * TURN_TOL, 360.0 * STRICT_TURN_TOL],
+        (turn_floor, "deg"),
+        &turn_pts,
     );
-    p1.series.push(
-        Series::line("", colors::TRUTH, vec![(xr.0, -tol), (xr.1, -tol)])
-            .with_style(Style::Dashed)
-            .with_width(1),
-    );
-    let strict = 360.0 * STRICT_TURN_TOL;
-    p1.series.push(
-        Series::line(
-            "±0.05 % (pipeline target)",
-            colors::RAW,
-            vec![(xr.0, strict), (xr.1, strict)],
-        )
-        .with_style(Style::Dashed)
-        .with_width(1),
-    );
-    p1.series.push(
-        Series::line("", colors::RAW, vec![(xr.0, -strict), (xr.1, -strict)])
-            .with_style(Style::Dashed)
-            .with_width(1),
-    );
-    let mut p2 = Panel {
-        title: "each static pose: largest |mean rate| over the axes (log scale)".into(),
-        x_label: "static pose".into(),
-        y_label: "|mean rate| (deg/s)".into(),
-        log_y: true,
-        x_range: Some((-0.5, poses.len() as f64 + 3.6)),
-        x_ticks: Some(
-            poses
-                .iter()
-                .enumerate()
-                .map(|(i, s)| (i as f64, s.name.clone()))
-                .collect(),
-        ),
-        legend: LegendPos::UpperRight,
-        ..Default::default()
-    };
-    let xr2 = (-0.5, poses.len() as f64 - 0.5);
-    p2.series.push(
-        Series::line(
-            "0.05 deg/s target",
-            colors::TRUTH,
-            vec![(xr2.0, STATIC_TOL_DEG_S), (xr2.1, STATIC_TOL_DEG_S)],
-        )
-        .with_style(Style::Dashed)
-        .with_width(1),
-    );
-    p2.series.push(
-        Series::line(
-            "0.01 deg/s (pipeline target)",
-            colors::RAW,
-            vec![
-                (xr2.0, STRICT_STATIC_TOL_DEG_S),
-                (xr2.1, STRICT_STATIC_TOL_DEG_S),
-            ],
-        )
-        .with_style(Style::Dashed)
-        .with_width(1),
+    let mut p2 = checks_panel(
+        "each static pose: the largest |mean rate| over the axes",
+        ("static pose", "|mean rate| (deg/s, log scale)"),
+        ticks(&poses),
+        [STATIC_TOL_DEG_S, STRICT_STATIC_TOL_DEG_S],
+        (rate_floor, "deg/s"),
+        &rate_pts,
     );
     for (i, r) in o.rows.iter().enumerate() {
-        let pts: Vec<(f64, f64)> = turns
-            .iter()
-            .enumerate()
-            .map(|(k, s)| {
-                let a = turn_axis(s).unwrap_or(0);
-                let angle = s.known_angle_deg().unwrap_or(f64::NAN);
-                (k as f64 + off(i), r.checks.turns[k].1[a].abs() - angle)
-            })
-            .collect();
+        let clamp = |v: &[(f64, f64)], f: f64| v.iter().map(|&(x, y)| (x, y.max(f))).collect();
         p1.series
-            .push(Series::line(&r.name, row_color(r), pts).with_style(Style::Points));
-        let pts: Vec<(f64, f64)> = r
-            .checks
-            .statics
-            .iter()
-            .enumerate()
-            .map(|(k, (_, v))| {
-                (
-                    k as f64 + off(i),
-                    v.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-5),
-                )
-            })
-            .collect();
+            .push(row_series(r, clamp(&turn_pts[i], turn_floor)));
         p2.series
-            .push(Series::line(&r.name, row_color(r), pts).with_style(Style::Points));
+            .push(row_series(r, clamp(&rate_pts[i], rate_floor)));
     }
     let mut fig = Figure::new(
-        "Figure 6: real log, raw vs compensated against the known truth",
+        "Figure 6: real log, raw vs compensated against the known truth (lower is better)",
         vec![p1, p2],
-    );
+    )
+    .with_shared_legend();
     fig.width = 1200;
-    fig.row_height = 420;
+    fig.row_height = 400;
     fig
+}
+
+/// A panel of Figure 6 without its models: categories, log y, the two targets (the
+/// experiment's and the pipeline's, named alike in both panels so that the shared
+/// legend shows each once); `floor` is where values under it are drawn (said in the
+/// title when some are).
+fn checks_panel(
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    ticks: Vec<(f64, String)>,
+    [target, strict]: [f64; 2],
+    (floor, unit): (f64, &str),
+    pts: &[Vec<(f64, f64)>],
+) -> Panel {
+    let floored = pts.iter().flatten().any(|p| p.1 < floor);
+    let xr = (-0.5, ticks.len() as f64 - 0.5);
+    let mut p = Panel {
+        title: if floored {
+            format!("{title} (values under {floor} {unit} drawn at {floor})")
+        } else {
+            title.to_string()
+        },
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        log_y: true,
+        x_range: Some(xr),
+        x_ticks: Some(ticks),
+        ..Default::default()
+    };
+    for (name, v, c) in [
+        (
+            "target: turns within 1 % of 360 deg, rest under 0.05 deg/s",
+            target,
+            colors::TRUTH,
+        ),
+        (
+            "the pipeline's target: 0.05 % and 0.01 deg/s",
+            strict,
+            colors::RAW,
+        ),
+    ] {
+        p.series.push(
+            Series::line(name, c, vec![(xr.0, v), (xr.1, v)])
+                .with_style(Style::Dashed)
+                .with_width(2),
+        );
+    }
+    p
 }

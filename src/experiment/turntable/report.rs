@@ -5,7 +5,7 @@ use super::{Baseline, MethodRow, Outcome};
 use crate::calibrate::MethodKind;
 use crate::error::Result;
 use crate::experiment::common::{self, label, summary_json, Meta};
-use crate::report::figure::{colors, LegendPos, Panel, Series, Style};
+use crate::report::figure::{colors, Panel, Series, Style};
 use crate::report::{self, Figure, Table};
 use crate::sim::turntable;
 use std::fmt::Write;
@@ -163,17 +163,29 @@ fn push_method(table: &mut Table, csv: &mut Table, r: &MethodRow) {
 pub fn report(o: &Outcome, dir: &Path, meta: &Meta) -> Result<Table> {
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, "cannot create", e))?;
     let (table, csv) = tables(o);
-    let fig1 = common::convergence_figure(
-        "Figure 1: turntable, convergence of the objective (180 deg/s about vertical z)",
-        &o.methods,
-    );
-    report::figure::save(&fig1, dir, "fig1_convergence")?;
-    report::figure::save(&axes_figure(o), dir, "fig2_gyro_axes")?;
+    for (stem, fig) in figures(o) {
+        report::figure::save(&fig, dir, stem)?;
+    }
     let md = markdown(o, &table, meta);
     report::write_file(&dir.join("report.md"), md.as_bytes())?;
     report::write_file(&dir.join("table.csv"), csv.to_csv().as_bytes())?;
     report::write_json(&dir.join("summary.json"), &summary(o, meta))?;
     Ok(table)
+}
+
+/// The report's figures with their file stems: Figure 1 (convergence), Figure 2 (axes).
+pub fn figures(o: &Outcome) -> Vec<(&'static str, Figure)> {
+    let fig1 = common::convergence_figure(
+        &format!(
+            "Figure 1: turntable, convergence of the objective ({} deg/s about vertical z)",
+            o.config.params.table_rate_deg_s
+        ),
+        &o.methods,
+    );
+    vec![
+        ("fig1_convergence", fig1),
+        ("fig2_gyro_axes", axes_figure(o)),
+    ]
 }
 
 /// `summary.json`: the configuration, the baselines and every run.
@@ -309,31 +321,34 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
 }
 
 /// Figure 2: each gyro axis over the first seconds: raw, compensated by IMOA's best run
-/// and by LM, and the true rate.
+/// and by LM, and the true rate (LM's wide line under IMOA's: they nearly coincide).
 fn axes_figure(o: &Outcome) -> Figure {
     let tr = &o.axes;
     let axes = ["x", "y", "z"];
     let pts =
         |v: &[f64]| -> Vec<(f64, f64)> { tr.t.iter().copied().zip(v.iter().copied()).collect() };
+    // the wide (underlay) lines first, the thin ones on top
+    let mut shown: Vec<_> = tr.compensated.iter().collect();
+    shown.sort_by_key(|c| c.method != MethodKind::Lm);
     let panels = (0..3)
         .map(|a| {
             let mut p = Panel {
                 title: format!("{} axis", axes[a]),
                 x_label: "time (s)".into(),
                 y_label: format!("rate about {} (deg/s)", axes[a]),
-                legend: LegendPos::UpperRight,
                 ..Default::default()
             };
             p.series
                 .push(Series::line("raw gyro", colors::RAW, pts(&tr.raw[a])).with_width(1));
-            for c in &tr.compensated {
+            for c in &shown {
                 p.series.push(
-                    Series::line(
+                    common::method_series(
+                        c.method,
                         &format!("compensated, {}", c.label),
-                        common::color(c.method),
                         pts(&c.rates[a]),
+                        Style::Line,
                     )
-                    .with_width(1),
+                    .with_width(if c.method == MethodKind::Lm { 4 } else { 1 }),
                 );
             }
             p.series.push(
@@ -349,7 +364,8 @@ fn axes_figure(o: &Outcome) -> Figure {
             o.config.window_s
         ),
         panels,
-    );
-    fig.row_height = 330;
+    )
+    .with_shared_legend();
+    fig.row_height = 310;
     fig
 }
