@@ -358,6 +358,62 @@ pub fn identifiability_text(all: &[MethodRuns]) -> (usize, String) {
     (n, s)
 }
 
+/// The identifiability the opening of a report speaks of: LM's calibration when LM ran,
+/// else IMOA's, else PSO's.
+pub fn headline_identifiability(all: &[MethodRuns]) -> Option<Identifiability> {
+    identifiability_of(all, MethodKind::Lm)
+        .or_else(|| identifiability_of(all, MethodKind::Imoa))
+        .or_else(|| identifiability_of(all, MethodKind::Pso))
+}
+
+/// "not any single one of the 12 parameters" when the log determines none on its own,
+/// else "not the parameters it does not determine on their own" (for "what to trust").
+pub fn untrusted_parameters(all: &[MethodRuns]) -> &'static str {
+    match headline_identifiability(all).map(|i| i.poorly_determined.len()) {
+        Some(k) if k >= 12 => "not any single one of the 12 parameters",
+        Some(0) => "not the parameter values beyond their standard errors",
+        _ => "not the parameters it does not determine on their own",
+    }
+}
+
+/// What the log determines, in words for the opening of a report: "determines 5 of
+/// the 12 parameter combinations, and none of the 12 parameters on its own" (LM's
+/// calibration when LM ran, else the metaheuristics').
+pub fn determined_in_words(all: &[MethodRuns]) -> String {
+    let Some(i) = headline_identifiability(all) else {
+        return "its identifiability was not measured".to_string();
+    };
+    let n = i.identifiable;
+    let single = match i.poorly_determined.len() {
+        0 => " and each of the 12 parameters on its own".to_string(),
+        k if k >= 12 => {
+            ", and none of the 12 parameters on its own, only combinations of them".to_string()
+        }
+        _ => format!(
+            ", and these parameters not on their own: {}",
+            i.poorly_determined.join(", ")
+        ),
+    };
+    format!("determines {n} of the 12 parameter combinations{single}")
+}
+
+/// The method with the lowest `key` (mean over its runs), if any ran.
+pub fn best_by<R>(rows: &[R], key: impl Fn(&R) -> f64) -> Option<&R> {
+    rows.iter()
+        .filter(|r| key(r).is_finite())
+        .min_by(|a, b| key(a).total_cmp(&key(b)))
+}
+
+/// The methods' names, "PSO, MOA, IMOA, LM and IMOA+LM".
+pub fn method_list(kinds: impl Iterator<Item = MethodKind>) -> String {
+    let names: Vec<&str> = kinds.map(label).collect();
+    match names.len() {
+        0 => String::new(),
+        1 => names[0].to_string(),
+        n => format!("{} and {}", names[..n - 1].join(", "), names[n - 1]),
+    }
+}
+
 /// How the rank-sum p-values of `runs` runs per method are computed, in words.
 pub fn rank_sum_method(runs: usize) -> &'static str {
     if runs < 8 {

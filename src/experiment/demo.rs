@@ -107,6 +107,18 @@ pub fn run(a: &DemoConfig, sink: Option<&dyn ProgressSink>) -> Result<DemoOutcom
     let tab_re = real::report::report(&o_re, &a.out.join("real"), &meta)?;
     let elapsed = start.elapsed().as_secs_f64();
     let parts = [o_tt.elapsed_s, o_dr.elapsed_s, o_re.elapsed_s];
+    let words = Words {
+        headlines: [
+            drilling::report::headline(&o_dr),
+            turntable::report::headline(&o_tt),
+            real::report::headline(&o_re),
+        ],
+        openings: [
+            drilling::report::in_short(&o_dr),
+            turntable::report::in_short(&o_tt),
+            real::report::in_short(&o_re),
+        ],
+    };
     let md = markdown(
         a,
         &meta,
@@ -114,6 +126,7 @@ pub fn run(a: &DemoConfig, sink: Option<&dyn ProgressSink>) -> Result<DemoOutcom
         parts,
         o_tt.identifiable,
         [&tab_dr, &tab_tt, &tab_re],
+        &words,
     );
     let path = a.out.join("report.md");
     report::write_file(&path, md.as_bytes())?;
@@ -127,6 +140,24 @@ pub fn run(a: &DemoConfig, sink: Option<&dyn ProgressSink>) -> Result<DemoOutcom
     })
 }
 
+/// The experiments' results in words (drilling, turntable, real log): a clause each for
+/// the demo's opening, and each report's own opening paragraph.
+struct Words {
+    headlines: [String; 3],
+    openings: [String; 3],
+}
+
+/// The demo's opening paragraph, from the three experiments' headlines.
+fn opening(w: &Words) -> String {
+    let [dr, tt, re] = &w.headlines;
+    format!(
+        "**In short.** The demo calibrates an MWD gyro three ways: {dr}; {tt}; and {re}. \
+         Each part below opens with what was calibrated, how well, and what to trust. The \
+         demo runs fewer seeds and iterations than `gyrocomp experiment`, so its statistics \
+         are rougher."
+    )
+}
+
 /// The demo's `report.md`: what was run, Table 1, the turntable and the real log.
 fn markdown(
     a: &DemoConfig,
@@ -135,8 +166,15 @@ fn markdown(
     parts: [f64; 3],
     identifiable: usize,
     [dr, tt, re]: [&Table; 3],
+    words: &Words,
 ) -> String {
-    let mut md = report::header("gyrocomp demo", &meta.command, &meta.machine, &meta.date);
+    let mut md = report::header(
+        "gyrocomp demo",
+        &opening(words),
+        &meta.command,
+        &meta.machine,
+        &meta.date,
+    );
     let _ = write!(
         md,
         "The seed paper's two experiments (turntable, vertical drilling section) and the real \
@@ -162,14 +200,15 @@ fn markdown(
         a.runs.min(REAL_MAX_RUNS),
         identifiable,
     );
+    let [o_dr, o_tt, o_re] = &words.openings;
     let _ = write!(
         md,
-        "## Table 1: drilling, inclination error over the 30 s stations\n\n{}\n\
+        "## Table 1: drilling, inclination error over the 30 s stations\n\n{o_dr}\n\n{}\n\
          (mean ± std over runs; details and p-values in [drilling/report.md](drilling/report.md))\n\n\
          ![Figure 4](drilling/fig4_inclination_error.svg)\n\n\
-         ## Turntable\n\n{}\n\
+         ## Turntable\n\n{o_tt}\n\n{}\n\
          ![Figure 1](turntable/fig1_convergence.svg)\n\n\
-         ## Real log\n\n{}\n\
+         ## Real log\n\n{o_re}\n\n{}\n\
          ![Figure 6](real/fig6_real_checks.svg)\n",
         dr.to_markdown(),
         tt.to_markdown(),

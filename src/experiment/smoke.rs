@@ -27,6 +27,34 @@ fn meta() -> Meta {
     }
 }
 
+/// Every figure reads well by the checks a person would make (legends off the plots,
+/// no text cut off, no mostly empty axis, no look-alike series, labelled axes).
+fn check_figures(figs: Vec<(&'static str, crate::report::Figure)>) {
+    assert!(!figs.is_empty());
+    for (stem, f) in figs {
+        let found = crate::report::figure::problems(&f).unwrap();
+        assert!(found.is_empty(), "{stem}: {found:?}");
+    }
+}
+
+/// The report opens (right after its title) with the plain-language paragraph, before
+/// any table or singular value, and the paragraph carries the measured `numbers`.
+fn check_opening(dir: &Path, numbers: &[String]) {
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let first = md.split("\n\n").nth(1).unwrap();
+    assert!(first.starts_with("**In short.**"), "{first}");
+    assert!(first.contains("What to trust"), "{first}");
+    for n in numbers {
+        assert!(first.contains(n.as_str()), "{n} not in: {first}");
+    }
+    let opening_end = md.find(first).unwrap() + first.len();
+    for later in ["|---", "singular value", "σ ="] {
+        if let Some(i) = md.find(later) {
+            assert!(i > opening_end, "{later} before the opening ends");
+        }
+    }
+}
+
 fn check_outputs(dir: &Path, figs: &[&str]) {
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("nproc") && md.contains("2000-01-01"), "{md}");
@@ -53,6 +81,26 @@ fn turntable_pipeline() {
     let table = turntable::report::report(&out, dir.path(), &meta()).unwrap();
     assert_eq!(table.rows.len(), 7); // raw, 5 methods, truth
     check_outputs(dir.path(), &["fig1_convergence", "fig2_gyro_axes"]);
+    check_figures(turntable::report::figures(&out));
+    let best = out
+        .rows
+        .iter()
+        .min_by(|a, b| a.objective_deg.mean.total_cmp(&b.objective_deg.mean))
+        .unwrap();
+    check_opening(
+        dir.path(),
+        &[
+            format!(
+                "{:.3} and {:.3} deg/s (raw gyro)",
+                out.raw.rate_rms_deg_s[0], out.raw.rate_rms_deg_s[1]
+            ),
+            format!(
+                "{:.3} and {:.3} deg/s;",
+                best.rate_rms_deg_s[0], best.rate_rms_deg_s[1]
+            ),
+            format!("determines {} of the 12", out.identifiable),
+        ],
+    );
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(md.contains("## Identifiability"));
 }
@@ -75,6 +123,21 @@ fn drilling_pipeline() {
     assert_eq!(table.rows.len(), 7);
     assert_eq!(table.rows[0][0], "raw gyro");
     check_outputs(dir.path(), &["fig3_drilling_log", "fig4_inclination_error"]);
+    check_figures(drilling::report::figures(&out));
+    let best = out
+        .rows
+        .iter()
+        .min_by(|a, b| a.rmse_deg.mean.total_cmp(&b.rmse_deg.mean))
+        .unwrap();
+    check_opening(
+        dir.path(),
+        &[
+            format!("RMSE from {:.2} deg (raw gyro)", out.raw.rmse_deg),
+            format!("to {:.3} deg", best.rmse_deg.mean),
+            format!("floor of {:.3} deg", out.truth.rmse_deg),
+            format!("to {:.3} deg.", best.held_out_rmse_deg.mean),
+        ],
+    );
     let js: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
@@ -96,4 +159,11 @@ fn real_pipeline() {
     let table = real::report::report(&out, dir.path(), &meta()).unwrap();
     assert_eq!(table.rows.len(), out.rows.len());
     check_outputs(dir.path(), &["fig5_real_log", "fig6_real_checks"]);
+    check_figures(real::report::figures(&out));
+    let raw = &out.rows[0].checks;
+    let mut numbers = vec![format!("from {:.3} deg/s (raw)", raw.worst_static_deg_s)];
+    if let Some(p) = out.pipeline_row() {
+        numbers.push(format!("to {:.4} deg/s", p.checks.worst_static_deg_s));
+    }
+    check_opening(dir.path(), &numbers);
 }

@@ -104,10 +104,17 @@ pub fn fmt_p(p: f64) -> String {
     }
 }
 
-/// The markdown header every report starts with: title, date, machine, command.
-pub fn header(title: &str, command: &str, machine: &Machine, date: &str) -> String {
+/// The markdown header every report starts with: title, the opening paragraph (in
+/// words: what was calibrated, how well, what to trust; left out when empty), then
+/// date, machine and command.
+pub fn header(title: &str, opening: &str, command: &str, machine: &Machine, date: &str) -> String {
+    let opening = if opening.is_empty() {
+        String::new()
+    } else {
+        format!("{}\n\n", opening.trim_end())
+    };
     format!(
-        "# {title}\n\n- Date: {date}\n- Machine: {}\n- gyrocomp {}\n- Command: `{command}`\n\n",
+        "# {title}\n\n{opening}- Date: {date}\n- Machine: {}\n- gyrocomp {}\n- Command: `{command}`\n\n",
         machine.describe(),
         env!("CARGO_PKG_VERSION"),
     )
@@ -136,8 +143,13 @@ mod tests {
         assert_eq!(fmt_p(0.04567), "0.046");
         assert_eq!(fmt_p(f64::NAN), "n/a");
         assert!(fmt_p(1e-5).contains("e-5"));
-        let h = header("T", "gyrocomp x", &m, "2000-01-01 00:00 UTC");
-        assert!(h.starts_with("# T\n") && h.contains("`gyrocomp x`"));
+        let h = header("T", "", "gyrocomp x", &m, "2000-01-01 00:00 UTC");
+        assert!(h.starts_with("# T\n\n- Date") && h.contains("`gyrocomp x`"));
+        let h = header("T", "**In short.** Words.", "gyrocomp x", &m, "2000-01-01");
+        assert!(
+            h.starts_with("# T\n\n**In short.** Words.\n\n- Date"),
+            "{h}"
+        );
     }
 
     #[test]

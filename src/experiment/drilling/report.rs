@@ -366,12 +366,94 @@ fn setup(o: &Outcome) -> String {
     )
 }
 
+/// One clause for the demo's opening: what the drilling calibration achieved.
+pub fn headline(o: &Outcome) -> String {
+    let Some(best) = common::best_by(&o.rows, |r| r.rmse_deg.mean) else {
+        return "on a simulated drilling log no method ran".to_string();
+    };
+    format!(
+        "on a simulated drilling log, {} brings the inclination RMSE at the survey stations \
+         from {:.2} deg (raw gyro) to {:.3} deg, and to {:.3} deg on a second log of the same \
+         tool that the fit did not see (raw {:.2} deg)",
+        label(best.method),
+        o.raw.rmse_deg,
+        best.rmse_deg.mean,
+        best.held_out_rmse_deg.mean,
+        o.raw.held_out_rmse_deg,
+    )
+}
+
+/// The report's opening, in words: what was calibrated, how well, what to trust.
+pub fn in_short(o: &Outcome) -> String {
+    let p = &o.config.params;
+    let (raw, raw2, floor) = (o.raw.rmse_deg, o.raw.held_out_rmse_deg, o.truth.rmse_deg);
+    let mut s = format!(
+        "**In short.** The gyro of a simulated MWD tool was calibrated on a {:.0}-minute \
+         vertical drilling log ({} Hz, {} rpm with stick-slip, a connection pause, vibration \
+         and {} shocks) with {}, and judged by the inclination the tool reports at {} \
+         survey stations {:.0} s apart. ",
+        p.duration_s / 60.0,
+        p.rate_hz,
+        p.rpm,
+        o.shocks,
+        common::method_list(o.rows.iter().map(|r| r.method)),
+        o.raw.stations.len(),
+        o.config.every_s,
+    );
+    let Some(best) = common::best_by(&o.rows, |r| r.rmse_deg.mean) else {
+        s.push_str("No method ran.");
+        return s;
+    };
+    let (b, b2) = (best.rmse_deg.mean, best.held_out_rmse_deg.mean);
+    let spread = if best.rmse_deg.n > 1 {
+        format!(
+            " (mean of {} runs, {:.3} to {:.3})",
+            best.rmse_deg.n, best.rmse_deg.best, best.rmse_deg.worst
+        )
+    } else {
+        String::new()
+    };
+    let others: Vec<String> = o
+        .rows
+        .iter()
+        .filter(|r| r.method != best.method)
+        .map(|r| format!("{} {:.3}", label(r.method), r.rmse_deg.mean))
+        .collect();
+    let _ = write!(
+        s,
+        "The best method, {}, brings the inclination RMSE from {raw:.2} deg (raw gyro) to \
+         {b:.3} deg{spread}, against a floor of {floor:.3} deg that even the true model \
+         leaves (noise and alignment); on a second log of the same tool that the fit did not \
+         see, from {raw2:.2} to {b2:.3} deg. The others: {} deg. This log {}. ",
+        label(best.method),
+        others.join(", "),
+        common::determined_in_words(&o.methods),
+    );
+    let care = if b2 > 2.0 * b {
+        format!(
+            ", with care: on the held-out log its error is {:.1} times larger, so part of \
+             the fit is this log's noise",
+            b2 / b
+        )
+    } else {
+        String::new()
+    };
+    let _ = write!(
+        s,
+        "What to trust: the compensated inclination of this tool{care}; {} (the \
+         inclination needs only the combinations the log determines).",
+        common::untrusted_parameters(&o.methods)
+    );
+    s
+}
+
 /// `report.md`.
 fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
     let cfg = &o.config;
     let raw = &o.raw;
     let mut md = report::header(
         "Experiment 2: vertical drilling section (paper section 3.2)",
+        &in_short(o),
         &meta.command,
         &meta.machine,
         &meta.date,

@@ -483,10 +483,160 @@ fn setup(o: &Outcome) -> String {
     )
 }
 
+/// One clause for the demo's opening: what the real-log calibration achieved.
+pub fn headline(o: &Outcome) -> String {
+    let raw = &o.rows[0].checks;
+    let held = o.pipeline.poses.as_ref().and_then(|p| {
+        let c = p.check.as_ref()?;
+        c.scores.iter().find(|f| f.family == c.chosen)
+    });
+    match (o.pipeline_row(), held) {
+        (Some(row), Some(h)) => format!(
+            "on the real hand-held log, `gyrocomp calibrate` leaves at most {:.4} deg/s at rest \
+             (raw {:.3} deg/s) and, on items it did not fit, carries gravity from pose to pose \
+             to {:.2} deg RMS",
+            row.checks.worst_static_deg_s, raw.worst_static_deg_s, h.transition_rms_deg
+        ),
+        _ => {
+            let b = o.best_row();
+            format!(
+                "on the real hand-held log, the best model ({}) leaves at most {:.4} deg/s at \
+                 rest (raw {:.3} deg/s) and its worst turn {:.2} % off (raw {:.2} %)",
+                b.name,
+                b.checks.worst_static_deg_s,
+                raw.worst_static_deg_s,
+                100.0 * b.checks.worst_turn_rel,
+                100.0 * raw.worst_turn_rel
+            )
+        }
+    }
+}
+
+/// The report's opening, in words: what was calibrated, how well, what to trust.
+pub fn in_short(o: &Outcome) -> String {
+    let turns = o.sections.iter().filter(|s| is_turn(s)).count();
+    let mut s = format!(
+        "**In short.** The gyro of a real consumer IMU was calibrated from a {:.0} s \
+         hand-held log (imucal's Ferraris session at {RATE_HZ} Hz: {} static poses and {} \
+         full turns whose angles are known). ",
+        o.duration_s,
+        o.sections.len() - turns,
+        turns,
+    );
+    let raw = &o.rows[0].checks;
+    if let Some(row) = o.pipeline_row() {
+        s.push_str(&pipeline_in_short(o, raw, &row.checks));
+    }
+    let eq5: Vec<&ModelRow> = eq5(&o.rows).collect();
+    let both = eq5
+        .iter()
+        .filter(|r| r.checks.turns_ok() && r.checks.statics_ok())
+        .count();
+    let vertical: Vec<&str> = o
+        .geometry
+        .iter()
+        .filter(|(_, g)| g.axis_gravity_deg < 30.0)
+        .map(|(n, _)| n.as_str())
+        .collect();
+    let _ = write!(
+        s,
+        "The paper's gravity-only objective (eq. 5, with LM and IMOA on {} variants) meets \
+         both targets (every turn within 1 % of 360 deg, every pose under {} deg/s) in {both} \
+         of its {} models",
+        o.variants.len(),
+        STATIC_TOL_DEG_S,
+        eq5.len(),
+    );
+    if !vertical.is_empty() {
+        let _ = write!(
+            s,
+            ": the turns {} are about near-vertical axes, and gravity does not see a rotation \
+             about itself, so eq. 5 learns those axes' scale factors only from the pose \
+             changes, through an accelerometer that is itself off",
+            vertical.join(", ")
+        );
+    }
+    s.push_str(". ");
+    let _ = write!(
+        s,
+        "What to trust: {}{}.",
+        if o.pipeline_row().is_some() {
+            "the `gyrocomp calibrate` calibration, for this sensor in this session, to about \
+             its self-check's held-out numbers (its warnings, below, say what it cannot check)"
+        } else {
+            "the compensated rates at rest"
+        },
+        if vertical.is_empty() {
+            ""
+        } else {
+            "; not eq. 5's scale factors from a log like this one"
+        }
+    );
+    s
+}
+
+/// The opening's sentences on `gyrocomp calibrate`: its checks against the truth (in
+/// sample) and its self-check (held out).
+fn pipeline_in_short(o: &Outcome, raw: &super::Checks, cal: &super::Checks) -> String {
+    let r = &o.pipeline;
+    let family = r
+        .poses
+        .as_ref()
+        .map(|p| format!(", fitting the model family {},", p.family.name()))
+        .unwrap_or_default();
+    let mut s = format!(
+        "`gyrocomp calibrate` with its defaults{family} brings the largest rate at rest from \
+         {:.3} deg/s (raw) to {:.4} deg/s and the worst turn from {:.2} % to {:.3} % off its \
+         known angle; both are in-sample (the fit uses those poses and turns)",
+        raw.worst_static_deg_s,
+        cal.worst_static_deg_s,
+        100.0 * raw.worst_turn_rel,
+        100.0 * cal.worst_turn_rel,
+    );
+    let poses = r.poses.as_ref();
+    let held = poses.and_then(|p| {
+        let c = p.check.as_ref()?;
+        c.scores.iter().find(|f| f.family == c.chosen)
+    });
+    if let Some(h) = held {
+        let _ = write!(
+            s,
+            ", so judge it by its self-check on items it did not fit: gravity carried from \
+             pose to pose to {:.2} deg RMS, at most {:.4} deg/s left at rest",
+            h.transition_rms_deg, h.max_static_deg_s
+        );
+    }
+    s.push_str(". ");
+    if let Some(p) = poses.filter(|p| p.far) {
+        let _ = write!(
+            s,
+            "After the fit the poses still disagree by {:.0} times their noise: the log has \
+             errors this model does not describe (an accelerometer misalignment, motion at the \
+             pose edges). ",
+            p.transition_chi
+        );
+    }
+    if let Some(a) = &o.accel {
+        let worst = o
+            .poses
+            .iter()
+            .map(|p| p.direction_error_deg)
+            .fold(0.0f64, f64::max);
+        let _ = write!(
+            s,
+            "The accelerometer, the reference, is itself off by up to {worst:.1} deg; it was \
+             calibrated first from the {} poses ({} parameters). ",
+            a.poses, a.parameters
+        );
+    }
+    s
+}
+
 /// `report.md`.
 fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
     let mut md = report::header(
         "Experiment 3: the real hand-held log (imucal Ferraris session)",
+        &in_short(o),
         &meta.command,
         &meta.machine,
         &meta.date,

@@ -227,12 +227,89 @@ fn summary(o: &Outcome, meta: &Meta) -> serde_json::Value {
     })
 }
 
+/// One clause for the demo's opening: what the turntable calibration achieved.
+pub fn headline(o: &Outcome) -> String {
+    let Some(best) = common::best_by(&o.rows, |r| r.objective_deg.mean) else {
+        return "on a simulated turntable no method ran".to_string();
+    };
+    let (r, b) = (o.raw.rate_rms_deg_s, best.rate_rms_deg_s);
+    format!(
+        "on a simulated turntable, {} corrects the x and y rates (RMS error from {:.3} and \
+         {:.3} to {:.3} and {:.3} deg/s), but nothing measures its z axis: the log {}",
+        label(best.method),
+        r[0],
+        r[1],
+        b[0],
+        b[1],
+        common::determined_in_words(&o.methods)
+    )
+}
+
+/// The report's opening, in words: what was calibrated, how well, what to trust.
+pub fn in_short(o: &Outcome) -> String {
+    let p = &o.config.params;
+    let (raw, tru) = (o.raw.rate_rms_deg_s, o.truth.rate_rms_deg_s);
+    let mut s = format!(
+        "**In short.** The gyro of a simulated MWD tool was calibrated on a level turntable \
+         turning {} deg/s about the vertical z axis ({} samples at {} Hz, {:.0} s) with {}",
+        p.table_rate_deg_s,
+        o.samples,
+        p.rate_hz,
+        o.duration_s,
+        common::method_list(o.rows.iter().map(|r| r.method)),
+    );
+    let runs = o.config.settings.runs;
+    if runs > 1 {
+        let _ = write!(s, " ({runs} runs of each stochastic method)");
+    }
+    s.push_str(". ");
+    let Some(best) = common::best_by(&o.rows, |r| r.objective_deg.mean) else {
+        s.push_str("No method ran.");
+        return s;
+    };
+    let b = best.rate_rms_deg_s;
+    let _ = write!(
+        s,
+        "The best fit, {} (objective J {:.4} deg, raw {:.4} deg), brings the x and y rate \
+         errors (RMS) from {:.3} and {:.3} deg/s (raw gyro) to {:.3} and {:.3} deg/s; the true \
+         model leaves {:.3} and {:.3} deg/s, the sensor noise. This log {}: gravity does not \
+         see a rotation about itself, so nothing here measures the z axis, whose rate error \
+         is {:.3} deg/s after the fit against {:.3} deg/s raw{}. ",
+        label(best.method),
+        best.objective_deg.mean,
+        o.raw.objective_deg,
+        raw[0],
+        raw[1],
+        b[0],
+        b[1],
+        tru[0],
+        tru[1],
+        common::determined_in_words(&o.methods),
+        b[2],
+        raw[2],
+        if b[2] > raw[2] {
+            " (worse: the fit moves z parameters the log cannot check)"
+        } else {
+            ""
+        },
+    );
+    let _ = write!(
+        s,
+        "What to trust: the compensated x and y rates of this tool at this table rate; not \
+         the z scale factor or bias, and {} (a bias and a cross-coupling times the table \
+         rate look the same here).",
+        common::untrusted_parameters(&o.methods)
+    );
+    s
+}
+
 /// `report.md`.
 fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
     let cfg = &o.config;
     let p = &cfg.params;
     let mut md = report::header(
         "Experiment 1: turntable (paper section 3.1)",
+        &in_short(o),
         &meta.command,
         &meta.machine,
         &meta.date,
