@@ -249,13 +249,22 @@ fn parameter_table(o: &Outcome) -> Table {
 pub fn report(o: &Outcome, dir: &Path, meta: &Meta) -> Result<Table> {
     std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, "cannot create", e))?;
     let (table, csv) = tables(o);
-    report::figure::save(&log_figure(o), dir, "fig3_drilling_log")?;
-    report::figure::save(&error_figure(o), dir, "fig4_inclination_error")?;
+    for (stem, fig) in figures(o) {
+        report::figure::save(&fig, dir, stem)?;
+    }
     let md = markdown(o, &table, meta);
     report::write_file(&dir.join("report.md"), md.as_bytes())?;
     report::write_file(&dir.join("table.csv"), csv.to_csv().as_bytes())?;
     report::write_json(&dir.join("summary.json"), &summary(o, meta))?;
     Ok(table)
+}
+
+/// The report's figures with their file stems: Figure 3 (the log), Figure 4 (errors).
+pub fn figures(o: &Outcome) -> Vec<(&'static str, Figure)> {
+    vec![
+        ("fig3_drilling_log", log_figure(o)),
+        ("fig4_inclination_error", error_figure(o)),
+    ]
 }
 
 /// `summary.json`: the configuration, the baselines and every run.
@@ -357,12 +366,94 @@ fn setup(o: &Outcome) -> String {
     )
 }
 
+/// One clause for the demo's opening: what the drilling calibration achieved.
+pub fn headline(o: &Outcome) -> String {
+    let Some(best) = common::best_by(&o.rows, |r| r.rmse_deg.mean) else {
+        return "on a simulated drilling log no method ran".to_string();
+    };
+    format!(
+        "on a simulated drilling log, {} brings the inclination RMSE at the survey stations \
+         from {:.2} deg (raw gyro) to {:.3} deg, and to {:.3} deg on a second log of the same \
+         tool that the fit did not see (raw {:.2} deg)",
+        label(best.method),
+        o.raw.rmse_deg,
+        best.rmse_deg.mean,
+        best.held_out_rmse_deg.mean,
+        o.raw.held_out_rmse_deg,
+    )
+}
+
+/// The report's opening, in words: what was calibrated, how well, what to trust.
+pub fn in_short(o: &Outcome) -> String {
+    let p = &o.config.params;
+    let (raw, raw2, floor) = (o.raw.rmse_deg, o.raw.held_out_rmse_deg, o.truth.rmse_deg);
+    let mut s = format!(
+        "**In short.** The gyro of a simulated MWD tool was calibrated on a {:.0}-minute \
+         vertical drilling log ({} Hz, {} rpm with stick-slip, a connection pause, vibration \
+         and {} shocks) with {}, and judged by the inclination the tool reports at {} \
+         survey stations {:.0} s apart. ",
+        p.duration_s / 60.0,
+        p.rate_hz,
+        p.rpm,
+        o.shocks,
+        common::method_list(o.rows.iter().map(|r| r.method)),
+        o.raw.stations.len(),
+        o.config.every_s,
+    );
+    let Some(best) = common::best_by(&o.rows, |r| r.rmse_deg.mean) else {
+        s.push_str("No method ran.");
+        return s;
+    };
+    let (b, b2) = (best.rmse_deg.mean, best.held_out_rmse_deg.mean);
+    let spread = if best.rmse_deg.n > 1 {
+        format!(
+            " (mean of {} runs, {:.3} to {:.3})",
+            best.rmse_deg.n, best.rmse_deg.best, best.rmse_deg.worst
+        )
+    } else {
+        String::new()
+    };
+    let others: Vec<String> = o
+        .rows
+        .iter()
+        .filter(|r| r.method != best.method)
+        .map(|r| format!("{} {:.3}", label(r.method), r.rmse_deg.mean))
+        .collect();
+    let _ = write!(
+        s,
+        "The best method, {}, brings the inclination RMSE from {raw:.2} deg (raw gyro) to \
+         {b:.3} deg{spread}, against a floor of {floor:.3} deg that even the true model \
+         leaves (noise and alignment); on a second log of the same tool that the fit did not \
+         see, from {raw2:.2} to {b2:.3} deg. The others: {} deg. This log {}. ",
+        label(best.method),
+        others.join(", "),
+        common::determined_in_words(&o.methods),
+    );
+    let care = if b2 > 2.0 * b {
+        format!(
+            ", with care: on the held-out log its error is {:.1} times larger, so part of \
+             the fit is this log's noise",
+            b2 / b
+        )
+    } else {
+        String::new()
+    };
+    let _ = write!(
+        s,
+        "What to trust: the compensated inclination of this tool{care}; {} (the \
+         inclination needs only the combinations the log determines).",
+        common::untrusted_parameters(&o.methods)
+    );
+    s
+}
+
 /// `report.md`.
 fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
     let cfg = &o.config;
     let raw = &o.raw;
     let mut md = report::header(
         "Experiment 2: vertical drilling section (paper section 3.2)",
+        &in_short(o),
         &meta.command,
         &meta.machine,
         &meta.date,
@@ -509,27 +600,32 @@ fn log_figure(o: &Outcome) -> Figure {
         .iter()
         .flat_map(|&(a, b)| [(a, "connection".to_string()), (b, String::new())])
         .collect();
+    // one series, named by the panel's title and axis: no legend
     let p1 = Panel {
         title: "string rotation (raw gyro z, 0.1 s average)".into(),
         x_label: "time (s)".into(),
         y_label: "rotation rate (rpm)".into(),
         markers: markers.clone(),
-        legend: LegendPos::UpperRight,
-        series: vec![Series::line("gyro z", colors::PSO, l.rpm.clone()).with_width(1)],
+        legend: LegendPos::None,
+        series: vec![Series::line("gyro z", colors::QUALITATIVE[0], l.rpm.clone()).with_width(1)],
         ..Default::default()
     };
     let p2 = Panel {
-        title: "accelerometer norm per 0.5 s (log scale)".into(),
+        title: "accelerometer norm per 0.5 s".into(),
         x_label: "time (s)".into(),
-        y_label: "|f| (g)".into(),
+        y_label: "|f| (g, log scale)".into(),
         log_y: true,
         markers,
-        legend: LegendPos::UpperRight,
         series: vec![
-            Series::line("peak |f| (shocks)", colors::LM, l.peak_g.clone()).with_width(1),
+            Series::line(
+                "peak |f| (shocks)",
+                colors::QUALITATIVE[1],
+                l.peak_g.clone(),
+            )
+            .with_width(1),
             Series::line(
                 "RMS of |f| about its mean (vibration)",
-                colors::IMOA,
+                colors::QUALITATIVE[0],
                 l.vibration_g.clone(),
             )
             .with_width(1),
@@ -548,7 +644,6 @@ fn error_figure(o: &Outcome) -> Figure {
             title: title.into(),
             x_label: "time (s)".into(),
             y_label: "inclination error (deg)".into(),
-            legend: LegendPos::UpperLeft,
             ..Default::default()
         };
         for c in &o.errors {
@@ -568,11 +663,10 @@ fn error_figure(o: &Outcome) -> Figure {
                             .with_style(Style::LinePoints),
                     );
                 }
-                Curve::Method(m) => p.series.push(
-                    Series::line(&c.label, common::color(m), st)
-                        .with_style(Style::LinePoints)
-                        .with_width(2),
-                ),
+                Curve::Method(m) => {
+                    p.series
+                        .push(common::method_series(m, &c.label, st, Style::LinePoints))
+                }
                 Curve::Truth => p.series.push(
                     Series::line(&c.label, colors::TRUTH, st)
                         .with_style(Style::Dashed)
@@ -591,9 +685,10 @@ fn error_figure(o: &Outcome) -> Figure {
     let mut fig = Figure::new(
         "Figure 4: gyro inclination error (gyro minus true), survey every 30 s",
         panels,
-    );
+    )
+    .with_shared_legend();
     fig.cols = 2;
     fig.width = 1500;
-    fig.row_height = 430;
+    fig.row_height = 400;
     fig
 }
