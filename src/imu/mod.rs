@@ -4,11 +4,13 @@
 //! ([`ReadOptions`]), `error` ([`ImuError`]), `columns` (header names, aliases and unit
 //! suffixes), `validate` (whole-log checks: enough samples, gravity, gyro range), `parse`
 //! (the header, the time source and the rows, each cell checked), `write` (the canonical
-//! CSV, written atomically).
+//! CSV, written atomically), `arrays` (a log from numbers in memory, through `parse`'s row
+//! checks).
 //!
 //! Every error names the file, and for content the line (1-based, the header is line 1)
 //! and the column ([`ImuError`]).
 
+mod arrays;
 mod columns;
 mod error;
 mod log;
@@ -17,6 +19,7 @@ mod parse;
 mod validate;
 mod write;
 
+pub use arrays::{ArrayColumns, ArrayReader};
 pub use error::ImuError;
 pub use log::{ImuLog, G0, MIN_SAMPLES};
 pub use options::{AccelUnit, GyroUnit, Plausibility, ReadOptions};

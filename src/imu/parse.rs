@@ -192,7 +192,7 @@ enum TimeSource {
 }
 
 /// The columns a row is read from.
-struct RowColumns {
+pub(super) struct RowColumns {
     time: TimeSource,
     gyro: Vec<Col>,
     accel: Vec<Col>,
@@ -202,7 +202,7 @@ struct RowColumns {
 }
 
 impl RowColumns {
-    fn new(layout: &Layout, file: &str, opts: &ReadOptions) -> Result<Self, ImuError> {
+    pub(super) fn new(layout: &Layout, file: &str, opts: &ReadOptions) -> Result<Self, ImuError> {
         Ok(RowColumns {
             time: time_source(layout, file, opts)?,
             gyro: layout.gyro.iter().flatten().cloned().collect(),
@@ -217,7 +217,7 @@ impl RowColumns {
 }
 
 /// The reading options' own checks: raw-count scales and offset, the declared rate.
-fn check_options(file: &str, opts: &ReadOptions) -> Result<(), ImuError> {
+pub(super) fn check_options(file: &str, opts: &ReadOptions) -> Result<(), ImuError> {
     let bad = |option, value, expected| {
         Err(ImuError::InvalidOption {
             file: file.into(),
@@ -421,7 +421,7 @@ fn split_cells<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) {
 /// The rows read so far, each checked as it comes: field count, time increasing with a
 /// plausible step, every cell a finite number, the accelerometer within range; the
 /// largest out-of-range gyro value is kept for [`validate`].
-struct Rows<'a> {
+pub(super) struct Rows<'a> {
     cols: RowColumns,
     file: &'a str,
     expected: usize,
@@ -433,7 +433,7 @@ struct Rows<'a> {
 }
 
 impl<'a> Rows<'a> {
-    fn new(
+    pub(super) fn new(
         cols: RowColumns,
         file: &'a str,
         expected: usize,
@@ -463,15 +463,34 @@ impl<'a> Rows<'a> {
 
     /// One sample row of `cells` at file line `line`.
     fn push(&mut self, cells: &[&[u8]], line: u64) -> Result<(), ImuError> {
-        let (file, cols, limits) = (self.file, &self.cols, &self.limits);
         if cells.len() != self.expected {
             return Err(ImuError::FieldCount {
-                file: file.into(),
+                file: self.file.into(),
                 line,
                 expected: self.expected,
                 found: cells.len(),
             });
         }
+        self.push_row(cells, line)
+    }
+
+    /// One sample row of numbers, one per header column, at `line` (arrays: the row
+    /// index): the same checks as a text row's, after the parse.
+    pub(super) fn push_values(&mut self, values: &[f64], line: u64) -> Result<(), ImuError> {
+        if values.len() != self.expected {
+            return Err(ImuError::FieldCount {
+                file: self.file.into(),
+                line,
+                expected: self.expected,
+                found: values.len(),
+            });
+        }
+        self.push_row(values, line)
+    }
+
+    /// One sample row whose raw values come from `cells` (text or numbers).
+    fn push_row<C: RawValues + ?Sized>(&mut self, cells: &C, line: u64) -> Result<(), ImuError> {
+        let (file, cols, limits) = (self.file, &self.cols, &self.limits);
         let row = Row { cells, file, line };
         let log = &mut self.log;
         let (t, raw) = row.time(&cols.time, log.len())?;
@@ -535,7 +554,7 @@ impl<'a> Rows<'a> {
 
     /// The log (its vectors trimmed to their length when sized too generously) and the
     /// gyro's out-of-range peak.
-    fn finish(self) -> (ImuLog, Option<GyroPeak>) {
+    pub(super) fn finish(self) -> (ImuLog, Option<GyroPeak>) {
         let mut log = self.log;
         if log.t.capacity() > log.t.len() + log.t.len() / 8 + 16 {
             log.t.shrink_to_fit();
@@ -618,21 +637,52 @@ fn time_column_name(time: &TimeSource) -> String {
     }
 }
 
+/// Where a row's raw values come from: the cells of a text row (parsed), or numbers
+/// (arrays). Either way a value must be finite.
+trait RawValues {
+    /// The raw value of column `c` (`c.idx < expected == len`, so it exists).
+    fn raw(&self, c: &Col, file: &str, line: u64) -> Result<f64, ImuError>;
+}
+
+impl RawValues for [&[u8]] {
+    #[inline]
+    fn raw(&self, c: &Col, file: &str, line: u64) -> Result<f64, ImuError> {
+        let cell = self.get(c.idx).copied().unwrap_or(b"");
+        parse_cell(cell, file, line, &c.header)
+    }
+}
+
+impl RawValues for [f64] {
+    #[inline]
+    fn raw(&self, c: &Col, file: &str, line: u64) -> Result<f64, ImuError> {
+        match self.get(c.idx).copied() {
+            Some(v) if v.is_finite() => Ok(v),
+            v => Err(ImuError::NotFinite {
+                file: file.into(),
+                line,
+                column: c.header.clone(),
+                value: format!("{}", v.unwrap_or(f64::NAN)),
+            }),
+        }
+    }
+}
+
 /// One sample row being read.
-struct Row<'a> {
-    cells: &'a [&'a [u8]],
+struct Row<'a, C: ?Sized> {
+    cells: &'a C,
     file: &'a str,
     line: u64,
 }
 
-impl Row<'_> {
-    /// The raw value of a column (`idx < expected == cells.len()`, so the cell exists).
+impl<C: RawValues + ?Sized> Row<'_, C> {
+    /// The raw value of a column.
+    #[inline]
     fn raw(&self, c: &Col) -> Result<f64, ImuError> {
-        let cell = self.cells.get(c.idx).copied().unwrap_or(b"");
-        parse_cell(cell, self.file, self.line, &c.header)
+        self.cells.raw(c, self.file, self.line)
     }
 
     /// A converted value must stay finite too (e.g. 1e308 g, or a tiny rate).
+    #[inline]
     fn finite(&self, column: &str, raw: f64, si: f64) -> Result<f64, ImuError> {
         if si.is_finite() {
             Ok(si)
@@ -647,12 +697,14 @@ impl Row<'_> {
     }
 
     /// The value of a column in SI units.
+    #[inline]
     fn si(&self, c: &Col) -> Result<f64, ImuError> {
         let raw = self.raw(c)?;
         self.finite(&c.header, raw, c.convert(raw))
     }
 
     /// Three columns in SI units.
+    #[inline]
     fn vec3(&self, cols: &[Col]) -> Result<[f64; 3], ImuError> {
         let mut v = [0.0; 3];
         for (slot, c) in v.iter_mut().zip(cols) {
@@ -675,6 +727,9 @@ impl Row<'_> {
             }
             TimeSource::Row(rate) => (row as f64 / rate, row as f64),
         };
+        if t.is_finite() {
+            return Ok((t, raw)); // (the column's name only for the message)
+        }
         Ok((self.finite(&time_column_name(time), raw, t)?, raw))
     }
 }

@@ -42,16 +42,21 @@ pub(super) fn validate(
     check_gyro_range(peak, layout, file)
 }
 
+/// The median (of the sorted values: the middle one, or the mean of the middle two), by
+/// selection rather than a full sort.
 fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_unstable_by(f64::total_cmp);
     let n = v.len();
     if n == 0 {
         return f64::NAN;
     }
+    let (lower, mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let mid = *mid;
     if n % 2 == 1 {
-        v[n / 2]
+        mid
     } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+        // the largest of the lower half is the sorted v[n / 2 - 1]
+        let below = lower.iter().copied().max_by(f64::total_cmp).unwrap_or(mid);
+        0.5 * (below + mid)
     }
 }
 
@@ -126,4 +131,31 @@ fn check_gyro_range(peak: Option<GyroPeak>, layout: &Layout, file: &str) -> Resu
         limit: GYRO_LIMIT_RAD_S,
         hint,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn the_median_by_selection_is_the_sorted_ones() {
+        let mut state = 12345u64;
+        for n in [1usize, 2, 3, 4, 10, 11, 1000, 1001] {
+            let v: Vec<f64> = (0..n)
+                .map(|_| {
+                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    ((state >> 11) as f64 / (1u64 << 53) as f64 * 20.0).round() / 2.0
+                })
+                .collect();
+            let mut s = v.clone();
+            s.sort_unstable_by(f64::total_cmp);
+            let want = if n % 2 == 1 {
+                s[n / 2]
+            } else {
+                0.5 * (s[n / 2 - 1] + s[n / 2])
+            };
+            assert_eq!(median(v).to_bits(), want.to_bits(), "n = {n}");
+        }
+        assert!(median(Vec::new()).is_nan());
+    }
 }
