@@ -2,15 +2,16 @@
 //! command that reads a log).
 
 use super::sim_args::ScenarioArgs;
-use crate::attitude::AlignOptions;
-use crate::calibrate::{
-    Bounds, CalibOptions, ImoaReference, LmMode, MethodKind, MethodSet, IDENT_SE_LIMIT,
-};
+use crate::calibrate::{Bounds, CalibOptions, ImoaReference, LmMode, MethodKind, MethodSet};
 use crate::experiment::settings::Settings;
-use crate::imu::{AccelUnit, GyroUnit, Plausibility, ReadOptions};
-use crate::objective::{Aggregate, ObjectiveOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
+use crate::imu::{AccelUnit, GyroUnit, ReadOptions};
+use crate::objective::{Aggregate, ObjectiveOptions};
 use crate::optim::{Eq6Form, Termination};
-use crate::session::{normal_gravity, ClockMode, ClockOptions};
+use crate::pipeline::settings::local_gravity;
+use crate::pipeline::{
+    CalibrateSettings, GravitySettings, ObjectiveChoice, OptimSettings, ReadSettings, Source,
+};
+use crate::session::{ClockMode, ClockOptions};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -69,13 +70,13 @@ pub struct ReadArgs {
     #[arg(long)]
     pub rate_hz: Option<f64>,
     /// Largest |accelerometer component| accepted, g.
-    #[arg(long, default_value_t = Plausibility::default().max_accel_m_s2 / crate::imu::G0)]
+    #[arg(long, default_value_t = ReadSettings::default().max_accel_g)]
     pub max_accel_g: f64,
     /// Shortest time step accepted, s.
-    #[arg(long, default_value_t = Plausibility::default().min_step_s)]
+    #[arg(long, default_value_t = ReadSettings::default().min_step_s)]
     pub min_step_s: f64,
     /// Longest time step accepted, s.
-    #[arg(long, default_value_t = Plausibility::default().max_step_s)]
+    #[arg(long, default_value_t = ReadSettings::default().max_step_s)]
     pub max_step_s: f64,
     /// Raw counts: gyro unit per count (value = (count - zero offset) * scale).
     #[arg(long, allow_negative_numbers = true)]
@@ -84,7 +85,7 @@ pub struct ReadArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub accel_scale: Option<f64>,
     /// Raw counts: the zero offset subtracted from every gyro and accelerometer count.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ReadSettings::default().zero_offset, allow_negative_numbers = true)]
     pub zero_offset: f64,
     /// imu_tk's pair of ASCII files: the log is the gyro file and this the
     /// accelerometer's, each line `t x y z` (no header, `#` comments).
@@ -93,29 +94,30 @@ pub struct ReadArgs {
 }
 
 impl ReadArgs {
-    /// The reader's options.
-    pub fn options(&self) -> ReadOptions {
-        ReadOptions {
+    /// The library's reading settings.
+    pub fn settings(&self) -> ReadSettings {
+        ReadSettings {
             gyro_unit: self.gyro_unit,
             accel_unit: self.accel_unit,
             rate_hz: self.rate_hz,
-            limits: Plausibility {
-                max_accel_m_s2: self.max_accel_g * crate::imu::G0,
-                min_step_s: self.min_step_s,
-                max_step_s: self.max_step_s,
-            },
+            max_accel_g: self.max_accel_g,
+            min_step_s: self.min_step_s,
+            max_step_s: self.max_step_s,
             gyro_scale: self.gyro_scale,
             accel_scale: self.accel_scale,
             zero_offset: self.zero_offset,
+            accel_file: self.accel_file.clone(),
         }
+    }
+
+    /// The reader's options.
+    pub fn options(&self) -> ReadOptions {
+        self.settings().options()
     }
 
     /// Read a log with these options (imu_tk's pair when `--accel-file` is given).
     pub fn read(&self, path: &std::path::Path) -> crate::error::Result<crate::imu::ImuLog> {
-        Ok(match &self.accel_file {
-            Some(a) => crate::imu::read_imu_tk_pair(path, a, &self.options())?,
-            None => crate::imu::read_csv(path, &self.options())?,
-        })
+        self.settings().read(path)
     }
 }
 
@@ -187,11 +189,7 @@ pub struct GravityArgs {
 impl GravityArgs {
     /// Local gravity from `--gravity`, else from `latitude`, else 9.80665.
     pub fn gravity(&self, latitude: Option<f64>) -> Result<f64, crate::error::Error> {
-        match (self.gravity, latitude) {
-            (Some(g), _) => Ok(g),
-            (None, Some(lat)) => Ok(normal_gravity(lat)?),
-            (None, None) => Ok(crate::imu::G0),
-        }
+        local_gravity(self.gravity, latitude)
     }
 }
 
@@ -202,7 +200,7 @@ pub struct ObjectiveArgs {
     #[arg(long)]
     pub epoch_every: Option<usize>,
     /// Moving-average window of the accelerometer (matched on the gyro side), s; 0 = off.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = GravitySettings::default().accel_window_s)]
     pub accel_window: f64,
     /// Use only quasi-static epochs (accelerometer norm near g, low variance).
     #[arg(long)]
@@ -211,7 +209,7 @@ pub struct ObjectiveArgs {
     #[arg(long, value_enum, default_value = "mean")]
     pub aggregate: Aggregate,
     /// Initial alignment window, s.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = GravitySettings::default().align_window_s)]
     pub align_window: f64,
     /// Ignore the magnetometer for the initial heading.
     #[arg(long)]
@@ -221,26 +219,28 @@ pub struct ObjectiveArgs {
     pub latitude: Option<f64>,
     /// Least squares (LM) weights each epoch by 1/max(reference standard error, FLOOR),
     /// FLOOR in deg; 0 = equal weights. The paper's J (PSO, MOA, IMOA) is unweighted.
-    #[arg(long, default_value_t = DEFAULT_RESIDUAL_FLOOR_DEG)]
+    #[arg(long, default_value_t = GravitySettings::default().residual_floor_deg)]
     pub residual_floor: f64,
 }
 
 impl ObjectiveArgs {
-    /// The objective's options.
-    pub fn options(&self) -> ObjectiveOptions {
-        ObjectiveOptions {
+    /// The library's settings of eq. 5.
+    pub fn settings(&self) -> GravitySettings {
+        GravitySettings {
             epoch_every: self.epoch_every,
             accel_window_s: self.accel_window,
             static_only: self.static_only,
             aggregate: self.aggregate,
-            align: AlignOptions {
-                window_s: self.align_window,
-                use_mag: !self.no_mag,
-            },
+            align_window_s: self.align_window,
+            no_mag: self.no_mag,
             latitude_deg: self.latitude,
-            residual_floor_rad: (self.residual_floor > 0.0)
-                .then(|| self.residual_floor.to_radians()),
+            residual_floor_deg: self.residual_floor,
         }
+    }
+
+    /// The objective's options.
+    pub fn options(&self) -> ObjectiveOptions {
+        self.settings().options()
     }
 }
 
@@ -290,29 +290,18 @@ pub struct ObjectiveCmd {
 #[derive(Args, Debug, Clone)]
 pub struct BoundsArgs {
     /// Half-width of the box on each P entry (around 1 on the diagonal, 0 off it).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = OptimSettings::default().p_half_width)]
     pub p_half_width: f64,
     /// Half-width of the box on each bias, deg/s.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = OptimSettings::default().bias_half_width_deg_s)]
     pub bias_half_width: f64,
-}
-
-impl BoundsArgs {
-    /// The bounds.
-    pub fn bounds(&self) -> Bounds {
-        Bounds {
-            p_half: self.p_half_width,
-            bias_half_rad_s: self.bias_half_width.to_radians(),
-            ..Bounds::default()
-        }
-    }
 }
 
 /// Optimiser options shared by `calibrate` and `experiment`.
 #[derive(Args, Debug, Clone)]
 pub struct OptimArgs {
     /// Population size of PSO, MOA and IMOA.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = OptimSettings::default().pop)]
     pub pop: usize,
     /// Iterations of PSO, MOA and IMOA [default: 500; 100 in the pose-to-pose global
     /// stage of `calibrate`, which only has to reach LM's basin].
@@ -352,7 +341,7 @@ pub struct OptimArgs {
     pub eq6: Eq6Form,
     /// A parameter (or direction) is determined when its standard error, from the log's
     /// own residual noise, is at most this fraction of the box half-width.
-    #[arg(long = "ident-se", default_value_t = IDENT_SE_LIMIT)]
+    #[arg(long = "ident-se", default_value_t = OptimSettings::default().ident_threshold)]
     pub ident_threshold: f64,
     /// Hand each batch to rayon's pool instead of a team of threads that stay awake
     /// between batches (same results; for comparing the two)
@@ -361,41 +350,45 @@ pub struct OptimArgs {
 }
 
 impl OptimArgs {
+    /// The library's optimiser settings.
+    pub fn optim_settings(&self) -> OptimSettings {
+        OptimSettings {
+            pop: self.pop,
+            iters: self.iters,
+            max_evals: self.max_evals,
+            target_deg: self.target_deg,
+            max_time_s: self.max_time_s,
+            threads: self.threads,
+            p_half_width: self.bounds.p_half_width,
+            bias_half_width_deg_s: self.bounds.bias_half_width,
+            lm_mode: self.lm_mode,
+            lm_fixed_attitude: self.lm_fixed_attitude,
+            lm_reference_offset: self.lm_reference_offset,
+            imoa_reference: self.imoa_reference,
+            eq6: self.eq6,
+            ident_threshold: self.ident_threshold,
+            no_team: self.no_team,
+        }
+    }
+
     /// Every method's parameters.
     pub fn method_set(&self) -> MethodSet {
-        let mut m = MethodSet::default().with_pop(self.pop);
-        m.imoa.params.eq6 = self.eq6;
-        m.imoa.reference = self.imoa_reference;
-        m.lm.mode = self.lm_mode;
-        m.lm.attitude = !self.lm_fixed_attitude;
-        m.lm.reference_offset = self.lm_reference_offset;
-        m.imoa.lm = m.lm;
-        m
+        self.optim_settings().method_set()
     }
 
     /// The metaheuristics' budget.
     pub fn budget(&self) -> Termination {
-        Termination {
-            max_iters: self.iters.unwrap_or(500),
-            max_evals: self.max_evals,
-            target: self.target_deg.map(f64::to_radians),
-            max_time: self
-                .max_time_s
-                .filter(|s| s.is_finite() && *s >= 0.0)
-                .map(std::time::Duration::from_secs_f64),
-        }
+        self.optim_settings().budget()
+    }
+
+    /// The box.
+    pub fn bounds(&self) -> Bounds {
+        self.optim_settings().bounds()
     }
 
     /// The calibration options for `method` and `seed`.
     pub fn calib_options(&self, method: MethodKind, seed: u64) -> CalibOptions {
-        CalibOptions {
-            method: self.method_set().method(method),
-            budget: self.budget(),
-            seed,
-            bounds: self.bounds.bounds(),
-            ident_threshold: self.ident_threshold,
-            team: !self.no_team,
-        }
+        self.optim_settings().calib_options(method, seed)
     }
 
     /// An experiment's settings: every method, `runs` seeds from `first_seed`.
@@ -406,7 +399,7 @@ impl OptimArgs {
             runs,
             first_seed,
             budget: self.budget(),
-            bounds: self.bounds.bounds(),
+            bounds: self.bounds(),
             ident_threshold: self.ident_threshold,
             threads: self.threads,
         }
@@ -422,6 +415,16 @@ pub enum ObjectiveArg {
     Eq5,
     /// Pose to pose: gravity carried from each static pose to the next.
     Poses,
+}
+
+impl From<ObjectiveArg> for ObjectiveChoice {
+    fn from(o: ObjectiveArg) -> Self {
+        match o {
+            ObjectiveArg::Auto => ObjectiveChoice::Auto,
+            ObjectiveArg::Eq5 => ObjectiveChoice::Gravity,
+            ObjectiveArg::Poses => ObjectiveChoice::Poses,
+        }
+    }
 }
 
 /// `gyrocomp calibrate`.
@@ -464,7 +467,7 @@ pub struct CalibrateCmd {
     #[arg(long)]
     pub out: PathBuf,
     /// Seed of the metaheuristics.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = CalibrateSettings::default().seed)]
     pub seed: u64,
     /// Optimiser options.
     #[command(flatten)]
@@ -472,6 +475,25 @@ pub struct CalibrateCmd {
     /// Print the params.json document on stdout too.
     #[arg(long)]
     pub json: bool,
+}
+
+impl CalibrateCmd {
+    /// The library's settings of this calibration (everything but the logs, how they are
+    /// read, and the output).
+    pub fn settings(&self) -> CalibrateSettings {
+        CalibrateSettings {
+            objective: self.objective_kind.into(),
+            gravity_objective: self.objective.settings(),
+            sections: self.sections.iter().cloned().map(Source::File).collect(),
+            accel_params: self.accel_params.clone().map(Source::File),
+            no_accel_fit: self.no_accel_fit,
+            clock: self.clock.clock.into(),
+            gravity_m_s2: self.gravity.gravity,
+            method: self.method,
+            seed: self.seed,
+            optim: self.optim.optim_settings(),
+        }
+    }
 }
 
 /// `gyrocomp calibrate-accel`.
@@ -725,4 +747,55 @@ pub struct BenchCmd {
     /// Print the measurements as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[test]
+    fn no_options_give_the_librarys_calibrate_settings() {
+        let cli = Cli::parse_from(["gyrocomp", "calibrate", "a.csv", "--out", "p.json"]);
+        let Command::Calibrate(c) = cli.command else {
+            panic!("not calibrate")
+        };
+        assert_eq!(c.settings(), CalibrateSettings::default());
+        assert_eq!(c.read.settings(), ReadSettings::default());
+        let cli = Cli::parse_from([
+            "gyrocomp",
+            "calibrate",
+            "a.csv",
+            "b.csv",
+            "--out",
+            "p.json",
+            "--sections",
+            "s1.json",
+            "--sections",
+            "s2.json",
+            "--method",
+            "lm",
+            "--objective",
+            "eq5",
+            "--pop",
+            "7",
+            "--latitude",
+            "-30",
+            "--clock",
+            "as-is",
+            "--gyro-unit",
+            "deg/s",
+        ]);
+        let Command::Calibrate(c) = cli.command else {
+            panic!("not calibrate")
+        };
+        let s = c.settings();
+        assert_eq!(s.method, MethodKind::Lm);
+        assert_eq!(s.objective, ObjectiveChoice::Gravity);
+        assert_eq!(s.optim.pop, 7);
+        assert_eq!(s.gravity_objective.latitude_deg, Some(-30.0));
+        assert_eq!(s.clock, ClockMode::AsIs);
+        assert_eq!(s.sections.len(), 2);
+        assert_eq!(c.read.settings().gyro_unit, GyroUnit::DegPerS);
+    }
 }

@@ -1,115 +1,40 @@
 //! `gyrocomp calibrate` and `gyrocomp calibrate-accel`: real logs through the pipeline,
 //! a summary on stderr that says what was done and what can be trusted.
 
-use super::args::{CalibrateAccelCmd, CalibrateCmd, ObjectiveArg};
+use super::args::{CalibrateAccelCmd, CalibrateCmd};
 use super::commands::{summarise, with_threads};
 use super::progress::Progress;
-use crate::calibrate::MethodKind;
 use crate::error::{Error, Result};
 use crate::fsio::write_atomic;
 use crate::imu::ImuLog;
-use crate::pipeline::apply::load_accel;
 use crate::pipeline::prep::prepare_log;
 use crate::pipeline::{
-    calibrate_logs_observed, ObjectiveChoice, ObjectiveKind, PipelineOptions, RealCalibration,
+    calibrate_with_settings, params_text, ObjectiveKind, PipelineOptions, RealCalibration,
 };
 use crate::session::{read_sections, PrepareOptions};
 use std::path::Path;
 
-/// The pipeline's options from the command line (reads the sections and accel files).
-fn pipeline_options(a: &CalibrateCmd, logs: &[ImuLog]) -> Result<PipelineOptions> {
-    let mut prepare = PrepareOptions {
-        clock: a.clock.options(),
-        no_accel_fit: a.no_accel_fit,
-        ..PrepareOptions::default()
-    };
-    prepare.accel.gravity_m_s2 = a.gravity.gravity(a.objective.latitude)?;
-    if !a.sections.is_empty() && a.sections.len() != logs.len() {
-        return Err(Error::bad_input(format!(
-            "{} --sections files for {} logs: give one per log, in the logs' order",
-            a.sections.len(),
-            logs.len()
-        )));
-    }
-    let sections = a
-        .sections
-        .iter()
-        .zip(logs)
-        .map(|(p, l)| Ok(Some(read_sections(p, l.len())?)))
-        .collect::<Result<Vec<_>>>()?;
-    let accel = match &a.accel_params {
-        Some(p) => Some(load_accel(p)?.ok_or_else(|| {
-            Error::bad_input(format!(
-                "{}: has no accelerometer model (no `accel` block)",
-                p.display()
-            ))
-        })?),
-        None => None,
-    };
-    let poses = crate::objective::PoseOptions {
-        latitude_deg: a.objective.latitude,
-        ..Default::default()
-    };
-    let mut calib = a.optim.calib_options(a.method, a.seed);
-    if a.method == MethodKind::Lm {
-        calib.budget.max_iters = 0;
-    }
-    Ok(PipelineOptions {
-        prepare,
-        sections,
-        global_budget: a.optim.iters.map(|_| a.optim.budget()),
-        accel,
-        objective: match a.objective_kind {
-            ObjectiveArg::Auto => ObjectiveChoice::Auto,
-            ObjectiveArg::Eq5 => ObjectiveChoice::Gravity,
-            ObjectiveArg::Poses => ObjectiveChoice::Poses,
-        },
-        gravity: a.objective.options(),
-        poses,
-        calib,
-    })
-}
-
-/// `gyrocomp calibrate`.
+/// `gyrocomp calibrate`: the library's [`crate::pipeline::CalibrateSettings`] from the
+/// arguments, run by [`calibrate_with_settings`] (as the Python package runs them).
 pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
-    if let Some(t) = a.optim.max_time_s {
-        if !(t.is_finite() && t >= 0.0) {
-            return Err(Error::bad_input(format!(
-                "--max-time-s must be a number of seconds >= 0, got {t}"
-            )));
-        }
-    }
+    let settings = a.settings();
+    settings.check()?;
     super::commands::check_out(&a.out)?;
     let logs: Vec<ImuLog> = a
         .logs
         .iter()
         .map(|p| a.read.read(p))
         .collect::<Result<_>>()?;
-    let opts = pipeline_options(&a, &logs)?;
-    opts.calib.check()?;
-    let iters = if a.method == MethodKind::Lm {
-        0
-    } else {
-        opts.calib.budget.max_iters
-    };
-    let r: RealCalibration = with_threads(a.optim.threads, || {
-        let mut bar = Progress::new(iters.max(1), a.method.name());
-        let mut obs = |s: &crate::optim::State| bar.set(s.iter);
-        let r = calibrate_logs_observed(&logs, &opts, Some(&mut obs));
-        bar.finish();
-        r
-    })??;
-    if !(r.calibration.model.is_finite() && r.calibration.objective.is_finite()) {
-        return Err(Error::bad_input(format!(
-            "{}: the calibration is not a number (a degenerate log): nothing written",
-            logs[0].name()
-        )));
-    }
-    let mut doc = r.to_json();
-    doc["log"] = serde_json::json!(logs[0].name());
-    doc["objective_options"] = super::commands::objective_options_json(&a.objective);
-    let text = serde_json::to_vec_pretty(&doc)
-        .map_err(|e| Error::Internal(format!("params.json: {e}")))?;
+    let iters = settings.progress_iters();
+    let (r, doc): (RealCalibration, serde_json::Value) =
+        with_threads(settings.optim.threads, || {
+            let mut bar = Progress::new(iters.max(1), a.method.name());
+            let mut obs = |s: &crate::optim::State| bar.set(s.iter);
+            let r = calibrate_with_settings(&logs, &settings, Some(&mut obs));
+            bar.finish();
+            r
+        })??;
+    let text = params_text(&doc)?;
     write_atomic(&a.out, &text).map_err(|e| Error::io(&a.out, "cannot write", e))?;
     if a.json {
         println!("{}", String::from_utf8_lossy(&text));

@@ -10,10 +10,9 @@ use crate::experiment::{bench, demo, drilling, real, turntable};
 use crate::fsio::write_atomic;
 use crate::imu::{write_csv, ImuLog};
 use crate::model::ErrorModel;
-use crate::objective::Objective;
-use crate::pipeline::apply::{
-    apply_calibration, apply_calibration_owned, load_accel, read_json, Applied, ApplyOptions,
-};
+use crate::pipeline::apply::{apply_calibration_owned, load_accel, Applied, ApplyOptions};
+use crate::pipeline::evaluate::{evaluate_objective, log_span, ObjectiveSettings};
+use crate::pipeline::{Params, Source};
 use crate::sim::{Scenario, Sensor};
 use crate::survey::{survey, SurveyOptions};
 use std::path::Path;
@@ -49,20 +48,10 @@ pub fn load_model(p: Option<&Path>) -> Result<ErrorModel> {
     }
 }
 
-/// Run `f` on a worker of a rayon pool of `threads` workers (default: one per core).
-///
-/// Running inside the pool, rather than handing each batch to it from outside, lets the
-/// calling thread evaluate its share of every batch and wakes one worker fewer: on the
-/// 2-core machine it cut PSO 50 x 500 from 0.16-0.23 s to 0.15 s.
+/// Run `f` on a worker of a rayon pool of `threads` workers (default: one per core); see
+/// [`crate::pipeline::settings::with_threads`].
 pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
-    if threads == Some(0) {
-        return Err(Error::bad_input("--threads must be at least 1"));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| Error::Internal(format!("starting the worker threads: {e}")))?;
-    Ok(pool.install(f))
+    crate::pipeline::settings::with_threads(threads, f)
 }
 
 fn simulate(a: SimulateArgs) -> Result<()> {
@@ -91,153 +80,29 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-fn build_objective(log: &ImuLog, o: &ObjectiveArgs) -> Result<Objective> {
-    Ok(Objective::new(log, &o.options())?)
-}
-
 fn objective(a: ObjectiveCmd) -> Result<()> {
     let raw = load_log(&a.log)?;
-    let model = load_model(a.params.as_deref())?;
-    let doc = a.params.as_deref().map(read_json).transpose()?;
-    let poses = match a.objective_kind {
-        ObjectiveArg::Poses => true,
-        ObjectiveArg::Eq5 => false,
-        // the objective the params file records
-        ObjectiveArg::Auto => doc
-            .as_ref()
-            .is_some_and(|d| d["objective"]["kind"].as_str() == Some("poses")),
+    let params = a
+        .params
+        .clone()
+        .map(|p| Params::read(&Source::File(p)))
+        .transpose()?;
+    let s = ObjectiveSettings {
+        objective: a.objective_kind.into(),
+        gravity: a.objective.settings(),
+        sections: a.sections.clone().map(Source::File),
     };
-    if poses {
-        return pose_objective(&a, &raw, &model);
-    }
-    if a.sections.is_some() {
-        return Err(Error::bad_input(
-            "--sections belongs to the pose objective: add --objective poses (or drop it)",
-        ));
-    }
-    // with a params file, the log as the calibration saw it: its clock decision and its
-    // accelerometer block applied, and LM's nuisance values (the initial attitude offset,
-    // the reference offset), so that params.json's objective_deg is reproduced
-    let (log, nuisance) = match (a.params.as_deref(), &doc) {
-        (Some(p), Some(doc)) => {
-            let accel = load_accel(p)?;
-            let ap = apply_calibration(&raw, &model, accel.as_ref(), &ApplyOptions::default())?;
-            (ap.log, nuisance_of(doc))
-        }
-        _ => (raw, [0.0; crate::objective::NNUIS]),
-    };
-    let obj = build_objective(&log, &a.objective)?;
-    for w in obj.warnings() {
-        eprintln!("warning: {w}");
-    }
-    let q = model.to_q();
-    let j = if nuisance == [0.0; crate::objective::NNUIS] {
-        obj.eval(&q)
-    } else {
-        obj.eval_with_nuisance(&q, &nuisance)
-    }
-    .to_degrees();
-    report_objective(&a, &log, j, obj.epochs().len(), "eq. 5", "epochs")
-}
-
-/// The pose-to-pose objective of a log under a model (with its G), on the log prepared
-/// as `calibrate` prepares it: the clock decision, the params file's accelerometer block
-/// (fitted from the poses when the file has none), the statics or the given sections.
-fn pose_objective(a: &ObjectiveCmd, raw: &ImuLog, model: &ErrorModel) -> Result<()> {
-    let mut opts = crate::pipeline::PipelineOptions::default();
-    if let Some(p) = &a.sections {
-        opts.prepare.sections = Some(crate::session::read_sections(p, raw.len())?);
-    }
-    if let Some(p) = a.params.as_deref() {
-        opts.accel = load_accel(p)?;
-    }
-    opts.poses.latitude_deg = a.objective.latitude;
-    let pl = crate::pipeline::prep::prepare_log(raw, &opts)?;
-    for w in &pl.prepared.warnings {
-        eprintln!("warning: {w}");
-    }
-    let obj = pl.pose_objective(&opts.poses)?;
-    let po = obj
-        .poses()
-        .ok_or_else(|| Error::Internal("the pose objective has no poses".into()))?;
-    if po.transitions.is_empty() {
-        return Err(Error::bad_input(format!(
-            "{}: no pose-to-pose transition to evaluate ({} static poses found): give \
-             --sections, or use --objective eq5",
-            raw.name(),
-            pl.poses.len()
-        )));
-    }
-    let j = po
-        .eval_reference(&model.to_q(), &model.g_vec())
-        .to_degrees();
-    report_objective(
-        a,
-        &pl.prepared.log,
-        j,
-        po.transitions.len(),
-        "pose to pose",
-        "transitions",
-    )
-}
-
-/// Print J (refusing a NaN), as JSON too when asked.
-fn report_objective(
-    a: &ObjectiveCmd,
-    log: &ImuLog,
-    j: f64,
-    items: usize,
-    kind: &str,
-    what: &str,
-) -> Result<()> {
-    if !j.is_finite() {
-        return Err(Error::bad_input(format!(
-            "{}: the objective is not a number under this model (a degenerate log or model)",
-            log.name()
-        )));
-    }
+    let v = evaluate_objective(&raw, params.as_ref(), &s, &mut |w| {
+        eprintln!("warning: {w}")
+    })?;
     if a.json {
-        println!(
-            "{}",
-            serde_json::json!({ "objective_deg": j, "objective": kind, what: items })
-        );
+        println!("{}", v.to_json());
     }
     eprintln!(
-        "{}: J = {j:.6} deg ({kind}) over {items} {what} ({} samples)",
-        log.name(),
-        log.len()
+        "{}: J = {:.6} deg ({}) over {} {} ({} samples)",
+        v.log, v.objective_deg, v.kind, v.items, v.what, v.samples
     );
     Ok(())
-}
-
-/// LM's nuisance values stored in a params file (zeros when absent): the initial
-/// attitude offset about body x and y (deg) and the reference offset (mg).
-fn nuisance_of(doc: &serde_json::Value) -> [f64; crate::objective::NNUIS] {
-    let num = |v: &serde_json::Value| v.as_f64().filter(|x| x.is_finite() && x.abs() < 1e3);
-    let mut n = [0.0; crate::objective::NNUIS];
-    if let Some(a) = doc["initial_attitude_offset_deg"].as_array() {
-        for (k, v) in a.iter().take(2).enumerate() {
-            n[k] = num(v).unwrap_or(0.0).to_radians();
-        }
-    }
-    if let Some(a) = doc["reference_offset_mg"].as_array() {
-        for (k, v) in a.iter().take(3).enumerate() {
-            n[2 + k] = num(v).unwrap_or(0.0) * 1e-3;
-        }
-    }
-    n
-}
-
-/// The objective options as JSON (recorded in params.json).
-pub fn objective_options_json(o: &ObjectiveArgs) -> serde_json::Value {
-    serde_json::json!({
-        "epoch_every": o.epoch_every,
-        "accel_window_s": o.accel_window,
-        "static_only": o.static_only,
-        "aggregate": o.aggregate,
-        "align_window_s": o.align_window,
-        "latitude_deg": o.latitude,
-    })
 }
 
 /// Print a calibration's summary on stderr, with the identifiability warning.
@@ -677,29 +542,7 @@ fn allan_cmd(a: AllanCmd) -> Result<()> {
         create_dir(d)?;
         check_out(&d.join("allan.json"))?;
     }
-    let log = load_log(&a.log)?;
-    let log = if a.start_s.is_some() || a.end_s.is_some() {
-        let (t0, dur) = (log.t[0], log.duration());
-        let (s0, s1) = (a.start_s.unwrap_or(0.0), a.end_s.unwrap_or(dur));
-        if !(s0.is_finite() && s1.is_finite() && 0.0 <= s0 && s0 < s1) {
-            return Err(Error::bad_input(format!(
-                "--start-s {s0} / --end-s {s1}: expected 0 <= start < end (the log lasts {dur:.3} s)"
-            )));
-        }
-        let lo = log.t.partition_point(|&t| t - t0 < s0);
-        let hi = log.t.partition_point(|&t| t - t0 <= s1);
-        if hi < lo + crate::imu::MIN_SAMPLES {
-            return Err(Error::bad_input(format!(
-                "{}: {s0}-{s1} s holds {} samples, fewer than {}",
-                log.name(),
-                hi.saturating_sub(lo),
-                crate::imu::MIN_SAMPLES
-            )));
-        }
-        log.slice(lo..hi)
-    } else {
-        log
-    };
+    let log = log_span(load_log(&a.log)?, a.start_s, a.end_s)?;
     let start = std::time::Instant::now();
     let r = with_threads(a.threads, || crate::noise::analyse(&log))?;
     let elapsed = start.elapsed().as_secs_f64();

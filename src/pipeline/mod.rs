@@ -10,15 +10,23 @@
 //! happened is in the [`RealCalibration`], and its `to_json` is params.json.
 //!
 //! The parts, each importing only those listed before it: [`options`], [`apply`],
-//! [`prep`], [`check`], [`pose_path`].
+//! [`prep`], [`check`], [`pose_path`], [`source`] (JSON inputs from files or text),
+//! [`settings`] (what a user asks `calibrate` for, with the command line's defaults),
+//! [`evaluate`] (`objective` and `allan`'s computations). [`calibrate_with_settings`] is
+//! what `gyrocomp calibrate` and the Python package's `calibrate` run.
 
 pub mod apply;
 pub mod check;
+pub mod evaluate;
 pub mod options;
 pub mod pose_path;
 pub mod prep;
+pub mod settings;
+pub mod source;
 
 pub use options::{ObjectiveChoice, ObjectiveKind, PipelineOptions};
+pub use settings::{CalibrateSettings, GravitySettings, OptimSettings, ReadSettings};
+pub use source::{Params, Source};
 
 use crate::calibrate::pose_fit::{q_identifiability, Family};
 use crate::calibrate::{calibrate, CalibOptions, Calibration, MethodKind};
@@ -136,6 +144,34 @@ pub fn calibrate_logs_observed(
     out.elapsed_s = start.elapsed().as_secs_f64();
     out.calibration.elapsed_s = out.elapsed_s;
     Ok(out)
+}
+
+/// Calibrate `logs` as `gyrocomp calibrate` does with `settings`: the calibration, and
+/// params.json's document (the calibration's, with the first log's name and eq. 5's
+/// options). A calibration that is not a number (a degenerate log) is an error.
+pub fn calibrate_with_settings(
+    logs: &[ImuLog],
+    settings: &CalibrateSettings,
+    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+) -> Result<(RealCalibration, serde_json::Value)> {
+    let opts = settings.pipeline_options(logs)?;
+    opts.calib.check()?;
+    let r = calibrate_logs_observed(logs, &opts, observer)?;
+    if !(r.calibration.model.is_finite() && r.calibration.objective.is_finite()) {
+        return Err(Error::bad_input(format!(
+            "{}: the calibration is not a number (a degenerate log): nothing written",
+            logs[0].name()
+        )));
+    }
+    let mut doc = r.to_json();
+    doc["log"] = serde_json::json!(logs[0].name());
+    doc["objective_options"] = settings.gravity_objective.to_json();
+    Ok((r, doc))
+}
+
+/// params.json's text: the document, pretty-printed.
+pub fn params_text(doc: &serde_json::Value) -> Result<Vec<u8>> {
+    serde_json::to_vec_pretty(doc).map_err(|e| Error::Internal(format!("params.json: {e}")))
 }
 
 /// The paper's objective on the prepared log.
