@@ -1,0 +1,193 @@
+//! `gyrocomp.simulate`: a log with known truth, its options parsed by the command line's
+//! own parser (so they, their defaults and their checks are `gyrocomp simulate`'s).
+
+use crate::log::Log;
+use crate::util::{source, to_object, OrPy};
+use clap::{CommandFactory, Parser};
+use gyrocomp::cli::sim_args::ScenarioArgs;
+use gyrocomp::pipeline::Source;
+use gyrocomp::sim::{Scenario, Sensor, SimOutput};
+use gyrocomp::Error;
+use numpy::PyArray1;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyList, PyTuple};
+use std::path::PathBuf;
+
+/// `gyrocomp simulate SCENARIO [options]`, without the global options.
+#[derive(Parser, Debug)]
+#[command(name = "simulate")]
+struct SimulateCli {
+    #[command(subcommand)]
+    scenario: ScenarioArgs,
+}
+
+/// The scenario's command-line arguments from keyword options: `name=value` becomes
+/// `--name=value` (underscores to dashes), `True` a bare flag, `False` nothing, a list
+/// comma-separated values.
+fn arguments(scenario: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
+    let mut args = vec!["simulate".to_string(), scenario.to_string()];
+    let Some(d) = options else { return Ok(args) };
+    for (k, v) in d.iter() {
+        let flag = format!("--{}", k.extract::<String>()?.replace('_', "-"));
+        if v.is_none() {
+            continue;
+        }
+        if v.is_instance_of::<PyBool>() {
+            if v.extract::<bool>()? {
+                args.push(flag);
+            }
+            continue;
+        }
+        let text = if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+            v.try_iter()?
+                .map(|x| Ok(x?.repr()?.to_string()))
+                .collect::<PyResult<Vec<_>>>()?
+                .join(",")
+        } else if v.is_instance_of::<pyo3::types::PyFloat>() {
+            v.repr()?.to_string()
+        } else {
+            v.str()?.to_string()
+        };
+        args.push(format!("{flag}={text}"));
+    }
+    Ok(args)
+}
+
+/// A simulated log and its truth: ``log``, ``truth`` (truth.json), ``true_angles``, and
+/// ``write(dir)`` (the files ``gyrocomp simulate --out DIR`` writes).
+#[pyclass(name = "Simulation", module = "gyrocomp", frozen)]
+pub struct Simulation {
+    sim: SimOutput,
+    log: Py<Log>,
+}
+
+#[pymethods]
+impl Simulation {
+    /// The simulated log (SI units), as imu.csv holds it.
+    #[getter]
+    fn log(&self, py: Python<'_>) -> Py<Log> {
+        self.log.clone_ref(py)
+    }
+
+    /// The truth (truth.json): the scenario, seeds, the sensor's S and bias, the true
+    /// model, the phases, ...
+    #[getter]
+    fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let v = serde_json::to_value(&self.sim.truth)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        to_object(py, &v)
+    }
+
+    /// The true inclination and gravity toolface of every sample
+    /// (truth_inclination.csv): ``{"t_s", "inc_true_deg", "gtf_true_deg"}`` arrays.
+    #[getter]
+    fn true_angles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let a = self.sim.truth_angles();
+        let d = PyDict::new(py);
+        d.set_item(
+            "t_s",
+            PyArray1::from_vec(py, a.iter().map(|x| x.0).collect()),
+        )?;
+        d.set_item(
+            "inc_true_deg",
+            PyArray1::from_vec(py, a.iter().map(|x| x.1).collect()),
+        )?;
+        d.set_item(
+            "gtf_true_deg",
+            PyArray1::from_vec(py, a.iter().map(|x| x.2).collect()),
+        )?;
+        Ok(d)
+    }
+
+    /// Write imu.csv, truth.json and truth_inclination.csv into ``dir``, as ``gyrocomp
+    /// simulate --out DIR`` does.
+    fn write(&self, py: Python<'_>, dir: PathBuf) -> PyResult<()> {
+        py.detach(|| self.sim.write(&dir)).py()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Simulation({:?}, seed {}, {} samples)",
+            self.sim.truth.scenario,
+            self.sim.truth.seed,
+            self.sim.log.len()
+        )
+    }
+}
+
+/// Simulate a log with known truth, as ``gyrocomp simulate SCENARIO`` does.
+///
+/// ``scenario`` is "turntable", "multiaxis", "drilling" or "handheld"; ``seed`` the
+/// motion and noise seed; ``truth`` (a truth.json path or dict) takes the tool from an
+/// earlier simulation; ``out`` also writes the files. Every other option is the
+/// scenario's command-line option with underscores (``duration_s=600``,
+/// ``tool_seed=2``, ``mag=True``, ``mag_field=[0.2, 0.0, 0.4]``), parsed by the command
+/// line's own parser: ``simulate_options(scenario)`` lists them with their defaults.
+#[pyfunction]
+#[pyo3(signature = (scenario, *, seed=1, truth=None, out=None, **options))]
+pub fn simulate(
+    py: Python<'_>,
+    scenario: &str,
+    seed: u64,
+    truth: Option<&Bound<'_, PyAny>>,
+    out: Option<PathBuf>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Simulation> {
+    let args = arguments(scenario, options)?;
+    let cli = SimulateCli::try_parse_from(&args).map_err(|e| {
+        let text = e.to_string();
+        let first = text
+            .lines()
+            .next()
+            .unwrap_or("")
+            .trim_start_matches("error: ");
+        match e.kind() {
+            clap::error::ErrorKind::UnknownArgument => {
+                PyTypeError::new_err(format!("simulate(): {first}"))
+            }
+            _ => PyValueError::new_err(format!("simulate(): {first}")),
+        }
+    })?;
+    let mut sc = Scenario::from(cli.scenario);
+    if let Some(t) = truth {
+        let src = source(t, "<truth>")?;
+        let text = match &src {
+            Source::File(p) => std::fs::read_to_string(p)
+                .map_err(|e| crate::util::to_py(Error::io(p, "cannot read", e)))?,
+            Source::Text { text, .. } => text.clone(),
+        };
+        let sensor = Sensor::from_truth_json(&text)
+            .map_err(|e| PyValueError::new_err(format!("{}: {e}", src.name())))?;
+        sc.tool_mut().sensor = Some(sensor);
+    }
+    let sim = py
+        .detach(|| -> gyrocomp::Result<SimOutput> {
+            let sim = sc.simulate(seed)?;
+            if let Some(dir) = &out {
+                sim.write(dir)?;
+            }
+            Ok(sim)
+        })
+        .py()?;
+    let log = Py::new(
+        py,
+        Log {
+            log: sim.log.clone(),
+        },
+    )?;
+    Ok(Simulation { sim, log })
+}
+
+/// The options of a scenario, with their units and defaults (``gyrocomp simulate
+/// SCENARIO --help``).
+#[pyfunction]
+pub fn simulate_options(scenario: &str) -> PyResult<String> {
+    let mut cmd = SimulateCli::command();
+    let sub = cmd.find_subcommand_mut(scenario).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "scenario: '{scenario}' is not one of 'turntable', 'multiaxis', 'drilling', 'handheld'"
+        ))
+    })?;
+    Ok(sub.render_long_help().to_string())
+}
