@@ -221,3 +221,42 @@ fn a_bad_row_past_the_first_chunk_is_an_error_with_its_line_and_nothing_is_writt
         assert!(left.is_empty(), "{cmd} left {left:?}");
     }
 }
+
+#[test]
+fn a_quoted_cell_past_the_first_chunk_falls_back_to_the_csv_reader() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let n = WHOLE_LIMIT + 10_000;
+    let mut text = jittered_csv(n);
+    // line 265 001: its gyro z quoted, as a spreadsheet writes it
+    let start = text
+        .match_indices('\n')
+        .nth(265_000 - 1)
+        .map(|(i, _)| i + 1)
+        .expect("line");
+    let end = start + text[start..].find('\n').expect("end");
+    let mut cells: Vec<String> = text[start..end].split(',').map(str::to_string).collect();
+    cells[3] = format!("\"{}\"", cells[3]);
+    text.replace_range(start..end, &cells.join(","));
+    let log_path = dir.path().join("quoted.csv");
+    std::fs::write(&log_path, text).expect("write");
+    let (p, model, accel) = params(dir.path());
+    let out = dir.path().join("comp.csv");
+    let o = run(&[
+        "compensate",
+        log_path.to_str().unwrap(),
+        "--params",
+        p.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let raw = read_csv(&log_path, &ReadOptions::default()).expect("read whole");
+    let ap =
+        apply_calibration(&raw, &model, Some(&accel), &ApplyOptions::default()).expect("apply");
+    let mut whole = ap.log.clone();
+    let ImuLog { gyro, accel: f, .. } = &mut whole;
+    ap.model.compensate_all(gyro, f);
+    let streamed = read_csv(&out, &ReadOptions::default()).expect("read output");
+    assert_eq!(streamed.len(), n);
+    assert_eq!(streamed.gyro, whole.gyro);
+}

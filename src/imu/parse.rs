@@ -196,19 +196,26 @@ pub fn read_csv_bounded(
         pending: true,
         tally: NormTally::new(),
         path: path.to_path_buf(),
+        whole: None,
+        out: ImuLog::default(),
     })))
 }
 
 /// A log file handed out chunk by chunk ([`read_csv_bounded`]): every row checked as
 /// [`read_csv`] checks it, times increasing across chunks; the whole-log checks (enough
 /// samples, gravity, the gyro range) come with [`LogChunks::finish`], after the last
-/// chunk. Memory: one chunk (reused).
+/// chunk. Memory: one chunk (reused). A file that turns out to need the `csv` crate past
+/// its first chunk (a quoted cell, a lone CR) is read whole by it, then handed out from
+/// there in the same chunks.
 pub struct LogChunks {
     stream: Stream<std::fs::File>,
     chunk: usize,
     pending: bool,
     tally: NormTally,
     path: PathBuf,
+    /// The whole log read by the `csv` crate, and the next sample to hand out.
+    whole: Option<(ImuLog, usize)>,
+    out: ImuLog,
 }
 
 impl LogChunks {
@@ -216,6 +223,16 @@ impl LogChunks {
     /// in the log. Its `source` is the file; the caller may change it in place (the
     /// reader's checks of the next rows do not look at it).
     pub fn next_chunk(&mut self) -> Result<Option<(usize, &mut ImuLog)>, ImuError> {
+        if let Some((w, next)) = self.whole.as_mut() {
+            if *next >= w.len() {
+                return Ok(None);
+            }
+            let (k0, end) = (*next, (*next + self.chunk).min(w.len()));
+            self.out = w.slice(k0..end);
+            self.out.source = Some(self.path.clone());
+            *next = end;
+            return Ok(Some((k0, &mut self.out)));
+        }
         if !self.pending {
             if let Some((_, r)) = self.stream.state.as_mut() {
                 r.before += r.log.len();
@@ -231,12 +248,10 @@ impl LogChunks {
                 }
             }
             if !self.stream.pump(self.chunk)? {
-                return Err(ImuError::Csv {
-                    file: self.stream.file.clone(),
-                    line: self.stream.line,
-                    msg: "a quoted cell or a lone CR line end past the start of a long log:                           write it without quotes, with LF or CRLF line ends"
-                        .into(),
-                });
+                let served = self.stream.state.as_ref().map_or(0, |(_, r)| r.before);
+                let w = read_csv(&self.path, &self.stream.opts)?;
+                self.whole = Some((w, served));
+                return self.next_chunk();
             }
         }
         self.pending = false;
@@ -253,6 +268,9 @@ impl LogChunks {
 
     /// Samples handed out so far.
     pub fn samples_read(&self) -> usize {
+        if let Some((_, next)) = &self.whole {
+            return *next;
+        }
         self.stream
             .state
             .as_ref()
@@ -263,6 +281,9 @@ impl LogChunks {
     pub fn finish(mut self) -> Result<usize, ImuError> {
         while self.next_chunk()?.is_some() {}
         let n = self.samples_read();
+        if self.whole.is_some() {
+            return Ok(n); // read_csv checked the whole log
+        }
         let Some((layout, rows)) = self.stream.state.as_ref() else {
             return Err(ImuError::Empty {
                 file: self.stream.file.clone(),

@@ -132,7 +132,7 @@ impl Track {
         } else {
             if !restarts.is_empty() {
                 warnings.push(
-                    "with --latitude the propagated gravity is not restarted after a fault:                      the epochs after it still carry it"
+                    "with --latitude the propagated gravity is not restarted after a fault: the epochs after it still carry it"
                         .into(),
                 );
             }
