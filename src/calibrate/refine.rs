@@ -98,14 +98,23 @@ impl LeastSquares for GyroLeastSquares<'_> {
     }
     fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
         let (q, a) = self.split(x);
-        let (r, full) = self.obj.residuals_jacobian(&q, &a, !self.active.is_empty());
+        let (r, mut j) = self.obj.residuals_jacobian(&q, &a, !self.active.is_empty());
+        // scaled in place, the active nuisance columns moved down (c <= k, so a column is
+        // read before it is overwritten): one Jacobian in memory, not two
         let h = self.bounds.half_widths();
-        let mut j = DMatrix::zeros(full.nrows(), self.n_params());
         for (k, hk) in h.iter().enumerate() {
-            j.set_column(k, &(full.column(k) * *hk));
+            j.column_mut(k).scale_mut(*hk);
         }
         for (c, &k) in self.active.iter().enumerate() {
-            j.set_column(NQ + c, &(full.column(NQ + k) * NUIS_SCALE));
+            if c != k {
+                let col = j.column(NQ + k).clone_owned();
+                j.set_column(NQ + c, &col);
+            }
+            j.column_mut(NQ + c).scale_mut(NUIS_SCALE);
+        }
+        let (cols, have) = (self.n_params(), j.ncols());
+        if have != cols {
+            j = j.remove_columns(cols, have - cols);
         }
         (r, j)
     }

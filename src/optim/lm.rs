@@ -114,9 +114,11 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
     let mut iters = 0;
     while iters < opts.max_iters {
         iters += 1;
-        let jt = jac.transpose();
-        let mut a = &jt * &jac;
-        let mut g = &jt * DVector::from_column_slice(&r);
+        // Jᵀ lives only for these two products (a Jacobian of a long log is large)
+        let (mut a, mut g) = {
+            let jt = jac.transpose();
+            (&jt * &jac, &jt * DVector::from_column_slice(&r))
+        };
         if let Regularisation::Prior { weight, center } = &opts.regularisation {
             for k in 0..p {
                 a[(k, k)] += weight * weight;
