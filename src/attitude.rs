@@ -242,20 +242,63 @@ pub fn propagate_visit(
     earth_ned: Option<&Vector3<f64>>,
     mut visit: impl FnMut(usize, &UnitQuaternion<f64>),
 ) {
-    let mut q = Quat::<f64>::from_unit(q0);
+    let Some(&t0) = log.t.first() else {
+        return;
+    };
+    let mut p = Propagator::new(model, q0, earth_ned.copied(), t0);
     for k in 0..log.len() {
-        let qb = q.to_unit();
-        let qk = match earth_ned {
+        visit(k, &p.attitude(log.t[k]));
+        p.step(k, log.gyro[k], log.accel[k], log.dt(k));
+    }
+}
+
+/// The propagation of [`propagate_visit`] one sample at a time, for a log that arrives
+/// in pieces: [`Propagator::attitude`] at sample k's time, then [`Propagator::step`] with
+/// its rates over its step.
+#[derive(Clone, Copy, Debug)]
+pub struct Propagator<'a> {
+    model: &'a ErrorModel,
+    q: Quat<f64>,
+    earth_ned: Option<Vector3<f64>>,
+    t0: f64,
+}
+
+impl<'a> Propagator<'a> {
+    /// Start at `q0` at time `t0` (s), with the Earth rate `earth_ned` removed when given.
+    pub fn new(
+        model: &'a ErrorModel,
+        q0: &UnitQuaternion<f64>,
+        earth_ned: Option<Vector3<f64>>,
+        t0: f64,
+    ) -> Self {
+        Propagator {
+            model,
+            q: Quat::<f64>::from_unit(q0),
+            earth_ned,
+            t0,
+        }
+    }
+
+    /// q_nb now, the current sample being at time `t`.
+    pub fn attitude(&self, t: f64) -> UnitQuaternion<f64> {
+        let qb = self.q.to_unit();
+        match &self.earth_ned {
             None => qb,
-            Some(e) => UnitQuaternion::from_scaled_axis(-e * (log.t[k] - log.t[0])) * qb,
-        };
-        visit(k, &qk);
-        let dt = log.dt(k);
-        let w =
-            model.compensate_with_force(&Vector3::from(log.gyro[k]), &Vector3::from(log.accel[k]));
-        q = q.mul(&Quat::exp_rotvec([w.x * dt, w.y * dt, w.z * dt]));
+            Some(e) => UnitQuaternion::from_scaled_axis(-e * (t - self.t0)) * qb,
+        }
+    }
+
+    /// Advance over sample `k`'s step `dt` with its raw `gyro` and `accel` (the model
+    /// compensates them; renormalised every 1024 samples).
+    pub fn step(&mut self, k: usize, gyro: [f64; 3], accel: [f64; 3], dt: f64) {
+        let w = self
+            .model
+            .compensate_with_force(&Vector3::from(gyro), &Vector3::from(accel));
+        self.q = self
+            .q
+            .mul(&Quat::exp_rotvec([w.x * dt, w.y * dt, w.z * dt]));
         if k % 1024 == 1023 {
-            q = q.normalized();
+            self.q = self.q.normalized();
         }
     }
 }

@@ -13,7 +13,7 @@
 
 use crate::attitude::{
     earth_rate_ned, gravity_in_body, gravity_toolface, inclination, initial_alignment,
-    magnetic_azimuth, propagate_visit, AlignOptions,
+    magnetic_azimuth, propagate_visit, AlignOptions, Propagator,
 };
 use crate::imu::ImuLog;
 use crate::model::ErrorModel;
@@ -97,12 +97,16 @@ pub fn compare_at_rest(stations: &[Station]) -> Comparison {
 /// The log's own rest test, when it has rest to measure a floor from.
 fn rest_test(log: &ImuLog) -> Option<StaticReport> {
     let rep = detect_statics(log, &StaticOptions::default()).ok()?;
-    let plausible = rep
-        .floor
+    (plausible_rest(&rep) && !rep.intervals.is_empty()).then_some(rep)
+}
+
+/// The rough rest bias a rest test measured is one a MEMS gyro can have (else its
+/// "rest" is a constant rotation).
+fn plausible_rest(rep: &StaticReport) -> bool {
+    rep.floor
         .gyro_bias_deg_s
         .iter()
-        .all(|b| b.abs() <= PLAUSIBLE_BIAS_DEG_S);
-    (plausible && !rep.intervals.is_empty()).then_some(rep)
+        .all(|b| b.abs() <= PLAUSIBLE_BIAS_DEG_S)
 }
 
 /// Survey stations at `t0, t0 + every, ...` (every station whose time is in the log):
@@ -117,27 +121,42 @@ pub fn survey(log: &ImuLog, model: &ErrorModel, opts: &SurveyOptions) -> Vec<Sta
         .zip(&g_gyro)
         .map(|(&k, g_gyro)| {
             let (lo, hi, f) = accel_window(log, opts, k);
-            let g_acc = -f;
-            let azi = log.mag.as_ref().map(|m| {
-                let mut b = Vector3::zeros();
-                for v in &m[lo..=hi] {
-                    b += Vector3::from(*v);
-                }
-                magnetic_azimuth(&g_acc, &b).to_degrees()
-            });
-            Station {
-                t_s: log.t[k] - t0,
-                sample: k,
-                inc_accel_deg: inclination(&g_acc).to_degrees(),
-                inc_gyro_deg: inclination(g_gyro).to_degrees(),
-                gtf_gyro_deg: gravity_toolface(g_gyro).to_degrees(),
-                azi_mag_deg: azi,
-                quasi_static: rest
-                    .as_ref()
-                    .is_some_and(|r| hi > lo && r.is_static(log, lo..hi + 1).unwrap_or(false)),
-            }
+            let b = log.mag.as_ref().map(|m| sum(&m[lo..=hi]));
+            let quasi_static = rest
+                .as_ref()
+                .is_some_and(|r| hi > lo && r.is_static(log, lo..hi + 1).unwrap_or(false));
+            station(log.t[k] - t0, k, &f, b.as_ref(), g_gyro, quasi_static)
         })
         .collect()
+}
+
+/// The sum of `v`'s vectors.
+fn sum<'v>(v: impl IntoIterator<Item = &'v [f64; 3]>) -> Vector3<f64> {
+    v.into_iter()
+        .fold(Vector3::zeros(), |acc, x| acc + Vector3::from(*x))
+}
+
+/// A station at sample `k` (`t_s` after the log's start) from the sums of the specific
+/// force `f` and of the magnetometer `b` over its accelerometer window and the gyro's
+/// gravity `g_gyro` there.
+fn station(
+    t_s: f64,
+    k: usize,
+    f: &Vector3<f64>,
+    b: Option<&Vector3<f64>>,
+    g_gyro: &Vector3<f64>,
+    quasi_static: bool,
+) -> Station {
+    let g_acc = -f;
+    Station {
+        t_s,
+        sample: k,
+        inc_accel_deg: inclination(&g_acc).to_degrees(),
+        inc_gyro_deg: inclination(g_gyro).to_degrees(),
+        gtf_gyro_deg: gravity_toolface(g_gyro).to_degrees(),
+        azi_mag_deg: b.map(|b| magnetic_azimuth(&g_acc, b).to_degrees()),
+        quasi_static,
+    }
 }
 
 /// `f` of the attitude propagated with `model` (aligned and Earth-rate corrected as
@@ -167,11 +186,7 @@ fn at_samples<T>(
 fn accel_window(log: &ImuLog, opts: &SurveyOptions, k: usize) -> (usize, usize, Vector3<f64>) {
     let half = (opts.accel_window_s * log.rate_hz() / 2.0).round() as usize;
     let (lo, hi) = (k.saturating_sub(half), (k + half).min(log.len() - 1));
-    let mut f = Vector3::zeros();
-    for a in &log.accel[lo..=hi] {
-        f += Vector3::from(*a);
-    }
-    (lo, hi, f)
+    (lo, hi, sum(&log.accel[lo..=hi]))
 }
 
 /// The sample nearest each station time `t0, t0 + every, ...` within the log.
@@ -406,8 +421,8 @@ pub struct StreamSurvey<'a> {
     opts: SurveyOptions,
     rest: Option<StaticReport>,
     half: usize,
-    earth: Option<Vector3<f64>>,
-    q: crate::attitude::Quat<f64>,
+    /// The attitude, from the first chunk on.
+    prop: Option<Propagator<'a>>,
     t0: Option<f64>,
     /// The previous chunk's last sample, waiting for the next time.
     pending: Option<(usize, f64, Row)>,
@@ -426,19 +441,12 @@ impl<'a> StreamSurvey<'a> {
         rate_hz: f64,
         rest: Option<StaticReport>,
     ) -> Self {
-        let plausible = rest.filter(|r| {
-            r.floor
-                .gyro_bias_deg_s
-                .iter()
-                .all(|b| b.abs() <= PLAUSIBLE_BIAS_DEG_S)
-        });
         StreamSurvey {
             model,
             opts: *opts,
-            rest: plausible,
+            rest: rest.filter(plausible_rest),
             half: (opts.accel_window_s * rate_hz / 2.0).round() as usize,
-            earth: opts.latitude_deg.map(earth_rate_ned),
-            q: crate::attitude::Quat::from_unit(&nalgebra::UnitQuaternion::identity()),
+            prop: None,
             t0: None,
             pending: None,
             station: 0,
@@ -456,7 +464,12 @@ impl<'a> StreamSurvey<'a> {
         }
         if self.t0.is_none() {
             self.t0 = Some(log.t[0]);
-            self.q = crate::attitude::Quat::from_unit(&initial_alignment(log, &self.opts.align));
+            self.prop = Some(Propagator::new(
+                self.model,
+                &initial_alignment(log, &self.opts.align),
+                self.opts.latitude_deg.map(earth_rate_ned),
+                log.t[0],
+            ));
         }
         if let Some((k, t, row)) = self.pending.take() {
             self.sample(k, t, row, Some(log.t[0]));
@@ -491,12 +504,10 @@ impl<'a> StreamSurvey<'a> {
 
     /// Sample `k` at time `t`; `next` the next sample's time (`None` for the last).
     fn sample(&mut self, k: usize, t: f64, row: Row, next: Option<f64>) {
-        let t0 = self.t0.unwrap_or(t);
-        let qb = self.q.to_unit();
-        let qk = match &self.earth {
-            None => qb,
-            Some(e) => nalgebra::UnitQuaternion::from_scaled_axis(-e * (t - t0)) * qb,
+        let (Some(t0), Some(prop)) = (self.t0, self.prop.as_ref()) else {
+            return; // push sets both before the first sample
         };
+        let qk = prop.attitude(t);
         // this sample completes the windows of earlier stations
         let mut still = Vec::with_capacity(self.open.len());
         for mut o in std::mem::take(&mut self.open) {
@@ -545,35 +556,18 @@ impl<'a> StreamSurvey<'a> {
             }
             self.history.push_back(row);
         }
-        // the attitude of the next sample
-        let dt = next.map_or(0.0, |tn| tn - t);
-        let w = self
-            .model
-            .compensate_with_force(&Vector3::from(row.gyro), &Vector3::from(row.accel));
-        self.q = self.q.mul(&crate::attitude::Quat::exp_rotvec([
-            w.x * dt,
-            w.y * dt,
-            w.z * dt,
-        ]));
-        if k % 1024 == 1023 {
-            self.q = self.q.normalized();
+        // the attitude of the next sample (the last sample's step is never seen)
+        if let Some(p) = self.prop.as_mut() {
+            p.step(k, row.gyro, row.accel, next.map_or(0.0, |tn| tn - t));
         }
     }
 
     /// A station whose window is complete (or cut by the log's end).
     fn close(&mut self, o: Open) {
-        let mut f = Vector3::zeros();
-        for r in &o.rows {
-            f += Vector3::from(r.accel);
-        }
-        let g_acc = -f;
-        let azi = o.rows[0].mag.map(|_| {
-            let mut b = Vector3::zeros();
-            for r in &o.rows {
-                b += Vector3::from(r.mag.unwrap_or_default());
-            }
-            magnetic_azimuth(&g_acc, &b).to_degrees()
-        });
+        let f = sum(o.rows.iter().map(|r| &r.accel));
+        let b = o.rows[0]
+            .mag
+            .map(|_| sum(o.rows.iter().filter_map(|r| r.mag.as_ref())));
         let quasi_static = self.rest.as_ref().is_some_and(|r| {
             let w = ImuLog {
                 t: (0..o.rows.len()).map(|i| i as f64).collect(),
@@ -583,14 +577,7 @@ impl<'a> StreamSurvey<'a> {
             };
             o.rows.len() > 1 && r.is_static(&w, 0..w.len()).unwrap_or(false)
         });
-        self.out.push(Station {
-            t_s: o.t,
-            sample: o.k,
-            inc_accel_deg: inclination(&g_acc).to_degrees(),
-            inc_gyro_deg: inclination(&o.g_gyro).to_degrees(),
-            gtf_gyro_deg: gravity_toolface(&o.g_gyro).to_degrees(),
-            azi_mag_deg: azi,
-            quasi_static,
-        });
+        self.out
+            .push(station(o.t, o.k, &f, b.as_ref(), &o.g_gyro, quasi_static));
     }
 }

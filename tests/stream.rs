@@ -6,7 +6,7 @@
 
 use gyrocomp::imu::{read_csv, ImuLog, ReadOptions};
 use gyrocomp::model::ErrorModel;
-use gyrocomp::pipeline::apply::{apply_calibration, ApplyOptions};
+use gyrocomp::pipeline::apply::{apply_calibration, Applied, ApplyOptions};
 use gyrocomp::pipeline::stream::WHOLE_LIMIT;
 use gyrocomp::session::AccelModel;
 use gyrocomp::survey::{survey, SurveyOptions};
@@ -89,8 +89,36 @@ fn params(dir: &Path) -> (std::path::PathBuf, ErrorModel, AccelModel) {
     (p, model, accel)
 }
 
-fn run(args: &[&str]) -> std::process::Output {
-    bin().args(args).output().expect("run gyrocomp")
+/// `gyrocomp CMD LOG --params P --out OUT`.
+fn apply_cmd(cmd: &str, log: &Path, params: &Path, out: &Path) -> std::process::Output {
+    bin()
+        .arg(cmd)
+        .arg(log)
+        .arg("--params")
+        .arg(params)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("run gyrocomp")
+}
+
+/// The whole-log path through the library: the log applied (clock, accel block) and its
+/// compensated copy.
+fn whole_path(log: &Path, model: &ErrorModel, accel: &AccelModel) -> (Applied, ImuLog) {
+    let raw = read_csv(log, &ReadOptions::default()).expect("read whole");
+    let ap = apply_calibration(&raw, model, Some(accel), &ApplyOptions::default()).expect("apply");
+    let mut whole = ap.log.clone();
+    let ImuLog { gyro, accel: f, .. } = &mut whole;
+    ap.model.compensate_all(gyro, f);
+    (ap, whole)
+}
+
+/// The byte offset where (1-based) line `line` of `text` starts.
+fn line_start(text: &str, line: usize) -> usize {
+    text.match_indices('\n')
+        .nth(line - 2)
+        .map(|(i, _)| i + 1)
+        .expect("line")
 }
 
 #[test]
@@ -102,14 +130,7 @@ fn a_long_jittered_log_streams_to_the_whole_logs_result() {
     std::fs::write(&log_path, jittered_csv(n)).expect("write log");
     let (p, model, accel) = params(dir.path());
     let out = dir.path().join("comp.csv");
-    let o = run(&[
-        "compensate",
-        log_path.to_str().unwrap(),
-        "--params",
-        p.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = apply_cmd("compensate", &log_path, &p, &out);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     // the three drops are found, the jittered times replaced by the fit
@@ -121,12 +142,7 @@ fn a_long_jittered_log_streams_to_the_whole_logs_result() {
     assert!(err.contains("replaced by the fit"), "{err}");
 
     // the whole-log path, through the library
-    let raw = read_csv(&log_path, &ReadOptions::default()).expect("read whole");
-    let ap =
-        apply_calibration(&raw, &model, Some(&accel), &ApplyOptions::default()).expect("apply");
-    let mut whole = ap.log.clone();
-    let ImuLog { gyro, accel: f, .. } = &mut whole;
-    ap.model.compensate_all(gyro, f);
+    let (ap, whole) = whole_path(&log_path, &model, &accel);
     let streamed = read_csv(&out, &ReadOptions::default()).expect("read output");
     assert_eq!(streamed.len(), n);
     assert_eq!(streamed.gyro, whole.gyro, "compensated gyro differs");
@@ -145,14 +161,7 @@ fn a_long_jittered_log_streams_to_the_whole_logs_result() {
 
     // survey: the same stations, the same quasi-static verdicts
     let sv = dir.path().join("survey.csv");
-    let o = run(&[
-        "survey",
-        log_path.to_str().unwrap(),
-        "--params",
-        p.to_str().unwrap(),
-        "--out",
-        sv.to_str().unwrap(),
-    ]);
+    let o = apply_cmd("survey", &log_path, &p, &sv);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let expected = survey(&ap.log, &ap.model, &SurveyOptions::default());
     let text = std::fs::read_to_string(&sv).expect("survey csv");
@@ -186,11 +195,7 @@ fn a_bad_row_past_the_first_chunk_is_an_error_with_its_line_and_nothing_is_writt
     let dir = tempfile::tempdir().expect("tempdir");
     let mut text = jittered_csv(WHOLE_LIMIT + 20_000);
     // line 270 001 (the header is line 1): its gyro x is not a number
-    let start = text
-        .match_indices('\n')
-        .nth(270_000 - 1)
-        .map(|(i, _)| i + 1)
-        .expect("line");
+    let start = line_start(&text, 270_001);
     let comma = start + text[start..].find(',').expect("comma");
     text.insert(comma + 1, 'x');
     let log_path = dir.path().join("bad.csv");
@@ -198,14 +203,7 @@ fn a_bad_row_past_the_first_chunk_is_an_error_with_its_line_and_nothing_is_writt
     let (p, _, _) = params(dir.path());
     for cmd in ["compensate", "survey"] {
         let out = dir.path().join(format!("{cmd}.csv"));
-        let o = run(&[
-            cmd,
-            log_path.to_str().unwrap(),
-            "--params",
-            p.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let o = apply_cmd(cmd, &log_path, &p, &out);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{cmd}: {err}");
         assert!(
@@ -228,11 +226,7 @@ fn a_quoted_cell_past_the_first_chunk_falls_back_to_the_csv_reader() {
     let n = WHOLE_LIMIT + 10_000;
     let mut text = jittered_csv(n);
     // line 265 001: its gyro z quoted, as a spreadsheet writes it
-    let start = text
-        .match_indices('\n')
-        .nth(265_000 - 1)
-        .map(|(i, _)| i + 1)
-        .expect("line");
+    let start = line_start(&text, 265_001);
     let end = start + text[start..].find('\n').expect("end");
     let mut cells: Vec<String> = text[start..end].split(',').map(str::to_string).collect();
     cells[3] = format!("\"{}\"", cells[3]);
@@ -241,21 +235,9 @@ fn a_quoted_cell_past_the_first_chunk_falls_back_to_the_csv_reader() {
     std::fs::write(&log_path, text).expect("write");
     let (p, model, accel) = params(dir.path());
     let out = dir.path().join("comp.csv");
-    let o = run(&[
-        "compensate",
-        log_path.to_str().unwrap(),
-        "--params",
-        p.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = apply_cmd("compensate", &log_path, &p, &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let raw = read_csv(&log_path, &ReadOptions::default()).expect("read whole");
-    let ap =
-        apply_calibration(&raw, &model, Some(&accel), &ApplyOptions::default()).expect("apply");
-    let mut whole = ap.log.clone();
-    let ImuLog { gyro, accel: f, .. } = &mut whole;
-    ap.model.compensate_all(gyro, f);
+    let (_, whole) = whole_path(&log_path, &model, &accel);
     let streamed = read_csv(&out, &ReadOptions::default()).expect("read output");
     assert_eq!(streamed.len(), n);
     assert_eq!(streamed.gyro, whole.gyro);

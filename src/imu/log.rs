@@ -33,6 +33,22 @@ pub struct ImuLog {
 pub const MIN_SAMPLES: usize = 10;
 
 impl ImuLog {
+    /// Empty every column (the optional ones stay present), keeping their capacity.
+    pub fn clear(&mut self) {
+        self.t.clear();
+        self.gyro.clear();
+        self.accel.clear();
+        if let Some(m) = self.mag.as_mut() {
+            m.clear();
+        }
+        for v in [self.temp_c.as_mut(), self.md.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            v.clear();
+        }
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()

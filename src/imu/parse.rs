@@ -236,16 +236,7 @@ impl LogChunks {
         if !self.pending {
             if let Some((_, r)) = self.stream.state.as_mut() {
                 r.before += r.log.len();
-                let l = &mut r.log;
-                l.t.clear();
-                l.gyro.clear();
-                l.accel.clear();
-                for v in [l.mag.as_mut()].into_iter().flatten() {
-                    v.clear();
-                }
-                for v in [l.temp_c.as_mut(), l.md.as_mut()].into_iter().flatten() {
-                    v.clear();
-                }
+                r.log.clear();
             }
             if !self.stream.pump(self.chunk)? {
                 let served = self.stream.state.as_ref().map_or(0, |(_, r)| r.before);

@@ -108,14 +108,11 @@ pub fn apply_calibration_owned(
             .cloned(),
     );
     let mut out = std::mem::take(&mut prepared.log);
-    match (accel, opts.no_accel) {
-        (Some(a), false) => {
-            a.apply_in_place(&mut out);
-            notes.push("accel: the params file's accelerometer calibration is applied".into());
-        }
-        (Some(_), true) => notes.push("accel: left uncalibrated (--no-accel)".into()),
-        (None, _) => {}
+    let (accel, accel_notes) = accel_choice(accel, opts);
+    if let Some(a) = accel {
+        a.apply_in_place(&mut out);
     }
+    notes.extend(accel_notes);
     let mut model = *model;
     if opts.rebias {
         let spans: Vec<PoseSpan> = prepared
@@ -169,6 +166,22 @@ pub fn apply_calibration_owned(
         notes,
         warnings,
     })
+}
+
+/// The accelerometer model to apply (the params file's, unless `no_accel`) and the note
+/// that says what was done.
+pub fn accel_choice<'a>(
+    accel: Option<&'a AccelModel>,
+    opts: &ApplyOptions,
+) -> (Option<&'a AccelModel>, Vec<String>) {
+    match (accel, opts.no_accel) {
+        (Some(a), false) => (
+            Some(a),
+            vec!["accel: the params file's accelerometer calibration is applied".into()],
+        ),
+        (Some(_), true) => (None, vec!["accel: left uncalibrated (--no-accel)".into()]),
+        (None, _) => (None, Vec::new()),
+    }
 }
 
 impl ApplyOptions {

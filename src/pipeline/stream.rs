@@ -17,7 +17,7 @@
 //! What needs the whole log at once stays whole: `--rebias` (static intervals and their
 //! poses over the whole log) and the survey by depth.
 
-use super::apply::ApplyOptions;
+use super::apply::{accel_choice, ApplyOptions};
 use crate::error::{Error, Result};
 use crate::imu::{
     header_of, read_csv_bounded, write_chunk, Bounded, ImuLog, LogChunks, ReadOptions,
@@ -57,13 +57,13 @@ impl FirstPass {
     }
 }
 
-/// Pass 1 over `chunks`: the clock in segments, and `visit(first, chunk)` on each chunk
+/// Pass 1 over `chunks`: the clock in segments, and `visit(chunk)` on each chunk
 /// (for what else a command measures); then the whole-log checks.
 pub fn first_pass(
     mut chunks: Box<LogChunks>,
     opts: &ApplyOptions,
     name: &str,
-    mut visit: impl FnMut(usize, &ImuLog),
+    mut visit: impl FnMut(&ImuLog),
 ) -> Result<FirstPass> {
     let mut clock = ClockSegments::new(&opts.clock, WHOLE_LIMIT)?;
     let mut span = (f64::NAN, f64::NAN);
@@ -73,7 +73,7 @@ pub fn first_pass(
         }
         span.1 = c.t[c.len() - 1];
         clock.push(&c.t);
-        visit(first, c);
+        visit(c);
     }
     let samples = chunks.finish()?;
     Ok(FirstPass {
@@ -139,7 +139,7 @@ pub fn compensate_long(
     out: &Path,
 ) -> Result<(usize, Vec<String>, Vec<String>)> {
     let name = path.display().to_string();
-    let fp = first_pass(chunks, opts, &name, |_, _| {})?;
+    let fp = first_pass(chunks, opts, &name, |_| {})?;
     let (accel, notes) = accel_choice(accel, opts);
     let mut failure: Option<Error> = None;
     let written = crate::fsio::write_atomic_with(out, |w| {
@@ -167,21 +167,6 @@ pub fn compensate_long(
     Ok((fp.samples, notes, clock_warnings(&fp.clock)))
 }
 
-/// The accelerometer model to apply and the note that says so.
-fn accel_choice<'a>(
-    accel: Option<&'a AccelModel>,
-    opts: &ApplyOptions,
-) -> (Option<&'a AccelModel>, Vec<String>) {
-    match (accel, opts.no_accel) {
-        (Some(a), false) => (
-            Some(a),
-            vec!["accel: the params file's accelerometer calibration is applied".into()],
-        ),
-        (Some(_), true) => (None, vec!["accel: left uncalibrated (--no-accel)".into()]),
-        (None, _) => (None, Vec::new()),
-    }
-}
-
 /// `survey` (by time) of a long log (module docs): the stations, the notes and the
 /// warnings. The rest test's floor comes from pass 1 ([`RestTally`]); a log without rest
 /// to measure it from has no quasi-static station, as on the whole-log path.
@@ -197,7 +182,7 @@ pub fn survey_long(
     let name = path.display().to_string();
     let (accel, notes) = accel_choice(accel, opts);
     let mut tally: Option<std::result::Result<RestTally, _>> = None;
-    let fp = first_pass(chunks, opts, &name, |_, c| {
+    let fp = first_pass(chunks, opts, &name, |c| {
         let t = tally.get_or_insert_with(|| RestTally::new(&StaticOptions::default(), c.rate_hz()));
         if let Ok(t) = t {
             t.push(c, accel);

@@ -16,7 +16,8 @@
 use super::accel::AccelModel;
 use super::error::{check_opt, SessionError};
 use super::statics::{
-    noise_floor, range_stats_by, thresholds, StaticOptions, StaticReport, MIN_QUIET_BLOCKS,
+    lower_lsb, lsb_noise, noise_floor, range_stats_by, thresholds, StaticOptions, StaticReport,
+    MIN_QUIET_BLOCKS,
 };
 use crate::imu::ImuLog;
 
@@ -65,12 +66,7 @@ impl RestTally {
             let f = accel.map_or(*f, |m| m.apply(*f));
             let r = [f[0], f[1], f[2], w[0], w[1], w[2]];
             if let Some(p) = self.last {
-                for c in 0..6 {
-                    let d = (r[c] - p[c]).abs();
-                    if d > 0.0 && d < self.lsb[c] {
-                        self.lsb[c] = d;
-                    }
-                }
+                lower_lsb(&mut self.lsb, &p, &r);
             }
             self.last = Some(r);
             self.carry.push(r);
@@ -114,9 +110,7 @@ impl RestTally {
                 ),
             });
         }
-        let qn = self
-            .lsb
-            .map(|l| if l.is_finite() { l / 12f64.sqrt() } else { 0.0 });
+        let qn = lsb_noise(self.lsb);
         let (floor, _) = noise_floor(name, &self.blocks, qn, self.w, self.opts.threshold_sigmas)?;
         Ok(StaticReport {
             intervals: Vec::new(),

@@ -368,14 +368,23 @@ pub(super) fn range_stats_by(
 fn quantisation_noise(x: Ch) -> [f64; 6] {
     let mut lsb = [f64::INFINITY; 6];
     for k in 1..x.len() {
-        let (a, b) = (x.at(k - 1), x.at(k));
-        for c in 0..6 {
-            let d = (b[c] - a[c]).abs();
-            if d > 0.0 && d < lsb[c] {
-                lsb[c] = d;
-            }
+        lower_lsb(&mut lsb, &x.at(k - 1), &x.at(k));
+    }
+    lsb_noise(lsb)
+}
+
+/// Lower each channel's smallest non-zero step `lsb` by the step from `a` to `b`.
+pub(super) fn lower_lsb(lsb: &mut [f64; 6], a: &[f64; 6], b: &[f64; 6]) {
+    for c in 0..6 {
+        let d = (b[c] - a[c]).abs();
+        if d > 0.0 && d < lsb[c] {
+            lsb[c] = d;
         }
     }
+}
+
+/// The quantisation noise `LSB/√12` of each channel (0 where no step was seen).
+pub(super) fn lsb_noise(lsb: [f64; 6]) -> [f64; 6] {
     lsb.map(|l| if l.is_finite() { l / 12f64.sqrt() } else { 0.0 })
 }
 
