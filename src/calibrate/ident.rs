@@ -6,6 +6,7 @@ use super::refine::NUIS_SCALE;
 use super::scaled::Bounds;
 use crate::model::{NQ, Q_NAMES};
 use crate::objective::{Objective, NNUIS};
+use crate::optim::lm::Normal;
 use crate::stats::integrated_autocorr_time;
 use nalgebra::{DMatrix, SymmetricEigen};
 use serde::Serialize;
@@ -72,21 +73,52 @@ pub fn identifiability(
     se_limit: f64,
 ) -> Identifiability {
     let nuisance = !active.is_empty();
-    let (r, j) = scaled_jacobian(obj, q, att, nuisance, bounds);
+    // the normal equations, accumulated without holding the Jacobian (3 rows an epoch)
+    let full = obj.normal_equations(q, att, nuisance);
     let h = bounds.half_widths();
-    let mut jq = j.columns(0, NQ).into_owned();
+    let qcols: Vec<usize> = (0..NQ).collect();
+    let mut ata = full.select_scaled(&qcols, &h).jtj;
     if nuisance {
-        let mut ja = DMatrix::zeros(j.nrows(), active.len());
-        for (c, &k) in active.iter().enumerate() {
-            ja.set_column(c, &(j.column(NQ + k) * NUIS_SCALE));
-        }
-        project_out(&mut jq, &ja);
+        let acols: Vec<usize> = active.iter().map(|&k| NQ + k).collect();
+        let scale = vec![NUIS_SCALE; acols.len()];
+        let mut cols = qcols.clone();
+        cols.extend(&acols);
+        let mut sc = h.to_vec();
+        sc.extend(&scale);
+        let both = full.select_scaled(&cols, &sc).jtj;
+        ata = schur_out(&both, NQ);
     }
     let names: Vec<&str> = Q_NAMES.to_vec();
-    let tau = residual_correlation_time(obj, &r);
-    let mut id = report(&r, &jq, &h, &names, se_limit, nuisance);
+    let tau = residual_correlation_time(obj, &full.r);
+    let mut id = report_gram(&full.r, ata, &h, &names, se_limit, nuisance);
     id.inflate(tau);
     id
+}
+
+/// What the Gram matrix `[[A_qq, A_qa], [A_aq, A_aa]]` of the columns `[Jq, Ja]` (the
+/// first `nq` being Jq) leaves of Jq's once Ja's unknowns are projected out:
+/// `A_qq - A_qa A_aa⁺ A_aq`, the Gram matrix of `(I - Ja Ja⁺) Jq` ([`project_out`] on the
+/// normal equations; the pseudo-inverse drops the directions of `A_aa` below 1e-18 of its
+/// largest eigenvalue, the square of `project_out`'s singular-value cut).
+pub fn schur_out(both: &DMatrix<f64>, nq: usize) -> DMatrix<f64> {
+    let na = both.ncols() - nq;
+    let aqq = both.view((0, 0), (nq, nq)).into_owned();
+    if na == 0 {
+        return aqq;
+    }
+    let aqa = both.view((0, nq), (nq, na)).into_owned();
+    let aaa = both.view((nq, nq), (na, na)).into_owned();
+    let eig = SymmetricEigen::new(aaa);
+    let lmax = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
+    let mut out = aqq;
+    for (k, &l) in eig.eigenvalues.iter().enumerate() {
+        if lmax > 0.0 && l > 1e-18 * lmax {
+            let u = &aqa * eig.eigenvectors.column(k);
+            out -= &u * u.transpose() / l;
+        }
+    }
+    // symmetric to the last bit (the eigen-decomposition and the SE read it so)
+    (&out + out.transpose()) * 0.5
 }
 
 /// The identifiability report of a residual vector `r` and its Jacobian `jq` in scaled
@@ -101,8 +133,20 @@ pub fn report(
     se_limit: f64,
     with_nuisance: bool,
 ) -> Identifiability {
-    let np = jq.ncols();
-    let spec = spectrum(jq.transpose() * jq, 0.0);
+    report_gram(r, jq.transpose() * jq, h, names, se_limit, with_nuisance)
+}
+
+/// [`report`] from the Gram matrix `JqᵀJq` instead of the Jacobian.
+pub fn report_gram(
+    r: &[f64],
+    jtj: DMatrix<f64>,
+    h: &[f64],
+    names: &[&str],
+    se_limit: f64,
+    with_nuisance: bool,
+) -> Identifiability {
+    let np = jtj.ncols();
+    let spec = spectrum(jtj, 0.0);
     let m = r.len();
     let dof = m.saturating_sub(np).max(1);
     let sigma2 = r.iter().map(|v| v * v).sum::<f64>() / dof as f64;
@@ -247,20 +291,12 @@ impl Identifiability {
     }
 }
 
-/// Residuals and Jacobian at `q` with the Q columns scaled by the box half-widths (the
-/// optimisers' coordinates); nuisance columns (when `nuisance`) are left in rad.
-pub fn scaled_jacobian(
-    obj: &Objective,
-    q: &[f64; NQ],
-    n: &[f64; NNUIS],
-    nuisance: bool,
-    bounds: &Bounds,
-) -> (Vec<f64>, DMatrix<f64>) {
-    let (r, mut j) = obj.residuals_jacobian(q, n, nuisance);
-    for (k, hk) in bounds.half_widths().iter().enumerate() {
-        j.column_mut(k).scale_mut(*hk);
-    }
-    (r, j)
+/// The normal equations at `q` (nuisance values zero and fixed) in the optimisers'
+/// scaled coordinates: the Q columns scaled by the box half-widths.
+pub fn scaled_normal(obj: &Objective, q: &[f64; NQ], bounds: &Bounds) -> Normal {
+    let cols: Vec<usize> = (0..NQ).collect();
+    obj.normal_equations(q, &[0.0; NNUIS], false)
+        .select_scaled(&cols, &bounds.half_widths())
 }
 
 /// The spectrum of a Gauss-Newton matrix `JᵀJ`, in descending order.
@@ -307,6 +343,28 @@ pub fn spectrum(jtj: DMatrix<f64>, rel: f64) -> Spectrum {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Projecting Ja out of Jq and then forming the Gram matrix equals the Schur
+    /// complement of the Gram matrix of both, also with a column Ja cannot see (zero).
+    #[test]
+    fn schur_complement_equals_the_projection() {
+        let m = 40;
+        let f = |i: usize, k: usize| ((i * 7 + k * 13) % 17) as f64 / 17.0 - 0.4 + 0.01 * k as f64;
+        let jq = DMatrix::from_fn(m, 4, f);
+        let mut ja = DMatrix::from_fn(m, 3, |i, k| f(i + 3, k + 5) * (1.0 + i as f64 / m as f64));
+        ja.column_mut(2).fill(0.0);
+        let mut both = DMatrix::zeros(m, 7);
+        both.columns_mut(0, 4).copy_from(&jq);
+        both.columns_mut(4, 3).copy_from(&ja);
+        let mut projected = jq.clone();
+        project_out(&mut projected, &ja);
+        let want = projected.transpose() * &projected;
+        let got = schur_out(&(both.transpose() * &both), 4);
+        assert!(
+            (&got - &want).amax() < 1e-12 * want.amax(),
+            "{got} vs {want}"
+        );
+    }
 
     #[test]
     fn spectrum_sorts_and_counts_against_the_threshold() {

@@ -7,7 +7,7 @@
 use super::scaled::Bounds;
 use crate::model::NQ;
 use crate::objective::{Objective, NNUIS};
-use crate::optim::lm::{levenberg_marquardt, LeastSquares, LmOptions, Regularisation};
+use crate::optim::lm::{levenberg_marquardt, LeastSquares, LmOptions, Normal, Regularisation};
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -117,6 +117,27 @@ impl LeastSquares for GyroLeastSquares<'_> {
             j = j.remove_columns(cols, have - cols);
         }
         (r, j)
+    }
+    fn normal_equations(&self, x: &[f64]) -> Normal {
+        let (q, a) = self.split(x);
+        let full = self.obj.normal_equations(&q, &a, !self.active.is_empty());
+        let (cols, scale) = self.columns();
+        full.select_scaled(&cols, &scale)
+    }
+}
+
+impl GyroLeastSquares<'_> {
+    /// The unknowns' columns among the objective's (12 Q, then the [`NNUIS`] nuisance
+    /// ones) and their scales (half-widths, [`NUIS_SCALE`]).
+    fn columns(&self) -> (Vec<usize>, Vec<f64>) {
+        let h = self.bounds.half_widths();
+        let mut cols: Vec<usize> = (0..NQ).collect();
+        let mut scale: Vec<f64> = h.to_vec();
+        for &k in &self.active {
+            cols.push(NQ + k);
+            scale.push(NUIS_SCALE);
+        }
+        (cols, scale)
     }
 }
 

@@ -9,7 +9,7 @@ use crate::fsio::write_atomic;
 use crate::imu::ImuLog;
 use crate::pipeline::prep::prepare_log;
 use crate::pipeline::{
-    calibrate_with_settings, params_text, ObjectiveKind, PipelineOptions, RealCalibration,
+    calibrate_with_settings_owned, params_text, ObjectiveKind, PipelineOptions, RealCalibration,
 };
 use crate::session::{read_sections, PrepareOptions};
 use std::path::Path;
@@ -25,12 +25,15 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
         .iter()
         .map(|p| a.read.read(p))
         .collect::<Result<_>>()?;
+    let first_name = logs[0].name();
     let iters = settings.progress_iters();
     let (r, doc): (RealCalibration, serde_json::Value) =
         with_threads(settings.optim.threads, || {
             let mut bar = Progress::new(iters.max(1), a.method.name());
             let mut obs = |s: &crate::optim::State| bar.set(s.iter);
-            let r = calibrate_with_settings(&logs, &settings, Some(&mut obs));
+            // the logs are handed over: each is prepared in place and its samples are
+            // released once its objective holds what it needs
+            let r = calibrate_with_settings_owned(logs, &settings, Some(&mut obs));
             bar.finish();
             r
         })??;
@@ -39,7 +42,7 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
     if a.json {
         println!("{}", String::from_utf8_lossy(&text));
     }
-    summarise_real(&r, &logs[0]);
+    summarise_real(&r, &first_name);
     eprintln!("wrote {}", a.out.display());
     Ok(())
 }
@@ -95,7 +98,7 @@ fn in_short(r: &RealCalibration) -> String {
 }
 
 /// The summary of a pipeline calibration on stderr.
-pub fn summarise_real(r: &RealCalibration, first: &ImuLog) {
+pub fn summarise_real(r: &RealCalibration, first: &str) {
     eprintln!("{}", in_short(r));
     eprintln!("objective: {}", r.objective_reason);
     for l in &r.logs {

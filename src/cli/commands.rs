@@ -108,12 +108,12 @@ fn objective(a: ObjectiveCmd) -> Result<()> {
 }
 
 /// Print a calibration's summary on stderr, with the identifiability warning.
-pub fn summarise(cal: &Calibration, log: &ImuLog) {
+pub fn summarise(cal: &Calibration, log_name: &str) {
     let id = &cal.identifiability;
     eprintln!(
         "{} on {}: J {:.4} -> {:.4} deg, {} evaluations, {} iterations, {:.3} s",
         cal.method.name(),
-        log.name(),
+        log_name,
         cal.objective_initial.to_degrees(),
         cal.objective.to_degrees(),
         cal.evaluations,

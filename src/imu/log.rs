@@ -33,6 +33,15 @@ pub struct ImuLog {
 pub const MIN_SAMPLES: usize = 10;
 
 impl ImuLog {
+    /// Drop every sample and free their memory, keeping only the log's name (what a
+    /// pipeline keeps of a log whose samples have been taken over by an objective).
+    pub fn release(&mut self) {
+        *self = ImuLog {
+            source: self.source.take(),
+            ..Default::default()
+        };
+    }
+
     /// Empty every column (the optional ones stay present), keeping their capacity.
     pub fn clear(&mut self) {
         self.t.clear();

@@ -32,12 +32,15 @@ pub struct Epoch {
 /// Everything an evaluation of J needs, precomputed from one log.
 ///
 /// Invariant: `epochs` is non-empty and sorted by `sample`, with `lo` and `hi` both
-/// non-decreasing; `steps[k] = (ω_raw,k dt_k, dt_k)`; `events[k]` counts the windows
-/// opening and closing at sample k; `weights` has one entry per epoch, RMS 1.
+/// non-decreasing; `rot[k] = ω_raw,k dt_k` and `dt[k] = dt_k` (one entry per sample
+/// each); `events[k]` counts the windows opening and closing at sample k; `weights` has
+/// one entry per epoch, RMS 1.
 #[derive(Clone, Debug)]
 pub struct Track {
-    /// Per sample: raw rate times the step, and the step (s).
-    pub steps: Vec<[f64; 4]>,
+    /// Per sample: the raw rate times the step, rad.
+    pub rot: Vec<[f64; 3]>,
+    /// Per sample: the step to the next sample, s (the last sample repeats the one before).
+    pub dt: Vec<f64>,
     /// The reference epochs.
     pub epochs: Vec<Epoch>,
     /// Per-sample navigation-frame "down" seen from the Earth-fixed start frame
@@ -77,6 +80,48 @@ pub struct Reset {
 impl Track {
     /// Build the track of a log: epochs, reference gravity, initial attitude.
     pub fn build(log: &ImuLog, opts: &ObjectiveOptions) -> Result<Self, ObjectiveError> {
+        let mut track = Self::without_steps(log, opts)?;
+        let (events, max_open) = window_events(&track.epochs, log.len());
+        debug_assert_eq!(max_open, track.max_open);
+        track.events = events;
+        track.dt = (0..log.len()).map(|k| log.dt(k)).collect();
+        track.rot = log
+            .gyro
+            .iter()
+            .zip(&track.dt)
+            .map(|(w, dt)| [w[0] * dt, w[1] * dt, w[2] * dt])
+            .collect();
+        Ok(track)
+    }
+
+    /// [`Track::build`] of a log it may keep: the same track, bit for bit, with the steps
+    /// made in place of the log's times and rates once everything else is taken from it
+    /// (the accelerometer is released first), so the log and its track are never both
+    /// held: 32 bytes a sample at most beside the log, instead of 40.
+    pub fn build_owned(mut log: ImuLog, opts: &ObjectiveOptions) -> Result<Self, ObjectiveError> {
+        let mut track = Self::without_steps(&log, opts)?;
+        let mut dt = std::mem::take(&mut log.t);
+        let mut rot = std::mem::take(&mut log.gyro);
+        // the accelerometer and every other column go before anything is allocated
+        drop(log);
+        let n = dt.len();
+        track.events = window_events(&track.epochs, n).0;
+        // ImuLog::dt: t[k+1] - t[k], the last sample repeating the one before
+        let last = dt[n - 1] - dt[n - 2];
+        for k in 0..n - 1 {
+            dt[k] = dt[k + 1] - dt[k];
+        }
+        dt[n - 1] = last;
+        for (w, d) in rot.iter_mut().zip(&dt) {
+            *w = [w[0] * d, w[1] * d, w[2] * d];
+        }
+        track.rot = rot;
+        track.dt = dt;
+        Ok(track)
+    }
+
+    /// Everything of the track but the steps (`rot`, `dt` empty).
+    fn without_steps(log: &ImuLog, opts: &ObjectiveOptions) -> Result<Self, ObjectiveError> {
         opts.check()?;
         let n = log.len();
         if n < 2 {
@@ -138,23 +183,17 @@ impl Track {
             }
             Vec::new()
         };
-        let (events, max_open) = window_events(&epochs, n);
-        let steps = (0..n)
-            .map(|k| {
-                let dt = log.dt(k);
-                let w = log.gyro[k];
-                [w[0] * dt, w[1] * dt, w[2] * dt, dt]
-            })
-            .collect();
+        let max_open = most_open(&epochs);
         Ok(Self {
             weights: residual_weights(&epochs, opts.residual_floor_rad),
-            steps,
+            rot: Vec::new(),
+            dt: Vec::new(),
             filtered: half_window(log, opts) > 0,
             epochs,
             down_n: opts.latitude_deg.map(|lat| earth_down(log, lat)),
             aggregate: opts.aggregate,
             q0: initial_alignment(log, &opts.align),
-            events,
+            events: Vec::new(),
             max_open,
             resets,
             warnings,
@@ -218,19 +257,36 @@ fn reference_epochs(log: &ImuLog, opts: &ObjectiveOptions) -> Result<Vec<Epoch>,
     } else {
         ((rate / 2.0).round() as usize).max(1)
     };
-    let norms: Vec<f64> = log.accel.iter().map(|a| Vector3::from(*a).norm()).collect();
-    let centres: Vec<usize> = (0..n).step_by(every).collect();
-    let stats: Vec<(f64, f64)> = centres
-        .iter()
-        .map(|&e| window_stats(&norms, e, shalf))
-        .collect();
-    let g_local = local_gravity(&stats);
-    let mut epochs = Vec::new();
-    for (&e, &(m, sd)) in centres.iter().zip(&stats) {
+    let centres = (0..n).step_by(every);
+    // with `static_only`, each window's norm statistics, the norms of one window at a
+    // time (no copy of the log's accelerometer)
+    let stats: Vec<(f64, f64)> = if opts.static_only {
+        let mut norms: Vec<f64> = Vec::with_capacity(2 * shalf + 1);
+        centres
+            .clone()
+            .map(|e| {
+                let (lo, hi) = (e.saturating_sub(shalf), (e + shalf).min(n - 1));
+                norms.clear();
+                norms.extend(log.accel[lo..=hi].iter().map(|a| Vector3::from(*a).norm()));
+                window_stats(&norms)
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let g_local = if opts.static_only {
+        local_gravity(&stats)
+    } else {
+        f64::NAN
+    };
+    let mut epochs = Vec::with_capacity(centres.len());
+    for (i, e) in centres.enumerate() {
         let lo = e.saturating_sub(half);
         let hi = (e + half).min(n - 1);
-        let keep =
-            !opts.static_only || ((m - g_local).abs() < 0.02 * g_local && sd < 0.01 * g_local);
+        let keep = !opts.static_only || {
+            let (m, sd) = stats[i];
+            (m - g_local).abs() < 0.02 * g_local && sd < 0.01 * g_local
+        };
         if !keep {
             continue;
         }
@@ -263,6 +319,25 @@ fn reference_epochs(log: &ImuLog, opts: &ObjectiveOptions) -> Result<Vec<Epoch>,
 }
 
 /// Windows opening and closing at each sample, and the most open at once.
+/// The most windows open at once, from the epochs alone (`lo` and `hi` non-decreasing):
+/// at each distinct `lo`, the windows opened up to it less those closed before it.
+fn most_open(epochs: &[Epoch]) -> usize {
+    let (mut closed, mut best, mut i) = (0usize, 0usize, 0usize);
+    while i < epochs.len() {
+        let k = epochs[i].lo;
+        let mut j = i;
+        while j < epochs.len() && epochs[j].lo == k {
+            j += 1;
+        }
+        while closed < j && epochs[closed].hi < k {
+            closed += 1;
+        }
+        best = best.max(j - closed);
+        i = j;
+    }
+    best
+}
+
 fn window_events(epochs: &[Epoch], n: usize) -> (Vec<[u32; 2]>, usize) {
     let mut events = vec![[0u32; 2]; n];
     for ep in epochs {
@@ -312,11 +387,8 @@ fn median(v: &[f64]) -> f64 {
     s[s.len() / 2]
 }
 
-/// Mean and standard deviation of `v` over `[e-h, e+h]` (clipped).
-fn window_stats(v: &[f64], e: usize, h: usize) -> (f64, f64) {
-    let lo = e.saturating_sub(h);
-    let hi = (e + h).min(v.len() - 1);
-    let w = &v[lo..=hi];
+/// Mean and standard deviation of the window `w`.
+fn window_stats(w: &[f64]) -> (f64, f64) {
     let m = w.iter().sum::<f64>() / w.len() as f64;
     let var = w.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / w.len() as f64;
     (m, var.sqrt())

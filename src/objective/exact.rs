@@ -8,7 +8,8 @@ use super::options::Aggregate;
 use crate::attitude::{from_euler, roll_pitch_from_gravity, Quat};
 use crate::dual::{Dual, Real};
 use crate::model::NQ;
-use nalgebra::{DMatrix, Vector3};
+use crate::optim::lm::Normal;
+use nalgebra::{DMatrix, DVector, Vector3};
 
 /// Number of nuisance unknowns of the residual form: initial roll/pitch offsets (2) and
 /// the reference direction's body-frame offset (3).
@@ -23,6 +24,20 @@ impl Track {
     /// directions), not one direction per sample (with dual numbers of 17 derivatives
     /// that was 432 bytes a sample); each window is summed in sample order, as before.
     pub fn epoch_sums<T: Real>(&self, q: &[T; NQ], q0: Quat<T>) -> Vec<[T; 3]> {
+        let mut out: Vec<[T; 3]> = Vec::with_capacity(self.epochs.len());
+        self.for_each_epoch_sum(q, q0, |_, s| out.push(s));
+        out
+    }
+
+    /// [`Track::epoch_sums`] handed to `visit(m, sum)` in epoch order as each window
+    /// closes, instead of collected (a dual number of 17 derivatives is 144 bytes; the
+    /// normal equations need one epoch's sum at a time).
+    pub fn for_each_epoch_sum<T: Real>(
+        &self,
+        q: &[T; NQ],
+        q0: Quat<T>,
+        mut visit: impl FnMut(usize, [T; 3]),
+    ) {
         let zero = T::cst(0.0);
         let width = self
             .epochs
@@ -31,11 +46,11 @@ impl Track {
             .max()
             .unwrap_or(1);
         let mut ring: Vec<[T; 3]> = vec![[zero; 3]; width];
-        let mut out: Vec<[T; 3]> = Vec::with_capacity(self.epochs.len());
+        let mut done = 0usize;
         let mut next = self.epochs.iter().peekable();
         let mut att = q0;
         let mut resets = self.resets.iter().peekable();
-        for (k, s) in self.steps.iter().enumerate() {
+        for (k, (s, &dt)) in self.rot.iter().zip(&self.dt).enumerate() {
             if let Some(r) = resets.next_if(|r| r.sample == k) {
                 att = Quat::from_unit(&gravity_attitude(&r.g));
             }
@@ -53,10 +68,11 @@ impl Track {
                     acc[1] += v[1];
                     acc[2] += v[2];
                 }
-                out.push(acc);
+                visit(done, acc);
+                done += 1;
             }
             // θ = P (ω_raw dt - b dt)
-            let (rx, ry, rz, dt) = (s[0], s[1], s[2], s[3]);
+            let (rx, ry, rz) = (s[0], s[1], s[2]);
             let ux = q[9] * (-dt) + rx;
             let uy = q[10] * (-dt) + ry;
             let uz = q[11] * (-dt) + rz;
@@ -68,8 +84,10 @@ impl Track {
             att = att.mul(&Quat::exp_rotvec(th));
         }
         // a window past the last sample (not built so, but never silently dropped)
-        out.extend(next.map(|_| [zero; 3]));
-        out
+        for _ in next {
+            visit(done, [zero; 3]);
+            done += 1;
+        }
     }
 
     /// Per-epoch angles θ_m (rad) of one candidate Q, on the straightforward path.
@@ -132,6 +150,51 @@ impl Track {
             }
         }
         (r, jac)
+    }
+
+    /// The Gauss-Newton normal equations of the weighted residuals at `q`, `n`: the
+    /// residuals `r`, `JᵀJ` and `Jᵀr`, with the columns of [`Track::residuals_jacobian`],
+    /// accumulated epoch by epoch from the exact derivatives (dual numbers) so that the
+    /// Jacobian (3 rows an epoch) is never held: memory is `O(columns²)` beside `r`, and
+    /// equal to the products of the held Jacobian up to the order of summation.
+    pub fn normal_equations(&self, q: &[f64; NQ], n: &[f64; NNUIS], nuisance: bool) -> Normal {
+        const ND: usize = NQ + NNUIS;
+        let qd: [Dual<ND>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
+        let nd: [Dual<ND>; NNUIS] = core::array::from_fn(|k| {
+            if nuisance {
+                Dual::var(n[k], NQ + k)
+            } else {
+                Dual::cst(n[k])
+            }
+        });
+        let q0 = self.perturbed_q0([nd[0], nd[1]]);
+        let ncol = if nuisance { ND } else { NQ };
+        let mut r = Vec::with_capacity(3 * self.epochs.len());
+        let mut ata = [[0.0f64; ND]; ND];
+        let mut atr = [0.0f64; ND];
+        self.for_each_epoch_sum(&qd, q0, |i, g| {
+            let ep = &self.epochs[i];
+            let gr = [
+                nd[2] + ep.g_ref[0],
+                nd[3] + ep.g_ref[1],
+                nd[4] + ep.g_ref[2],
+            ];
+            let w = self.weights[i];
+            for v in cross_unit_ref(&gr, &g) {
+                let rv = v.v * w;
+                r.push(rv);
+                let row: [f64; ND] = v.d.map(|d| d * w);
+                for a in 0..ncol {
+                    atr[a] += row[a] * rv;
+                    for b in a..ncol {
+                        ata[a][b] += row[a] * row[b];
+                    }
+                }
+            }
+        });
+        let jtj = DMatrix::from_fn(ncol, ncol, |a, b| ata[a.min(b)][a.max(b)]);
+        let jtr = DVector::from_fn(ncol, |a, _| atr[a]);
+        Normal { r, jtj, jtr }
     }
 
     /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.

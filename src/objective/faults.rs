@@ -60,14 +60,6 @@ impl Faults {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_unstable_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 /// Find the faults of `log` (see the module docs).
 pub fn detect(log: &ImuLog) -> Faults {
     let n = log.len();
@@ -75,15 +67,16 @@ pub fn detect(log: &ImuLog) -> Faults {
     if n < 3 {
         return f;
     }
-    let steps: Vec<f64> = log.t.windows(2).map(|w| w[1] - w[0]).collect();
-    let med = median(steps.clone());
-    for (k, &s) in steps.iter().enumerate() {
-        if s > 1.5 * med {
+    // the steps from the times as they are needed, the median too (no copy of them)
+    let step = |k: usize| log.t[k + 1] - log.t[k];
+    let med = crate::stats::upper_median(n - 1, step).unwrap_or(0.0);
+    for k in 0..n - 1 {
+        if step(k) > 1.5 * med {
             f.gaps.push((k, k + 2));
         }
     }
     if !f.gaps.is_empty() {
-        let secs: f64 = f.gaps.iter().map(|(k, _)| steps[*k] - med).sum();
+        let secs: f64 = f.gaps.iter().map(|(k, _)| step(*k) - med).sum();
         f.warnings.push(format!(
             "{} time gap(s) (steps over 1.5 x the median {:.4} s; {:.3} s without data in all, \
              first at t = {:.3} s): no gravity is carried across them",
@@ -99,7 +92,7 @@ pub fn detect(log: &ImuLog) -> Faults {
         .map(|k| {
             // over a gap nothing was sampled: take the regular step there
             let w = log.gyro[k];
-            (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt() * steps[k].min(1.5 * med)
+            (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt() * step(k).min(1.5 * med)
         })
         .enumerate()
         .fold((0, 0.0f64), |m, (k, v)| if v > m.1 { (k, v) } else { m });

@@ -391,11 +391,11 @@ fn propagate<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
     }
 }
 
-/// θ = P (ω_raw dt) - (P b) dt of one step `[ω_x dt, ω_y dt, ω_z dt, dt]`, and `|θ|²`.
+/// θ = P (ω_raw dt) - (P b) dt of one step `r = ω_raw dt` of `dt` seconds, and `|θ|²`.
 #[inline(always)]
-fn increment<V: Lanes>(p: &[V; 9], ncb: &[V; 3], s: &[f64; 4]) -> ([V; 3], V) {
-    let [rx, ry, rz]: [V; 3] = splat3([s[0], s[1], s[2]]);
-    let dt = V::splat(s[3]);
+fn increment<V: Lanes>(p: &[V; 9], ncb: &[V; 3], r: &[f64; 3], dt: f64) -> ([V; 3], V) {
+    let [rx, ry, rz]: [V; 3] = splat3(*r);
+    let dt = V::splat(dt);
     // (no closures here: they would not inherit the caller's target features)
     let t = [
         p[0].fma(rx, p[1].fma(ry, p[2].fma(rz, ncb[0].mul(dt)))),
@@ -419,7 +419,7 @@ fn propagate_points<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
     let mut epochs = obj.epochs.iter();
     let mut resets = obj.resets.iter();
     let mut next_reset = resets.next();
-    for (i, s) in obj.steps.iter().enumerate() {
+    for (i, (r, &dt)) in obj.rot.iter().zip(&obj.dt).enumerate() {
         if let Some(r) = next_reset.filter(|r| r.sample == i) {
             state.reset(r.g);
             next_reset = resets.next();
@@ -432,7 +432,7 @@ fn propagate_points<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
                 acc.add::<QUALITY>(th, cs);
             }
         }
-        let (t, phi2) = increment(&p, &ncb, s);
+        let (t, phi2) = increment(&p, &ncb, r, dt);
         state.advance(&t, phi2);
     }
     (acc.theta, acc.cos)
@@ -458,7 +458,7 @@ fn propagate_windows<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
     let mut nblock = 0usize;
     let mut resets = obj.resets.iter();
     let mut next_reset = resets.next();
-    for (i, s) in obj.steps.iter().enumerate() {
+    for (i, (r, &dt)) in obj.rot.iter().zip(&obj.dt).enumerate() {
         // a restart after a fault: no window is open across it (the track drops them)
         if let Some(r) = next_reset.filter(|r| r.sample == i) {
             state.reset(r.g);
@@ -484,7 +484,7 @@ fn propagate_windows<V: Lanes, const QUALITY: bool, S: Propagator<V>>(
                 nblock = 0;
             }
         }
-        let (t, phi2) = increment(&p, &ncb, s);
+        let (t, phi2) = increment(&p, &ncb, r, dt);
         state.advance(&t, phi2);
     }
     window_angles::<V, QUALITY>(&block[..nblock], &obj.epochs[epoch..], &mut acc);
@@ -930,8 +930,8 @@ mod tests {
             let fastest = qs
                 .iter()
                 .flat_map(|q| {
-                    obj.steps.iter().map(|s| {
-                        let (u, dt) = ([s[0], s[1], s[2]], s[3]);
+                    obj.rot.iter().zip(&obj.dt).map(|(r, &dt)| {
+                        let u = *r;
                         let t: Vec<f64> = (0..3)
                             .map(|r| (0..3).map(|c| q[3 * r + c] * (u[c] - q[9 + c] * dt)).sum())
                             .collect();

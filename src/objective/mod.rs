@@ -47,6 +47,7 @@ use crate::attitude::Quat;
 use crate::dual::Real;
 use crate::imu::ImuLog;
 use crate::model::NQ;
+use crate::optim::lm::Normal;
 use nalgebra::{DMatrix, UnitQuaternion};
 
 /// Which objective: the paper's gravity angle over the whole log (eq. 5), or the
@@ -76,6 +77,17 @@ impl Objective {
         Ok(Self {
             form: Form::Gravity(Track::build(log, opts)?),
             name: log.name(),
+        })
+    }
+
+    /// [`Objective::new`] of a log it may keep: the track takes over the samples it
+    /// needs and releases the rest ([`Track::build_owned`]), so the log and its track
+    /// are not both held.
+    pub fn new_owned(log: ImuLog, opts: &ObjectiveOptions) -> Result<Self, ObjectiveError> {
+        let name = log.name();
+        Ok(Self {
+            form: Form::Gravity(Track::build_owned(log, opts)?),
+            name,
         })
     }
 
@@ -133,7 +145,7 @@ impl Objective {
 
     /// Number of samples.
     pub fn samples(&self) -> usize {
-        self.track().steps.len()
+        self.track().dt.len()
     }
 
     /// The initial attitude q_nb(t_0) from the alignment.
@@ -225,6 +237,11 @@ impl Objective {
         nuisance: bool,
     ) -> (Vec<f64>, DMatrix<f64>) {
         self.track().residuals_jacobian(q, n, nuisance)
+    }
+
+    /// The residuals' normal equations ([`Track::normal_equations`]).
+    pub fn normal_equations(&self, q: &[f64; NQ], n: &[f64; NNUIS], nuisance: bool) -> Normal {
+        self.track().normal_equations(q, n, nuisance)
     }
 
     /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.
@@ -433,6 +450,51 @@ mod tests {
                 worst < 1e-6 * scale.max(1e-3),
                 "column {k}: {worst} (scale {scale})"
             );
+        }
+    }
+
+    /// A track built from a log it takes over is the track built from a borrowed log,
+    /// bit for bit (jittered times, a reset after a gap, windows and points).
+    #[test]
+    fn a_track_built_in_place_equals_the_borrowed_build() {
+        let mut log = wobble_log(3000, 100.0);
+        for (k, t) in log.t.iter_mut().enumerate() {
+            *t += 1e-4 * ((k * 7919) % 13) as f64 / 13.0 + if k > 1500 { 0.5 } else { 0.0 };
+        }
+        for opts in [
+            ObjectiveOptions::default(),
+            ObjectiveOptions {
+                epoch_every: Some(1),
+                accel_window_s: 0.0,
+                latitude_deg: Some(40.0),
+                ..Default::default()
+            },
+        ] {
+            let a = Track::build(&log, &opts).unwrap();
+            let b = Track::build_owned(log.clone(), &opts).unwrap();
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+            assert_eq!(a.dt.len(), log.len());
+        }
+    }
+
+    #[test]
+    fn normal_equations_equal_the_held_jacobians_products() {
+        let log = wobble_log(1500, 100.0);
+        let obj = Objective::new(&log, &ObjectiveOptions::default()).unwrap();
+        let mut q = nominal();
+        q[2] = -0.02;
+        q[8] = 0.97;
+        q[11] = -1e-3;
+        let att = [2e-3, 1e-3, -3e-4, 2e-4, 1e-4];
+        for nuisance in [false, true] {
+            let (r, jac) = obj.residuals_jacobian(&q, &att, nuisance);
+            let want = Normal::of_jacobian(r, &jac);
+            let got = obj.normal_equations(&q, &att, nuisance);
+            assert_eq!(got.r, want.r);
+            let scale = want.jtj.amax();
+            assert!((&got.jtj - &want.jtj).amax() <= 1e-12 * scale);
+            assert!((&got.jtr - &want.jtr).amax() <= 1e-12 * scale.sqrt() * want.jtr.amax().sqrt());
+            assert_eq!(got.jtj, got.jtj.transpose());
         }
     }
 

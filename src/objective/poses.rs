@@ -394,9 +394,9 @@ impl PoseObjective {
         let start = self.track.resets[i].g;
         let mut att = Quat::<T>::from_unit(&gravity_attitude(&start));
         for k in tr.local_start..tr.local_end {
-            let s = self.track.steps[k];
+            let s = self.track.rot[k];
             let f = self.force_dt[k];
-            let dt = s[3];
+            let dt = self.track.dt[k];
             let u: [T; 3] = core::array::from_fn(|c| {
                 q[9 + c] * (-dt)
                     + s[c]
@@ -583,7 +583,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// start pose (a reset) to the first of its end pose (a point epoch).
 #[derive(Default)]
 struct TrackBuilder {
-    steps: Vec<[f64; 4]>,
+    rot: Vec<[f64; 3]>,
+    dt: Vec<f64>,
     force_dt: Vec<[f64; 3]>,
     epochs: Vec<Epoch>,
     resets: Vec<Reset>,
@@ -592,17 +593,19 @@ struct TrackBuilder {
 impl TrackBuilder {
     /// Append the transition from global sample `s` to `e`; returns its local start.
     fn push(&mut self, log: &ImuLog, s: usize, e: usize, from: [f64; 3], to: [f64; 3]) -> usize {
-        let local = self.steps.len();
+        let local = self.dt.len();
         for k in s..e {
             let dt = log.t[k + 1] - log.t[k];
             let w = log.gyro[k];
             let a = log.accel[k];
-            self.steps.push([w[0] * dt, w[1] * dt, w[2] * dt, dt]);
+            self.rot.push([w[0] * dt, w[1] * dt, w[2] * dt]);
+            self.dt.push(dt);
             self.force_dt
                 .push([a[0] / G0 * dt, a[1] / G0 * dt, a[2] / G0 * dt]);
         }
         // the epoch sample: its step is never taken (the next transition resets)
-        self.steps.push([0.0, 0.0, 0.0, 0.0]);
+        self.rot.push([0.0; 3]);
+        self.dt.push(0.0);
         self.force_dt.push([0.0; 3]);
         self.resets.push(Reset {
             sample: local,
@@ -620,7 +623,7 @@ impl TrackBuilder {
     }
 
     fn finish(self) -> (Track, Vec<[f64; 3]>) {
-        let n = self.steps.len();
+        let n = self.dt.len();
         let mut events = vec![[0u32; 2]; n];
         for ep in &self.epochs {
             events[ep.lo][0] += 1;
@@ -633,7 +636,8 @@ impl TrackBuilder {
         let m = self.epochs.len();
         (
             Track {
-                steps: self.steps,
+                rot: self.rot,
+                dt: self.dt,
                 epochs: self.epochs,
                 down_n: None,
                 filtered: false,

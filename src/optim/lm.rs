@@ -11,6 +11,45 @@
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
+/// Gauss-Newton normal equations of a residual vector: `r`, `JᵀJ` and `Jᵀr`.
+///
+/// Invariant: `jtj` is square and symmetric with as many columns as `jtr` has rows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Normal {
+    /// The residuals.
+    pub r: Vec<f64>,
+    /// `JᵀJ`.
+    pub jtj: DMatrix<f64>,
+    /// `Jᵀr`.
+    pub jtr: DVector<f64>,
+}
+
+impl Normal {
+    /// The normal equations of a held Jacobian `j` of the residuals `r`.
+    pub fn of_jacobian(r: Vec<f64>, j: &DMatrix<f64>) -> Self {
+        let jt = j.transpose();
+        let jtr = &jt * DVector::from_column_slice(&r);
+        Normal {
+            jtj: &jt * j,
+            jtr,
+            r,
+        }
+    }
+
+    /// The normal equations in the coordinates `y` with `x[cols[i]] = y[i] / scale[i]`:
+    /// the columns `cols` of J, column `i` scaled by `scale[i]`.
+    pub fn select_scaled(&self, cols: &[usize], scale: &[f64]) -> Self {
+        let n = cols.len();
+        Normal {
+            r: self.r.clone(),
+            jtj: DMatrix::from_fn(n, n, |a, b| {
+                self.jtj[(cols[a], cols[b])] * scale[a] * scale[b]
+            }),
+            jtr: DVector::from_fn(n, |a, _| self.jtr[cols[a]] * scale[a]),
+        }
+    }
+}
+
 /// A least-squares problem with an exact Jacobian.
 pub trait LeastSquares {
     /// Number of unknowns.
@@ -19,6 +58,13 @@ pub trait LeastSquares {
     fn residuals(&self, x: &[f64]) -> Vec<f64>;
     /// r(x) and its Jacobian ∂r/∂x (rows: residuals, columns: unknowns).
     fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>);
+    /// r(x) and the normal equations `JᵀJ`, `Jᵀr` (what LM steps from; by default from
+    /// [`LeastSquares::residuals_jacobian`], a problem with many residuals accumulates
+    /// them without holding J).
+    fn normal_equations(&self, x: &[f64]) -> Normal {
+        let (r, j) = self.residuals_jacobian(x);
+        Normal::of_jacobian(r, &j)
+    }
 }
 
 /// How LM keeps away from unidentifiable directions.
@@ -105,20 +151,16 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         _ => 0.0,
     };
     let mut x = x0.to_vec();
-    let (mut r, mut jac) = problem.residuals_jacobian(&x);
+    let mut normal = problem.normal_equations(&x);
     let mut evals = 1u64;
-    let mut cost = half_sq(&r) + prior_cost(&x);
+    let mut cost = half_sq(&normal.r) + prior_cost(&x);
     let mut mu = -1.0;
     let mut history = Vec::new();
     let mut converged = false;
     let mut iters = 0;
     while iters < opts.max_iters {
         iters += 1;
-        // Jᵀ lives only for these two products (a Jacobian of a long log is large)
-        let (mut a, mut g) = {
-            let jt = jac.transpose();
-            (&jt * &jac, &jt * DVector::from_column_slice(&r))
-        };
+        let (mut a, mut g) = (normal.jtj.clone(), normal.jtr.clone());
         if let Regularisation::Prior { weight, center } = &opts.regularisation {
             for k in 0..p {
                 a[(k, k)] += weight * weight;
@@ -171,10 +213,8 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
             converged = true;
             break;
         }
-        let rj = problem.residuals_jacobian(&x);
+        normal = problem.normal_equations(&x);
         evals += 1;
-        r = rj.0;
-        jac = rj.1;
     }
     let data_cost = half_sq(&problem.residuals(&x));
     evals += 1;

@@ -39,7 +39,7 @@ use crate::objective::{Objective, PoseObjective, NG};
 use crate::optim::{HistoryPoint, State};
 use crate::session::AccelModel;
 use pose_path::PoseRun;
-use prep::{choose_objective, prepare_log, PreparedLog, StaticSummary};
+use prep::{choose_objective, prepare_log_owned, PreparedLog, StaticSummary};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -113,6 +113,17 @@ pub fn calibrate_logs(logs: &[ImuLog], opts: &PipelineOptions) -> Result<RealCal
 pub fn calibrate_logs_observed(
     logs: &[ImuLog],
     opts: &PipelineOptions,
+    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+) -> Result<RealCalibration> {
+    calibrate_owned(logs.to_vec(), opts, observer)
+}
+
+/// [`calibrate_logs_observed`] on logs it may keep: each is prepared in place (no copy
+/// of its samples) and its samples are released as soon as its objective is built, so
+/// that a log is held once, then only as the objective's track.
+pub fn calibrate_owned(
+    logs: Vec<ImuLog>,
+    opts: &PipelineOptions,
     mut observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<RealCalibration> {
     let start = Instant::now();
@@ -133,15 +144,20 @@ pub fn calibrate_logs_observed(
             logs.len()
         )));
     }
-    let prepared: Vec<PreparedLog> = logs
-        .iter()
+    let mut prepared: Vec<PreparedLog> = logs
+        .into_iter()
+        .map(|mut l| {
+            // no calibration reads the magnetometer, temperature or depth columns
+            (l.mag, l.temp_c, l.md) = (None, None, None);
+            l
+        })
         .enumerate()
-        .map(|(i, l)| prepare_log(l, &opts.for_log(i)))
+        .map(|(i, l)| prepare_log_owned(l, &opts.for_log(i)))
         .collect::<Result<_>>()?;
     let (objective, reason) = choose_objective(&prepared, opts)?;
     let mut out = match objective {
-        ObjectiveKind::Gravity => gravity(&prepared[0], opts, reason, observer.take())?,
-        ObjectiveKind::Poses => poses(&prepared, opts, reason, observer.take())?,
+        ObjectiveKind::Gravity => gravity(&mut prepared[0], opts, reason, observer.take())?,
+        ObjectiveKind::Poses => poses(&mut prepared, opts, reason, observer.take())?,
     };
     out.elapsed_s = start.elapsed().as_secs_f64();
     out.calibration.elapsed_s = out.elapsed_s;
@@ -156,17 +172,27 @@ pub fn calibrate_with_settings(
     settings: &CalibrateSettings,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<(RealCalibration, serde_json::Value)> {
-    let opts = settings.pipeline_options(logs)?;
+    calibrate_with_settings_owned(logs.to_vec(), settings, observer)
+}
+
+/// [`calibrate_with_settings`] on logs it may keep ([`calibrate_owned`]: each log held
+/// once, its samples released once its objective is built).
+pub fn calibrate_with_settings_owned(
+    logs: Vec<ImuLog>,
+    settings: &CalibrateSettings,
+    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+) -> Result<(RealCalibration, serde_json::Value)> {
+    let opts = settings.pipeline_options(&logs)?;
     opts.calib.check()?;
-    let r = calibrate_logs_observed(logs, &opts, observer)?;
+    let first = logs.first().map(ImuLog::name).unwrap_or_default();
+    let r = calibrate_owned(logs, &opts, observer)?;
     if !(r.calibration.model.is_finite() && r.calibration.objective.is_finite()) {
         return Err(Error::bad_input(format!(
-            "{}: the calibration is not a number (a degenerate log): nothing written",
-            logs[0].name()
+            "{first}: the calibration is not a number (a degenerate log): nothing written"
         )));
     }
     let mut doc = r.to_json();
-    doc["log"] = serde_json::json!(logs[0].name());
+    doc["log"] = serde_json::json!(first);
     doc["objective_options"] = settings.gravity_objective.to_json();
     Ok((r, doc))
 }
@@ -178,12 +204,13 @@ pub fn params_text(doc: &serde_json::Value) -> Result<Vec<u8>> {
 
 /// The paper's objective on the prepared log.
 fn gravity(
-    log: &PreparedLog,
+    log: &mut PreparedLog,
     opts: &PipelineOptions,
     reason: String,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<RealCalibration> {
-    let obj = Objective::new(&log.prepared.log, &opts.gravity)?;
+    // the track is built from the prepared log's samples, which it takes over
+    let obj = Objective::new_owned(std::mem::take(&mut log.prepared.log), &opts.gravity)?;
     let mut calibration = calibrate(&obj, &opts.calib, observer)?;
     let mut implausible = None;
     let sv = calibration.model.p.singular_values();
@@ -225,15 +252,18 @@ fn gravity(
 
 /// The pose-to-pose calibration of every log.
 fn poses(
-    logs: &[PreparedLog],
+    logs: &mut [PreparedLog],
     opts: &PipelineOptions,
     reason: String,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<RealCalibration> {
-    let objs: Vec<Objective> = logs
-        .iter()
-        .map(|l| l.pose_objective(&opts.poses))
-        .collect::<Result<_>>()?;
+    let mut objs: Vec<Objective> = Vec::with_capacity(logs.len());
+    for l in logs.iter_mut() {
+        objs.push(l.pose_objective(&opts.poses)?);
+        // the pose objective holds its poses' statistics and its transitions' samples
+        l.prepared.log.release();
+    }
+    let logs = &*logs;
     let global = CalibOptions {
         budget: opts.global_budget(),
         ..opts.calib.clone()

@@ -5,7 +5,7 @@ use super::options::{ObjectiveChoice, ObjectiveKind, PipelineOptions};
 use crate::error::{Error, Result};
 use crate::imu::ImuLog;
 use crate::objective::{KnownTurn, Objective, PoseOptions, PoseSpan};
-use crate::session::{prepare, AccelModel, Prepared, Section, SectionKind};
+use crate::session::{prepare_owned, AccelModel, Prepared, Section, SectionKind};
 use serde::Serialize;
 
 /// The fewest pose-to-pose transitions for the pose objective (with fewer, a log is left
@@ -34,11 +34,17 @@ pub struct PreparedLog {
 /// Prepare `log`: clock, statics, and the accelerometer (fitted, or `opts.accel` when
 /// given).
 pub fn prepare_log(log: &ImuLog, opts: &PipelineOptions) -> Result<PreparedLog> {
+    prepare_log_owned(log.clone(), opts)
+}
+
+/// [`prepare_log`] of a log it may keep: prepared in place, no copy of the samples.
+pub fn prepare_log_owned(log: ImuLog, opts: &PipelineOptions) -> Result<PreparedLog> {
     let mut popts = opts.prepare.clone();
     if opts.accel.is_some() {
         popts.no_accel_fit = true;
     }
-    let mut prepared = prepare(log, &popts)?;
+    let name = log.name();
+    let mut prepared = prepare_owned(log, &popts)?;
     let accel = match &opts.accel {
         Some(m) => {
             m.apply_in_place(&mut prepared.log);
@@ -75,7 +81,7 @@ pub fn prepare_log(log: &ImuLog, opts: &PipelineOptions) -> Result<PreparedLog> 
         accel,
         poses,
         turns,
-        name: log.name(),
+        name,
         saturated: faults.saturated,
         prepared,
     })

@@ -25,13 +25,14 @@ use crate::imu::{
 use crate::model::ErrorModel;
 use crate::session::{
     AccelModel, ClockMode, ClockReport, ClockSegments, Numbering, RestTally, StaticOptions,
+    CLOCK_SEGMENT,
 };
 use crate::survey::{Station, StreamSurvey, SurveyOptions};
 use std::path::Path;
 
 /// The most samples a streaming command reads whole (and the chunk it holds otherwise):
 /// 2^18, 15 MB of samples with a magnetometer.
-pub const WHOLE_LIMIT: usize = 1 << 18;
+pub const WHOLE_LIMIT: usize = CLOCK_SEGMENT;
 
 /// What pass 1 found: the clock and the number of samples.
 #[derive(Clone, Debug)]
@@ -65,7 +66,7 @@ pub fn first_pass(
     name: &str,
     mut visit: impl FnMut(&ImuLog),
 ) -> Result<FirstPass> {
-    let mut clock = ClockSegments::new(&opts.clock, WHOLE_LIMIT)?;
+    let mut clock = ClockSegments::new(&opts.clock, CLOCK_SEGMENT)?;
     let mut span = (f64::NAN, f64::NAN);
     while let Some((first, c)) = chunks.next_chunk()? {
         if first == 0 {

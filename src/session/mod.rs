@@ -56,7 +56,7 @@ pub use clock::{analyse_clock, ClockMode, ClockOptions, ClockReport, Gap};
 pub use error::SessionError;
 pub use rest::RestTally;
 pub use sections::{parse_sections, read_sections, Axis, Section, SectionKind};
-pub use segments::{ClockSegments, Numbering};
+pub use segments::{ClockSegments, Numbering, CLOCK_SEGMENT};
 pub use statics::{
     detect_statics, NoiseFloor, StaticInterval, StaticOptions, StaticReport, Thresholds,
     PLAUSIBLE_BIAS_DEG_S,
@@ -136,9 +136,23 @@ pub fn prepare(log: &ImuLog, opts: &PrepareOptions) -> Result<Prepared, SessionE
 /// copy of the samples).
 pub fn prepare_owned(log: ImuLog, opts: &PrepareOptions) -> Result<Prepared, SessionError> {
     opts.check()?;
-    let clock = analyse_clock(&log, &opts.clock)?;
     let mut out = log;
-    clock.apply_in_place(&mut out)?;
+    let clock = if out.len() <= 2 * CLOCK_SEGMENT {
+        let c = analyse_clock(&out, &opts.clock)?;
+        c.apply_in_place(&mut out)?;
+        c
+    } else {
+        // a long log's clock in segments, as the streaming commands analyse it (the
+        // whole-log analysis holds several numbers a sample; this, two segments' worth)
+        error::check_log(&out, crate::imu::MIN_SAMPLES)?;
+        let mut seg = ClockSegments::new(&opts.clock, CLOCK_SEGMENT)?;
+        for chunk in out.t.chunks(CLOCK_SEGMENT) {
+            seg.push(chunk);
+        }
+        let c = seg.finish(&out.name())?;
+        Numbering::new(&c).fit_times(&c, 0, &mut out.t);
+        c
+    };
     let mut warnings: Vec<String> = clock
         .warnings
         .iter()
@@ -235,6 +249,49 @@ mod tests {
 
     fn norm(a: [f64; 3]) -> f64 {
         (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+    }
+
+    /// A log longer than two clock segments has its clock analysed in segments (as the
+    /// streaming commands do): the same drops as the whole-log analysis, fitted times
+    /// within a small fraction of the 1.2 ms jitter of it.
+    #[test]
+    fn a_long_logs_clock_is_analysed_in_segments() {
+        let n = 2 * CLOCK_SEGMENT + 5_000;
+        let mut rng = Rng::new(11);
+        let drops = [1_000, CLOCK_SEGMENT, 2 * CLOCK_SEGMENT + 17];
+        let mut num = 0u64;
+        let t: Vec<f64> = (0..n)
+            .map(|k| {
+                if drops.contains(&k) {
+                    num += 2;
+                }
+                num += 1;
+                0.01 * (num - 1) as f64 + 0.004 * rng.uniform()
+            })
+            .collect();
+        let log = ImuLog {
+            t,
+            gyro: vec![[0.0; 3]; n],
+            accel: vec![[0.0, 0.0, -G0]; n],
+            ..Default::default()
+        };
+        let whole = analyse_clock(&log, &ClockOptions::default()).unwrap();
+        let p = prepare(&log, &PrepareOptions::default()).unwrap();
+        assert_eq!(p.clock.applied, ClockMode::Fit);
+        assert!(p.clock.sample_numbers.is_empty(), "analysed in segments");
+        let gaps = |c: &ClockReport| -> Vec<(usize, u64)> {
+            c.gaps.iter().map(|g| (g.after_sample, g.missing)).collect()
+        };
+        assert_eq!(gaps(&p.clock), gaps(&whole));
+        let mut fitted = log.clone();
+        whole.apply_in_place(&mut fitted).unwrap();
+        let worst = fitted
+            .t
+            .iter()
+            .zip(&p.log.t)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 2e-5, "{worst}");
     }
 
     /// The real Ferraris log end to end, with detected statics and with its sections.

@@ -27,6 +27,10 @@
 use super::clock::{analyse_times, decide_span, ClockMode, ClockOptions, ClockReport, Gap};
 use super::error::SessionError;
 
+/// The segment of a long log's clock analysis, samples (2^18: what the streaming
+/// commands read at once); a log of at most twice this is analysed whole.
+pub const CLOCK_SEGMENT: usize = 1 << 18;
+
 /// One segment's analysis, reduced to what the join needs.
 #[derive(Clone, Debug)]
 struct Segment {

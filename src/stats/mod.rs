@@ -5,15 +5,18 @@
 //! - [`signed_rank`]: Wilcoxon's signed-rank test (paired items).
 //! - [`autocorr`]: the integrated autocorrelation time of a series;
 //! - [`dist`]: log-gamma, the incomplete beta function and the F distribution's tail;
-//! - [`allan`]: the overlapping Allan deviation and the noise terms on its slopes.
+//! - [`allan`]: the overlapping Allan deviation and the noise terms on its slopes;
+//! - [`select`]: the k-th smallest of a series without a copy (radix selection).
 
 pub mod allan;
 pub mod autocorr;
 pub mod dist;
 pub mod samples;
+pub mod select;
 pub mod signed_rank;
 
 pub use autocorr::integrated_autocorr_time;
 pub use dist::{chi2_survival, f_survival, gamma_q, inc_beta, ln_gamma};
 pub use samples::*;
+pub use select::{kth_smallest, upper_median};
 pub use signed_rank::signed_rank_z;
