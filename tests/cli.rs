@@ -686,7 +686,8 @@ fn the_real_log_round_trips_through_params_json() {
         v["objective_deg"].as_f64().unwrap(),
         doc["objective_deg"].as_f64().unwrap(),
     );
-    assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
+    // exactly: params.json's numbers round-trip (serde_json's float_roundtrip)
+    assert_eq!(got.to_bits(), want.to_bits(), "{got} vs {want}");
     // compensate applies P, b, G and the accelerometer: at rest in imucal's six poses
     // the rate is zero to the statics' noise (calibrate's own check: < 0.005 deg/s),
     // and the three known turns integrate to 360 deg (within 0.001 deg)
@@ -743,7 +744,8 @@ fn the_real_log_round_trips_through_params_json() {
         v["objective_deg"].as_f64().unwrap(),
         doc["objective_deg"].as_f64().unwrap(),
     );
-    assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
+    // exactly: params.json's numbers round-trip (serde_json's float_roundtrip)
+    assert_eq!(got.to_bits(), want.to_bits(), "{got} vs {want}");
 }
 
 #[test]

@@ -3,15 +3,14 @@
 
 use crate::log::{Log, Logs};
 use crate::util::{gravity_settings, source, to_object, Kw, OrPy};
-use gyrocomp::cli::args::{ClockArg, ObjectiveArg};
 use gyrocomp::imu::ImuLog;
-use gyrocomp::model::ErrorModel;
-use gyrocomp::pipeline::apply::{apply_calibration, Applied, ApplyOptions};
+use gyrocomp::pipeline::apply::{Applied, ApplyOptions};
 use gyrocomp::pipeline::evaluate::{evaluate_objective, log_span, ObjectiveSettings};
+use gyrocomp::pipeline::ObjectiveChoice;
 use gyrocomp::pipeline::Params;
+use gyrocomp::session::ClockMode;
 use gyrocomp::session::ClockOptions;
-use gyrocomp::survey::{compare_at_rest, depth_csv, survey_by_depth, to_csv, SurveyOptions};
-use gyrocomp::Error;
+use gyrocomp::survey::{compare_at_rest, depth_csv, to_csv, SurveyOptions};
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -49,13 +48,13 @@ pub fn objective<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let mut kw = Kw::new("objective", options)?;
-    let which: ObjectiveArg = kw.choice("objective", ObjectiveArg::Auto)?;
+    let which = kw.choice("objective", ObjectiveChoice::Auto)?;
     let sections = kw
         .raw("sections")?
         .map(|s| source(&s, "<sections>"))
         .transpose()?;
     let s = ObjectiveSettings {
-        objective: which.into(),
+        objective: which,
         gravity: gravity_settings(&mut kw)?,
         sections,
     };
@@ -80,10 +79,10 @@ pub fn objective<'py>(
 
 /// How a params input is applied (``clock``, ``rebias``, ``no_accel``, ``latitude``).
 fn apply_options(kw: &mut Kw<'_>) -> PyResult<ApplyOptions> {
-    let clock: ClockArg = kw.choice("clock", ClockArg::Auto)?;
+    let clock = kw.choice("clock", ClockMode::Auto)?;
     Ok(ApplyOptions {
         clock: ClockOptions {
-            mode: clock.into(),
+            mode: clock,
             ..ClockOptions::default()
         },
         rebias: kw.or("rebias", false)?,
@@ -94,20 +93,14 @@ fn apply_options(kw: &mut Kw<'_>) -> PyResult<ApplyOptions> {
 }
 
 /// The log with the params applied (clock, accel block, rebias), as ``gyrocomp
-/// compensate`` and ``survey`` apply a params file.
+/// compensate`` and ``survey`` apply a params file (the library's
+/// [`gyrocomp::pipeline::source::apply_params`], the command line's too).
 fn applied(
     raw: &ImuLog,
     params: Option<&Params>,
     opts: &ApplyOptions,
 ) -> gyrocomp::Result<Applied> {
-    if opts.rebias && params.is_none() {
-        return Err(Error::bad_input(
-            "--rebias needs --params (it keeps P and G from them)",
-        ));
-    }
-    let model = params.map_or_else(ErrorModel::nominal, |p| p.model);
-    let accel = params.map(Params::accel).transpose()?.flatten();
-    apply_calibration(raw, &model, accel.as_ref(), opts)
+    gyrocomp::pipeline::source::apply_params(raw.clone(), params, opts)
 }
 
 /// A compensated log: what ``gyrocomp compensate`` writes, and what it did.
@@ -261,26 +254,14 @@ pub fn survey<'py>(
     let logs = one_log(log, &mut kw)?;
     kw.finish()?;
     // the command line's checks and messages
-    if !(every > 0.0 && every.is_finite()) {
-        return Err(PyValueError::new_err(format!(
-            "--every must be > 0 s, got {every}"
-        )));
-    }
-    if !(accel_window >= 0.0 && accel_window.is_finite()) {
-        return Err(PyValueError::new_err(format!(
-            "--accel-window must be >= 0 s, got {accel_window}"
-        )));
-    }
+    let sopts = gyrocomp::pipeline::settings::survey_options(
+        every,
+        accel_window,
+        align_window,
+        opts.latitude_deg,
+    )
+    .py()?;
     let params = params.map(crate::util::params).transpose()?;
-    let sopts = SurveyOptions {
-        every_s: every,
-        accel_window_s: accel_window,
-        align: gyrocomp::attitude::AlignOptions {
-            window_s: align_window,
-            use_mag: true,
-        },
-        latitude_deg: opts.latitude_deg,
-    };
     let raw = &logs.slice()[0];
     let (doc, csv) = py
         .detach(|| -> gyrocomp::Result<(serde_json::Value, String)> {
@@ -289,23 +270,7 @@ pub fn survey<'py>(
                 "notes": ap.notes, "warnings": ap.warnings,
             });
             if let Some(m) = every_m {
-                if !(m > 0.0 && m.is_finite()) {
-                    return Err(Error::bad_input(format!(
-                        "--every-m must be > 0 m, got {m}"
-                    )));
-                }
-                if ap.log.md.is_none() {
-                    return Err(Error::bad_input(format!(
-                        "{}: --every-m needs a measured-depth column (md, md_m, md_ft, depth, ...)",
-                        ap.log.name()
-                    )));
-                }
-                let st = survey_by_depth(&ap.log, &ap.model, &sopts, m).ok_or_else(|| {
-                    Error::bad_input(format!(
-                        "{}: fewer than two stations every {m} m of measured depth",
-                        ap.log.name()
-                    ))
-                })?;
+                let st = gyrocomp::pipeline::settings::depth_survey(&ap.log, &ap.model, &sopts, m)?;
                 let l = &st[st.len() - 1];
                 doc["every_m"] = serde_json::json!(m);
                 doc["last"] = serde_json::json!({ "md_m": l.md_m, "raw": l.raw_pos,

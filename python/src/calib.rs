@@ -278,17 +278,8 @@ pub fn calibrate_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let r = gyrocomp::pipeline::ReadSettings::default();
     let (g, o) = (&s.gravity_objective, &s.optim);
     let d = PyDict::new(py);
-    let objective: gyrocomp::cli::args::ObjectiveArg = match s.objective {
-        gyrocomp::pipeline::ObjectiveChoice::Auto => gyrocomp::cli::args::ObjectiveArg::Auto,
-        gyrocomp::pipeline::ObjectiveChoice::Gravity => gyrocomp::cli::args::ObjectiveArg::Eq5,
-        gyrocomp::pipeline::ObjectiveChoice::Poses => gyrocomp::cli::args::ObjectiveArg::Poses,
-    };
-    let clock = match s.clock {
-        gyrocomp::session::ClockMode::Auto => "auto",
-        gyrocomp::session::ClockMode::AsIs => "as-is",
-        gyrocomp::session::ClockMode::Fit => "fit",
-    };
-    d.set_item("objective", choice_name(&objective))?;
+    let clock = choice_name(&s.clock);
+    d.set_item("objective", choice_name(&s.objective))?;
     d.set_item("sections", py.None())?;
     d.set_item("accel_params", py.None())?;
     d.set_item("no_accel_fit", s.no_accel_fit)?;

@@ -205,17 +205,15 @@ pub fn calibrate_settings(kw: &mut Kw<'_>, n_logs: usize) -> PyResult<CalibrateS
         .raw("accel_params")?
         .map(|a| source(&a, "<accel_params>"))
         .transpose()?;
-    let clock: gyrocomp::cli::args::ClockArg =
-        kw.choice("clock", gyrocomp::cli::args::ClockArg::Auto)?;
-    let objective: gyrocomp::cli::args::ObjectiveArg =
-        kw.choice("objective", gyrocomp::cli::args::ObjectiveArg::Auto)?;
+    let clock = kw.choice("clock", d.clock)?;
+    let objective = kw.choice("objective", d.objective)?;
     Ok(CalibrateSettings {
-        objective: objective.into(),
+        objective,
         gravity_objective: gravity_settings(kw)?,
         sections,
         accel_params,
         no_accel_fit: kw.or("no_accel_fit", d.no_accel_fit)?,
-        clock: clock.into(),
+        clock,
         gravity_m_s2: kw.get("gravity")?,
         method: kw.choice("method", d.method)?,
         seed: kw.or("seed", d.seed)?,

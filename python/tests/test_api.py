@@ -140,8 +140,8 @@ def test_simulate_takes_the_command_lines_options():
     same_tool = gyrocomp.simulate("drilling", seed=2, duration_s=60, connection_at_s=30, connection_s=10, rpm=80.0, mag=True,
                                   truth=sim.truth)
     # the same tool (its S and bias read back from truth.json's numbers, as `--truth` reads
-    # them: to the last bit or so)
-    assert np.allclose(same_tool.log.gyro, sim.log.gyro, rtol=0, atol=1e-12)
+    # them: exactly)
+    assert np.array_equal(same_tool.log.gyro, sim.log.gyro)
     assert "--duration-s" in gyrocomp.simulate_options("drilling")
 
 

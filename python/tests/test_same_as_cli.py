@@ -124,8 +124,8 @@ def test_compensate_objective_survey_and_allan(cli, at_root, tmp_path):
     mine = gyrocomp.objective(log, cal, sections=SECTIONS)
     assert {k: mine[k] for k in j} == j
     # the params' model read back from JSON text (serde_json's parse, as the command line
-    # reads params.json) reproduces objective_deg to the last bits
-    assert mine["objective_deg"] == pytest.approx(cal.objective_deg, rel=1e-14)
+    # reads params.json, exact both ways) reproduces objective_deg to the bit
+    assert mine["objective_deg"] == cal.objective_deg
     j = json.loads(run(cli, "objective", SESSION, *REAL_ARGS, "--objective", "eq5", "--json").stdout)
     mine = gyrocomp.objective(log, objective="eq5")
     assert {k: mine[k] for k in j} == j

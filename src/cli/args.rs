@@ -138,40 +138,19 @@ impl LogArgs {
     }
 }
 
-/// What to do with the log's time stamps.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ClockArg {
-    /// Fit t = a + T i when the steps jitter around an evident uniform rate, else keep.
-    Auto,
-    /// Keep the times as they are.
-    AsIs,
-    /// Always fit the uniform clock (an error if the times are not uniform).
-    Fit,
-}
-
-impl From<ClockArg> for ClockMode {
-    fn from(c: ClockArg) -> Self {
-        match c {
-            ClockArg::Auto => ClockMode::Auto,
-            ClockArg::AsIs => ClockMode::AsIs,
-            ClockArg::Fit => ClockMode::Fit,
-        }
-    }
-}
-
 /// The clock option of every command that reads a real log.
 #[derive(Args, Debug, Clone)]
 pub struct ClockArgs {
     /// The time stamps: auto (fit a jittery uniform clock), as-is, fit.
     #[arg(long, value_enum, default_value = "auto")]
-    pub clock: ClockArg,
+    pub clock: ClockMode,
 }
 
 impl ClockArgs {
     /// The clock step's options.
     pub fn options(&self) -> ClockOptions {
         ClockOptions {
-            mode: self.clock.into(),
+            mode: self.clock,
             ..ClockOptions::default()
         }
     }
@@ -276,7 +255,7 @@ pub struct ObjectiveCmd {
     /// Which objective: eq5 (the paper's), poses (pose to pose), or auto: the one the
     /// params file records (`objective.kind`), eq5 without one.
     #[arg(long = "objective", value_enum, default_value = "auto")]
-    pub objective_kind: ObjectiveArg,
+    pub objective_kind: ObjectiveChoice,
     /// Sections file (imucal's JSON) for the pose objective; its static sections are the
     /// poses (give the one `calibrate` was given).
     #[arg(long)]
@@ -406,27 +385,6 @@ impl OptimArgs {
     }
 }
 
-/// Which objective `calibrate` minimises.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ObjectiveArg {
-    /// Pose to pose when every log rests in enough static poses, else eq. 5.
-    Auto,
-    /// The paper's eq. 5: gravity carried from the start of the log.
-    Eq5,
-    /// Pose to pose: gravity carried from each static pose to the next.
-    Poses,
-}
-
-impl From<ObjectiveArg> for ObjectiveChoice {
-    fn from(o: ObjectiveArg) -> Self {
-        match o {
-            ObjectiveArg::Auto => ObjectiveChoice::Auto,
-            ObjectiveArg::Eq5 => ObjectiveChoice::Gravity,
-            ObjectiveArg::Poses => ObjectiveChoice::Poses,
-        }
-    }
-}
-
 /// `gyrocomp calibrate`.
 #[derive(Args, Debug)]
 pub struct CalibrateCmd {
@@ -439,7 +397,7 @@ pub struct CalibrateCmd {
     pub read: ReadArgs,
     /// The objective: auto, eq5, poses.
     #[arg(long = "objective", value_enum, default_value = "auto")]
-    pub objective_kind: ObjectiveArg,
+    pub objective_kind: ObjectiveChoice,
     /// Eq. 5's options.
     #[command(flatten)]
     pub objective: ObjectiveArgs,
@@ -482,12 +440,12 @@ impl CalibrateCmd {
     /// read, and the output).
     pub fn settings(&self) -> CalibrateSettings {
         CalibrateSettings {
-            objective: self.objective_kind.into(),
+            objective: self.objective_kind,
             gravity_objective: self.objective.settings(),
             sections: self.sections.iter().cloned().map(Source::File).collect(),
             accel_params: self.accel_params.clone().map(Source::File),
             no_accel_fit: self.no_accel_fit,
-            clock: self.clock.clock.into(),
+            clock: self.clock.clock,
             gravity_m_s2: self.gravity.gravity,
             method: self.method,
             seed: self.seed,

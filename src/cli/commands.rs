@@ -90,7 +90,7 @@ fn objective(a: ObjectiveCmd) -> Result<()> {
         .map(|p| Params::read(&Source::File(p)))
         .transpose()?;
     let s = ObjectiveSettings {
-        objective: a.objective_kind.into(),
+        objective: a.objective_kind,
         gravity: a.objective.settings(),
         sections: a.sections.clone().map(Source::File),
     };
@@ -176,16 +176,6 @@ fn apply_setup(
     apply: &ApplyArgs,
     latitude: Option<f64>,
 ) -> Result<(ErrorModel, Option<AccelModel>, ApplyOptions)> {
-    let model = load_model(params)?;
-    let accel = match params {
-        Some(p) => load_accel(p)?,
-        None => None,
-    };
-    if apply.rebias && params.is_none() {
-        return Err(Error::bad_input(
-            "--rebias needs --params (it keeps P and G from them)",
-        ));
-    }
     let opts = ApplyOptions {
         clock: apply.clock.options(),
         rebias: apply.rebias,
@@ -193,6 +183,10 @@ fn apply_setup(
         latitude_deg: latitude,
         ..ApplyOptions::default()
     };
+    let params = params
+        .map(|p| Params::read(&Source::File(p.to_path_buf())))
+        .transpose()?;
+    let (model, accel) = crate::pipeline::source::apply_setup(params.as_ref(), &opts)?;
     Ok((model, accel, opts))
 }
 
@@ -273,28 +267,13 @@ fn compensate(a: CompensateCmd) -> Result<()> {
 }
 
 fn survey_cmd(a: SurveyCmd) -> Result<()> {
-    if !(a.every > 0.0 && a.every.is_finite()) {
-        return Err(Error::bad_input(format!(
-            "--every must be > 0 s, got {}",
-            a.every
-        )));
-    }
-    if !(a.accel_window >= 0.0 && a.accel_window.is_finite()) {
-        return Err(Error::bad_input(format!(
-            "--accel-window must be >= 0 s, got {}",
-            a.accel_window
-        )));
-    }
+    let opts = crate::pipeline::settings::survey_options(
+        a.every,
+        a.accel_window,
+        a.align_window,
+        a.latitude,
+    )?;
     check_out(&a.out)?;
-    let opts = SurveyOptions {
-        every_s: a.every,
-        accel_window_s: a.accel_window,
-        align: crate::attitude::AlignOptions {
-            window_s: a.align_window,
-            use_mag: true,
-        },
-        latitude_deg: a.latitude,
-    };
     let truth = a.truth.as_deref().map(read_truth).transpose()?;
     let whole = a.apply.rebias || a.every_m.is_some();
     let (st, t0) = match read_bounded(&a.log, whole)? {
@@ -387,23 +366,7 @@ fn depth_survey(
     opts: &SurveyOptions,
     every_m: f64,
 ) -> Result<()> {
-    if !(every_m > 0.0 && every_m.is_finite()) {
-        return Err(Error::bad_input(format!(
-            "--every-m must be > 0 m, got {every_m}"
-        )));
-    }
-    if log.md.is_none() {
-        return Err(Error::bad_input(format!(
-            "{}: --every-m needs a measured-depth column (md, md_m, md_ft, depth, ...)",
-            log.name()
-        )));
-    }
-    let st = crate::survey::survey_by_depth(log, model, opts, every_m).ok_or_else(|| {
-        Error::bad_input(format!(
-            "{}: fewer than two stations every {every_m} m of measured depth",
-            log.name()
-        ))
-    })?;
+    let st = crate::pipeline::settings::depth_survey(log, model, opts, every_m)?;
     write_atomic(&a.out, crate::survey::depth_csv(&st).as_bytes())
         .map_err(|e| Error::io(&a.out, "cannot write", e))?;
     let (f, l) = (&st[0], &st[st.len() - 1]);

@@ -6,6 +6,8 @@ use crate::calibrate::{ImoaReference, LmMode, MethodKind};
 use crate::imu::{AccelUnit, GyroUnit};
 use crate::objective::Aggregate;
 use crate::optim::Eq6Form;
+use crate::pipeline::ObjectiveChoice;
+use crate::session::ClockMode;
 use crate::sim::Grade;
 use clap::builder::PossibleValue;
 use clap::ValueEnum;
@@ -56,6 +58,18 @@ value_enum!(Eq6Form {
     Printed => "printed", "as printed: β = |g_b| / |ĝ_b|, which is 1 for every candidate";
 });
 
+value_enum!(ClockMode {
+    Auto => "auto", "fit t = a + T i when the steps jitter around an evident uniform rate, else keep";
+    AsIs => "as-is", "keep the times as they are";
+    Fit => "fit", "always fit the uniform clock (an error if the times are not uniform)";
+});
+
+value_enum!(ObjectiveChoice {
+    Auto => "auto", "pose to pose when every log rests in enough static poses, else eq. 5";
+    Gravity => "eq5", "the paper's eq. 5: gravity carried from the start of the log";
+    Poses => "poses", "pose to pose: gravity carried from each static pose to the next";
+});
+
 value_enum!(Grade {
     Mwd => "mwd", "an MWD tool's MEMS IMU, calibrated accelerometer";
     Consumer => "consumer", "a consumer IMU: uncalibrated accelerometer, g-sensitive gyro";
@@ -90,6 +104,8 @@ mod tests {
         round::<Eq6Form>();
         round::<MethodKind>();
         round::<Grade>();
+        round::<ClockMode>();
+        round::<ObjectiveChoice>();
         assert_eq!(
             MethodKind::from_str("imoa+lm", false).unwrap(),
             MethodKind::ImoaLm

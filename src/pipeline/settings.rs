@@ -429,6 +429,62 @@ pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Sen
     Ok(pool.install(f))
 }
 
+/// The survey's options from what a user gives (`every_s` > 0, `accel_window_s` >= 0,
+/// both finite), with the command line's messages.
+pub fn survey_options(
+    every_s: f64,
+    accel_window_s: f64,
+    align_window_s: f64,
+    latitude_deg: Option<f64>,
+) -> Result<crate::survey::SurveyOptions> {
+    if !(every_s > 0.0 && every_s.is_finite()) {
+        return Err(Error::bad_input(format!(
+            "--every must be > 0 s, got {every_s}"
+        )));
+    }
+    if !(accel_window_s >= 0.0 && accel_window_s.is_finite()) {
+        return Err(Error::bad_input(format!(
+            "--accel-window must be >= 0 s, got {accel_window_s}"
+        )));
+    }
+    Ok(crate::survey::SurveyOptions {
+        every_s,
+        accel_window_s,
+        align: AlignOptions {
+            window_s: align_window_s,
+            use_mag: true,
+        },
+        latitude_deg,
+    })
+}
+
+/// The stations every `every_m` metres of `log`'s measured depth (a positive finite
+/// spacing, a depth column and at least two stations, else the command line's messages).
+pub fn depth_survey(
+    log: &ImuLog,
+    model: &crate::model::ErrorModel,
+    opts: &crate::survey::SurveyOptions,
+    every_m: f64,
+) -> Result<Vec<crate::survey::DepthStation>> {
+    if !(every_m > 0.0 && every_m.is_finite()) {
+        return Err(Error::bad_input(format!(
+            "--every-m must be > 0 m, got {every_m}"
+        )));
+    }
+    if log.md.is_none() {
+        return Err(Error::bad_input(format!(
+            "{}: --every-m needs a measured-depth column (md, md_m, md_ft, depth, ...)",
+            log.name()
+        )));
+    }
+    crate::survey::survey_by_depth(log, model, opts, every_m).ok_or_else(|| {
+        Error::bad_input(format!(
+            "{}: fewer than two stations every {every_m} m of measured depth",
+            log.name()
+        ))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,8 +7,9 @@
 //! [`super::apply::load_accel`] reads it), so a calibration handed on in memory gives
 //! the bits a params.json on disk gives.
 
-use super::apply::{load_accel, read_json};
+use super::apply::{apply_calibration_owned, load_accel, read_json, Applied, ApplyOptions};
 use crate::error::{Error, Result};
+use crate::imu::ImuLog;
 use crate::model::{ErrorModel, ModelError};
 use crate::session::{parse_sections, read_sections, AccelModel, Section};
 use std::path::PathBuf;
@@ -108,6 +109,31 @@ pub fn accel_block(doc: &serde_json::Value, name: &str) -> Result<Option<AccelMo
         ))
     })?;
     Ok(Some(m))
+}
+
+/// The model and accelerometer block of applying `params` (none: the nominal gyro and no
+/// accelerometer block) with `opts`, checked as every front end checks them (`rebias`
+/// keeps P and G from the params, so it needs them).
+pub fn apply_setup(
+    params: Option<&Params>,
+    opts: &ApplyOptions,
+) -> Result<(ErrorModel, Option<AccelModel>)> {
+    if opts.rebias && params.is_none() {
+        return Err(Error::bad_input(
+            "--rebias needs --params (it keeps P and G from them)",
+        ));
+    }
+    let model = params.map_or_else(ErrorModel::nominal, |p| p.model);
+    let accel = params.map(Params::accel).transpose()?.flatten();
+    Ok((model, accel))
+}
+
+/// `raw` with `params` applied ([`apply_setup`], then
+/// [`super::apply::apply_calibration_owned`]): what `gyrocomp compensate` and `survey`
+/// and the Python package's `compensate` and `survey` use.
+pub fn apply_params(raw: ImuLog, params: Option<&Params>, opts: &ApplyOptions) -> Result<Applied> {
+    let (model, accel) = apply_setup(params, opts)?;
+    apply_calibration_owned(raw, &model, accel.as_ref(), opts)
 }
 
 #[cfg(test)]

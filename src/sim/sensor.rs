@@ -494,8 +494,8 @@ mod tests {
             "noise": s.noise,
         });
         let back = Sensor::from_truth_json(&j.to_string()).unwrap();
-        // serde_json's float parsing may differ from the printed value in the last bit
-        assert!((back.s - s.s).norm() < 1e-15 && (back.bias_rad_s - s.bias_rad_s).norm() < 1e-17);
+        // exactly: serde_json parses what it prints to the bit (float_roundtrip)
+        assert_eq!((back.s, back.bias_rad_s), (s.s, s.bias_rad_s));
         assert_eq!(back.noise, s.noise);
         assert!(Sensor::from_truth_json("{\"S\": 1}").is_err());
         let singular =
