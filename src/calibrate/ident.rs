@@ -6,7 +6,6 @@ use super::refine::NUIS_SCALE;
 use super::scaled::Bounds;
 use crate::model::{NQ, Q_NAMES};
 use crate::objective::{Objective, NNUIS};
-use crate::optim::lm::Normal;
 use crate::stats::integrated_autocorr_time;
 use nalgebra::{DMatrix, SymmetricEigen};
 use serde::Serialize;
@@ -73,52 +72,28 @@ pub fn identifiability(
     se_limit: f64,
 ) -> Identifiability {
     let nuisance = !active.is_empty();
-    // the normal equations, accumulated without holding the Jacobian (3 rows an epoch)
-    let full = obj.normal_equations(q, att, nuisance);
+    // the Jacobian's triangular factor, accumulated epoch by epoch (J = Q R: R has J's
+    // singular values and right singular vectors, and Q is orthonormal, so projecting
+    // the nuisance columns out of R's is projecting them out of J's); the Jacobian
+    // itself (3 rows an epoch) is never held
+    let mut cols: Vec<usize> = (0..NQ).collect();
+    cols.extend(active.iter().map(|&k| NQ + k));
+    let (r, qr) = obj.r_factor(q, att, &cols);
     let h = bounds.half_widths();
-    let qcols: Vec<usize> = (0..NQ).collect();
-    let mut ata = full.select_scaled(&qcols, &h).jtj;
+    let mut rf = qr.r;
+    for (c, mut col) in rf.column_iter_mut().enumerate() {
+        col *= if c < NQ { h[c] } else { NUIS_SCALE };
+    }
+    let mut jq = rf.columns(0, NQ).into_owned();
     if nuisance {
-        let acols: Vec<usize> = active.iter().map(|&k| NQ + k).collect();
-        let scale = vec![NUIS_SCALE; acols.len()];
-        let mut cols = qcols.clone();
-        cols.extend(&acols);
-        let mut sc = h.to_vec();
-        sc.extend(&scale);
-        let both = full.select_scaled(&cols, &sc).jtj;
-        ata = schur_out(&both, NQ);
+        let ja = rf.columns(NQ, active.len()).into_owned();
+        project_out(&mut jq, &ja);
     }
     let names: Vec<&str> = Q_NAMES.to_vec();
-    let tau = residual_correlation_time(obj, &full.r);
-    let mut id = report_gram(&full.r, ata, &h, &names, se_limit, nuisance);
+    let tau = residual_correlation_time(obj, &r);
+    let mut id = report(&r, &jq, &h, &names, se_limit, nuisance);
     id.inflate(tau);
     id
-}
-
-/// What the Gram matrix `[[A_qq, A_qa], [A_aq, A_aa]]` of the columns `[Jq, Ja]` (the
-/// first `nq` being Jq) leaves of Jq's once Ja's unknowns are projected out:
-/// `A_qq - A_qa A_aa⁺ A_aq`, the Gram matrix of `(I - Ja Ja⁺) Jq` ([`project_out`] on the
-/// normal equations; the pseudo-inverse drops the directions of `A_aa` below 1e-18 of its
-/// largest eigenvalue, the square of `project_out`'s singular-value cut).
-pub fn schur_out(both: &DMatrix<f64>, nq: usize) -> DMatrix<f64> {
-    let na = both.ncols() - nq;
-    let aqq = both.view((0, 0), (nq, nq)).into_owned();
-    if na == 0 {
-        return aqq;
-    }
-    let aqa = both.view((0, nq), (nq, na)).into_owned();
-    let aaa = both.view((nq, nq), (na, na)).into_owned();
-    let eig = SymmetricEigen::new(aaa);
-    let lmax = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
-    let mut out = aqq;
-    for (k, &l) in eig.eigenvalues.iter().enumerate() {
-        if lmax > 0.0 && l > 1e-18 * lmax {
-            let u = &aqa * eig.eigenvectors.column(k);
-            out -= &u * u.transpose() / l;
-        }
-    }
-    // symmetric to the last bit (the eigen-decomposition and the SE read it so)
-    (&out + out.transpose()) * 0.5
 }
 
 /// The identifiability report of a residual vector `r` and its Jacobian `jq` in scaled
@@ -133,20 +108,8 @@ pub fn report(
     se_limit: f64,
     with_nuisance: bool,
 ) -> Identifiability {
-    report_gram(r, jq.transpose() * jq, h, names, se_limit, with_nuisance)
-}
-
-/// [`report`] from the Gram matrix `JqᵀJq` instead of the Jacobian.
-pub fn report_gram(
-    r: &[f64],
-    jtj: DMatrix<f64>,
-    h: &[f64],
-    names: &[&str],
-    se_limit: f64,
-    with_nuisance: bool,
-) -> Identifiability {
-    let np = jtj.ncols();
-    let spec = spectrum(jtj, 0.0);
+    let np = jq.ncols();
+    let spec = spectrum_of(jq);
     let m = r.len();
     let dof = m.saturating_sub(np).max(1);
     let sigma2 = r.iter().map(|v| v * v).sum::<f64>() / dof as f64;
@@ -291,12 +254,17 @@ impl Identifiability {
     }
 }
 
-/// The normal equations at `q` (nuisance values zero and fixed) in the optimisers'
-/// scaled coordinates: the Q columns scaled by the box half-widths.
-pub fn scaled_normal(obj: &Objective, q: &[f64; NQ], bounds: &Bounds) -> Normal {
+/// The residuals at `q` (nuisance values zero and fixed) and their Jacobian's
+/// triangular factor in the optimisers' scaled coordinates (the Q columns scaled by the
+/// box half-widths): `R` with `RᵀR = JᵀJ`, `p × p`, accumulated without holding J.
+pub fn scaled_factor(obj: &Objective, q: &[f64; NQ], bounds: &Bounds) -> (Vec<f64>, DMatrix<f64>) {
     let cols: Vec<usize> = (0..NQ).collect();
-    obj.normal_equations(q, &[0.0; NNUIS], false)
-        .select_scaled(&cols, &bounds.half_widths())
+    let (r, qr) = obj.r_factor(q, &[0.0; NNUIS], &cols);
+    let mut rf = qr.r;
+    for (mut col, h) in rf.column_iter_mut().zip(bounds.half_widths()) {
+        col *= h;
+    }
+    (r, rf)
 }
 
 /// The spectrum of a Gauss-Newton matrix `JᵀJ`, in descending order.
@@ -313,6 +281,35 @@ pub struct Spectrum {
     pub vectors: DMatrix<f64>,
     /// How many directions pass the relative threshold.
     pub identifiable: usize,
+}
+
+/// The spectrum of `JᵀJ` from an SVD of `J` itself (or of any matrix with its Gram
+/// matrix, such as its triangular factor R), without the squared condition number of
+/// forming `JᵀJ`: the weakest directions' singular values and vectors keep their
+/// accuracy. Counts nothing as identifiable (`identifiable` is 0); a `J` with fewer rows
+/// than columns goes through [`spectrum`] (its null space needs the full eigenbasis).
+pub fn spectrum_of(j: &DMatrix<f64>) -> Spectrum {
+    let n = j.ncols();
+    if j.nrows() < n {
+        return spectrum(j.transpose() * j, 0.0);
+    }
+    let svd = j.clone().svd(false, true);
+    let Some(vt) = svd.v_t else {
+        return spectrum(j.transpose() * j, 0.0);
+    };
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
+    let singular_values: Vec<f64> = order.iter().map(|&i| svd.singular_values[i]).collect();
+    let mut vectors = DMatrix::zeros(n, n);
+    for (c, &i) in order.iter().enumerate() {
+        vectors.set_column(c, &vt.row(i).transpose());
+    }
+    Spectrum {
+        eigenvalues: singular_values.iter().map(|s| s * s).collect(),
+        singular_values,
+        vectors,
+        identifiable: 0,
+    }
 }
 
 /// Eigen-decompose `JᵀJ` and count the directions with `σ > rel σ_max`.
@@ -344,26 +341,53 @@ pub fn spectrum(jtj: DMatrix<f64>, rel: f64) -> Spectrum {
 mod tests {
     use super::*;
 
-    /// Projecting Ja out of Jq and then forming the Gram matrix equals the Schur
-    /// complement of the Gram matrix of both, also with a column Ja cannot see (zero).
+    /// The SVD spectrum of J equals the eigen-decomposition of JᵀJ on a well-conditioned
+    /// J, and keeps the weak direction that forming JᵀJ loses to rounding.
     #[test]
-    fn schur_complement_equals_the_projection() {
-        let m = 40;
+    fn the_svd_spectrum_keeps_the_weak_directions() {
+        let m = 60;
         let f = |i: usize, k: usize| ((i * 7 + k * 13) % 17) as f64 / 17.0 - 0.4 + 0.01 * k as f64;
-        let jq = DMatrix::from_fn(m, 4, f);
-        let mut ja = DMatrix::from_fn(m, 3, |i, k| f(i + 3, k + 5) * (1.0 + i as f64 / m as f64));
-        ja.column_mut(2).fill(0.0);
-        let mut both = DMatrix::zeros(m, 7);
-        both.columns_mut(0, 4).copy_from(&jq);
-        both.columns_mut(4, 3).copy_from(&ja);
-        let mut projected = jq.clone();
-        project_out(&mut projected, &ja);
-        let want = projected.transpose() * &projected;
-        let got = schur_out(&(both.transpose() * &both), 4);
-        assert!(
-            (&got - &want).amax() < 1e-12 * want.amax(),
-            "{got} vs {want}"
-        );
+        let j = DMatrix::from_fn(m, 4, f);
+        let (a, b) = (spectrum_of(&j), spectrum(j.transpose() * &j, 0.0));
+        for (x, y) in a.singular_values.iter().zip(&b.singular_values) {
+            assert!((x - y).abs() < 1e-12 * a.singular_values[0], "{x} {y}");
+        }
+        // a column nearly a combination of the others: σ_min = 1e-9 σ_max is at the
+        // rounding level of JᵀJ (1e-16 of σ_max²) but exact in the SVD
+        let mut weak = j.clone();
+        let c = j.column(0) + j.column(1) * 0.5;
+        let e = DMatrix::from_fn(m, 1, |i, _| if i % 2 == 0 { 1e-9 } else { -1e-9 });
+        weak.set_column(3, &(c + e.column(0)));
+        let s = spectrum_of(&weak);
+        let svd = weak.clone().svd(false, false);
+        let smallest = svd.singular_values.min();
+        assert!((s.singular_values[3] - smallest).abs() < 1e-6 * smallest);
+        assert!(s.singular_values[3] > 1e-10 && s.singular_values[3] < 1e-7);
+    }
+
+    /// The triangular factor built row by row has the Jacobian's Gram matrix, and the
+    /// nuisance columns projected out of it leave the spectrum of the projected Jacobian.
+    #[test]
+    fn the_row_factor_stands_for_the_jacobian() {
+        use crate::optim::lm::RowQr;
+        let m = 50;
+        let f = |i: usize, k: usize| ((i * 11 + k * 5) % 23) as f64 / 23.0 - 0.5 + 0.02 * k as f64;
+        let j = DMatrix::from_fn(m, 6, f);
+        let mut qr = RowQr::new(6);
+        for i in 0..m {
+            let mut row: Vec<f64> = j.row(i).iter().copied().collect();
+            qr.push(&mut row);
+        }
+        let (g1, g2) = (qr.r.transpose() * &qr.r, j.transpose() * &j);
+        assert!((&g1 - &g2).amax() < 1e-12 * g2.amax());
+        let mut jq = j.columns(0, 4).into_owned();
+        project_out(&mut jq, &j.columns(4, 2).into_owned());
+        let mut rq = qr.r.columns(0, 4).into_owned();
+        project_out(&mut rq, &qr.r.columns(4, 2).into_owned());
+        let (a, b) = (spectrum_of(&jq), spectrum_of(&rq));
+        for (x, y) in a.singular_values.iter().zip(&b.singular_values) {
+            assert!((x - y).abs() < 1e-12 * a.singular_values[0], "{x} {y}");
+        }
     }
 
     #[test]

@@ -15,7 +15,7 @@ pub mod refine;
 pub mod scaled;
 
 pub use ident::{
-    identifiability, scaled_normal, spectrum, Identifiability, Spectrum, IDENT_SE_LIMIT,
+    identifiability, scaled_factor, spectrum, Identifiability, Spectrum, IDENT_SE_LIMIT,
 };
 pub use method::{ImoaReference, ImoaSettings, Method, MethodKind, MethodSet, RunContext, Stage};
 pub use refine::{active_nuisance, lm_refine, LmMode, LmOutcome, LmSettings, LM_REL_THRESHOLD};

@@ -88,18 +88,11 @@ pub struct Split {
 /// whose standard error from the residual noise at `q` is at most `se_limit` (scaled
 /// coordinates, as the calibration's report).
 pub fn subspace_at(obj: &Objective, q: &[f64; NQ], bounds: &Bounds, se_limit: f64) -> Subspace {
-    let normal = crate::calibrate::scaled_normal(obj, q, bounds);
+    let (r, jq) = crate::calibrate::scaled_factor(obj, q, bounds);
     let h = bounds.half_widths();
     let names = crate::model::Q_NAMES.to_vec();
-    let id = crate::calibrate::ident::report_gram(
-        &normal.r,
-        normal.jtj.clone(),
-        &h,
-        &names,
-        se_limit,
-        false,
-    );
-    let spec = crate::calibrate::spectrum(normal.jtj, 0.0);
+    let id = crate::calibrate::ident::report(&r, &jq, &h, &names, se_limit, false);
+    let spec = crate::calibrate::ident::spectrum_of(&jq);
     let basis = spec.vectors.columns(0, id.identifiable).into_owned();
     let sv = spec.singular_values;
     Subspace {

@@ -8,7 +8,7 @@ use super::options::Aggregate;
 use crate::attitude::{from_euler, roll_pitch_from_gravity, Quat};
 use crate::dual::{Dual, Real};
 use crate::model::NQ;
-use crate::optim::lm::Normal;
+use crate::optim::lm::{Normal, RowQr};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 /// Number of nuisance unknowns of the residual form: initial roll/pitch offsets (2) and
@@ -195,6 +195,45 @@ impl Track {
         let jtj = DMatrix::from_fn(ncol, ncol, |a, b| ata[a.min(b)][a.max(b)]);
         let jtr = DVector::from_fn(ncol, |a, _| atr[a]);
         Normal { r, jtj, jtr }
+    }
+
+    /// The weighted residuals at `q`, `n` and the triangular factor of their Jacobian
+    /// restricted to the columns `cols` (indices into [`Track::residuals_jacobian`]'s 17
+    /// with `nuisance`), in that order, accumulated epoch by epoch ([`RowQr`]): the
+    /// Jacobian's singular values and right singular vectors without holding it or
+    /// squaring its condition number.
+    pub fn r_factor(&self, q: &[f64; NQ], n: &[f64; NNUIS], cols: &[usize]) -> (Vec<f64>, RowQr) {
+        const ND: usize = NQ + NNUIS;
+        let nuisance = cols.iter().any(|&c| c >= NQ);
+        let qd: [Dual<ND>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
+        let nd: [Dual<ND>; NNUIS] = core::array::from_fn(|k| {
+            if nuisance {
+                Dual::var(n[k], NQ + k)
+            } else {
+                Dual::cst(n[k])
+            }
+        });
+        let q0 = self.perturbed_q0([nd[0], nd[1]]);
+        let mut r = Vec::with_capacity(3 * self.epochs.len());
+        let mut qr = RowQr::new(cols.len());
+        let mut row = vec![0.0; cols.len()];
+        self.for_each_epoch_sum(&qd, q0, |i, g| {
+            let ep = &self.epochs[i];
+            let gr = [
+                nd[2] + ep.g_ref[0],
+                nd[3] + ep.g_ref[1],
+                nd[4] + ep.g_ref[2],
+            ];
+            let w = self.weights[i];
+            for v in cross_unit_ref(&gr, &g) {
+                r.push(v.v * w);
+                for (x, &c) in row.iter_mut().zip(cols) {
+                    *x = v.d[c] * w;
+                }
+                qr.push(&mut row);
+            }
+        });
+        (r, qr)
     }
 
     /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.

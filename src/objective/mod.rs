@@ -47,7 +47,7 @@ use crate::attitude::Quat;
 use crate::dual::Real;
 use crate::imu::ImuLog;
 use crate::model::NQ;
-use crate::optim::lm::Normal;
+use crate::optim::lm::{Normal, RowQr};
 use nalgebra::{DMatrix, UnitQuaternion};
 
 /// Which objective: the paper's gravity angle over the whole log (eq. 5), or the
@@ -242,6 +242,12 @@ impl Objective {
     /// The residuals' normal equations ([`Track::normal_equations`]).
     pub fn normal_equations(&self, q: &[f64; NQ], n: &[f64; NNUIS], nuisance: bool) -> Normal {
         self.track().normal_equations(q, n, nuisance)
+    }
+
+    /// The residuals and their Jacobian's triangular factor on the columns `cols`
+    /// ([`Track::r_factor`]).
+    pub fn r_factor(&self, q: &[f64; NQ], n: &[f64; NNUIS], cols: &[usize]) -> (Vec<f64>, RowQr) {
+        self.track().r_factor(q, n, cols)
     }
 
     /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.

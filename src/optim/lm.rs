@@ -50,6 +50,47 @@ impl Normal {
     }
 }
 
+/// The triangular factor `R` of a Jacobian's QR decomposition (`J = Q R`), built row by
+/// row with Givens rotations, so that a Jacobian of many rows is never held: `RᵀR = JᵀJ`
+/// and `R` has `J`'s singular values and right singular vectors, without the squared
+/// condition number of `JᵀJ` (the weakest directions keep their accuracy).
+///
+/// Invariant: `r` is `p × p` and upper triangular with a non-negative diagonal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RowQr {
+    /// The factor R.
+    pub r: DMatrix<f64>,
+}
+
+impl RowQr {
+    /// The factor of a Jacobian with `p` columns and no rows yet (zero).
+    pub fn new(p: usize) -> Self {
+        RowQr {
+            r: DMatrix::zeros(p, p),
+        }
+    }
+
+    /// Append one row of the Jacobian (its entries in column order; consumed).
+    pub fn push(&mut self, row: &mut [f64]) {
+        let p = self.r.ncols();
+        for j in 0..p {
+            let a = row[j];
+            if a == 0.0 {
+                continue;
+            }
+            let d = self.r[(j, j)];
+            let h = d.hypot(a);
+            let (c, s) = (d / h, a / h);
+            self.r[(j, j)] = h;
+            for (k, y) in row.iter_mut().enumerate().skip(j + 1) {
+                let x = self.r[(j, k)];
+                self.r[(j, k)] = c * x + s * *y;
+                *y = c * *y - s * x;
+            }
+        }
+    }
+}
+
 /// A least-squares problem with an exact Jacobian.
 pub trait LeastSquares {
     /// Number of unknowns.
