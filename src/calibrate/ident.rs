@@ -287,10 +287,13 @@ pub struct Spectrum {
 /// matrix, such as its triangular factor R), without the squared condition number of
 /// forming `JᵀJ`: the weakest directions' singular values and vectors keep their
 /// accuracy. Counts nothing as identifiable (`identifiable` is 0); a `J` with fewer rows
-/// than columns goes through [`spectrum`] (its null space needs the full eigenbasis).
+/// than columns (its null space needs the full eigenbasis) or a non-finite entry goes
+/// through [`spectrum`].
 pub fn spectrum_of(j: &DMatrix<f64>) -> Spectrum {
     let n = j.ncols();
-    if j.nrows() < n {
+    // (nalgebra's SVD panics on a NaN singular value; a degenerate fit's non-finite
+    // Jacobian goes the eigen way, which reports it without panicking)
+    if j.nrows() < n || !j.iter().all(|v| v.is_finite()) {
         return spectrum(j.transpose() * j, 0.0);
     }
     let svd = j.clone().svd(false, true);
@@ -363,6 +366,9 @@ mod tests {
         let smallest = svd.singular_values.min();
         assert!((s.singular_values[3] - smallest).abs() < 1e-6 * smallest);
         assert!(s.singular_values[3] > 1e-10 && s.singular_values[3] < 1e-7);
+        // a non-finite Jacobian does not panic
+        weak[(0, 0)] = f64::NAN;
+        assert_eq!(spectrum_of(&weak).singular_values.len(), 4);
     }
 
     /// The triangular factor built row by row has the Jacobian's Gram matrix, and the
