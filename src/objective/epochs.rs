@@ -192,13 +192,25 @@ impl Track {
             epochs,
             down_n: opts.latitude_deg.map(|lat| earth_down(log, lat)),
             aggregate: opts.aggregate,
-            q0: initial_alignment(log, &opts.align),
+            q0: initial_alignment(log, &heading_free(opts)),
             events: Vec::new(),
             max_open,
             resets,
             warnings,
         })
     }
+}
+
+/// The alignment's options: without the Earth rate nothing in the objective sees the
+/// initial heading (gravity is along the navigation frame's down, which a heading turns
+/// about), so the magnetometer is left out there, and a log gives the same objective
+/// with its magnetometer column or without it (a calibration drops the column).
+fn heading_free(opts: &ObjectiveOptions) -> crate::attitude::AlignOptions {
+    let mut a = opts.align;
+    if opts.latitude_deg.is_none() {
+        a.use_mag = false;
+    }
+    a
 }
 
 /// The fault regions extended through the rest of the motion they interrupt: each ends

@@ -483,6 +483,24 @@ mod tests {
         }
     }
 
+    /// Without the Earth rate the objective does not depend on the magnetometer (the
+    /// heading it gives is invisible to gravity): a calibration may drop the column.
+    #[test]
+    fn the_objective_ignores_the_heading_without_earth_rate() {
+        let mut log = wobble_log(2000, 100.0);
+        let j = |log: &ImuLog, lat: Option<f64>| {
+            let o = ObjectiveOptions {
+                latitude_deg: lat,
+                ..Default::default()
+            };
+            Objective::new(log, &o).unwrap().eval(&nominal())
+        };
+        let without = (j(&log, None), j(&log, Some(45.0)));
+        log.mag = Some(vec![[0.3, -0.2, 0.4]; log.len()]);
+        assert_eq!(j(&log, None).to_bits(), without.0.to_bits());
+        assert_ne!(j(&log, Some(45.0)).to_bits(), without.1.to_bits());
+    }
+
     #[test]
     fn normal_equations_equal_the_held_jacobians_products() {
         let log = wobble_log(1500, 100.0);

@@ -144,11 +144,16 @@ pub fn calibrate_owned(
             logs.len()
         )));
     }
+    // the magnetometer gives the initial heading, which only the Earth rate sees
+    let heading_matters = opts.gravity.latitude_deg.is_some() || opts.poses.latitude_deg.is_some();
     let mut prepared: Vec<PreparedLog> = logs
         .into_iter()
         .map(|mut l| {
-            // no calibration reads the magnetometer, temperature or depth columns
-            (l.mag, l.temp_c, l.md) = (None, None, None);
+            // no calibration reads the temperature or depth columns
+            (l.temp_c, l.md) = (None, None);
+            if !heading_matters {
+                l.mag = None;
+            }
             l
         })
         .enumerate()
