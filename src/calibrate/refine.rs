@@ -96,27 +96,14 @@ impl LeastSquares for GyroLeastSquares<'_> {
         let (q, a) = self.split(x);
         self.obj.residuals(&q, &a)
     }
+    /// (LM steps from [`GyroLeastSquares::normal_equations`]; this is the held form, the
+    /// same columns and scales)
     fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
         let (q, a) = self.split(x);
-        let (r, mut j) = self.obj.residuals_jacobian(&q, &a, !self.active.is_empty());
-        // scaled in place, the active nuisance columns moved down (c <= k, so a column is
-        // read before it is overwritten): one Jacobian in memory, not two
-        let h = self.bounds.half_widths();
-        for (k, hk) in h.iter().enumerate() {
-            j.column_mut(k).scale_mut(*hk);
-        }
-        for (c, &k) in self.active.iter().enumerate() {
-            if c != k {
-                let col = j.column(NQ + k).clone_owned();
-                j.set_column(NQ + c, &col);
-            }
-            j.column_mut(NQ + c).scale_mut(NUIS_SCALE);
-        }
-        let (cols, have) = (self.n_params(), j.ncols());
-        if have != cols {
-            j = j.remove_columns(cols, have - cols);
-        }
-        (r, j)
+        let (r, j) = self.obj.residuals_jacobian(&q, &a, !self.active.is_empty());
+        let (cols, scale) = self.columns();
+        let picked = DMatrix::from_fn(j.nrows(), cols.len(), |i, c| j[(i, cols[c])] * scale[c]);
+        (r, picked)
     }
     fn normal_equations(&self, x: &[f64]) -> Normal {
         let (q, a) = self.split(x);

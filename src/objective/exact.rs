@@ -15,6 +15,9 @@ use nalgebra::{DMatrix, DVector, Vector3};
 /// the reference direction's body-frame offset (3).
 pub const NNUIS: usize = 5;
 
+/// Derivative directions of the residual form: the 12 Q entries, then the nuisance ones.
+const ND: usize = NQ + NNUIS;
+
 impl Track {
     /// Window sums of the propagated gravity direction, one per epoch, on the
     /// straightforward path: exact exponential map (libm sin/cos) per sample, from the
@@ -119,36 +122,16 @@ impl Track {
         n: &[f64; NNUIS],
         nuisance: bool,
     ) -> (Vec<f64>, DMatrix<f64>) {
-        const ND: usize = NQ + NNUIS;
-        let qd: [Dual<ND>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
-        let nd: [Dual<ND>; NNUIS] = core::array::from_fn(|k| {
-            if nuisance {
-                Dual::var(n[k], NQ + k)
-            } else {
-                Dual::cst(n[k])
-            }
-        });
-        let q0 = self.perturbed_q0([nd[0], nd[1]]);
-        let sums = self.epoch_sums(&qd, q0);
-        let m = self.epochs.len();
         let ncol = if nuisance { ND } else { NQ };
-        let mut r = Vec::with_capacity(3 * m);
-        let mut jac = DMatrix::zeros(3 * m, ncol);
-        for (i, (ep, g)) in self.epochs.iter().zip(sums.iter()).enumerate() {
-            let gr = [
-                nd[2] + ep.g_ref[0],
-                nd[3] + ep.g_ref[1],
-                nd[4] + ep.g_ref[2],
-            ];
-            let res = cross_unit_ref(&gr, g);
-            let w = self.weights[i];
-            for (c, v) in res.iter().enumerate() {
-                r.push(v.v * w);
-                for k in 0..ncol {
-                    jac[(3 * i + c, k)] = v.d[k] * w;
-                }
+        let rows = 3 * self.epochs.len();
+        let mut r = Vec::with_capacity(rows);
+        let mut jac = DMatrix::zeros(rows, ncol);
+        self.for_each_row(q, n, nuisance, |rv, row| {
+            for (k, d) in row[..ncol].iter().enumerate() {
+                jac[(r.len(), k)] = *d;
             }
-        }
+            r.push(rv);
+        });
         (r, jac)
     }
 
@@ -158,37 +141,16 @@ impl Track {
     /// Jacobian (3 rows an epoch) is never held: memory is `O(columns²)` beside `r`, and
     /// equal to the products of the held Jacobian up to the order of summation.
     pub fn normal_equations(&self, q: &[f64; NQ], n: &[f64; NNUIS], nuisance: bool) -> Normal {
-        const ND: usize = NQ + NNUIS;
-        let qd: [Dual<ND>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
-        let nd: [Dual<ND>; NNUIS] = core::array::from_fn(|k| {
-            if nuisance {
-                Dual::var(n[k], NQ + k)
-            } else {
-                Dual::cst(n[k])
-            }
-        });
-        let q0 = self.perturbed_q0([nd[0], nd[1]]);
         let ncol = if nuisance { ND } else { NQ };
         let mut r = Vec::with_capacity(3 * self.epochs.len());
         let mut ata = [[0.0f64; ND]; ND];
         let mut atr = [0.0f64; ND];
-        self.for_each_epoch_sum(&qd, q0, |i, g| {
-            let ep = &self.epochs[i];
-            let gr = [
-                nd[2] + ep.g_ref[0],
-                nd[3] + ep.g_ref[1],
-                nd[4] + ep.g_ref[2],
-            ];
-            let w = self.weights[i];
-            for v in cross_unit_ref(&gr, &g) {
-                let rv = v.v * w;
-                r.push(rv);
-                let row: [f64; ND] = v.d.map(|d| d * w);
-                for a in 0..ncol {
-                    atr[a] += row[a] * rv;
-                    for b in a..ncol {
-                        ata[a][b] += row[a] * row[b];
-                    }
+        self.for_each_row(q, n, nuisance, |rv, row| {
+            r.push(rv);
+            for a in 0..ncol {
+                atr[a] += row[a] * rv;
+                for b in a..ncol {
+                    ata[a][b] += row[a] * row[b];
                 }
             }
         });
@@ -203,8 +165,31 @@ impl Track {
     /// Jacobian's singular values and right singular vectors without holding it or
     /// squaring its condition number.
     pub fn r_factor(&self, q: &[f64; NQ], n: &[f64; NNUIS], cols: &[usize]) -> (Vec<f64>, RowQr) {
-        const ND: usize = NQ + NNUIS;
         let nuisance = cols.iter().any(|&c| c >= NQ);
+        let mut r = Vec::with_capacity(3 * self.epochs.len());
+        let mut qr = RowQr::new(cols.len());
+        let mut picked = vec![0.0; cols.len()];
+        self.for_each_row(q, n, nuisance, |rv, row| {
+            r.push(rv);
+            for (x, &c) in picked.iter_mut().zip(cols) {
+                *x = row[c];
+            }
+            qr.push(&mut picked);
+        });
+        (r, qr)
+    }
+
+    /// Each weighted residual at `q`, `n` in order (3 per epoch, as each epoch's window
+    /// closes) with its exact derivatives (dual numbers) by the 12 Q entries and the
+    /// [`NNUIS`] nuisance unknowns (zero without `nuisance`): `visit(r_i, ∂r_i)`. The one
+    /// pass the Jacobian, its normal equations and its triangular factor are made from.
+    fn for_each_row(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        nuisance: bool,
+        mut visit: impl FnMut(f64, &[f64; ND]),
+    ) {
         let qd: [Dual<ND>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
         let nd: [Dual<ND>; NNUIS] = core::array::from_fn(|k| {
             if nuisance {
@@ -214,9 +199,6 @@ impl Track {
             }
         });
         let q0 = self.perturbed_q0([nd[0], nd[1]]);
-        let mut r = Vec::with_capacity(3 * self.epochs.len());
-        let mut qr = RowQr::new(cols.len());
-        let mut row = vec![0.0; cols.len()];
         self.for_each_epoch_sum(&qd, q0, |i, g| {
             let ep = &self.epochs[i];
             let gr = [
@@ -226,14 +208,9 @@ impl Track {
             ];
             let w = self.weights[i];
             for v in cross_unit_ref(&gr, &g) {
-                r.push(v.v * w);
-                for (x, &c) in row.iter_mut().zip(cols) {
-                    *x = v.d[c] * w;
-                }
-                qr.push(&mut row);
+                visit(v.v * w, &v.d.map(|d| d * w));
             }
         });
-        (r, qr)
     }
 
     /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.

@@ -38,10 +38,10 @@ impl Normal {
 
     /// The normal equations in the coordinates `y` with `x[cols[i]] = y[i] / scale[i]`:
     /// the columns `cols` of J, column `i` scaled by `scale[i]`.
-    pub fn select_scaled(&self, cols: &[usize], scale: &[f64]) -> Self {
+    pub fn select_scaled(self, cols: &[usize], scale: &[f64]) -> Self {
         let n = cols.len();
         Normal {
-            r: self.r.clone(),
+            r: self.r,
             jtj: DMatrix::from_fn(n, n, |a, b| {
                 self.jtj[(cols[a], cols[b])] * scale[a] * scale[b]
             }),
