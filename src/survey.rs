@@ -397,6 +397,7 @@ mod tests {
 /// One sample as a streaming survey keeps it.
 #[derive(Clone, Copy, Debug)]
 struct Row {
+    t: f64,
     accel: [f64; 3],
     gyro: [f64; 3],
     mag: Option<[f64; 3]>,
@@ -477,6 +478,7 @@ impl<'a> StreamSurvey<'a> {
         let n = log.len();
         for i in 0..n {
             let row = Row {
+                t: log.t[i],
                 accel: log.accel[i],
                 gyro: log.gyro[i],
                 mag: log.mag.as_ref().map(|m| m[i]),
@@ -570,7 +572,7 @@ impl<'a> StreamSurvey<'a> {
             .map(|_| sum(o.rows.iter().filter_map(|r| r.mag.as_ref())));
         let quasi_static = self.rest.as_ref().is_some_and(|r| {
             let w = ImuLog {
-                t: (0..o.rows.len()).map(|i| i as f64).collect(),
+                t: o.rows.iter().map(|r| r.t).collect(),
                 gyro: o.rows.iter().map(|r| r.gyro).collect(),
                 accel: o.rows.iter().map(|r| r.accel).collect(),
                 ..Default::default()

@@ -9,7 +9,7 @@
 //! start, so LM starts at 0. The residuals are already normalised by the logs' own noise
 //! floors: at a model that explains the logs their RMS is about 1.
 
-use super::ident::{project_out, report, Identifiability};
+use super::ident::{project_out, report, Identifiability, IDENT_SE_LIMIT};
 use super::refine::{LmMode, LmOutcome, LmSettings, LM_REL_THRESHOLD};
 use super::scaled::Bounds;
 use crate::dual::{Dual, Real};
@@ -39,8 +39,12 @@ pub enum Family {
     Nominal,
     /// The bias only (P = I).
     Bias,
+    /// The bias and the g-sensitivity G (P = I; 12 parameters).
+    BiasG,
     /// The bias and the three scale factors (P diagonal).
     BiasScale,
+    /// The bias, the three scale factors and G (15 parameters).
+    BiasScaleG,
     /// The paper's 12 parameters: P and b.
     Full,
     /// P, b and the g-sensitivity G (21 parameters).
@@ -49,10 +53,12 @@ pub enum Family {
 
 impl Family {
     /// Every family, simplest first.
-    pub const ALL: [Family; 5] = [
+    pub const ALL: [Family; 7] = [
         Family::Nominal,
         Family::Bias,
+        Family::BiasG,
         Family::BiasScale,
+        Family::BiasScaleG,
         Family::Full,
         Family::FullG,
     ];
@@ -62,7 +68,9 @@ impl Family {
         match self {
             Family::Nominal => "nominal",
             Family::Bias => "bias only",
+            Family::BiasG => "bias and G",
             Family::BiasScale => "bias + scale",
+            Family::BiasScaleG => "bias + scale and G",
             Family::Full => "P and b (12)",
             Family::FullG => "P, b and G (21)",
         }
@@ -71,20 +79,45 @@ impl Family {
     /// The P entries it fits (indices into row-major P).
     fn p_free(self) -> &'static [usize] {
         match self {
-            Family::Nominal | Family::Bias => &[],
-            Family::BiasScale => &[0, 4, 8],
+            Family::Nominal | Family::Bias | Family::BiasG => &[],
+            Family::BiasScale | Family::BiasScaleG => &[0, 4, 8],
             Family::Full | Family::FullG => &[0, 1, 2, 3, 4, 5, 6, 7, 8],
         }
     }
 
     /// True if it fits G.
     pub fn fits_g(self) -> bool {
-        self == Family::FullG
+        matches!(self, Family::BiasG | Family::BiasScaleG | Family::FullG)
     }
 
     /// True if it fits the biases.
     pub fn fits_bias(self) -> bool {
         self != Family::Nominal
+    }
+
+    /// True if it fits any entry of P.
+    pub fn fits_p(self) -> bool {
+        !self.p_free().is_empty()
+    }
+
+    /// The same P with G fitted too (itself when it fits G already; nominal stays).
+    pub fn with_g(self) -> Family {
+        match self {
+            Family::Bias => Family::BiasG,
+            Family::BiasScale => Family::BiasScaleG,
+            Family::Full => Family::FullG,
+            f => f,
+        }
+    }
+
+    /// The same P without G.
+    pub fn without_g(self) -> Family {
+        match self {
+            Family::BiasG => Family::Bias,
+            Family::BiasScaleG => Family::BiasScale,
+            Family::FullG => Family::Full,
+            f => f,
+        }
     }
 }
 
@@ -126,8 +159,8 @@ impl SessionModels {
         let mut m = self.clone();
         match family {
             Family::Nominal => return Self::nominal(self.biases.len()),
-            Family::Bias => m.p = Self::nominal(0).p,
-            Family::BiasScale => {
+            Family::Bias | Family::BiasG => m.p = Self::nominal(0).p,
+            Family::BiasScale | Family::BiasScaleG => {
                 m.p = [
                     self.p[0], 0.0, 0.0, 0.0, self.p[4], 0.0, 0.0, 0.0, self.p[8],
                 ];
@@ -199,7 +232,7 @@ impl PoseProblem<'_> {
         let mut r = Vec::new();
         for ((po, q), s) in self.sessions.iter().zip(&qs).zip(&self.inflation) {
             let mut rs = po.residuals_with(q, &g, s);
-            if let Some(f) = self.fold {
+            if let Some(f) = &self.fold {
                 for (i, item) in rs.chunks_mut(3).enumerate() {
                     if f.holds_out(i) {
                         for v in item {
@@ -224,6 +257,57 @@ impl PoseProblem<'_> {
         let np = x.len();
         let j = DMatrix::from_fn(rd.len(), np, |i, k| rd[i].d[k]);
         (rd.iter().map(|v| v.v).collect(), j)
+    }
+
+    /// The scaled coordinates of `m` (the inverse of [`PoseProblem::models`] on the
+    /// entries the family fits).
+    fn x_of(&self, m: &SessionModels) -> Vec<f64> {
+        let mut x: Vec<f64> = self
+            .family
+            .p_free()
+            .iter()
+            .map(|&k| (m.p[k] - self.start.p[k]) / self.h_p)
+            .collect();
+        if self.family.fits_g() {
+            x.extend((0..NG).map(|k| (m.g[k] - self.start.g[k]) / G_SCALE));
+        }
+        if self.family.fits_bias() {
+            for (b, b0) in m.biases.iter().zip(&self.start.biases) {
+                x.extend((0..3).map(|c| (b[c] - b0[c]) / self.h_b));
+            }
+        }
+        x
+    }
+
+    /// `x` with its components along the directions the (un-held-out) residuals do not
+    /// determine at `x` removed: the projection onto the right singular vectors of the
+    /// Jacobian the subspace LM steps in (singular values above [`LM_REL_THRESHOLD`] of
+    /// the largest, standard errors at most [`IDENT_SE_LIMIT`]).
+    fn determined_part(&self, x: &[f64]) -> Vec<f64> {
+        if x.is_empty() || x.iter().all(|v| *v == 0.0) {
+            return x.to_vec();
+        }
+        let (_, j) = self.residuals_jacobian(x);
+        let svd = j.svd(false, true);
+        let Some(vt) = svd.v_t else {
+            return x.to_vec();
+        };
+        let smax = svd.singular_values.max();
+        if !(smax.is_finite() && smax > 0.0) {
+            return vec![0.0; x.len()];
+        }
+        // residuals normalised by their (inflated) noise: a direction's standard error
+        // is 1 / σ_i
+        let floor = (LM_REL_THRESHOLD * smax).max(1.0 / IDENT_SE_LIMIT);
+        let xv = nalgebra::DVector::from_column_slice(x);
+        let mut out = nalgebra::DVector::zeros(x.len());
+        for (i, sv) in svd.singular_values.iter().enumerate() {
+            if *sv > floor {
+                let v = vt.row(i).transpose();
+                out += &v * v.dot(&xv);
+            }
+        }
+        out.iter().copied().collect()
     }
 
     /// The model at `x` as plain numbers.
@@ -282,21 +366,18 @@ pub struct FamilyFit {
     pub evaluations: u64,
 }
 
-/// One fold of a cross-validation over the residual items (transitions, poses, turns,
-/// numbered in that order within each session): items `i` with `i % k == held` are left
-/// out of the fit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// Which residual items (transitions, poses, turns, numbered in that order within the
+/// session) a cross-validation fold leaves out of the fit: `held[i]` for item `i`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Fold {
-    /// Folds in all (>= 2).
-    pub k: usize,
-    /// The fold held out (< k).
-    pub held: usize,
+    /// One flag per item: true when it is held out.
+    pub held: Vec<bool>,
 }
 
 impl Fold {
     /// True when item `i` is held out.
     pub fn holds_out(&self, i: usize) -> bool {
-        i % self.k == self.held
+        self.held.get(i).copied().unwrap_or(false)
     }
 }
 
@@ -337,6 +418,12 @@ pub fn fit_family(
 }
 
 /// [`fit_family`] under `control`: a fold left out, fixed inflations.
+///
+/// The unknowns are measured from the nominal P and G (with `start`'s biases), and LM
+/// starts from `start` projected onto the directions the fitted data determine: along a
+/// direction they do not, the fit stays nominal, whatever `start` holds there (a start
+/// fitted to other data, or a global search's wandering, would otherwise carry into the
+/// fit what these data never measured).
 pub fn fit_with(
     sessions: &[&PoseObjective],
     family: Family,
@@ -347,21 +434,30 @@ pub fn fit_with(
 ) -> FamilyFit {
     assert!(sessions.len() <= MAX_SESSIONS && start.biases.len() == sessions.len());
     let fixed = control.inflation.clone();
+    let base = SessionModels {
+        biases: start.biases.clone(),
+        ..SessionModels::nominal(sessions.len())
+    };
     let mut prob = PoseProblem {
         sessions,
         inflation: fixed
             .clone()
             .unwrap_or_else(|| vec![Inflation::default(); sessions.len()]),
-        fold: control.fold,
+        fold: control.fold.clone(),
         family,
-        start: start.within(family),
+        start: base.within(family),
         h_p: bounds.p_half,
         h_b: bounds.bias_half_rad_s,
     };
+    let mut x = prob.x_of(&start.within(family));
     let (mut iterations, mut evaluations) = (0usize, 0u64);
     let rounds = if fixed.is_some() { 1 } else { INFLATION_ROUNDS };
     for round in 0..rounds {
-        let (x, it, ev) = lm_run(&prob, mode);
+        // what this round's weights do not determine goes back to nominal
+        x = prob.determined_part(&x);
+        evaluations += 1;
+        let (xn, it, ev) = lm_run(&prob, mode, &x);
+        x = xn;
         iterations += it;
         evaluations += ev;
         let model = prob.at(&x);
@@ -379,27 +475,27 @@ pub fn fit_with(
             .iter()
             .all(|(u, v)| (u / v - 1.0).abs() < 0.1)
         });
-        prob.start = model;
         if settled || round + 1 == rounds {
             break;
         }
         prob.inflation = next;
     }
-    finish_fit(&prob, iterations, evaluations)
+    finish_fit(&prob, &x, iterations, evaluations)
 }
 
-/// The fit's bookkeeping at its start point (where the last LM ended).
-fn finish_fit(prob: &PoseProblem<'_>, iterations: usize, evaluations: u64) -> FamilyFit {
+/// The fit's bookkeeping at `x` (where the last LM ended).
+fn finish_fit(prob: &PoseProblem<'_>, x: &[f64], iterations: usize, evaluations: u64) -> FamilyFit {
     let np = prob.n_params();
-    let r = prob.residuals_of(&vec![0.0; np]);
+    let r = prob.residuals_of(x);
     let cost: f64 = r.iter().map(|v| v * v).sum();
     let dof = r.len().saturating_sub(np).max(1);
+    let model = prob.at(x);
     let floor: f64 = prob
         .sessions
         .iter()
         .enumerate()
         .map(|(s, po)| {
-            po.residuals(&prob.start.q(s), &prob.start.g)
+            po.residuals(&model.q(s), &model.g)
                 .iter()
                 .map(|v| v * v)
                 .sum::<f64>()
@@ -407,7 +503,7 @@ fn finish_fit(prob: &PoseProblem<'_>, iterations: usize, evaluations: u64) -> Fa
         .sum();
     FamilyFit {
         family: prob.family,
-        model: prob.start.clone(),
+        model,
         inflation: prob.inflation.clone(),
         chi: (cost / dof as f64).sqrt(),
         floor_chi: (floor / dof as f64).sqrt(),
@@ -419,8 +515,8 @@ fn finish_fit(prob: &PoseProblem<'_>, iterations: usize, evaluations: u64) -> Fa
     }
 }
 
-/// One LM run of `prob` from its start (x = 0); returns x, iterations, evaluations.
-fn lm_run(prob: &PoseProblem<'_>, mode: LmMode) -> (Vec<f64>, usize, u64) {
+/// One LM run of `prob` from `x0`; returns x, iterations, evaluations.
+fn lm_run(prob: &PoseProblem<'_>, mode: LmMode, x0: &[f64]) -> (Vec<f64>, usize, u64) {
     let np = prob.n_params();
     if np == 0 {
         return (Vec::new(), 0, 1);
@@ -428,6 +524,7 @@ fn lm_run(prob: &PoseProblem<'_>, mode: LmMode) -> (Vec<f64>, usize, u64) {
     let regularisation = match mode {
         LmMode::Subspace => Regularisation::Subspace {
             rel_threshold: LM_REL_THRESHOLD,
+            se_limit: Some(IDENT_SE_LIMIT),
         },
         LmMode::Prior => Regularisation::Prior {
             weight: 1e-2
@@ -437,7 +534,7 @@ fn lm_run(prob: &PoseProblem<'_>, mode: LmMode) -> (Vec<f64>, usize, u64) {
     };
     let res = levenberg_marquardt(
         prob,
-        &vec![0.0; np],
+        x0,
         &LmOptions {
             regularisation,
             ..Default::default()
@@ -568,6 +665,57 @@ pub fn leverages(
                 .sum()
         })
         .collect()
+}
+
+/// Where the information on what `family` adds over the nested `smaller` comes from:
+/// the trace of `JᵀJ` over the added unknowns (P entries and G; the biases are shared),
+/// summed over the residuals of each group of every session (transitions, poses,
+/// turns), at `model` with σ's inflated by `inflation`.
+pub fn information_by_group(
+    sessions: &[&PoseObjective],
+    family: Family,
+    smaller: Family,
+    model: &SessionModels,
+    bounds: &Bounds,
+    inflation: &[Inflation],
+) -> [f64; 3] {
+    let prob = PoseProblem {
+        sessions,
+        inflation: inflation.to_vec(),
+        fold: None,
+        family,
+        start: model.clone(),
+        h_p: bounds.p_half,
+        h_b: bounds.bias_half_rad_s,
+    };
+    let np = prob.n_params();
+    let mut info = [0.0; 3];
+    if np == 0 {
+        return info;
+    }
+    // the added columns: P entries the smaller family keeps fixed, then G if it adds G
+    let pf = family.p_free();
+    let mut cols: Vec<usize> = pf
+        .iter()
+        .enumerate()
+        .filter(|(_, k)| !smaller.p_free().contains(k))
+        .map(|(j, _)| j)
+        .collect();
+    if family.fits_g() && !smaller.fits_g() {
+        cols.extend(pf.len()..pf.len() + NG);
+    }
+    let (_, j) = prob.residuals_jacobian(&vec![0.0; np]);
+    let mut row = 0;
+    for po in sessions {
+        let (nt, np_, nu) = (po.transitions.len(), po.poses.len(), po.turns.len());
+        for (g, n) in [(0, nt), (1, np_), (2, nu)] {
+            for i in row..row + 3 * n {
+                info[g] += cols.iter().map(|&c| j[(i, c)] * j[(i, c)]).sum::<f64>();
+            }
+            row += 3 * n;
+        }
+    }
+    info
 }
 
 /// What one log's pose objective determines about Q at `q` (with G, when it is

@@ -164,6 +164,7 @@ pub fn lm_refine(
     let regularisation = match lm.mode {
         LmMode::Subspace => Regularisation::Subspace {
             rel_threshold: LM_REL_THRESHOLD,
+            se_limit: None,
         },
         LmMode::Prior => Regularisation::Prior {
             // Small against the data: one scaled unit (a full box half-width) costs

@@ -154,11 +154,11 @@ pub fn summarise_real(r: &RealCalibration, first: &str) {
         if let Some(c) = &p.check {
             for s in &c.scores {
                 eprintln!(
-                    "  held out: {:<16} pose RMS {:8.3} deg, largest static {:.4} deg/s, chi {:.2}{}",
+                    "  held out: {:<16} pose RMS {:8.3} deg, largest static {:.4} deg/s, all items {:8.3} deg{}",
                     s.family.name(),
                     s.transition_rms_deg,
                     s.max_static_deg_s,
-                    s.chi,
+                    s.held_out_rms_deg,
                     if s.family == c.chosen { "  <- chosen" } else { "" }
                 );
             }

@@ -1,6 +1,7 @@
 //! `gyrocomp simulate`'s options: one clap group per scenario, flattened from the
 //! library's plain parameter structs (whose `Default` gives every default shown here).
 
+use crate::imu::GyroTiming;
 use crate::sim::{
     multiaxis, DrillingParams, Grade, HandheldParams, MagParams, MultiaxisParams, Scenario,
     ToolParams, TurntableParams,
@@ -99,6 +100,25 @@ pub struct ToolArgs {
     /// Runs of 1-5 dropped samples [default: handheld 3; the others 0]
     #[arg(long)]
     pub dropouts: Option<usize>,
+    /// Host time stamps quantised up to a host tick of this, ms [default: none]
+    #[arg(long)]
+    pub host_tick_ms: Option<f64>,
+    /// Which interval a gyro sample's rate stands for
+    #[arg(long, value_enum, default_value_t = ToolParams::default().gyro_timing)]
+    pub gyro_timing: GyroTiming,
+    /// The gyro's group delay, ms
+    #[arg(long, default_value_t = ToolParams::default().gyro_delay_ms, allow_negative_numbers = true)]
+    pub gyro_delay_ms: f64,
+    /// The accelerometer's group delay, ms
+    #[arg(long, default_value_t = ToolParams::default().accel_delay_ms, allow_negative_numbers = true)]
+    pub accel_delay_ms: f64,
+    /// Warm-up after power-on: the temperature rises by this, deg C (the bias drifts
+    /// with its temperature coefficient)
+    #[arg(long, default_value_t = ToolParams::default().temp_warmup_c, allow_negative_numbers = true)]
+    pub temp_warmup_c: f64,
+    /// Time constant of the warm-up, s
+    #[arg(long, default_value_t = ToolParams::default().temp_warmup_tau_s)]
+    pub temp_warmup_tau_s: f64,
 }
 
 impl From<ToolArgs> for ToolParams {
@@ -120,6 +140,12 @@ impl From<ToolArgs> for ToolParams {
             gyro_range_deg_s: a.gyro_range_deg_s,
             clock_jitter_ms: a.clock_jitter_ms,
             dropouts: a.dropouts,
+            host_tick_ms: a.host_tick_ms,
+            gyro_timing: a.gyro_timing,
+            gyro_delay_ms: a.gyro_delay_ms,
+            accel_delay_ms: a.accel_delay_ms,
+            temp_warmup_c: a.temp_warmup_c,
+            temp_warmup_tau_s: a.temp_warmup_tau_s,
             sensor: None,
         }
     }
@@ -341,6 +367,12 @@ pub struct HandheldArgs {
     /// Longest hand move between poses, s
     #[arg(long, default_value_t = HandheldParams::default().move_s[1])]
     pub move_max_s: f64,
+    /// Smallest rotation of a move, deg
+    #[arg(long, default_value_t = HandheldParams::default().move_angle_deg[0])]
+    pub move_angle_min_deg: f64,
+    /// Largest rotation of a move, deg
+    #[arg(long, default_value_t = HandheldParams::default().move_angle_deg[1])]
+    pub move_angle_max_deg: f64,
     /// Peak linear acceleration of the hand during a move, m/s^2
     #[arg(long, default_value_t = HandheldParams::default().hand_accel_m_s2)]
     pub hand_accel_m_s2: f64,
@@ -363,6 +395,7 @@ impl From<HandheldArgs> for HandheldParams {
             poses: a.poses,
             pose_s: [a.pose_min_s, a.pose_max_s],
             move_s: [a.move_min_s, a.move_max_s],
+            move_angle_deg: [a.move_angle_min_deg, a.move_angle_max_deg],
             hand_accel_m_s2: a.hand_accel_m_s2,
             tremor_deg: a.tremor_deg,
             mag: a.mag.into(),

@@ -3,7 +3,7 @@
 //! itself never names clap.
 
 use crate::calibrate::{ImoaReference, LmMode, MethodKind};
-use crate::imu::{AccelUnit, GyroUnit};
+use crate::imu::{AccelUnit, GyroTiming, GyroUnit};
 use crate::objective::Aggregate;
 use crate::optim::Eq6Form;
 use crate::pipeline::ObjectiveChoice;
@@ -73,6 +73,14 @@ value_enum!(ObjectiveChoice {
 value_enum!(Grade {
     Mwd => "mwd", "an MWD tool's MEMS IMU, calibrated accelerometer";
     Consumer => "consumer", "a consumer IMU: uncalibrated accelerometer, g-sensitive gyro";
+    Hobby => "hobby", "a hobby board: biases of deg/s, scale errors of %, ±250 deg/s, accelerometer off by up to 0.15 g";
+    Factory => "factory", "a factory-calibrated IMU: only the bias is left";
+});
+
+value_enum!(GyroTiming {
+    Leading => "leading", "sample k is the mean rate over [t_k, t_k+1]";
+    Trailing => "trailing", "sample k is the mean rate over (t_k-1, t_k]: an integrating gyro";
+    Centred => "centred", "sample k is the rate at t_k";
 });
 
 impl ValueEnum for MethodKind {

@@ -17,6 +17,7 @@ pub mod bench;
 pub mod common;
 pub mod demo;
 pub mod drilling;
+pub mod harm;
 pub mod ident;
 pub mod real;
 pub mod runs;

@@ -11,6 +11,24 @@ pub enum GyroUnit {
     DegPerS,
 }
 
+/// Which interval a gyro sample's rate stands for: the log's time convention. A
+/// propagation that takes a sample over the wrong interval turns the attitude a
+/// fraction of a step too late or too early wherever the rate changes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GyroTiming {
+    /// Sample k is the mean rate over `[t_k, t_{k+1}]` (what gyrocomp's propagation
+    /// assumes).
+    #[default]
+    Leading,
+    /// Sample k is the mean rate over `(t_{k-1}, t_k]`: an integrating gyro (delta
+    /// angles, a decimation filter).
+    Trailing,
+    /// Sample k is the rate at `t_k`, the middle of `[t_k - T/2, t_k + T/2]`: an
+    /// instantaneous sample.
+    Centred,
+}
+
 /// Unit of the accelerometer columns in a file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum AccelUnit {

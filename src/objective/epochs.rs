@@ -201,6 +201,104 @@ impl Track {
     }
 }
 
+impl Track {
+    /// The tracks of samples `[0, cut)` and `[cut, n)` alone (the parts of the log a check
+    /// fits and holds out), made of this track's own steps, which they take over until
+    /// [`Track::rejoin`] gives them back (no copy of a sample's step is made): each part
+    /// has the epochs whose windows lie inside it and the restarts inside it. The first
+    /// part keeps the initial attitude; the second starts at its first epoch's centre with
+    /// the attitude of that epoch's reference gravity (as a restart does: the heading is
+    /// free without the Earth rate). `None` (and the track as it was) with the Earth rate,
+    /// where the second part's heading would matter, or when a part holds no epoch.
+    pub fn split_parts(&mut self, cut: usize) -> Option<(Track, Track)> {
+        let n = self.dt.len();
+        if self.down_n.is_some() || cut == 0 || cut >= n {
+            return None;
+        }
+        let inside = |e: &Epoch, a: usize, b: usize| e.lo >= a && e.hi < b;
+        let first_tail = self.epochs.iter().find(|e| inside(e, cut, n))?.sample;
+        if !self.epochs.iter().any(|e| inside(e, 0, cut)) {
+            return None;
+        }
+        let mut rot = std::mem::take(&mut self.rot);
+        let mut dt = std::mem::take(&mut self.dt);
+        let (tail_rot, tail_dt) = (rot.split_off(first_tail), dt.split_off(first_tail));
+        let head = self.part_with(rot, dt, 0, cut, self.q0);
+        let q1 = self
+            .epochs
+            .iter()
+            .find(|e| inside(e, cut, n))
+            .map(|e| super::exact::gravity_attitude(&e.g_ref))
+            .unwrap_or(self.q0);
+        let tail = self.part_with(tail_rot, tail_dt, first_tail, n, q1);
+        Some((head, tail))
+    }
+
+    /// Give the steps of [`Track::split_parts`]'s parts back.
+    pub fn rejoin(&mut self, head: Track, tail: Track) {
+        let (mut rot, mut dt) = (head.rot, head.dt);
+        // the head's steps keep the whole track's allocation: the tail's fit back into it
+        rot.extend_from_slice(&tail.rot);
+        dt.extend_from_slice(&tail.dt);
+        self.rot = rot;
+        self.dt = dt;
+    }
+
+    /// A part of samples `[a, b)` holding steps `rot`, `dt` (from sample `a` on; the head
+    /// part's may run past `b`), starting at attitude `q0`.
+    fn part_with(
+        &self,
+        rot: Vec<[f64; 3]>,
+        dt: Vec<f64>,
+        a: usize,
+        b: usize,
+        q0: UnitQuaternion<f64>,
+    ) -> Track {
+        let keep: Vec<usize> = (0..self.epochs.len())
+            .filter(|&i| self.epochs[i].lo >= a && self.epochs[i].hi < b)
+            .collect();
+        let epochs: Vec<Epoch> = keep
+            .iter()
+            .map(|&i| {
+                let e = &self.epochs[i];
+                Epoch {
+                    sample: e.sample - a,
+                    lo: e.lo - a,
+                    hi: e.hi - a,
+                    ..*e
+                }
+            })
+            .collect();
+        let weights: Vec<f64> = keep.iter().map(|&i| self.weights[i]).collect();
+        let rms = (weights.iter().map(|w| w * w).sum::<f64>() / weights.len().max(1) as f64)
+            .sqrt()
+            .max(1e-300);
+        let (events, max_open) = window_events(&epochs, rot.len());
+        Track {
+            rot,
+            dt,
+            weights: weights.iter().map(|w| w / rms).collect(),
+            epochs,
+            down_n: None,
+            filtered: self.filtered,
+            aggregate: self.aggregate,
+            q0,
+            events,
+            max_open,
+            resets: self
+                .resets
+                .iter()
+                .filter(|r| r.sample > a && r.sample < b)
+                .map(|r| Reset {
+                    sample: r.sample - a,
+                    g: r.g,
+                })
+                .collect(),
+            warnings: Vec::new(),
+        }
+    }
+}
+
 /// The alignment's options: without the Earth rate nothing in the objective sees the
 /// initial heading (gravity is along the navigation frame's down, which a heading turns
 /// about), so the magnetometer is left out there, and a log gives the same objective

@@ -109,6 +109,9 @@ pub struct PoseOptions {
     pub latitude_deg: Option<f64>,
     /// Transitions longer than this are left out, s (too much angle random walk).
     pub max_transition_s: f64,
+    /// The accelerometer calibration's own uncertainty of a pose's gravity direction,
+    /// rad (0: the accelerometer is exact), added to every pose's direction error.
+    pub reference_sigma_rad: f64,
 }
 
 impl Default for PoseOptions {
@@ -117,6 +120,7 @@ impl Default for PoseOptions {
             gaps: Vec::new(),
             latitude_deg: None,
             max_transition_s: 60.0,
+            reference_sigma_rad: 0.0,
         }
     }
 }
@@ -215,15 +219,35 @@ fn mean_sd(v: impl Iterator<Item = [f64; 3]> + Clone, n: usize) -> ([f64; 3], [f
 }
 
 /// The statistics of one pose of `log` (its span must hold at least 2 samples).
-pub fn pose_stats(log: &ImuLog, span: PoseSpan, latitude_deg: Option<f64>) -> PoseStats {
+///
+/// Its direction's and mean rate's standard errors come from batch means (tremor and a
+/// slow sway count), the direction's with the accelerometer calibration's own direction
+/// uncertainty `reference_sigma_rad` added in quadrature.
+pub fn pose_stats(
+    log: &ImuLog,
+    span: PoseSpan,
+    latitude_deg: Option<f64>,
+    reference_sigma_rad: f64,
+) -> PoseStats {
     let n = span.end - span.start;
-    let (mf, sf) = mean_sd(log.accel[span.start..span.end].iter().copied(), n);
-    let (mr, sr) = mean_sd(log.gyro[span.start..span.end].iter().copied(), n);
+    let (acc, gyr) = (
+        &log.accel[span.start..span.end],
+        &log.gyro[span.start..span.end],
+    );
+    let (mf, _) = mean_sd(acc.iter().copied(), n);
+    let (mr, sr) = mean_sd(gyr.iter().copied(), n);
     let g = -Vector3::from(mf);
     let gn = g.norm().max(1e-12);
     let u = g / gn;
     let gyro_sd = (sr[0] + sr[1] + sr[2]) / 3.0;
-    let accel_sd = ((sf[0].powi(2) + sf[1].powi(2) + sf[2].powi(2)) / 3.0).sqrt();
+    let fa = crate::stats::batch_means_se(acc);
+    let ra = crate::stats::batch_means_se(gyr);
+    // the direction's error: the mean's error across gravity (two of three components)
+    let along = [u.x, u.y, u.z];
+    let across = (0..3)
+        .map(|c| fa[c] * fa[c] * (1.0 - along[c] * along[c]))
+        .sum::<f64>()
+        / 2.0;
     let rate_target = match latitude_deg {
         // the vertical (down) component of the Earth rate: ω_ie^n · down = -Ω sin(lat)
         Some(lat) => (u * earth_rate_ned(lat).z).into(),
@@ -234,8 +258,8 @@ pub fn pose_stats(log: &ImuLog, span: PoseSpan, latitude_deg: Option<f64>) -> Po
         g_ref: [u.x, u.y, u.z],
         mean_rate: mr,
         mean_force_g: mf.map(|v| v / G0),
-        dir_sigma: accel_sd / (gn * (n as f64).sqrt()),
-        rate_sigma: gyro_sd / (n as f64).sqrt(),
+        dir_sigma: (across.max(0.0).sqrt() / gn).hypot(reference_sigma_rad),
+        rate_sigma: (ra[0] + ra[1] + ra[2]) / 3.0,
         gyro_sd,
         rate_target,
     }
@@ -254,7 +278,7 @@ impl PoseObjective {
         let poses: Vec<PoseStats> = poses
             .iter()
             .filter(|s| valid(s))
-            .map(|s| pose_stats(log, *s, opts.latitude_deg))
+            .map(|s| pose_stats(log, *s, opts.latitude_deg, opts.reference_sigma_rad))
             .collect();
         let mut b = TrackBuilder::default();
         let mut transitions = Vec::new();

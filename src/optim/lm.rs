@@ -111,10 +111,16 @@ pub trait LeastSquares {
 /// How LM keeps away from unidentifiable directions.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Regularisation {
-    /// Step only in the directions with singular value above `rel_threshold · σ_max`.
+    /// Step only in the directions with singular value above `rel_threshold · σ_max`
+    /// and, with `se_limit`, whose standard error `1 / σ_i` is at most `se_limit`: the
+    /// directions the data determine statistically, for residuals normalised by their
+    /// noise (unit variance).
     Subspace {
         /// Relative singular-value threshold.
         rel_threshold: f64,
+        /// Largest standard error of a direction stepped in, in the problem's
+        /// coordinates (`None`: no statistical limit).
+        se_limit: Option<f64>,
     },
     /// Add the prior residuals `weight · (x - center)`, damping toward `center`.
     Prior {
@@ -146,6 +152,7 @@ impl Default for LmOptions {
             xtol: 1e-10,
             regularisation: Regularisation::Subspace {
                 rel_threshold: 1e-3,
+                se_limit: None,
             },
         }
     }
@@ -166,6 +173,20 @@ pub struct LmResult {
     pub history: Vec<f64>,
     /// True if a tolerance was met (not the iteration limit).
     pub converged: bool,
+}
+
+/// The eigenvalue of `JᵀJ` a direction must exceed to be stepped in.
+fn subspace_floor(reg: &Regularisation, lmax: f64) -> f64 {
+    match reg {
+        Regularisation::Subspace {
+            rel_threshold,
+            se_limit,
+        } => {
+            let numeric = rel_threshold * rel_threshold * lmax;
+            se_limit.map_or(numeric, |lim| numeric.max(1.0 / (lim * lim)))
+        }
+        Regularisation::Prior { .. } => 0.0,
+    }
 }
 
 fn half_sq(r: &[f64]) -> f64 {
@@ -210,14 +231,8 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         }
         let eig = SymmetricEigen::new(a);
         let lmax = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
-        let keep: Vec<usize> = (0..p)
-            .filter(|&i| match &opts.regularisation {
-                Regularisation::Subspace { rel_threshold } => {
-                    eig.eigenvalues[i] > rel_threshold * rel_threshold * lmax
-                }
-                Regularisation::Prior { .. } => eig.eigenvalues[i] > 0.0,
-            })
-            .collect();
+        let floor = subspace_floor(&opts.regularisation, lmax);
+        let keep: Vec<usize> = (0..p).filter(|&i| eig.eigenvalues[i] > floor).collect();
         if mu < 0.0 {
             mu = 1e-3 * lmax.max(1e-300);
         }

@@ -131,7 +131,7 @@ pub fn apply_calibration_owned(
         let poses: Vec<_> = spans
             .iter()
             .filter(|s| s.end >= s.start + 2)
-            .map(|s| pose_stats(&out, *s, opts.latitude_deg))
+            .map(|s| pose_stats(&out, *s, opts.latitude_deg, 0.0))
             .collect();
         let q = model.to_q();
         let p: [f64; 9] = core::array::from_fn(|k| q[k]);

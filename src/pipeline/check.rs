@@ -1,40 +1,61 @@
 //! The self-check: which model family the logs support, judged on data the fit did not
-//! see.
+//! see, with the burden of proof on the larger model.
 //!
-//! With one log, a cross-validation over its residual items (transitions, poses, known
-//! turns): [`FOLDS`] interleaved folds, each fitted without its items and scored on them,
-//! so that every item is held out once and every fold holds a mix of them from the whole
-//! log. With several logs, each is held out in turn: the family is fitted to the others
-//! and applied to it with its bias re-estimated from its own static poses (`--rebias`),
-//! which is what shows whether P carries over from one session to the next.
+//! **Held out.** With one log, a cross-validation over contiguous blocks of time: the
+//! log's transitions and poses are cut into up to [`FOLDS`] blocks in time order with
+//! about as many transitions each; each block is held out in turn (its poses too:
+//! nothing it measured reaches the fit) and scored by the model fitted to the rest.
+//! Known turns are never held out: the user vouches for their angles, and a turn is the
+//! only measure of its axis' scale, so they always inform the fit, and the check judges
+//! what they imply on the transitions and poses. Blocks in time, not interleaved items: neighbouring
+//! items share a drifting bias and the hand's habits, so an item's neighbours would tell
+//! the fit what the item is to judge. With several logs, each is held out in turn: the
+//! family is fitted to the others and applied to it with its bias re-estimated from its
+//! own static poses (`--rebias`), which shows whether P carries over to the next session.
+//! A fold's fit starts from the all-data fit only along what the fold's own data
+//! determine ([`crate::calibrate::pose_fit::fit_with`]): nothing of a held-out item
+//! reaches its fold through the start.
 //!
-//! Every family's held-out items are scored by their normalised sum of squares, with the
-//! same σ's for all (the inflation the 12-parameter fit of all the data ends with). One
-//! family beats another when it scores lower on most held-out items (Wilcoxon's
-//! signed-rank test, z > 2, robust to the heavy tails of real logs) without scoring
-//! significantly higher in sum (a paired t-test, t > 2). The candidates are the
-//! calibrated families that no other beats and that are not significantly worse in sum
-//! than bias only: a calibration is never worse on its own check than a bias-only
-//! correction by more than the check's noise. The chosen one is the simplest candidate,
-//! or a larger candidate when a likelihood-ratio test on the fits to all the data (each
-//! group's variance at least the noise floor the log's statics measure) finds its extra
-//! parameters significant at [`LR_LEVEL`]: the held-out check cannot judge a parameter
-//! that only the held-out item measures (the g-sensitivity along an axis seen by one
-//! pose, the cross-axis scale that only one known turn sees), the likelihood can.
+//! **Scored** in angles, as a user meets them: a transition by the angle between the
+//! carried and the reference gravity, a pose by its compensated rate over the mean
+//! transition's duration, a known turn by its integrated error (J's terms, rad²). The
+//! families' mean losses are compared pairwise with a standard error that respects
+//! correlation: the larger of the items' and the blocks' (the blocks' sums of paired
+//! differences) standard errors of the mean difference.
+//!
+//! **Chosen** (the one-standard-error rule): the simplest calibrated family whose mean
+//! held-out loss is within one standard error of the best's. A larger family must show it
+//! is better on held-out data; "not significantly worse" is no reason to take it. An
+//! in-sample likelihood-ratio test may then add parameters that no held-out item can
+//! judge (the g-sensitivity along an axis one pose alone sees) only when the larger
+//! family's held-out loss does not grow and its fit leaves the residuals those
+//! parameters act on near their noise floor ([`CHI_NEAR_FLOOR`]): on a misspecified
+//! fit an in-sample test proves nothing. **Final guard**: the chosen family's held-out
+//! loss is never above bias-only's (or the raw gyro's, where that is better than
+//! bias-only by more than its standard error); where it would be, the simpler one is
+//! chosen and the reason says so.
 
 use crate::calibrate::pose_fit::{
-    fit_family, fit_with, leverages, Family, FamilyFit, FitControl, Fold, SessionModels,
+    fit_family, fit_with, information_by_group, leverages, Family, FamilyFit, FitControl, Fold,
+    SessionModels,
 };
 use crate::calibrate::{Bounds, LmMode};
 use crate::objective::{rebias, Inflation, PoseObjective, NG};
-use crate::stats::signed_rank_z;
 use serde::Serialize;
 
-/// Folds of the single-log cross-validation.
-pub const FOLDS: usize = 4;
+/// Blocks of the single-log cross-validation.
+pub const FOLDS: usize = 5;
 
 /// The fewest held-out items for a verdict.
 pub const MIN_HELD_OUT: usize = 6;
+
+/// A held-out loss this fraction above another's is no worse (2 % of a mean squared
+/// angle, 1 % of its RMS: far below what a user can tell).
+pub const NEGLIGIBLE: f64 = 0.02;
+
+/// A fit whose normalised residuals stay below this (1 = the noise floor its static poses
+/// predict) explains its data: an in-sample test on it means something.
+pub const CHI_NEAR_FLOOR: f64 = 2.0;
 
 /// One family on the held-out data.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -45,11 +66,14 @@ pub struct FamilyScore {
     pub transition_rms_deg: f64,
     /// Largest |mean compensated rate| of the held-out poses, deg/s.
     pub max_static_deg_s: f64,
-    /// RMS of the held-out items' normalised residuals (with the common σ's).
-    pub chi: f64,
-    /// True when another family beats it (lower on most held-out items, not higher in
-    /// sum).
-    pub worse_than_best: bool,
+    /// RMS of the held-out items' angles (transitions, poses over the mean transition,
+    /// turns), deg: what the family is judged by.
+    pub held_out_rms_deg: f64,
+    /// The standard error of its mean loss against the best family's, as an RMS angle
+    /// difference at the best's level, deg (0 for the best).
+    pub se_vs_best_deg: f64,
+    /// True when its mean held-out loss is within one standard error of the best's.
+    pub within_one_se: bool,
     /// The profile log-likelihood of its fit to all the data.
     pub log_lik: f64,
 }
@@ -61,8 +85,11 @@ pub struct LrTest {
     pub from: Family,
     /// The larger family.
     pub to: Family,
-    /// `P(χ² > Λ)`: below [`LR_LEVEL`] the larger family is taken.
+    /// `P(χ² > Λ)`: below [`LR_LEVEL`] the larger family may be taken.
     pub p_value: f64,
+    /// True when the test could decide (the larger family's held-out loss does not
+    /// grow and its fit is near its noise floor); else it was not used.
+    pub admissible: bool,
 }
 
 /// What the self-check found.
@@ -74,54 +101,109 @@ pub struct SelfCheck {
     pub held_out_items: usize,
     /// Every family, simplest first.
     pub scores: Vec<FamilyScore>,
-    /// The family no other beats with the lowest held-out sum.
+    /// The calibrated family with the lowest held-out loss.
     pub best: Family,
-    /// The simplest family no other beats (and not worse in sum than bias only), or a
-    /// larger such family whose extra parameters a likelihood-ratio test finds
-    /// significant.
+    /// The family chosen (see the module docs).
     pub chosen: Family,
-    /// The likelihood-ratio tests made, in order.
+    /// Why, in one line.
+    pub reason: String,
+    /// The likelihood-ratio tests considered, in order.
     pub lr_tests: Vec<LrTest>,
 }
 
 /// What one family did on the held-out items.
 #[derive(Default)]
 struct Held {
+    /// Each item's loss, rad².
     items: Vec<f64>,
+    /// Each item's block.
+    blocks: Vec<usize>,
+    /// The held-out transitions' angles, rad.
     angles: Vec<f64>,
+    /// Largest |compensated rate| of the held-out poses, rad/s.
     max_static: f64,
 }
 
 impl Held {
-    /// Add the held-out items of `po` (those `keep` selects) under model `q`, `g`.
+    /// Add the held-out items of `po` (those `keep` selects) under model `q`, `g`, as
+    /// block `block`.
     fn add(
         &mut self,
         po: &PoseObjective,
         q: &[f64; 12],
         g: &[f64; NG],
-        s: &Inflation,
+        block: usize,
         keep: &dyn Fn(usize) -> bool,
     ) {
-        let scores = po.item_scores(q, g, s);
         let angles = po.transition_angles(q, g);
         let rates = po.static_rates(q, g);
+        let turns = po.turn_integrals(q, g);
         let nt = po.transitions.len();
-        for (i, sc) in scores.iter().enumerate() {
+        let np = po.poses.len();
+        for i in 0..nt + np + po.turns.len() {
             if !keep(i) {
                 continue;
             }
-            self.items.push(*sc);
-            if i < nt {
+            let loss = if i < nt {
                 self.angles.push(angles[i]);
-            } else if i < nt + po.poses.len() {
+                angles[i] * angles[i]
+            } else if i < nt + np {
                 let r = rates[i - nt];
                 self.max_static = r.iter().fold(self.max_static, |m, v| m.max(v.abs()));
-            }
+                po.tau_s * po.tau_s * (r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+            } else {
+                let t = &po.turns[i - nt - np];
+                let e = &turns[i - nt - np];
+                (0..3).map(|c| (e[c] - t.target[c]).powi(2)).sum()
+            };
+            self.items.push(loss);
+            self.blocks.push(block);
         }
     }
 }
 
-/// Cross-validation of `family` over the items of one log.
+/// The time of each item of `po` (transitions, poses, turns), as a sample index.
+fn item_keys(po: &PoseObjective) -> Vec<usize> {
+    let mut k: Vec<usize> = po
+        .transitions
+        .iter()
+        .map(|t| po.poses[t.from].span.end)
+        .collect();
+    k.extend(po.poses.iter().map(|p| p.span.start));
+    k.extend(po.turns.iter().map(|t| t.turn.start));
+    k
+}
+
+/// The block of an item never held out: a known turn (the user vouches for its angle,
+/// and only it measures its axis' scale: it always informs the fit).
+const ALWAYS_FITTED: usize = usize::MAX;
+
+/// Each item's block: up to [`FOLDS`] contiguous blocks in time with about as many
+/// transitions each (the items a pose-to-pose check scores most); known turns are
+/// [`ALWAYS_FITTED`].
+fn time_blocks(po: &PoseObjective) -> (Vec<usize>, usize) {
+    let keys = item_keys(po);
+    let (nt, np) = (po.transitions.len(), po.poses.len());
+    let mut scored: Vec<usize> = keys[..nt].to_vec();
+    scored.sort_unstable();
+    let k = FOLDS.min(scored.len()).max(1);
+    // block b starts at the first transition of its share
+    let starts: Vec<usize> = (1..k).map(|b| scored[b * scored.len() / k]).collect();
+    let blocks = keys
+        .iter()
+        .enumerate()
+        .map(|(i, key)| {
+            if i >= nt + np {
+                ALWAYS_FITTED
+            } else {
+                starts.iter().filter(|&&s| *key >= s).count()
+            }
+        })
+        .collect();
+    (blocks, k)
+}
+
+/// Cross-validation of `family` over contiguous time blocks of one log.
 fn folds(
     po: &PoseObjective,
     family: Family,
@@ -129,15 +211,33 @@ fn folds(
     bounds: &Bounds,
     s: Inflation,
 ) -> Held {
+    let (blocks, k) = time_blocks(po);
     let mut held = Held::default();
-    for f in 0..FOLDS {
-        let fold = Fold { k: FOLDS, held: f };
+    for b in 0..k {
+        let fold = Fold {
+            held: blocks.iter().map(|&x| x == b).collect(),
+        };
+        if fold.held.iter().all(|h| *h) {
+            continue;
+        }
+        // the fold's biases from its own poses (the held-out ones unseen)
+        let mut st = start.clone();
+        let kept: Vec<_> = po
+            .poses
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !fold.holds_out(po.transitions.len() + i))
+            .map(|(_, p)| *p)
+            .collect();
+        if let Some(b0) = rebias(&kept, &st.p, &st.g) {
+            st.biases[0] = b0;
+        }
         let control = FitControl {
-            fold: Some(fold),
+            fold: Some(fold.clone()),
             inflation: Some(vec![s]),
         };
-        let m = fit_with(&[po], family, start, bounds, LmMode::Subspace, &control).model;
-        held.add(po, &m.q(0), &m.g, &s, &|i| fold.holds_out(i));
+        let m = fit_with(&[po], family, &st, bounds, LmMode::Subspace, &control).model;
+        held.add(po, &m.q(0), &m.g, b, &|i| fold.holds_out(i));
     }
     held
 }
@@ -151,34 +251,18 @@ fn sessions(
     s: &[Inflation],
 ) -> Held {
     let mut held = Held::default();
+    let others = |h: usize| (0..objs.len()).filter(move |&i| i != h);
     for (h, po) in objs.iter().enumerate() {
-        let others: Vec<&PoseObjective> = objs
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| *i != h)
-            .map(|(_, o)| *o)
-            .collect();
+        let train: Vec<&PoseObjective> = others(h).map(|i| objs[i]).collect();
         let st = SessionModels {
-            biases: start
-                .biases
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| *i != h)
-                .map(|(_, b)| *b)
-                .collect(),
+            biases: others(h).map(|i| start.biases[i]).collect(),
             ..start.clone()
         };
-        let inflation: Vec<Inflation> = s
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| *i != h)
-            .map(|(_, x)| *x)
-            .collect();
         let control = FitControl {
             fold: None,
-            inflation: Some(inflation),
+            inflation: Some(others(h).map(|i| s[i]).collect()),
         };
-        let m = fit_with(&others, family, &st, bounds, LmMode::Subspace, &control).model;
+        let m = fit_with(&train, family, &st, bounds, LmMode::Subspace, &control).model;
         let b = if family == Family::Nominal {
             [0.0; 3]
         } else {
@@ -188,69 +272,196 @@ fn sessions(
             biases: vec![b],
             ..m
         };
-        held.add(po, &q.q(0), &q.g, &s[h], &|_| true);
+        held.add(po, &q.q(0), &q.g, h, &|_| true);
     }
     held
 }
 
 /// Run the self-check on the logs' pose objectives `objs` from `start` (one bias per
-/// log); `None` when there is too little to hold out.
+/// log; the fit all the data reach); `None` when there is too little to hold out.
 pub fn self_check(
     objs: &[&PoseObjective],
     start: &SessionModels,
     bounds: &Bounds,
 ) -> Option<SelfCheck> {
-    let full = fit_family(objs, Family::Full, start, bounds, LmMode::Subspace);
-    let inflation = full.inflation.clone();
     let items: usize = objs
         .iter()
         .map(|p| p.transitions.len() + p.poses.len() + p.turns.len())
         .sum();
     let cross = objs.len() > 1;
-    if !cross && items < MIN_HELD_OUT {
+    if !cross && (items < MIN_HELD_OUT || objs[0].transitions.len() < 2) {
         return None;
     }
-    let fams = Family::ALL;
-    let runs: Vec<Held> = fams
-        .iter()
-        .map(|&f| {
-            if cross {
-                sessions(objs, f, &full.model, bounds, &inflation)
-            } else {
-                folds(objs[0], f, &full.model, bounds, inflation[0])
-            }
-        })
-        .collect();
-    let n = runs[0].items.len();
-    if n < MIN_HELD_OUT {
+    let full = fit_family(objs, Family::Full, start, bounds, LmMode::Subspace);
+    let mut c = Candidates {
+        objs,
+        bounds,
+        start: full.model,
+        cross,
+        done: Vec::new(),
+    };
+    for f in [
+        Family::Nominal,
+        Family::Bias,
+        Family::BiasScale,
+        Family::Full,
+    ] {
+        c.get(f);
+    }
+    if c.get(Family::Nominal).held.items.len() < MIN_HELD_OUT {
         return None;
     }
-    let in_sample: Vec<InSample> = fams
-        .iter()
-        .map(|&f| {
-            let fit = fit_family(objs, f, &full.model, bounds, LmMode::Subspace);
-            InSample {
-                log_lik: profile_log_lik(objs, &fit, bounds),
-                params: fit.n_params,
-            }
-        })
-        .collect();
-    Some(verdict(&runs, &in_sample, cross, objs.len()))
+    Some(verdict(&mut c))
+}
+
+/// One family, fitted to all the data and checked on the held-out data.
+struct Candidate {
+    /// The fit to all the data.
+    fit: FamilyFit,
+    /// Its held-out items.
+    held: Held,
+    /// Its in-sample statistics.
+    in_sample: InSample,
+}
+
+impl Candidate {
+    /// The mean held-out loss, rad².
+    fn mean(&self) -> f64 {
+        self.held.items.iter().sum::<f64>() / self.held.items.len().max(1) as f64
+    }
+}
+
+/// The families checked so far, each fitted and held out once, on demand.
+struct Candidates<'a> {
+    objs: &'a [&'a PoseObjective],
+    bounds: &'a Bounds,
+    start: SessionModels,
+    cross: bool,
+    done: Vec<Candidate>,
+}
+
+impl Candidates<'_> {
+    /// The candidate of `f`: every family is fitted to all the data from the 12-parameter
+    /// fit (its likelihood, and the weights and start its folds take), then held out.
+    fn get(&mut self, f: Family) -> &Candidate {
+        if let Some(i) = self.done.iter().position(|c| c.fit.family == f) {
+            return &self.done[i];
+        }
+        let (objs, bounds) = (self.objs, self.bounds);
+        let fit = fit_family(objs, f, &self.start, bounds, LmMode::Subspace);
+        let held = if self.cross {
+            sessions(objs, f, &fit.model, bounds, &fit.inflation)
+        } else {
+            folds(objs[0], f, &fit.model, bounds, fit.inflation[0])
+        };
+        let (log_lik, groups) = profile_log_lik(objs, &fit, bounds);
+        let in_sample = InSample {
+            log_lik,
+            params: fit.n_params,
+            groups,
+        };
+        self.done.push(Candidate {
+            fit,
+            held,
+            in_sample,
+        });
+        &self.done[self.done.len() - 1]
+    }
+
+    /// The group of residuals (transitions, poses, turns) that informs most what `big`
+    /// adds over `small` (both checked already).
+    fn evidence(&mut self, big: Family, small: Family) -> usize {
+        let fit = self.get(big).fit.clone();
+        let info = information_by_group(
+            self.objs,
+            big,
+            small,
+            &fit.model,
+            self.bounds,
+            &fit.inflation,
+        );
+        (0..3)
+            .max_by(|&a, &b| info[a].total_cmp(&info[b]))
+            .unwrap_or(0)
+    }
+
+    /// Mean held-out losses of `a` and `b` and the paired standard error of `a - b`.
+    fn compare(&mut self, a: Family, b: Family) -> (f64, f64, f64) {
+        self.get(a);
+        self.get(b);
+        let ca = self
+            .done
+            .iter()
+            .find(|c| c.fit.family == a)
+            .expect("checked");
+        let cb = self
+            .done
+            .iter()
+            .find(|c| c.fit.family == b)
+            .expect("checked");
+        (ca.mean(), cb.mean(), paired_se(&ca.held, &cb.held))
+    }
+
+    /// Whether an in-sample test may take `big` over `small` (module docs): `big` not
+    /// worse held out beyond the comparison's noise, and the group of residuals that
+    /// informs what it adds near its noise floor in `big`'s fit; with the test's p-value.
+    fn lr_test(&mut self, small: Family, big: Family) -> LrTest {
+        let (mb, ms, noise) = self.compare(big, small);
+        let group = self.evidence(big, small);
+        let small_fit = self.get(small).in_sample.clone();
+        let p = nested_lr_p(&small_fit, &self.get(big).in_sample);
+        let near = self.get(big).in_sample.groups[group].near_floor(group == 2);
+        LrTest {
+            from: small,
+            to: big,
+            p_value: p,
+            admissible: mb <= ms + noise.max(NEGLIGIBLE * ms) && near,
+        }
+    }
 }
 
 /// A family fitted to all the data.
+#[derive(Clone)]
 struct InSample {
     /// Its profile log-likelihood ([`profile_log_lik`]).
     log_lik: f64,
     /// Unknowns fitted.
     params: usize,
+    /// Its residual groups over every log (transitions, poses, turns).
+    groups: [GroupFit; 3],
 }
 
-/// The significance level of the in-sample likelihood-ratio test that makes the
-/// self-check take a larger family than the held-out check needs: the conventional 5 %.
-/// It only chooses among families the held-out check has already found harmless (not
-/// beaten, not worse than bias only), so a false positive costs a few parameters fitted
-/// near zero, not a worse calibration.
+/// One residual group of a fit to all the data, with the σ's of the noise floors.
+#[derive(Clone, Copy, Default)]
+struct GroupFit {
+    /// Sum of squares of its normalised residuals.
+    rss: f64,
+    /// Residuals it counts (a transition 2, a pose and a turn 3).
+    n: f64,
+    /// Unknowns it spends: the sum of its leverages.
+    spent: f64,
+}
+
+impl GroupFit {
+    /// True when the fit leaves this group near its noise floor, its leverage-corrected
+    /// variance `RSS / (n - Σh)` at most [`CHI_NEAR_FLOOR`]² with at least 2 degrees of
+    /// freedom left to judge by. A group of known turns fitted exactly (no degree of
+    /// freedom left) counts as near: the user vouches for their angles.
+    fn near_floor(&self, known_turns: bool) -> bool {
+        let dof = self.n - self.spent;
+        if self.n == 0.0 {
+            return false;
+        }
+        if known_turns && dof < 0.5 {
+            return true;
+        }
+        dof >= 2.0 && self.rss / dof <= CHI_NEAR_FLOOR * CHI_NEAR_FLOOR
+    }
+}
+
+/// The significance level of the in-sample likelihood-ratio test that may make the
+/// self-check take a larger family than the held-out check needs: the conventional 5 %,
+/// and only where the test is admissible (module docs).
 pub const LR_LEVEL: f64 = 0.05;
 
 /// The profile log-likelihood of `fit` on `objs` with each group's variance its noise
@@ -259,11 +470,16 @@ pub const LR_LEVEL: f64 = 0.05;
 /// the floor the log's statics measure): `ℓ = -½ Σ_g (n_g ln s_g² + RSS_g / s_g²)`, the
 /// RSS with the floors' σ. A transition counts 2 residuals (its third component is of
 /// second order), a pose and a turn 3.
-fn profile_log_lik(objs: &[&PoseObjective], fit: &FamilyFit, bounds: &Bounds) -> f64 {
+fn profile_log_lik(
+    objs: &[&PoseObjective],
+    fit: &FamilyFit,
+    bounds: &Bounds,
+) -> (f64, [GroupFit; 3]) {
     let model = &fit.model;
     let h = leverages(objs, fit.family, model, bounds, &fit.inflation);
     let mut ll = 0.0;
     let mut at = 0;
+    let mut total = [GroupFit::default(); 3];
     for (s, po) in objs.iter().enumerate() {
         let r = po.residuals(&model.q(s), &model.g);
         let (nt, np) = (3 * po.transitions.len(), 3 * po.poses.len());
@@ -274,18 +490,21 @@ fn profile_log_lik(objs: &[&PoseObjective], fit: &FamilyFit, bounds: &Bounds) ->
             (nt..nt + np, np),
             (nt + np..r.len(), 3 * po.turns.len()),
         ];
-        for (range, n) in groups {
+        for (g, (range, n)) in groups.into_iter().enumerate() {
             if n == 0 {
                 continue;
             }
             let rss: f64 = r[range.clone()].iter().map(|v| v * v).sum();
             let spent: f64 = hs[range].iter().sum();
+            total[g].rss += rss;
+            total[g].n += n as f64;
+            total[g].spent += spent;
             let dof = (n as f64 - spent).max(1.0);
             let s2 = (rss / dof).max(1.0);
             ll -= 0.5 * (n as f64 * s2.ln() + rss / s2);
         }
     }
-    ll
+    (ll, total)
 }
 
 /// The likelihood-ratio test of nested families: `Λ = 2 (ℓ_b - ℓ_a)`, its p-value
@@ -298,60 +517,169 @@ fn nested_lr_p(a: &InSample, b: &InSample) -> f64 {
     crate::stats::chi2_survival(lr, (b.params - a.params) as f64)
 }
 
-/// The scores, the best family and the chosen one.
-fn verdict(runs: &[Held], in_sample: &[InSample], cross: bool, logs: usize) -> SelfCheck {
-    let fams = Family::ALL;
-    let n = runs[0].items.len();
-    let totals: Vec<f64> = runs.iter().map(|r| r.items.iter().sum()).collect();
-    // calibrated families only (nominal is a baseline, not a candidate): index 1..
-    let better = |a: usize, c: usize| {
-        signed_rank_z(&runs[c].items, &runs[a].items) > Z_SIGNIFICANT
-            && !significantly_worse(&runs[a].items, &runs[c].items)
+/// The standard error of the mean of the paired differences `a - b` of the items' losses:
+/// the larger of the items' (`sd / √n`) and the blocks' (the blocks' sums of differences,
+/// `sd · √K / n`), so that correlated neighbours do not pass for independent evidence.
+fn paired_se(a: &Held, b: &Held) -> f64 {
+    let n = a.items.len().min(b.items.len());
+    if n < 2 {
+        return f64::INFINITY;
+    }
+    let d: Vec<f64> = a.items.iter().zip(&b.items).map(|(x, y)| x - y).collect();
+    let mean = d.iter().sum::<f64>() / n as f64;
+    let var = d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    let se_items = (var / n as f64).sqrt();
+    let k = a.blocks.iter().copied().max().map_or(0, |m| m + 1);
+    let mut sums = vec![0.0; k];
+    for (i, v) in d.iter().enumerate() {
+        sums[a.blocks[i]] += v;
+    }
+    let se_blocks = if k >= 2 {
+        let m = sums.iter().sum::<f64>() / k as f64;
+        let v = sums.iter().map(|s| (s - m).powi(2)).sum::<f64>() / (k - 1) as f64;
+        (v * k as f64).sqrt() / n as f64
+    } else {
+        0.0
     };
-    let dominated: Vec<bool> = (0..fams.len())
-        .map(|c| (1..fams.len()).any(|a| a != c && better(a, c)))
-        .collect();
-    let by_total =
-        |set: &mut dyn Iterator<Item = usize>| set.min_by(|&a, &b| totals[a].total_cmp(&totals[b]));
-    let best = by_total(&mut (1..fams.len()).filter(|&c| !dominated[c]))
-        .or_else(|| by_total(&mut (1..fams.len())))
-        .unwrap_or(1);
-    let bias = 1;
-    let candidates: Vec<usize> = (1..fams.len())
-        .filter(|&c| !dominated[c] && !significantly_worse(&runs[c].items, &runs[bias].items))
-        .collect();
-    // the simplest candidate, then a larger one whenever the data demand its extra
-    // parameters (the held-out check cannot judge a parameter that only one held-out
-    // item measures, e.g. the g-sensitivity of the only pose on an axis)
-    let mut chosen = candidates.first().copied().unwrap_or(bias);
-    let mut lr_tests = Vec::new();
-    for &c in candidates.iter().skip(1) {
-        let p = nested_lr_p(&in_sample[chosen], &in_sample[c]);
-        lr_tests.push(LrTest {
-            from: fams[chosen],
-            to: fams[c],
-            p_value: p,
-        });
-        if p < LR_LEVEL {
-            chosen = c;
+    se_items.max(se_blocks)
+}
+
+/// The best of `levels` on the held-out data and the simplest within one standard error
+/// of it.
+fn one_se_choice(c: &mut Candidates<'_>, levels: &[Family]) -> (Family, Family) {
+    let mut best = levels[0];
+    for &f in levels {
+        if c.get(f).mean() < c.get(best).mean() {
+            best = f;
         }
     }
-    let scores = fams
+    for &f in levels {
+        let (mf, mb, se) = c.compare(f, best);
+        if f == best || mf - mb <= se {
+            return (best, f);
+        }
+    }
+    (best, best)
+}
+
+/// The scores, the best family and the chosen one (module docs): the P the held-out data
+/// support (bias, scale, the 12), then whether G joins it, then the final guard.
+fn verdict(c: &mut Candidates<'_>) -> SelfCheck {
+    let levels = [Family::Bias, Family::BiasScale, Family::Full];
+    let mean = |c: &mut Candidates<'_>, f: Family| c.get(f).mean();
+    let (best, mut chosen) = one_se_choice(c, &levels);
+    let mut reason = if chosen == best {
+        format!("{} has the lowest held-out loss", chosen.name())
+    } else {
+        format!(
+            "{} is the simplest family within one standard error of the best on the held-out \
+             data ({}: larger families did not show they are better)",
+            chosen.name(),
+            best.name()
+        )
+    };
+    // parameters no held-out item can judge: an in-sample test, where it is admissible
+    let mut lr_tests = Vec::new();
+    let take = |reason: &mut String, t: &LrTest| {
+        *reason = format!(
+            "{reason}; {} adds parameters the held-out items cannot judge, and a \
+             likelihood-ratio test on all the data (whose residuals that inform them are \
+             near their noise floor) finds them significant (p = {:.1e})",
+            t.to.name(),
+            t.p_value
+        );
+    };
+    let larger: Vec<Family> = levels.iter().copied().filter(|&f| f > chosen).collect();
+    for f in larger {
+        let t = c.lr_test(chosen, f);
+        if t.admissible && t.p_value < LR_LEVEL {
+            take(&mut reason, &t);
+            chosen = f;
+        }
+        lr_tests.push(t);
+    }
+    // the g-sensitivity on top of that P: better held out, or an admissible test
+    let with_g = chosen.with_g();
+    let (mg, mc, se) = c.compare(with_g, chosen);
+    if mg < mc - se {
+        reason = format!("{reason}; G improves the held-out data beyond their noise");
+        chosen = with_g;
+    } else {
+        let t = c.lr_test(chosen, with_g);
+        if t.admissible && t.p_value < LR_LEVEL {
+            take(&mut reason, &t);
+            chosen = with_g;
+        }
+        lr_tests.push(t);
+    }
+    // the final guard: never worse held out than bias only (or the raw gyro, where that
+    // is better than bias only by more than its noise)
+    let (m_nom, m_bias, se_nb) = c.compare(Family::Nominal, Family::Bias);
+    let reference = if m_nom < m_bias - se_nb {
+        Family::Nominal
+    } else {
+        Family::Bias
+    };
+    let m_ref = mean(c, reference);
+    if chosen != reference && mean(c, chosen) > m_ref {
+        reason = format!(
+            "{} would score worse on the held-out data than {}, so {} is written",
+            chosen.name(),
+            reference.name(),
+            reference.name()
+        );
+        chosen = reference;
+    } else if reference == Family::Nominal && chosen == Family::Bias {
+        reason = "the raw gyro scores better on the held-out data than a bias correction by \
+                  more than its noise, so nothing is corrected"
+            .to_string();
+        chosen = Family::Nominal;
+    }
+    report(c, chosen, reason, lr_tests)
+}
+
+/// The self-check's report of every family checked, simplest first.
+fn report(
+    c: &mut Candidates<'_>,
+    chosen: Family,
+    reason: String,
+    lr_tests: Vec<LrTest>,
+) -> SelfCheck {
+    let mean = |c: &mut Candidates<'_>, f: Family| c.get(f).mean();
+    c.done.sort_by_key(|x| x.fit.family);
+    let overall = c
+        .done
         .iter()
-        .zip(runs)
-        .enumerate()
-        .map(|(i, (&family, r))| FamilyScore {
-            family,
-            log_lik: in_sample[i].log_lik,
-            transition_rms_deg: (r.angles.iter().map(|a| a * a).sum::<f64>()
-                / r.angles.len().max(1) as f64)
-                .sqrt()
-                .to_degrees(),
-            max_static_deg_s: r.max_static.to_degrees(),
-            chi: (r.items.iter().sum::<f64>() / (3 * n) as f64).sqrt(),
-            worse_than_best: i != best && dominated[i],
+        .filter(|x| x.fit.family != Family::Nominal)
+        .min_by(|a, b| a.mean().total_cmp(&b.mean()))
+        .map_or(Family::Bias, |x| x.fit.family);
+    let m_best = mean(c, overall);
+    let families: Vec<Family> = c.done.iter().map(|x| x.fit.family).collect();
+    let scores = families
+        .iter()
+        .map(|&family| {
+            let (m, _, se) = c.compare(family, overall);
+            let se = if family == overall { 0.0 } else { se };
+            let log_lik = c.get(family).in_sample.log_lik;
+            let r = &c.get(family).held;
+            FamilyScore {
+                family,
+                log_lik,
+                transition_rms_deg: (r.angles.iter().map(|a| a * a).sum::<f64>()
+                    / r.angles.len().max(1) as f64)
+                    .sqrt()
+                    .to_degrees(),
+                max_static_deg_s: r.max_static.to_degrees(),
+                held_out_rms_deg: m.sqrt().to_degrees(),
+                se_vs_best_deg: ((m_best + se).sqrt() - m_best.sqrt()).to_degrees(),
+                within_one_se: m - m_best <= se,
+            }
         })
         .collect();
+    let logs = c.objs.len();
+    let cross = c.cross;
+    let held = &c.get(Family::Nominal).held;
+    let n = held.items.len();
     SelfCheck {
         split: if cross {
             format!(
@@ -359,34 +687,19 @@ fn verdict(runs: &[Held], in_sample: &[InSample], cross: bool, logs: usize) -> S
                  its bias re-estimated from its own static poses"
             )
         } else {
+            let k = held.blocks.iter().copied().max().map_or(0, |m| m + 1);
             format!(
-                "{FOLDS}-fold cross-validation over the log's {n} transitions, poses and turns \
-                 (each held out once)"
+                "{k} blocks of the log in time order, each held out in turn ({n} transitions \
+                 and poses; known turns always fitted)"
             )
         },
         held_out_items: n,
         scores,
-        best: fams[best],
-        chosen: fams[chosen],
+        best: overall,
+        chosen,
+        reason,
         lr_tests,
     }
-}
-
-/// The z of a one-sided test at about 2.3 %: two standard errors.
-const Z_SIGNIFICANT: f64 = 2.0;
-
-/// True when the items' scores `a` are worse than `b`'s by more than two standard errors
-/// of their mean paired difference (a paired t-test on the sums: what the held-out sum
-/// of squares says).
-fn significantly_worse(a: &[f64], b: &[f64]) -> bool {
-    let n = a.len().min(b.len());
-    if n < 2 {
-        return false;
-    }
-    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
-    let mean = d.iter().sum::<f64>() / n as f64;
-    let var = d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-    mean > Z_SIGNIFICANT * (var / n as f64).sqrt()
 }
 
 /// The start of a fit: P = I, G = 0, each log's bias from its static poses.
@@ -402,13 +715,36 @@ pub fn static_start(objs: &[&PoseObjective]) -> SessionModels {
 mod tests {
     use super::*;
 
+    fn held(items: &[f64], blocks: &[usize]) -> Held {
+        Held {
+            items: items.to_vec(),
+            blocks: blocks.to_vec(),
+            ..Default::default()
+        }
+    }
+
+    /// Independent items: the items' standard error. Items whose differences agree within
+    /// a block but not between blocks: the blocks' (larger) one.
     #[test]
-    fn the_paired_test_needs_a_consistent_difference() {
-        let b = vec![1.0, 2.0, 1.5, 0.5, 1.2, 0.9];
-        let a: Vec<f64> = b.iter().map(|v| v + 0.5).collect();
-        assert!(significantly_worse(&a, &b));
-        assert!(!significantly_worse(&b, &a));
-        let noisy = [1.5, 1.0, 2.5, 0.0, 1.9, 0.4];
-        assert!(!significantly_worse(&noisy, &b));
+    fn the_paired_standard_error_respects_blocks() {
+        let b = held(&[1.0, 2.0, 1.5, 0.5, 1.2, 0.9], &[0, 0, 1, 1, 2, 2]);
+        let a = held(&[1.5, 2.4, 2.1, 0.9, 1.8, 1.3], &[0, 0, 1, 1, 2, 2]);
+        let d = [0.5, 0.4, 0.6, 0.4, 0.6, 0.4];
+        let m = d.iter().sum::<f64>() / 6.0;
+        let sd = (d.iter().map(|v| (v - m).powi(2)).sum::<f64>() / 5.0).sqrt();
+        let se = paired_se(&a, &b);
+        assert!((se - (sd / 6f64.sqrt()).max(0.0)).abs() < 1e-12 || se > sd / 6f64.sqrt());
+        // the same differences, but each block's pair moves together: +1, +1, -1, -1, ...
+        let c = held(&[2.0, 3.0, 0.5, -0.5, 2.2, 1.9], &[0, 0, 1, 1, 2, 2]);
+        let se_c = paired_se(&c, &b);
+        let dc: Vec<f64> = c.items.iter().zip(&b.items).map(|(x, y)| x - y).collect();
+        let sums = [dc[0] + dc[1], dc[2] + dc[3], dc[4] + dc[5]];
+        let ms = sums.iter().sum::<f64>() / 3.0;
+        let vs = sums.iter().map(|s| (s - ms).powi(2)).sum::<f64>() / 2.0;
+        assert!((se_c - (vs * 3.0).sqrt() / 6.0).abs() < 1e-12, "{se_c}");
+        assert_eq!(
+            paired_se(&held(&[1.0], &[0]), &held(&[2.0], &[0])),
+            f64::INFINITY
+        );
     }
 }

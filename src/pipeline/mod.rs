@@ -19,6 +19,7 @@
 pub mod apply;
 pub mod check;
 pub mod evaluate;
+pub mod gravity;
 pub mod options;
 pub mod pose_path;
 pub mod prep;
@@ -26,12 +27,13 @@ pub mod settings;
 pub mod source;
 pub mod stream;
 
+pub use gravity::{GravityCheck, PLAUSIBLE_P_GAIN};
 pub use options::{ObjectiveChoice, ObjectiveKind, PipelineOptions};
 pub use settings::{CalibrateSettings, GravitySettings, OptimSettings, ReadSettings};
 pub use source::{Params, Source};
 
 use crate::calibrate::pose_fit::{q_identifiability, Family};
-use crate::calibrate::{calibrate, CalibOptions, Calibration, MethodKind};
+use crate::calibrate::{CalibOptions, Calibration, MethodKind};
 use crate::error::{Error, Result};
 use crate::imu::ImuLog;
 use crate::model::ErrorModel;
@@ -92,16 +94,13 @@ pub struct RealCalibration {
     pub logs: Vec<LogReport>,
     /// The pose-to-pose stages, the self-check and the family.
     pub poses: Option<PoseRun>,
+    /// The eq. 5 path's held-out check and what it wrote.
+    pub gravity_check: Option<GravityCheck>,
     /// Every warning, one line each.
     pub warnings: Vec<String>,
     /// Wall time, s.
     pub elapsed_s: f64,
 }
-
-/// The gains P may give a rotation (its singular values) in a calibration that is
-/// trusted: a MEMS gyro's scale error is tens of per cent at worst; beyond a factor of 2
-/// the fit has found a degenerate minimum (P shrinking to hide a bias), not a gyro.
-pub const PLAUSIBLE_P_GAIN: (f64, f64) = (0.5, 2.0);
 
 /// Calibrate `logs` of one sensor (see the module docs).
 pub fn calibrate_logs(logs: &[ImuLog], opts: &PipelineOptions) -> Result<RealCalibration> {
@@ -207,31 +206,15 @@ pub fn params_text(doc: &serde_json::Value) -> Result<Vec<u8>> {
     serde_json::to_vec_pretty(doc).map_err(|e| Error::Internal(format!("params.json: {e}")))
 }
 
-/// The paper's objective on the prepared log.
+/// The paper's objective on the prepared log, with its held-out check
+/// ([`gravity::gravity_calibration`]).
 fn gravity(
     log: &mut PreparedLog,
     opts: &PipelineOptions,
     reason: String,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<RealCalibration> {
-    // the track is built from the prepared log's samples, which it takes over
-    let obj = Objective::new_owned(std::mem::take(&mut log.prepared.log), &opts.gravity)?;
-    let mut calibration = calibrate(&obj, &opts.calib, observer)?;
-    let mut implausible = None;
-    let sv = calibration.model.p.singular_values();
-    if !(sv.min() >= PLAUSIBLE_P_GAIN.0 && sv.max() <= PLAUSIBLE_P_GAIN.1) {
-        implausible = Some(format!(
-            "the fit's P scales rotations by {:.3} to {:.3}, outside any gyro's [{}, {}]: the \
-             log does not constrain it (saturated or missing rotations?); the calibration is \
-             not trusted and the nominal model is written",
-            sv.min(),
-            sv.max(),
-            PLAUSIBLE_P_GAIN.0,
-            PLAUSIBLE_P_GAIN.1
-        ));
-        calibration.model = ErrorModel::nominal();
-        calibration.objective = calibration.objective_initial;
-    }
+    let (calibration, check, extra) = gravity::gravity_calibration(log, opts, observer)?;
     let mut report = log_report(
         log,
         calibration.model.to_q()[9..12]
@@ -239,10 +222,7 @@ fn gravity(
             .unwrap_or([0.0; 3]),
         None,
     );
-    report
-        .warnings
-        .extend(obj.warnings().iter().map(|w| format!("objective: {w}")));
-    report.warnings.extend(implausible);
+    report.warnings.extend(extra);
     Ok(RealCalibration {
         objective: ObjectiveKind::Gravity,
         objective_reason: reason,
@@ -251,6 +231,7 @@ fn gravity(
         logs: vec![report],
         calibration,
         poses: None,
+        gravity_check: Some(check),
         elapsed_s: 0.0,
     })
 }
@@ -294,6 +275,7 @@ fn poses(
         accel: logs[0].accel.clone(),
         logs: reports,
         poses: Some(run),
+        gravity_check: None,
         warnings,
         elapsed_s: 0.0,
     })
@@ -496,6 +478,9 @@ impl RealCalibration {
                 "final_transition_chi": p.transition_chi,
             });
             doc["biases_rad_s"] = serde_json::to_value(&p.fit.model.biases).unwrap_or_default();
+        }
+        if let Some(c) = &self.gravity_check {
+            doc["held_out"] = serde_json::to_value(c).unwrap_or_default();
         }
         doc["warnings"] = serde_json::to_value(&self.warnings).unwrap_or_default();
         doc

@@ -165,30 +165,7 @@ pub fn run(
 
 /// Why the self-check chose its family, in words.
 fn family_reason(c: &SelfCheck) -> String {
-    let taken = c.lr_tests.iter().rev().find(|t| t.to == c.chosen);
-    match taken {
-        Some(t) => format!(
-            "{}: {} is the simplest family no other beats on the held-out data, and a \
-             likelihood-ratio test on all the data finds the extra parameters of {} \
-             significant (p = {:.1e})",
-            c.split,
-            t.from.name(),
-            c.chosen.name(),
-            t.p_value
-        ),
-        None => format!(
-            "{}: the simplest family no other beats on the held-out data{}",
-            c.split,
-            c.lr_tests
-                .last()
-                .map(|t| format!(
-                    " (a larger one, {}, is not significant on all the data: p = {:.2})",
-                    t.to.name(),
-                    t.p_value
-                ))
-                .unwrap_or_default()
-        ),
-    }
+    format!("{}: {}", c.split, c.reason)
 }
 
 /// The global method on the first log in the wide box around the start, then LM.

@@ -12,6 +12,14 @@ use serde::Serialize;
 /// to the paper's gravity objective).
 pub const MIN_TRANSITIONS: usize = 3;
 
+/// A MEMS accelerometer's typical cross-axis sensitivity, rad (datasheets give 1-2 %):
+/// what an accelerometer fit that could not determine its misalignments leaves unknown.
+pub const TYPICAL_ACCEL_CROSS_AXIS: f64 = 0.01;
+
+/// A MEMS accelerometer's typical scale error (datasheets give 1-3 %): what a fit that
+/// could not determine the scales leaves unknown.
+pub const TYPICAL_ACCEL_SCALE: f64 = 0.02;
+
 /// One log, prepared.
 #[derive(Clone, Debug)]
 pub struct PreparedLog {
@@ -136,6 +144,7 @@ impl PreparedLog {
         gaps.dedup();
         let o = PoseOptions {
             gaps,
+            reference_sigma_rad: self.reference_sigma_rad(),
             ..opts.clone()
         };
         Ok(Objective::from_poses(
@@ -144,6 +153,75 @@ impl PreparedLog {
             &self.turns,
             &o,
         )?)
+    }
+}
+
+impl PreparedLog {
+    /// How far the accelerometer's gravity directions may be off, rad, from what its
+    /// calibration knows of itself: a fitted model's standard errors (bias over g, the
+    /// misalignments), what it leaves of the poses' `|a| - g` (√2 of it across
+    /// gravity), and a MEMS accelerometer's typical error for every parameter it could
+    /// not fit (a fit that fell back to 6 or 3 parameters knows nothing of the
+    /// cross-axis terms, [`TYPICAL_ACCEL_CROSS_AXIS`], which turn the directions by as
+    /// much, nor of the scales, [`TYPICAL_ACCEL_SCALE`], which turn them by up to half),
+    /// never more than the raw part's own relative error of `|a|` (a factory-calibrated
+    /// accelerometer is calibrated in its misalignments too);
+    /// without
+    /// a fit, `|a| - g` of the raw poses stands for the unknown errors (√2 · RMS / g: a
+    /// bias of that size turns the directions by about as much); a model the user gave
+    /// is taken as exact.
+    pub fn reference_sigma_rad(&self) -> f64 {
+        let g = crate::imu::G0;
+        match (&self.prepared.accel, &self.accel) {
+            (Some(fit), _) => {
+                let se = &fit.std_errors;
+                let worst =
+                    |v: &[Option<f64>; 3]| v.iter().flatten().fold(0.0f64, |m, x| m.max(*x));
+                let bias = worst(&se.bias_m_s2) / g;
+                let mis = worst(&se.misalignment_rad);
+                let left = std::f64::consts::SQRT_2 * fit.norm_after.rms_m_s2 / g;
+                // the raw accelerometer's own quality bounds what it could not show: a part
+                // whose raw |a| is within 0.4 mg of g is calibrated, its misalignments too
+                let quality = fit.norm_before.rms_m_s2 / g;
+                let unfit_mis = if se.misalignment_rad.iter().all(Option::is_none) {
+                    TYPICAL_ACCEL_CROSS_AXIS.min(quality)
+                } else {
+                    0.0
+                };
+                let unfit_scale = if se.scale.iter().all(Option::is_none) {
+                    0.5 * TYPICAL_ACCEL_SCALE.min(quality)
+                } else {
+                    0.0
+                };
+                (bias * bias
+                    + mis * mis
+                    + left * left
+                    + unfit_mis * unfit_mis
+                    + unfit_scale * unfit_scale)
+                    .sqrt()
+            }
+            (None, Some(_)) => 0.0,
+            (None, None) => {
+                let log = &self.prepared.log;
+                let norms: Vec<f64> = self
+                    .poses
+                    .iter()
+                    .filter(|p| p.end > p.start && p.end <= log.len())
+                    .map(|p| {
+                        let n = (p.end - p.start) as f64;
+                        let m: [f64; 3] = core::array::from_fn(|c| {
+                            log.accel[p.start..p.end].iter().map(|a| a[c]).sum::<f64>() / n
+                        });
+                        (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt() - g
+                    })
+                    .collect();
+                if norms.is_empty() {
+                    return 0.0;
+                }
+                let rms = (norms.iter().map(|v| v * v).sum::<f64>() / norms.len() as f64).sqrt();
+                std::f64::consts::SQRT_2 * rms / g
+            }
+        }
     }
 }
 

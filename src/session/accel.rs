@@ -242,7 +242,8 @@ pub struct Pose {
     pub mean_accel: [f64; 3],
     /// Sample std per axis, m/s² (>= 0).
     pub accel_std: [f64; 3],
-    /// Samples averaged (>= 1).
+    /// Samples averaged (>= 1): for a detected interval, the effective number of
+    /// independent ones (its batch-means standard error's, at most its samples).
     pub samples: usize,
     /// Known up direction in body axes (unit vector; the accelerometer reads +g along it).
     pub up: Option<[f64; 3]>,
@@ -255,10 +256,22 @@ impl Pose {
             label: format!("static {:.2}-{:.2} s", iv.t_start, iv.t_end),
             mean_accel: iv.mean_accel,
             accel_std: iv.accel_std,
-            samples: iv.samples,
+            samples: effective_samples(iv),
             up,
         }
     }
+}
+
+/// The independent samples interval `iv`'s mean is worth: `Σ std² / Σ se²` over the
+/// axes with the batch-means standard errors (tremor and sway make neighbours agree),
+/// between 1 and its samples.
+fn effective_samples(iv: &StaticInterval) -> usize {
+    let var: f64 = iv.accel_std.iter().map(|s| s * s).sum();
+    let se2: f64 = iv.accel_se.iter().map(|s| s * s).sum();
+    if !(se2 > 0.0 && var > 0.0) {
+        return iv.samples;
+    }
+    ((var / se2).round() as usize).clamp(1, iv.samples)
 }
 
 /// How the norm residuals are weighted.
@@ -713,6 +726,7 @@ fn fit_size(
         max_iters: opts.max_iters,
         regularisation: Regularisation::Subspace {
             rel_threshold: 1e-6,
+            se_limit: None,
         },
         ..Default::default()
     };

@@ -24,10 +24,11 @@
 //!    means stay within `drift_tol · T`; and at most `max_missing_fraction` of the samples
 //!    are missing.
 //!
-//! [`ClockMode::Auto`] keeps the times when they are already uniform to rounding (every
-//! |residual| ≤ `as_is_tol · T`, or ≤ 0.55 q when the steps fall on a few values q apart,
-//! times written with a fixed number of decimals) or when the clock is not uniform (it cannot be one
-//! fitted clock), and fits otherwise. Jitter, period and gaps are reported either way.
+//! [`ClockMode::Auto`] keeps the times when they are already uniform (every |residual| ≤
+//! `as_is_tol · T`) or when the clock is not uniform (it cannot be one fitted clock), and
+//! fits otherwise: times written to a coarse resolution (1 ms at 100 Hz) or stamped by a
+//! host on its own timer are fitted like any jitter, since the propagation would take
+//! their steps' errors for rotation. Jitter, period and gaps are reported either way.
 
 use super::error::{check_log, check_opt, SessionError};
 use super::util::{mad, median, median_mut};
@@ -513,9 +514,10 @@ pub(super) fn decide_span(
             g.missing, g.after_sample, g.t_s, g.duration_s
         ));
     }
-    // rounding to a resolution q leaves residuals up to q/2 (plus the fit's own error)
-    let q = r.resolution_s.map_or(0.0, |q| 0.55 * q);
-    let rounding = r.jitter_max_s <= (opts.as_is_tol * r.period_s).max(q);
+    // times uniform to `as_is_tol` are kept; a coarser resolution (times written to 1
+    // ms, a host that stamps on its own timer) is jitter like any other: the propagation
+    // would take it for rotation wherever the rate changes
+    let rounding = r.jitter_max_s <= opts.as_is_tol * r.period_s;
     r.applied = match opts.mode {
         ClockMode::Auto if rounding => ClockMode::AsIs,
         ClockMode::Auto | ClockMode::Fit => ClockMode::Fit,
@@ -679,9 +681,11 @@ mod tests {
         );
     }
 
-    /// 102.4 Hz written with 1 ms resolution (steps of 9 and 10 ms): uniform to rounding.
+    /// 102.4 Hz written with 1 ms resolution (steps of 9 and 10 ms): the resolution is
+    /// found, and the steps' rounding is fitted away (half a millisecond is 5 % of a
+    /// period: the propagation would take it for rotation).
     #[test]
-    fn rounded_times_are_kept() {
+    fn rounded_times_are_fitted() {
         let t: Vec<f64> = (0..6_000)
             .map(|k| (k as f64 / 102.4 * 1e3).round() / 1e3)
             .collect();
@@ -696,9 +700,16 @@ mod tests {
             "{}",
             r.jitter_max_s
         );
+        assert_eq!(r.applied, ClockMode::Fit);
+        assert!(r.gaps.is_empty(), "{:?}", r.gaps);
+        assert!((r.rate_hz - 102.4).abs() < 1e-3);
+        // times exact to 1e-4 of a period stay as they are
+        let t: Vec<f64> = (0..6_000)
+            .map(|k| (k as f64 / 102.4 * 1e6).round() / 1e6)
+            .collect();
+        let r = analyse_clock(&log_with(t), &ClockOptions::default()).unwrap();
         assert_eq!(r.applied, ClockMode::AsIs);
         assert!(r.warnings.is_empty(), "{:?}", r.warnings);
-        assert!((r.rate_hz - 102.4).abs() < 1e-3);
     }
 
     /// 100 Hz then 50 Hz: not one uniform clock; auto keeps the times and says so, a

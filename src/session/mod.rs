@@ -321,7 +321,19 @@ mod tests {
             fit.norm_after,
             serde_json::to_string(&fit.model).unwrap()
         );
-        assert!(fit.norm_after.max_m_s2 < 0.005, "{:?}", fit.norm_after);
+        // every pose of a second or more within 5 mm/s^2 of g (a short stop's mean is
+        // worth less, and weighted so: its residual scales with its standard error)
+        assert!(fit.norm_after.rms_m_s2 < 0.005, "{:?}", fit.norm_after);
+        for (q, iv) in p.poses.iter().zip(&statics.intervals) {
+            let a = fit.model.apply(q.mean_accel);
+            let err = norm(a) - G0;
+            let se = norm(iv.accel_se);
+            assert!(
+                err.abs() < 0.005 || (iv.duration() < 1.0 && err.abs() < 3.0 * se),
+                "{}: {err} (se {se})",
+                q.label
+            );
+        }
         // the corrected log itself: |a| over every labelled static section is g
         for s in secs.iter().filter(|s| s.kind() == SectionKind::Static) {
             let m = StaticInterval::from_range(&p.log, s.start, s.end).unwrap();

@@ -29,6 +29,7 @@ pub const MAX_BLOCKS: usize = 1 << 16;
 pub struct RestTally {
     opts: StaticOptions,
     w: usize,
+    rate_hz: f64,
     carry: Vec<[f64; 6]>,
     last: Option<[f64; 6]>,
     lsb: [f64; 6],
@@ -41,17 +42,18 @@ impl RestTally {
     /// Blocks of `round(opts.window_s · rate_hz)` samples (at least 5).
     pub fn new(opts: &StaticOptions, rate_hz: f64) -> Result<Self, SessionError> {
         opts.check()?;
-        let w = (opts.window_s * rate_hz).round();
         check_opt(
-            w.is_finite() && w >= 5.0,
-            "StaticOptions::window_s",
-            opts.window_s,
-            "at least 5 samples at the log's rate",
+            rate_hz.is_finite() && rate_hz > 0.0,
+            "the sample rate",
+            rate_hz,
+            "a rate > 0 Hz",
         )?;
+        let w = super::statics::window_samples(opts, rate_hz);
         Ok(RestTally {
             opts: opts.clone(),
-            w: w as usize,
-            carry: Vec::with_capacity(w as usize),
+            w,
+            rate_hz,
+            carry: Vec::with_capacity(w),
             last: None,
             lsb: [f64::INFINITY; 6],
             blocks: Vec::new(),
@@ -111,10 +113,11 @@ impl RestTally {
             });
         }
         let qn = lsb_noise(self.lsb);
-        let (floor, _) = noise_floor(name, &self.blocks, qn, self.w, self.opts.threshold_sigmas)?;
+        let (floor, _) = noise_floor(name, &self.blocks, qn, self.w, &self.opts)?;
+        let dt = 1.0 / self.rate_hz;
         Ok(StaticReport {
             intervals: Vec::new(),
-            thresholds: thresholds(&floor, &self.opts),
+            thresholds: thresholds(&floor, &self.opts, self.w as f64 * dt, dt),
             floor,
             window_samples: self.w,
             min_samples: 2,

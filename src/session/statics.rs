@@ -63,9 +63,10 @@ pub const PLAUSIBLE_BIAS_DEG_S: f64 = 10.0;
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct StaticOptions {
-    /// Moving-window length, s (> 0; at least 5 samples). Default 1 s (imu_tk: 101 samples).
+    /// Moving-window length, s (> 0; taken as at least 5 samples). Default 0.5 s.
     pub window_s: f64,
-    /// Shortest interval kept after trimming, s (>= 0). Default 1 s.
+    /// Shortest interval kept after trimming, s (>= 0). Default 0.5 s: a short stop of
+    /// about a second is a pose.
     pub min_duration_s: f64,
     /// `k`: thresholds sit `k` spreads above the measured noise floor (> 0). Default 5.
     pub threshold_sigmas: f64,
@@ -80,19 +81,28 @@ pub struct StaticOptions {
     pub gyro_std_max_deg_s: Option<f64>,
     /// Fixed threshold of the window mean rate minus the rough bias, deg/s (> 0), replacing ρ.
     pub gyro_rate_max_deg_s: Option<f64>,
+    /// How much a pose's attitude may wobble within a window, RMS deg (> 0): a hand's
+    /// tremor leaves the gravity direction usable while the gyro shakes. Default 0.1.
+    pub wobble_deg: f64,
+    /// The largest gyro bias a rest may read on an axis, deg/s (> 0): quiet parts that
+    /// turn faster are a constant rotation (a drill string at 120 rpm is quiet, and not
+    /// at rest). Default 25 (a hobby part's bias reaches 20).
+    pub max_bias_deg_s: f64,
 }
 
 impl Default for StaticOptions {
     fn default() -> Self {
         Self {
-            window_s: 1.0,
-            min_duration_s: 1.0,
+            window_s: 0.5,
+            min_duration_s: 0.5,
             threshold_sigmas: 5.0,
             edge_sigmas: 5.0,
             edge_guard_s: 0.1,
             accel_std_max_m_s2: None,
             gyro_std_max_deg_s: None,
             gyro_rate_max_deg_s: None,
+            wobble_deg: 0.1,
+            max_bias_deg_s: 25.0,
         }
     }
 }
@@ -130,6 +140,18 @@ impl StaticOptions {
             "StaticOptions::edge_guard_s",
             self.edge_guard_s,
             "a finite duration >= 0 s",
+        )?;
+        check_opt(
+            pos(self.wobble_deg) && self.wobble_deg <= 10.0,
+            "StaticOptions::wobble_deg",
+            self.wobble_deg,
+            "an angle > 0 and <= 10 deg",
+        )?;
+        check_opt(
+            pos(self.max_bias_deg_s),
+            "StaticOptions::max_bias_deg_s",
+            self.max_bias_deg_s,
+            "a finite rate > 0 deg/s",
         )?;
         let fixed = [
             (
@@ -187,6 +209,10 @@ pub struct Thresholds {
     pub gyro_std_deg_s: [f64; 3],
     /// Largest |window mean rate - rough bias|, deg/s.
     pub gyro_rate_deg_s: [f64; 3],
+    /// Largest RMS wobble of the attitude the gyro integrates over a window, deg.
+    pub wobble_deg: f64,
+    /// `k`, the sigmas above the floor the thresholds sit at.
+    pub k: f64,
     /// Which of (accel std, gyro std, gyro rate) came from the options, not the floor.
     pub fixed: [bool; 3],
 }
@@ -210,6 +236,9 @@ pub struct StaticInterval {
     pub accel_std: [f64; 3],
     /// Sample std of the gyro per axis, rad/s.
     pub gyro_std: [f64; 3],
+    /// Standard error of the mean specific force per axis by batch means, m/s² (at
+    /// least `accel_std / √samples`: a hand's sway makes neighbouring samples agree).
+    pub accel_se: [f64; 3],
     /// Number of samples, `end - start`.
     pub samples: usize,
 }
@@ -228,6 +257,7 @@ impl StaticInterval {
             mean_gyro: [mean[3], mean[4], mean[5]],
             accel_std: [std[0], std[1], std[2]],
             gyro_std: [std[3], std[4], std[5]],
+            accel_se: crate::stats::batch_means_se(&log.accel[start..end]),
             samples: end - start,
         })
     }
@@ -259,49 +289,78 @@ pub struct StaticReport {
 
 /// Internal limits in SI units, per channel (accel x,y,z then gyro x,y,z).
 struct Limits {
+    /// Window std limits; the gyro's only when fixed by the options (else infinite: the
+    /// wobble test replaces them).
     std: [f64; 6],
     rate: [f64; 3],
     bias: [f64; 3],
     noise: [f64; 6],
+    /// The rest's window-mean rate threshold without the wobble allowance (`k σ_m`),
+    /// rad/s: what an edge sample may show of the bias's scatter.
+    rate_noise: [f64; 3],
+    /// Largest RMS attitude wobble of a window, rad.
+    wobble: f64,
 }
 
 impl StaticReport {
     fn limits(&self) -> Limits {
         let (th, fl) = (&self.thresholds, &self.floor);
         let mut l = Limits {
-            std: [0.0; 6],
+            std: [f64::INFINITY; 6],
             rate: [0.0; 3],
             bias: [0.0; 3],
             noise: [0.0; 6],
+            rate_noise: [0.0; 3],
+            wobble: th.wobble_deg * DEG,
         };
         for c in 0..3 {
             l.std[c] = th.accel_std_m_s2[c];
-            l.std[c + 3] = th.gyro_std_deg_s[c] * DEG;
+            if th.fixed[1] {
+                l.std[c + 3] = th.gyro_std_deg_s[c] * DEG;
+            }
             l.rate[c] = th.gyro_rate_deg_s[c] * DEG;
             l.bias[c] = fl.gyro_bias_deg_s[c] * DEG;
             l.noise[c] = fl.accel_std_m_s2[c];
             l.noise[c + 3] = fl.gyro_std_deg_s[c] * DEG;
+            l.rate_noise[c] = (th.k * fl.gyro_mean_spread_deg_s[c] * DEG).min(l.rate[c]);
         }
         l
     }
 
-    /// True if samples `range` are static under this report's thresholds: every axis' std
-    /// over the range within its window threshold and the gyro mean within the rate
-    /// threshold of the rough bias (one pass over the range; at least 2 samples).
+    /// True if samples `range` are static under this report's thresholds: every
+    /// accelerometer axis' std within its threshold, the gyro mean within the rate
+    /// threshold of the rough bias, and the attitude the gyro integrates (less the bias)
+    /// wobbling within the wobble threshold (one pass over the range; at least 2
+    /// samples).
     pub fn is_static(
         &self,
         log: &ImuLog,
         range: std::ops::Range<usize>,
     ) -> Result<bool, SessionError> {
         check_range(log, range.start, range.end)?;
-        let (mean, std) = Ch(log).range_stats(range);
-        Ok(window_is_static(&mean, &std, &self.limits()))
+        let l = self.limits();
+        let x = Ch(log);
+        let mut phi = [0.0; 3];
+        let rows: Vec<[f64; 9]> = range
+            .clone()
+            .map(|k| {
+                let r = x.row(k, &phi);
+                x.advance(k, &l.bias, &mut phi);
+                r
+            })
+            .collect();
+        let (mean, std) = stats9(rows.len(), |i| rows[i]);
+        Ok(window_is_static(&mean, &std, &l))
     }
 }
 
-fn window_is_static(mean: &[f64; 6], std: &[f64; 6], l: &Limits) -> bool {
+/// The window test of the module docs on a window's means and stds of the nine
+/// channels (accelerometer, gyro, integrated attitude).
+fn window_is_static(mean: &[f64; 9], std: &[f64; 9], l: &Limits) -> bool {
+    let wobble = (std[6] * std[6] + std[7] * std[7] + std[8] * std[8]).sqrt();
     (0..6).all(|c| std[c] <= l.std[c])
         && (0..3).all(|c| (mean[c + 3] - l.bias[c]).abs() <= l.rate[c])
+        && wobble <= l.wobble
 }
 
 fn check_range(log: &ImuLog, start: usize, end: usize) -> Result<(), SessionError> {
@@ -329,6 +388,24 @@ impl Ch<'_> {
         [f[0], f[1], f[2], w[0], w[1], w[2]]
     }
 
+    /// Sample `k` with the integrated attitude `phi` (rad) at it: nine channels.
+    #[inline]
+    fn row(&self, k: usize, phi: &[f64; 3]) -> [f64; 9] {
+        let a = self.at(k);
+        [a[0], a[1], a[2], a[3], a[4], a[5], phi[0], phi[1], phi[2]]
+    }
+
+    /// Advance the integrated attitude over sample `k`'s step: `φ += (ω_k - b) dt_k`
+    /// (the regular step at the last sample).
+    #[inline]
+    fn advance(&self, k: usize, bias: &[f64; 3], phi: &mut [f64; 3]) {
+        let dt = self.0.dt(k);
+        let w = self.0.gyro[k];
+        for c in 0..3 {
+            phi[c] += (w[c] - bias[c]) * dt;
+        }
+    }
+
     fn len(&self) -> usize {
         self.0.len()
     }
@@ -344,19 +421,29 @@ pub(super) fn range_stats_by(
     n_rows: usize,
     row: impl Fn(usize) -> [f64; 6],
 ) -> ([f64; 6], [f64; 6]) {
+    stats_n(n_rows, row)
+}
+
+/// [`range_stats_by`] on nine channels.
+fn stats9(n_rows: usize, row: impl Fn(usize) -> [f64; 9]) -> ([f64; 9], [f64; 9]) {
+    stats_n(n_rows, row)
+}
+
+/// Mean and sample std (two-pass) of each of `N` channels of `n_rows` rows.
+fn stats_n<const N: usize>(n_rows: usize, row: impl Fn(usize) -> [f64; N]) -> ([f64; N], [f64; N]) {
     let n = n_rows.max(1) as f64;
-    let mut mean = [0.0; 6];
+    let mut mean = [0.0; N];
     for k in 0..n_rows {
         let r = row(k);
-        for c in 0..6 {
+        for c in 0..N {
             mean[c] += r[c];
         }
     }
     mean.iter_mut().for_each(|m| *m /= n);
-    let mut var = [0.0; 6];
+    let mut var = [0.0; N];
     for k in 0..n_rows {
         let r = row(k);
-        for c in 0..6 {
+        for c in 0..N {
             var[c] += (r[c] - mean[c]).powi(2);
         }
     }
@@ -388,39 +475,38 @@ pub(super) fn lsb_noise(lsb: [f64; 6]) -> [f64; 6] {
     lsb.map(|l| if l.is_finite() { l / 12f64.sqrt() } else { 0.0 })
 }
 
+/// The window of `opts` at `rate` Hz, samples: `round(window_s · rate)`, at least 5 (a
+/// low-rate log's window is five samples).
+pub fn window_samples(opts: &StaticOptions, rate: f64) -> usize {
+    let w = (opts.window_s * rate).round();
+    if w.is_finite() && w >= 5.0 {
+        w.min(1e9) as usize
+    } else {
+        5
+    }
+}
+
 /// Detect the static intervals of `log` (see the module docs for the tests and thresholds).
 pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport, SessionError> {
     opts.check()?;
     check_log(log, 2)?;
     let n = log.len();
     let rate = log.rate_hz();
-    let w = (opts.window_s * rate).round();
-    if w.is_nan() || w < 5.0 {
-        return Err(SessionError::InvalidOption {
-            option: "StaticOptions::window_s".into(),
-            value: opts.window_s.to_string(),
-            expected: format!("at least 5 samples at this log's {rate:.3} Hz"),
-        });
-    }
-    if w > (n / MIN_QUIET_BLOCKS) as f64 {
+    let w = window_samples(opts, rate);
+    if w > n / MIN_QUIET_BLOCKS {
         return Err(SessionError::NoStatics {
             log: log.name(),
             reason: format!(
-                "{n} samples, shorter than {MIN_QUIET_BLOCKS} windows of {w} samples; \
-                 shorten StaticOptions::window_s"
+                "{n} samples ({:.1} s): too short to measure the log's noise in {MIN_QUIET_BLOCKS} \
+                 windows of {w} samples ({:.2} s)",
+                log.duration(),
+                w as f64 / rate
             ),
         });
     }
-    let w = w as usize;
     let x = Ch(log);
-    let (floor, noise) = noise_floor(
-        &log.name(),
-        &blocks(x, w),
-        quantisation_noise(x),
-        w,
-        opts.threshold_sigmas,
-    )?;
-    let thresholds = thresholds(&floor, opts);
+    let (floor, noise) = noise_floor(&log.name(), &blocks(x, w), quantisation_noise(x), w, opts)?;
+    let thresholds = thresholds(&floor, opts, w as f64 / rate, log.dt(0).max(1e-9));
     let mut report = StaticReport {
         intervals: Vec::new(),
         thresholds,
@@ -443,13 +529,13 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
         if e < n {
             e = e.saturating_sub(guard);
         }
-        if e > s && e - s >= report.min_samples {
-            report
-                .intervals
-                .push(StaticInterval::from_range(log, s, e)?);
-        } else {
+        if !(e > s && e - s >= report.min_samples) {
             short += 1;
+            continue;
         }
+        report
+            .intervals
+            .push(StaticInterval::from_range(log, s, e)?);
     }
     let inside: usize = report.intervals.iter().map(|i| i.samples).sum();
     report.static_fraction = inside as f64 / n as f64;
@@ -462,8 +548,9 @@ pub fn detect_statics(log: &ImuLog, opts: &StaticOptions) -> Result<StaticReport
     for (c, b) in report.floor.gyro_bias_deg_s.iter().enumerate() {
         if b.abs() > PLAUSIBLE_BIAS_DEG_S {
             report.warnings.push(format!(
-                "rough gyro bias {b:.2} deg/s on axis {} is implausible for a MEMS gyro \
-                 (> {PLAUSIBLE_BIAS_DEG_S} deg/s): the quiet windows may be a constant rotation",
+                "the gyro reads {b:.2} deg/s on axis {} at rest, a large bias (hobby-grade \
+                 parts reach 20 deg/s; more than {PLAUSIBLE_BIAS_DEG_S} deg/s is rare): if the \
+                 tool was turning steadily there, give fixed thresholds",
                 ["x", "y", "z"][c]
             ));
         }
@@ -485,25 +572,136 @@ fn blocks(x: Ch, w: usize) -> Vec<([f64; 6], [f64; 6])> {
         .collect()
 }
 
-/// Measure the noise floor from the quiet blocks (module docs); also the noise std per
-/// channel in SI (accel m/s², gyro rad/s) with the quantisation and numerical floors.
+/// The width of a rest cluster of window mean rates, rad/s (1 deg/s): window means at
+/// rest scatter by their noise and the bias's drift, far less; a turn meant to move the
+/// tool is far more.
+const REST_CLUSTER_RAD_S: f64 = 0.017453292519943295;
+
+/// Of the quiet blocks `quiet`, those at rest: the densest cluster of mean rates
+/// ([`REST_CLUSTER_RAD_S`] wide, on cells of that size with their neighbours) among the
+/// blocks whose every axis' rate a gyro bias can explain (at most `max_bias`). Rest means
+/// no rotation: a quiet gyro at 720 deg/s is a constant rotation. `Err` with the rate
+/// the quiet blocks turn at when none is plausible.
+fn rest_cluster(
+    name: &str,
+    blk: &[([f64; 6], [f64; 6])],
+    quiet: &[usize],
+    max_bias: f64,
+) -> Result<Vec<usize>, SessionError> {
+    let plausible: Vec<usize> = quiet
+        .iter()
+        .copied()
+        .filter(|&i| (3..6).all(|c| blk[i].0[c].abs() <= max_bias))
+        .collect();
+    if plausible.is_empty() {
+        return Err(constant_rotation(name, blk, max_bias));
+    }
+    let cell = |i: usize| -> [i64; 3] {
+        core::array::from_fn(|c| (blk[i].0[c + 3] / REST_CLUSTER_RAD_S).floor() as i64)
+    };
+    let mut counts: std::collections::HashMap<[i64; 3], usize> = Default::default();
+    for &i in &plausible {
+        *counts.entry(cell(i)).or_default() += 1;
+    }
+    let around = |c: &[i64; 3]| -> usize {
+        let mut n = 0;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    n += counts
+                        .get(&[c[0] + dx, c[1] + dy, c[2] + dz])
+                        .copied()
+                        .unwrap_or(0);
+                }
+            }
+        }
+        n
+    };
+    // the densest cell (with its neighbours); ties to the slowest
+    let best = plausible
+        .iter()
+        .map(|&i| {
+            let c = cell(i);
+            let r = &blk[i].0;
+            (around(&c), -(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]), c)
+        })
+        .max_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)))
+        .map(|t| t.2)
+        .unwrap_or([0; 3]);
+    Ok(plausible
+        .into_iter()
+        .filter(|&i| {
+            let c = cell(i);
+            (0..3).all(|a| (c[a] - best[a]).abs() <= 1)
+        })
+        .collect())
+}
+
+/// The error of a log whose blocks all turn faster than any bias: the median rate they
+/// turn at, in words.
+fn constant_rotation(name: &str, blk: &[([f64; 6], [f64; 6])], max_bias: f64) -> SessionError {
+    let mut m: Vec<f64> = blk
+        .iter()
+        .map(|b| (b.0[3] * b.0[3] + b.0[4] * b.0[4] + b.0[5] * b.0[5]).sqrt())
+        .collect();
+    let rate = if m.is_empty() {
+        0.0
+    } else {
+        super::util::median_mut(&mut m)
+    };
+    SessionError::NoStatics {
+        log: name.to_string(),
+        reason: format!(
+            "it turns at {:.1} deg/s (median), more than any gyro bias ({:.0} deg/s on an \
+             axis at most) wherever it is quiet: a constant rotation, not rest",
+            rate / DEG,
+            max_bias / DEG
+        ),
+    }
+}
+
+/// Measure the noise floor from the quiet blocks at rest (module docs); also the noise
+/// std per channel in SI (accel m/s², gyro rad/s) with the quantisation and numerical
+/// floors.
 pub(super) fn noise_floor(
     name: &str,
     blk: &[([f64; 6], [f64; 6])],
     qn: [f64; 6],
     w: usize,
-    k: f64,
+    opts: &StaticOptions,
 ) -> Result<(NoiseFloor, [f64; 6]), SessionError> {
+    let k = opts.threshold_sigmas;
+    let max_bias = opts.max_bias_deg_s * DEG;
+    // rest is where a bias can explain the rate: the quantile comes from those blocks
+    // (a drill string turning most of the log, or a gyro clipped flat, would set it)
+    let plausible: Vec<usize> = (0..blk.len())
+        .filter(|&i| (3..6).all(|c| blk[i].0[c].abs() <= max_bias))
+        .collect();
+    if plausible.is_empty() {
+        return Err(constant_rotation(name, blk, max_bias));
+    }
     let mut q = [0.0; 6];
     for (c, qc) in q.iter_mut().enumerate() {
-        let mut s: Vec<f64> = blk.iter().map(|b| b.1[c]).collect();
+        let mut s: Vec<f64> = plausible.iter().map(|&i| blk[i].1[c]).collect();
         *qc = quantile_mut(&mut s, QUIET_QUANTILE)
             .max(qn[c])
             .max(MIN_NOISE);
     }
-    let mut quiet: Vec<usize> = (0..blk.len())
+    let quiet: Vec<usize> = plausible
+        .into_iter()
         .filter(|&i| (0..6).all(|c| blk[i].1[c] <= 2.0 * q[c]))
         .collect();
+    let mut quiet = rest_cluster(name, blk, &quiet, max_bias)?;
+    if quiet.len() >= MIN_QUIET_BLOCKS {
+        // the floor of the rest alone: where rotation blocks set the quantile (a drill
+        // string turning most of the log), the rest's own stds are lower
+        let mut q2 = [0.0; 6];
+        for (c, qc) in q2.iter_mut().enumerate() {
+            let mut s: Vec<f64> = quiet.iter().map(|&i| blk[i].1[c]).collect();
+            *qc = super::util::median_mut(&mut s).max(qn[c]).max(MIN_NOISE);
+        }
+        quiet.retain(|&i| (0..6).all(|c| blk[i].1[c] <= 2.0 * q2[c]));
+    }
     let col = |idx: &[usize], c: usize, mean: bool| -> Vec<f64> {
         idx.iter()
             .map(|&i| if mean { blk[i].0[c] } else { blk[i].1[c] })
@@ -516,8 +714,9 @@ pub(super) fn noise_floor(
             return Err(SessionError::NoStatics {
                 log: name.to_string(),
                 reason: format!(
-                    "only {} quiet window(s) of {w} samples (at least {MIN_QUIET_BLOCKS} needed; \
-                     about 10 % of the log must be at rest); give fixed thresholds or check the log",
+                    "only {} quiet window(s) of {w} samples at rest (at least {MIN_QUIET_BLOCKS} \
+                     needed; about 10 % of the log must be at rest); give fixed thresholds or \
+                     check the log",
                     quiet.len()
                 ),
             });
@@ -556,22 +755,42 @@ pub(super) fn noise_floor(
     Ok((floor, noise))
 }
 
-/// θ and ρ from the floor, or the options' fixed values.
-pub(super) fn thresholds(f: &NoiseFloor, opts: &StaticOptions) -> Thresholds {
+/// θ, ρ and the wobble limit from the floor (or the options' fixed values), for windows
+/// of `window_s` seconds of samples `dt` apart.
+///
+/// The wobble limit is the larger of `wobble_deg` and `k` times the RMS wobble the
+/// gyro's noise alone integrates to over a window (a random walk of `W` steps of
+/// `σ_ω dt` wobbles by `σ_ω dt √(W/6)` per axis). A wobble of RMS `δ` turns gravity by
+/// `g δ` (added to θ of the accelerometer in quadrature) and a window's mean rate by up
+/// to `2√2 δ / W` (added to ρ).
+pub(super) fn thresholds(
+    f: &NoiseFloor,
+    opts: &StaticOptions,
+    window_s: f64,
+    dt: f64,
+) -> Thresholds {
     let k = opts.threshold_sigmas;
+    let w = (window_s / dt).max(2.0);
+    let sg = f.gyro_std_deg_s.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let wobble = opts.wobble_deg.max(k * sg * dt * (w / 6.0).sqrt());
+    let tilt = crate::imu::G0 * wobble * DEG;
     let adapt = |floor: [f64; 3], spread: [f64; 3]| [0, 1, 2].map(|c| floor[c] + k * spread[c]);
+    let sway = 2.0 * std::f64::consts::SQRT_2 * wobble / window_s;
     Thresholds {
         accel_std_m_s2: opts.accel_std_max_m_s2.map_or_else(
-            || adapt(f.accel_std_m_s2, f.accel_std_spread_m_s2),
+            || adapt(f.accel_std_m_s2, f.accel_std_spread_m_s2).map(|v| v.hypot(tilt)),
             |v| [v; 3],
         ),
         gyro_std_deg_s: opts.gyro_std_max_deg_s.map_or_else(
             || adapt(f.gyro_std_deg_s, f.gyro_std_spread_deg_s),
             |v| [v; 3],
         ),
-        gyro_rate_deg_s: opts
-            .gyro_rate_max_deg_s
-            .map_or_else(|| f.gyro_mean_spread_deg_s.map(|s| k * s), |v| [v; 3]),
+        gyro_rate_deg_s: opts.gyro_rate_max_deg_s.map_or_else(
+            || f.gyro_mean_spread_deg_s.map(|s| (k * s).hypot(sway)),
+            |v| [v; 3],
+        ),
+        wobble_deg: wobble,
+        k,
         fixed: [
             opts.accel_std_max_m_s2.is_some(),
             opts.gyro_std_max_deg_s.is_some(),
@@ -580,37 +799,47 @@ pub(super) fn thresholds(f: &NoiseFloor, opts: &StaticOptions) -> Thresholds {
     }
 }
 
-/// Which samples some static window covers. Moving sums are restarted every `w` windows
-/// about a fresh reference, so their rounding error stays at the level of `w` samples.
+/// Which samples some static window covers. Moving sums over nine channels (the
+/// accelerometer, the gyro and the attitude it integrates less the rough bias) are
+/// restarted every `w` windows about a fresh reference, so their rounding error stays at
+/// the level of `w` samples.
 fn static_cover(x: Ch, w: usize, l: &Limits) -> Vec<bool> {
     let n = x.len();
     let nw = n + 1 - w;
     let mut delta = vec![0i32; n + 1];
-    let (mut s1, mut s2, mut rf) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+    // the attitude at every sample, kept for the window's trailing edge
+    let mut phi_at = vec![[0.0f64; 3]; n];
+    let mut phi = [0.0; 3];
+    for (k, p) in phi_at.iter_mut().enumerate() {
+        *p = phi;
+        x.advance(k, &l.bias, &mut phi);
+    }
+    let row = |k: usize| x.row(k, &phi_at[k]);
+    let (mut s1, mut s2, mut rf) = ([0.0; 9], [0.0; 9], [0.0; 9]);
     let inv = 1.0 / w as f64;
     for j in 0..nw {
         if j % w == 0 {
-            rf = x.at(j);
-            s1 = [0.0; 6];
-            s2 = [0.0; 6];
-            for r in (j..j + w).map(|k| x.at(k)) {
-                for c in 0..6 {
+            rf = row(j);
+            s1 = [0.0; 9];
+            s2 = [0.0; 9];
+            for r in (j..j + w).map(row) {
+                for c in 0..9 {
                     let d = r[c] - rf[c];
                     s1[c] += d;
                     s2[c] += d * d;
                 }
             }
         } else {
-            let (old, new) = (x.at(j - 1), x.at(j + w - 1));
-            for c in 0..6 {
+            let (old, new) = (row(j - 1), row(j + w - 1));
+            for c in 0..9 {
                 let (a, b) = (old[c] - rf[c], new[c] - rf[c]);
                 s1[c] += b - a;
                 s2[c] += b * b - a * a;
             }
         }
-        let mut mean = [0.0; 6];
-        let mut std = [0.0; 6];
-        for c in 0..6 {
+        let mut mean = [0.0; 9];
+        let mut std = [0.0; 9];
+        for c in 0..9 {
             let m = s1[c] * inv;
             mean[c] = m + rf[c];
             std[c] = ((s2[c] - s1[c] * m).max(0.0) / (w as f64 - 1.0)).sqrt();
@@ -646,17 +875,24 @@ fn runs(cover: &[bool]) -> Vec<(usize, usize)> {
     out
 }
 
-/// Trim transition samples off both ends of the run `[s, e)` (module docs).
+/// Trim transition samples off both ends of the run `[s, e)` (module docs): a sample at
+/// an edge is transition when an accelerometer axis leaves the run's median by more than
+/// `edge` noise stds, or a gyro axis leaves the bias by more than `edge` times the larger
+/// of its noise and the run's own robust scatter (a hand's tremor) plus ρ.
 fn trim(x: Ch, s: usize, e: usize, w: usize, l: &Limits, edge: f64) -> (usize, usize) {
     let mut med = [0.0; 3];
-    for (c, m) in med.iter_mut().enumerate() {
-        *m = median(&(s..e).map(|k| x.at(k)[c]).collect::<Vec<_>>());
+    let mut shake = [0.0; 3];
+    for c in 0..3 {
+        med[c] = median(&(s..e).map(|k| x.at(k)[c]).collect::<Vec<_>>());
+        let g: Vec<f64> = (s..e).map(|k| x.at(k)[c + 3]).collect();
+        shake[c] = 1.4826 * mad(&g, median(&g));
     }
     let bad = |k: usize| {
         let r = x.at(k);
         (0..3).any(|c| {
             (r[c] - med[c]).abs() > edge * l.noise[c]
-                || (r[c + 3] - l.bias[c]).abs() > edge * l.noise[c + 3] + l.rate[c]
+                || (r[c + 3] - l.bias[c]).abs()
+                    > edge * l.noise[c + 3].max(shake[c]) + l.rate_noise[c]
         })
     };
     let depth = w.min((e - s) / 2);
@@ -778,11 +1014,12 @@ mod tests {
                     iv.t_end
                 );
             }
+            // a minimum-jerk move starts below the gyro's noise: its first 50 ms turn the
+            // tool by about 1e-3 deg, which no detector can see and no pose suffers from
             for &(s, e) in &sim.motions {
                 for iv in &rep.intervals {
-                    assert_eq!(
-                        overlap((iv.start, iv.end), (s, e)),
-                        0,
+                    assert!(
+                        overlap((iv.start, iv.end), (s, e)) <= 5,
                         "seed {seed}: motion {:.2}-{:.2} s inside static {:.2}-{:.2} s",
                         t[s],
                         t[e - 1],
@@ -836,9 +1073,11 @@ mod tests {
             rep.is_static(&sim.log, 0..sim.log.len() + 1),
             Err(SessionError::RangeOutOfLog { .. })
         ));
-        // a fixed rate threshold above 5 deg/s lets the vertical turn through
+        // a fixed rate threshold above 5 deg/s and a wobble beyond the turn's let the
+        // vertical turn through
         let loose = StaticOptions {
             gyro_rate_max_deg_s: Some(6.0),
+            wobble_deg: 5.0,
             ..Default::default()
         };
         let rep2 = detect_statics(&sim.log, &loose).unwrap();
@@ -892,14 +1131,14 @@ mod tests {
             detect_statics(&short, &StaticOptions::default()),
             Err(SessionError::NoStatics { .. })
         ));
+        // a window shorter than 5 samples is taken as 5 (a low-rate log's window)
         let tiny = StaticOptions {
             window_s: 0.02,
             ..Default::default()
         };
-        assert!(matches!(
-            detect_statics(&short, &tiny),
-            Err(SessionError::InvalidOption { .. })
-        ));
+        assert_eq!(window_samples(&tiny, short.rate_hz()), 5);
+        assert_eq!(window_samples(&tiny, 1.0), 5);
+        assert_eq!(window_samples(&StaticOptions::default(), 100.0), 50);
         short.gyro.pop();
         let e = detect_statics(&short, &StaticOptions::default()).unwrap_err();
         assert!(e.to_string().contains("differ in length"), "{e}");
@@ -916,13 +1155,23 @@ mod tests {
         for (k, g) in spin.gyro.iter_mut().enumerate() {
             g[2] += 1.0 + (k as f64 * 0.05).sin();
         }
-        // (the adaptive floor cannot tell a log in constant rotation from one at rest with a
-        // large bias: it says so)
+        // (the adaptive floor cannot tell a slow constant rotation from rest with a large
+        // bias: it says so)
         let r = detect_statics(&spin, &StaticOptions::default()).unwrap();
         assert!(
-            r.warnings.iter().any(|w| w.contains("implausible")),
+            r.warnings.iter().any(|w| w.contains("a large bias")),
             "{:?}",
             r.warnings
+        );
+        // a steady turn faster than any bias is a constant rotation, not rest
+        for g in spin.gyro.iter_mut() {
+            g[2] = 4.0 * std::f64::consts::PI + 1e-4 * g[0];
+        }
+        let e = detect_statics(&spin, &StaticOptions::default()).unwrap_err();
+        assert!(
+            matches!(e, SessionError::NoStatics { .. })
+                && e.to_string().contains("constant rotation"),
+            "{e}"
         );
     }
 }

@@ -38,6 +38,9 @@ pub struct HandheldParams {
     pub pose_s: [f64; 2],
     /// Shortest and longest hand move between poses, s (uniform)
     pub move_s: [f64; 2],
+    /// Smallest and largest rotation of a move, deg (uniform)
+    #[serde(default = "default_move_angle")]
+    pub move_angle_deg: [f64; 2],
     /// Peak linear acceleration of the hand during a move, m/s^2
     pub hand_accel_m_s2: f64,
     /// RMS angle of the hand's tremor in the poses, deg (0 = resting on a surface)
@@ -56,12 +59,17 @@ impl Default for HandheldParams {
             poses: 36,
             pose_s: [4.0, 8.0],
             move_s: [1.5, 3.0],
+            move_angle_deg: default_move_angle(),
             hand_accel_m_s2: 1.5,
             tremor_deg: 0.0,
             mag: MagParams::default(),
             tool: ToolParams::default(),
         }
     }
+}
+
+fn default_move_angle() -> [f64; 2] {
+    [40.0, 140.0]
 }
 
 /// The scenario's tool when the user says nothing: a consumer IMU
@@ -93,6 +101,13 @@ impl HandheldParams {
             check_range(name, r[0], 0.1, 600.0)?;
             check_range(name, r[1], r[0], 600.0)?;
         }
+        check_range("move-angle-deg", self.move_angle_deg[0], 1.0, 179.0)?;
+        check_range(
+            "move-angle-deg",
+            self.move_angle_deg[1],
+            self.move_angle_deg[0],
+            179.0,
+        )?;
         check_range("hand-accel-m-s2", self.hand_accel_m_s2, 0.0, 50.0)?;
         check_range("tremor-deg", self.tremor_deg, 0.0, 10.0)?;
         self.mag.validate()
@@ -127,7 +142,8 @@ fn legs(p: &HandheldParams, mrng: &mut ChaCha8Rng) -> Vec<Leg> {
             mrng.gen_range(p.move_s[0]..=p.move_s[1])
         };
         let axis = random_unit(mrng);
-        let angle = mrng.gen_range(40.0f64..140.0).to_radians();
+        let [a0, a1] = p.move_angle_deg;
+        let angle = mrng.gen_range(a0..=a1).to_radians();
         let d = random_unit(mrng);
         let push = Vector3::new(d.x, d.y, 0.3 * d.z).normalize()
             * (p.hand_accel_m_s2 * mrng.gen_range(0.5..1.0));

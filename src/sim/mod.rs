@@ -17,12 +17,14 @@
 //! and the noise from `seed`; two logs with different `seed` and the same `tool_seed` are
 //! two logs of one tool. Random streams are ChaCha8 (rand_chacha).
 
+pub mod classes;
 pub mod drilling;
 pub mod error;
 pub mod handheld;
 pub mod multiaxis;
 pub mod output;
 pub mod rng;
+pub mod score;
 pub mod sensor;
 pub mod tool;
 pub mod trajectory;

@@ -105,6 +105,9 @@ pub struct ClockTruth {
     pub period_s: f64,
     /// Each time stamp is late by a uniform 0 to this, ms (never before the previous).
     pub jitter_ms: f64,
+    /// The host's tick the stamps were then quantised up to, ms (0: none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub host_tick_ms: f64,
     /// The missing runs, in log order.
     pub dropped: Vec<DroppedRun>,
 }
@@ -126,6 +129,10 @@ impl Truth {
         let q: [f64; 12] = self.q.as_slice().try_into().expect("q has 12 entries");
         ErrorModel::from_q(&q)
     }
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn rows(m: &nalgebra::Matrix3<f64>) -> [[f64; 3]; 3] {
@@ -208,6 +215,8 @@ pub fn assemble(p: Parts<'_>) -> SimOutput {
     let temp = p.tool.temperatures(&p.t);
     let (sensor, turn_on) = with_turn_on_bias(p.sensor, p.faults.turn_on_bias_rad_s, p.seed);
     let mut noise_rng = rng(p.seed, STREAM_NOISE);
+    let w = sensor_timing(&p.t, w, p.tool.gyro_timing, p.tool.gyro_delay_ms * 1e-3);
+    let f = delayed(&p.t, f, p.tool.accel_delay_ms * 1e-3);
     let (gyro, accel) = sensor.measure(&p.t, &w, &f, temp.as_deref(), &mut noise_rng);
     let mag = p.mag_field_n.map(|m_n| {
         use rand::Rng;
@@ -239,6 +248,50 @@ pub fn assemble(p: Parts<'_>) -> SimOutput {
         true_attitude: q,
         true_t,
     }
+}
+
+/// The gyro's rates as the sensor reports them: from the exact per-step rates `w`
+/// (sample k over `[t_k, t_{k+1}]`), the mean over the step before (trailing), the rate
+/// at the sample (centred: the mean of the two steps about it, to second order), then
+/// `delay_s` late (linear interpolation in time).
+fn sensor_timing(
+    t: &[f64],
+    w: Vec<Vector3<f64>>,
+    timing: crate::imu::GyroTiming,
+    delay_s: f64,
+) -> Vec<Vector3<f64>> {
+    use crate::imu::GyroTiming;
+    let n = w.len();
+    let w = match timing {
+        GyroTiming::Leading => w,
+        GyroTiming::Trailing => (0..n).map(|k| w[k.saturating_sub(1)]).collect(),
+        GyroTiming::Centred => (0..n)
+            .map(|k| 0.5 * (w[k.saturating_sub(1)] + w[k]))
+            .collect(),
+    };
+    delayed(t, w, delay_s)
+}
+
+/// The series `x` (one value per time of `t`) as read `delay_s` late: `x(t_k - delay)`,
+/// linear between samples, held at the ends.
+fn delayed(t: &[f64], x: Vec<Vector3<f64>>, delay_s: f64) -> Vec<Vector3<f64>> {
+    if delay_s == 0.0 || t.len() < 2 {
+        return x;
+    }
+    t.iter()
+        .map(|&tk| {
+            let tq = tk - delay_s;
+            let j = t.partition_point(|&v| v <= tq);
+            if j == 0 {
+                x[0]
+            } else if j >= t.len() {
+                x[t.len() - 1]
+            } else {
+                let a = (tq - t[j - 1]) / (t[j] - t[j - 1]);
+                x[j - 1] * (1.0 - a) + x[j] * a
+            }
+        })
+        .collect()
 }
 
 /// The sensor with this log's turn-on bias added (drawn from `seed`'s session stream
@@ -313,7 +366,7 @@ fn host_clock(
 ) {
     let n = log.len();
     let true_t = log.t.clone();
-    if faults.clock_jitter_ms <= 0.0 && faults.dropouts == 0 {
+    if faults.clock_jitter_ms <= 0.0 && faults.dropouts == 0 && faults.host_tick_ms <= 0.0 {
         return (log, q, true_t, None);
     }
     use rand::Rng;
@@ -346,6 +399,7 @@ fn host_clock(
         });
     }
     let jitter = faults.clock_jitter_ms * 1e-3;
+    let tick = faults.host_tick_ms * 1e-3;
     let mut stamps = Vec::with_capacity(kept);
     let mut prev = f64::NEG_INFINITY;
     for (k, &t) in true_t.iter().enumerate() {
@@ -355,7 +409,15 @@ fn host_clock(
             0.0
         };
         if keep[k] {
-            let s = (t + late).max(prev + 1e-6);
+            let mut s = t + late;
+            if tick > 0.0 {
+                // the host's own timer: the next tick at or after the arrival
+                s = (s / tick).ceil() * tick;
+                if s <= prev {
+                    s = prev + tick;
+                }
+            }
+            let s = s.max(prev + 1e-6);
             stamps.push(s);
             prev = s;
         }
@@ -395,6 +457,7 @@ fn host_clock(
     let clock = ClockTruth {
         period_s: 1.0 / rate_hz,
         jitter_ms: faults.clock_jitter_ms,
+        host_tick_ms: faults.host_tick_ms,
         dropped,
     };
     (log, q, true_t, Some(clock))

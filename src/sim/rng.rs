@@ -18,6 +18,11 @@ pub const STREAM_SESSION: u64 = 5;
 /// ChaCha8 stream of the host clock's jitter and dropped samples drawn from `seed`.
 pub const STREAM_CLOCK: u64 = 6;
 
+/// ChaCha8 stream of a hobby-grade tool's errors drawn from `tool_seed`.
+pub const STREAM_TOOL_HOBBY: u64 = 7;
+/// ChaCha8 stream of a factory-calibrated tool's errors drawn from `tool_seed`.
+pub const STREAM_TOOL_FACTORY: u64 = 8;
+
 /// A seeded ChaCha8 generator on one stream.
 pub fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     let mut r = ChaCha8Rng::seed_from_u64(seed);

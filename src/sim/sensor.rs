@@ -7,7 +7,7 @@
 //! model is [`Sensor::error_model`] (`P = (I + S)^-1`).
 
 use super::error::SimError;
-use super::rng::{STREAM_TOOL, STREAM_TOOL_CONSUMER};
+use super::rng::{STREAM_TOOL, STREAM_TOOL_CONSUMER, STREAM_TOOL_FACTORY, STREAM_TOOL_HOBBY};
 use crate::model::ErrorModel;
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -80,6 +80,35 @@ impl SensorNoise {
             gyro_quant_rad_s: 2000.0 / 32768.0 * DEG,
             accel_noise_m_s2: 0.03,
             mag_noise: 0.002,
+        }
+    }
+
+    /// A hobby board's MEMS IMU at 100 Hz (an MPU-6050 on its ±250 deg/s range, read
+    /// as raw counts): ARW 0.3 deg/sqrt(h), bias instability 40 deg/h (tau 60 s), gyro
+    /// quantisation 0.0076 deg/s (±250 deg/s over 16 bits), accelerometer 0.04 m/s^2,
+    /// magnetometer 0.002.
+    pub fn hobby() -> Self {
+        Self {
+            arw_deg_rt_h: 0.3,
+            bias_instability_deg_h: 40.0,
+            bias_tau_s: 60.0,
+            gyro_quant_rad_s: 250.0 / 32768.0 * DEG,
+            accel_noise_m_s2: 0.04,
+            mag_noise: 0.002,
+        }
+    }
+
+    /// A factory-calibrated industrial IMU (its maker's calibration applied, as a ROS
+    /// driver publishes it): ARW 0.15 deg/sqrt(h), bias instability 5 deg/h (tau 100
+    /// s), no quantisation, accelerometer 0.004 m/s^2, magnetometer 0.001.
+    pub fn factory() -> Self {
+        Self {
+            arw_deg_rt_h: 0.15,
+            bias_instability_deg_h: 5.0,
+            bias_tau_s: 100.0,
+            gyro_quant_rad_s: 0.0,
+            accel_noise_m_s2: 0.004,
+            mag_noise: 0.001,
         }
     }
 
@@ -280,6 +309,85 @@ impl Sensor {
                 g_sensitivity_rad_s_per_g,
             }),
             gyro_range_rad_s: None,
+        }
+    }
+
+    /// A hobby board's IMU with seed `tool_seed` (deterministic; an MPU-6050 class part
+    /// as it leaves the reel): gyro scale 1-5 %, cross-axis 2-20 mrad, bias 0.5-20 deg/s
+    /// per axis (log-uniform), temperature coefficient 5-30 mdeg/s/C, g-sensitivity
+    /// entries of 0.2-1 times `g_sens_deg_s_per_g`, a ±250 deg/s range; an uncalibrated
+    /// accelerometer: bias 0.2-1.5 m/s^2 (up to 0.15 g), scale 1-5 %, misalignment 2-20
+    /// mrad; each with a random sign. `noise` is used as given.
+    pub fn hobby_from_seed(tool_seed: u64, noise: SensorNoise, g_sens_deg_s_per_g: f64) -> Sensor {
+        let mut rng = ChaCha8Rng::seed_from_u64(tool_seed);
+        rng.set_stream(STREAM_TOOL_HOBBY);
+        let s = Matrix3::from_fn(|r, c| {
+            if r == c {
+                signed_uniform(&mut rng, 0.01, 0.05)
+            } else {
+                signed_uniform(&mut rng, 0.002, 0.020)
+            }
+        });
+        let bias_rad_s = Vector3::from_fn(|_, _| {
+            let m = (rng.gen_range(0.5f64.ln()..20f64.ln())).exp();
+            if rng.gen_bool(0.5) {
+                m * DEG
+            } else {
+                -m * DEG
+            }
+        });
+        let temp_coeff_rad_s_per_c =
+            Vector3::from_fn(|_, _| signed_uniform(&mut rng, 0.005, 0.03) * DEG);
+        let accel_bias_m_s2 = Vector3::from_fn(|_, _| signed_uniform(&mut rng, 0.2, 1.5));
+        let accel_scale = core::array::from_fn(|_| 1.0 + signed_uniform(&mut rng, 0.01, 0.05));
+        let accel_misalignment = core::array::from_fn(|_| signed_uniform(&mut rng, 0.002, 0.020));
+        let g_sensitivity_rad_s_per_g = core::array::from_fn(|_| {
+            core::array::from_fn(|_| signed_uniform(&mut rng, 0.2, 1.0) * g_sens_deg_s_per_g * DEG)
+        });
+        Sensor {
+            s,
+            bias_rad_s,
+            temp_coeff_rad_s_per_c,
+            accel_bias_m_s2,
+            noise,
+            consumer: Some(ConsumerErrors {
+                accel_misalignment,
+                accel_scale,
+                g_sensitivity_rad_s_per_g,
+            }),
+            gyro_range_rad_s: Some(250.0 * DEG),
+        }
+    }
+
+    /// A factory-calibrated IMU with seed `tool_seed` (deterministic): what its maker's
+    /// calibration leaves, gyro scale 0.01-0.1 %, cross-axis 0.05-0.5 mrad, bias
+    /// 0.005-0.1 deg/s per axis, temperature coefficient 0.1-0.5 mdeg/s/C, a calibrated
+    /// accelerometer with a residual bias of 1-5 mg; each with a random sign; a ±2000
+    /// deg/s range. Bias only is the right calibration of such a part. `noise` is used
+    /// as given.
+    pub fn factory_from_seed(tool_seed: u64, noise: SensorNoise) -> Sensor {
+        let mut rng = ChaCha8Rng::seed_from_u64(tool_seed);
+        rng.set_stream(STREAM_TOOL_FACTORY);
+        let s = Matrix3::from_fn(|r, c| {
+            if r == c {
+                signed_uniform(&mut rng, 1e-4, 1e-3)
+            } else {
+                signed_uniform(&mut rng, 5e-5, 5e-4)
+            }
+        });
+        let bias_rad_s = Vector3::from_fn(|_, _| signed_uniform(&mut rng, 0.005, 0.1) * DEG);
+        let temp_coeff_rad_s_per_c =
+            Vector3::from_fn(|_, _| signed_uniform(&mut rng, 1e-4, 5e-4) * DEG);
+        let accel_bias_m_s2 =
+            Vector3::from_fn(|_, _| signed_uniform(&mut rng, 1e-3, 5e-3) * crate::imu::G0);
+        Sensor {
+            s,
+            bias_rad_s,
+            temp_coeff_rad_s_per_c,
+            accel_bias_m_s2,
+            noise,
+            consumer: None,
+            gyro_range_rad_s: Some(2000.0 * DEG),
         }
     }
 

@@ -4,6 +4,7 @@
 
 use super::error::{check_range, SimError};
 use super::sensor::{Sensor, SensorNoise, DEG, EARTH_RATE_RAD_S, TEMP_REF_C};
+use crate::imu::GyroTiming;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -61,10 +62,47 @@ pub struct ToolParams {
     /// Runs of 1-5 dropped samples, at random places [default: the scenario's]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dropouts: Option<usize>,
+    /// Host time stamps quantised up to a host tick of this many ms (a host that
+    /// stamps on its own timer, after the jitter) [default: none]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub host_tick_ms: Option<f64>,
+    /// Which interval a gyro sample's rate stands for [default: leading, sample k over
+    /// `[t_k, t_{k+1}]`]
+    #[serde(default, skip_serializing_if = "is_leading")]
+    pub gyro_timing: GyroTiming,
+    /// The gyro's group delay, ms: it reports the motion this much late [default: 0]
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub gyro_delay_ms: f64,
+    /// The accelerometer's group delay, ms [default: 0]
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub accel_delay_ms: f64,
+    /// Warm-up after power-on: the temperature rises by this much, deg C, with time
+    /// constant `temp_warmup_tau_s` (the bias drifts with the temperature coefficient)
+    /// [default: 0]
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub temp_warmup_c: f64,
+    /// Time constant of the warm-up, s [default: 120]
+    #[serde(
+        default = "default_warmup_tau",
+        skip_serializing_if = "is_default_warmup_tau"
+    )]
+    pub temp_warmup_tau_s: f64,
     /// An explicit sensor (e.g. from `Sensor::from_truth_json`); replaces the tool drawn
     /// from `tool_seed`.
     #[serde(skip)]
     pub sensor: Option<Sensor>,
+}
+
+fn is_leading(t: &GyroTiming) -> bool {
+    *t == GyroTiming::Leading
+}
+
+fn default_warmup_tau() -> f64 {
+    120.0
+}
+
+fn is_default_warmup_tau(v: &f64) -> bool {
+    *v == default_warmup_tau()
 }
 
 impl Default for ToolParams {
@@ -86,6 +124,12 @@ impl Default for ToolParams {
             gyro_range_deg_s: None,
             clock_jitter_ms: None,
             dropouts: None,
+            host_tick_ms: None,
+            gyro_timing: GyroTiming::Leading,
+            gyro_delay_ms: 0.0,
+            accel_delay_ms: 0.0,
+            temp_warmup_c: 0.0,
+            temp_warmup_tau_s: default_warmup_tau(),
             sensor: None,
         }
     }
@@ -104,6 +148,13 @@ pub enum Grade {
     /// A consumer IMU: uncalibrated accelerometer, g-sensitive gyro
     /// ([`Sensor::consumer_from_seed`]).
     Consumer,
+    /// A hobby board read as raw counts: biases of several deg/s, scale errors of a
+    /// few per cent, a ±250 deg/s range, an accelerometer off by up to 0.15 g
+    /// ([`Sensor::hobby_from_seed`]).
+    Hobby,
+    /// A factory-calibrated IMU: bias only is left to calibrate
+    /// ([`Sensor::factory_from_seed`]).
+    Factory,
 }
 
 /// What a scenario's tool is when the user says nothing.
@@ -144,6 +195,8 @@ pub struct LogFaults {
     pub clock_jitter_ms: f64,
     /// Runs of 1-5 dropped samples.
     pub dropouts: usize,
+    /// Host stamps quantised up to ticks of this, ms (0: none).
+    pub host_tick_ms: f64,
 }
 
 impl ToolParams {
@@ -160,6 +213,15 @@ impl ToolParams {
             (None, Grade::Consumer) => {
                 Sensor::consumer_from_seed(self.tool_seed, defaults.noise, g_sens)
             }
+            (None, Grade::Hobby) => Sensor::hobby_from_seed(
+                self.tool_seed,
+                self.grade_noise(defaults, SensorNoise::hobby()),
+                g_sens.max(0.1),
+            ),
+            (None, Grade::Factory) => Sensor::factory_from_seed(
+                self.tool_seed,
+                self.grade_noise(defaults, SensorNoise::factory()),
+            ),
         };
         if self.gyro_scale_error != 0.0 {
             for k in 0..3 {
@@ -183,11 +245,28 @@ impl ToolParams {
         set(&mut n.accel_noise_m_s2, self.accel_noise_m_s2);
         set(&mut n.mag_noise, self.mag_noise);
         check_range("temp-ramp-c", self.temp_ramp_c, -100.0, 100.0)?;
+        check_range("temp-warmup-c", self.temp_warmup_c, -100.0, 100.0)?;
+        check_range("temp-warmup-tau-s", self.temp_warmup_tau_s, 1.0, 1e5)?;
+        check_range("gyro-delay-ms", self.gyro_delay_ms, -100.0, 100.0)?;
+        check_range("accel-delay-ms", self.accel_delay_ms, -100.0, 100.0)?;
+        if let Some(t) = self.host_tick_ms {
+            check_range("host-tick-ms", t, 0.001, 1000.0)?;
+        }
         if let Some(lat) = self.latitude_deg {
             check_range("latitude-deg", lat, -90.0, 90.0)?;
         }
         s.validate()?;
         Ok(s)
+    }
+
+    /// The noise of a grade other than the scenario's own: the grade's preset, unless
+    /// the scenario's default tool is of that grade.
+    fn grade_noise(&self, defaults: &ToolDefaults, preset: SensorNoise) -> SensorNoise {
+        if self.grade == Some(defaults.grade) {
+            defaults.noise
+        } else {
+            preset
+        }
     }
 
     /// The turn-on bias and clock faults of a log (defaults from the scenario).
@@ -210,6 +289,7 @@ impl ToolParams {
             turn_on_bias_rad_s: bias * DEG,
             clock_jitter_ms: jitter,
             dropouts,
+            host_tick_ms: self.host_tick_ms.unwrap_or(0.0),
         })
     }
 
@@ -221,16 +301,22 @@ impl ToolParams {
         })
     }
 
-    /// Temperature series (deg C) for times `t`, or `None` when the ramp is 0.
+    /// Temperature series (deg C) for times `t`: the ramp over the log plus the
+    /// warm-up `ΔT (1 - exp(-(t - t0) / τ))`; `None` when both are 0.
     pub fn temperatures(&self, t: &[f64]) -> Option<Vec<f64>> {
-        if self.temp_ramp_c == 0.0 || t.is_empty() {
+        if (self.temp_ramp_c == 0.0 && self.temp_warmup_c == 0.0) || t.is_empty() {
             return None;
         }
         let (t0, t1) = (t[0], t[t.len() - 1]);
         let span = (t1 - t0).max(f64::MIN_POSITIVE);
+        let tau = self.temp_warmup_tau_s;
         Some(
             t.iter()
-                .map(|&tk| TEMP_REF_C + self.temp_ramp_c * (tk - t0) / span)
+                .map(|&tk| {
+                    TEMP_REF_C
+                        + self.temp_ramp_c * (tk - t0) / span
+                        + self.temp_warmup_c * (1.0 - (-(tk - t0) / tau).exp())
+                })
                 .collect(),
         )
     }

@@ -291,8 +291,8 @@ fn self_check_table(c: &SelfCheck) -> Table {
         "family",
         "held-out transition RMS (deg)",
         "held-out worst static |mean rate| (deg/s)",
-        "held-out χ (1 = noise floor)",
-        "beaten by another family",
+        "held-out RMS angle (deg)",
+        "within 1 s.e. of the best",
         "log-likelihood (all data)",
         "verdict",
     ]);
@@ -307,8 +307,8 @@ fn self_check_table(c: &SelfCheck) -> Table {
             f.family.name().to_string(),
             format!("{:.3}", f.transition_rms_deg),
             format!("{:.4}", f.max_static_deg_s),
-            format!("{:.2}", f.chi),
-            if f.worse_than_best { "yes" } else { "no" }.to_string(),
+            format!("{:.3}", f.held_out_rms_deg),
+            if f.within_one_se { "yes" } else { "no" }.to_string(),
             format!("{:.1}", f.log_lik),
             verdict.to_string(),
         ]);
@@ -419,13 +419,19 @@ fn pipeline_section(o: &Outcome) -> String {
             c.held_out_items,
             self_check_table(c).to_markdown()
         );
+        let _ = writeln!(s, "- Chosen: {}.", c.reason);
         for t in &c.lr_tests {
             let _ = writeln!(
                 s,
-                "- Likelihood-ratio test {} → {}: p = {:.3e}.",
+                "- Likelihood-ratio test {} → {}: p = {:.3e}{}.",
                 t.from.name(),
                 t.to.name(),
-                t.p_value
+                t.p_value,
+                if t.admissible {
+                    ""
+                } else {
+                    " (not admissible: the larger family scores worse held out, or its fit is far above its noise floor)"
+                }
             );
         }
     }

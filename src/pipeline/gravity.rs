@@ -1,0 +1,284 @@
+//! The paper's objective (eq. 5) on a prepared log, held to the same promise as the
+//! pose-to-pose path: what is written is never worse on data the fit did not see than a
+//! bias-only correction (or the raw gyro).
+//!
+//! **The check.** The log is split in time: the method runs on its first two thirds, and
+//! the last third scores the result against the bias its static poses read (bias only)
+//! and the raw gyro, by eq. 5's epoch angles there (the propagation restarts at the
+//! third's own alignment). The calibration is written when its mean squared held-out
+//! angle is below the better baseline's by more than one standard error of the paired
+//! difference (the larger of the epochs' and of [`BLOCKS`] contiguous blocks' of them:
+//! neighbouring epochs share their errors); else the better baseline is written, with the
+//! reason in one line. A log too short to split (under [`MIN_CHECK_S`] for each part)
+//! cannot show that a calibration helps: where it has static poses their bias is
+//! written, else the calibration with a warning.
+//!
+//! The method then runs on the whole log, which is what a written calibration holds. A
+//! P that scales rotations by less than half or more than twice is no gyro's (the fit
+//! found a degenerate minimum): the baseline is written instead.
+
+use super::options::PipelineOptions;
+use super::prep::PreparedLog;
+use crate::calibrate::{calibrate, Calibration};
+use crate::error::Result;
+use crate::model::ErrorModel;
+use crate::objective::Objective;
+use crate::optim::State;
+use serde::Serialize;
+
+/// The gains P may give a rotation (its singular values) in a calibration that is
+/// trusted: a MEMS gyro's scale error is tens of per cent at worst; beyond a factor of 2
+/// the fit has found a degenerate minimum (P shrinking to hide a bias), not a gyro.
+pub const PLAUSIBLE_P_GAIN: (f64, f64) = (0.5, 2.0);
+
+/// Contiguous blocks of held-out epochs for the paired standard error.
+pub const BLOCKS: usize = 8;
+
+/// The shortest part of a split log, s: a third shorter than this holds too few epochs to
+/// judge a calibration by.
+pub const MIN_CHECK_S: f64 = 10.0;
+
+/// What the held-out check of the eq. 5 path found and wrote.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GravityCheck {
+    /// The fit saw the log up to this time, s (`None`: the log was too short to split).
+    pub split_s: Option<f64>,
+    /// The held-out third's RMS epoch angle under the fit of the first two thirds, deg.
+    pub calibrated_deg: Option<f64>,
+    /// Under a bias-only correction from the static poses, deg (`None`: no static pose).
+    pub bias_only_deg: Option<f64>,
+    /// Under the raw gyro, deg.
+    pub nominal_deg: Option<f64>,
+    /// What was written: `calibration`, `bias only` or `nominal`.
+    pub written: String,
+    /// Why, in one line.
+    pub reason: String,
+}
+
+/// The bias the static intervals of `log` read: their mean raw rate, weighted by their
+/// samples (`None` without one).
+fn static_bias(log: &PreparedLog) -> Option<[f64; 3]> {
+    let ivs = &log.prepared.statics.as_ref()?.intervals;
+    let n: usize = ivs.iter().map(|iv| iv.samples).sum();
+    if n == 0 {
+        return None;
+    }
+    Some(core::array::from_fn(|c| {
+        ivs.iter()
+            .map(|iv| iv.mean_gyro[c] * iv.samples as f64)
+            .sum::<f64>()
+            / n as f64
+    }))
+}
+
+/// The model of a bias alone.
+fn bias_model(b: [f64; 3]) -> ErrorModel {
+    ErrorModel {
+        bias: nalgebra::Vector3::from(b),
+        ..ErrorModel::nominal()
+    }
+}
+
+/// Mean of the squared angles, and the paired standard error of `a - b` (module docs).
+fn paired(a: &[f64], b: &[f64]) -> (f64, f64, f64) {
+    let n = a.len().min(b.len());
+    let sq = |v: &[f64]| v.iter().take(n).map(|x| x * x).collect::<Vec<f64>>();
+    let (la, lb) = (sq(a), sq(b));
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / n.max(1) as f64;
+    let d: Vec<f64> = la.iter().zip(&lb).map(|(x, y)| x - y).collect();
+    let md = mean(&d);
+    let se_items = if n > 1 {
+        (d.iter().map(|v| (v - md).powi(2)).sum::<f64>() / ((n - 1) * n) as f64).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    let k = BLOCKS.min(n);
+    let se_blocks = if k >= 2 {
+        let sums: Vec<f64> = (0..k)
+            .map(|i| d[i * n / k..(i + 1) * n / k].iter().sum())
+            .collect();
+        let m = sums.iter().sum::<f64>() / k as f64;
+        let v = sums.iter().map(|s| (s - m).powi(2)).sum::<f64>() / (k - 1) as f64;
+        (v * k as f64).sqrt() / n as f64
+    } else {
+        f64::INFINITY
+    };
+    (mean(&la), mean(&lb), se_items.max(se_blocks))
+}
+
+/// The RMS of angles, deg.
+fn rms_deg(a: &[f64]) -> f64 {
+    (a.iter().map(|x| x * x).sum::<f64>() / a.len().max(1) as f64)
+        .sqrt()
+        .to_degrees()
+}
+
+/// The held-out check: the method on the first two thirds of the log of `obj` (its times
+/// `t`), scored on the last third against the baselines. Returns what to write in place
+/// of the whole log's calibration (`None`: the calibration) and the check.
+fn held_out(
+    obj: &mut Objective,
+    t: (f64, f64),
+    cut: usize,
+    bias: Option<[f64; 3]>,
+    opts: &PipelineOptions,
+) -> Result<(Option<ErrorModel>, GravityCheck)> {
+    let (t0, t1) = t;
+    let cut_t = t0 + (t1 - t0) * 2.0 / 3.0;
+    let baseline = || bias.map_or_else(ErrorModel::nominal, bias_model);
+    let baseline_name = if bias.is_some() {
+        "bias only"
+    } else {
+        "nominal"
+    };
+    // the fit on the head and the three models' epoch angles on the tail
+    let scored = if t1 - cut_t >= MIN_CHECK_S {
+        obj.with_parts(cut, |head, tail| -> Result<_> {
+            let fit = calibrate(head, &opts.calib, None)?;
+            let angles = |m: &ErrorModel| tail.angles(&m.to_q());
+            Ok((
+                angles(&fit.model),
+                angles(&ErrorModel::nominal()),
+                bias.map(|b| angles(&bias_model(b))),
+            ))
+        })
+        .transpose()?
+    } else {
+        None
+    };
+    let Some((a_cal, a_nom, a_bias)) = scored else {
+        let check = GravityCheck {
+            split_s: None,
+            calibrated_deg: None,
+            bias_only_deg: None,
+            nominal_deg: None,
+            written: if bias.is_some() {
+                "bias only"
+            } else {
+                "calibration"
+            }
+            .into(),
+            reason: if bias.is_some() {
+                format!(
+                    "the log cannot hold a part out ({:.1} s; {:.0} s without the Earth rate \
+                     is needed), so nothing shows that a calibration beats the bias its \
+                     static poses read: that bias is written",
+                    t1 - t0,
+                    3.0 * MIN_CHECK_S
+                )
+            } else {
+                format!(
+                    "the log cannot hold a part out ({:.1} s; {:.0} s without the Earth rate \
+                     is needed) and has no static pose: the calibration is written unchecked",
+                    t1 - t0,
+                    3.0 * MIN_CHECK_S
+                )
+            },
+        };
+        return Ok((bias.map(bias_model), check));
+    };
+    // the better baseline: bias only, unless the raw gyro beats it by more than its noise
+    let (base, a_base) = match &a_bias {
+        Some(ab) => {
+            let (m_nom, m_b, se) = paired(&a_nom, ab);
+            if m_nom < m_b - se {
+                (ErrorModel::nominal(), &a_nom)
+            } else {
+                (baseline(), ab)
+            }
+        }
+        None => (ErrorModel::nominal(), &a_nom),
+    };
+    let base_name = if base.bias.norm() == 0.0 {
+        "nominal"
+    } else {
+        baseline_name
+    };
+    let (m_cal, m_base, se) = paired(&a_cal, a_base);
+    let mut check = GravityCheck {
+        split_s: Some(cut_t - t0),
+        calibrated_deg: Some(rms_deg(&a_cal)),
+        bias_only_deg: a_bias.as_deref().map(rms_deg),
+        nominal_deg: Some(rms_deg(&a_nom)),
+        written: "calibration".into(),
+        reason: String::new(),
+    };
+    let (cal, base_rms) = (m_cal.sqrt().to_degrees(), m_base.sqrt().to_degrees());
+    if m_cal + se < m_base {
+        check.reason = format!(
+            "fitted on the first {:.0} s, the calibration carries gravity over the last third \
+             at {cal:.3} deg RMS against {base_rms:.3} deg for {base_name}, better by more than \
+             the comparison's noise",
+            cut_t - t0
+        );
+        Ok((None, check))
+    } else {
+        check.written = base_name.into();
+        check.reason = format!(
+            "fitted on the first {:.0} s, the calibration carries gravity over the last third \
+             at {cal:.3} deg RMS against {base_rms:.3} deg for {base_name}: not better by more \
+             than the comparison's noise ({:.3} deg), so {base_name} is written",
+            cut_t - t0,
+            (m_base + se).sqrt().to_degrees() - base_rms
+        );
+        Ok((Some(base), check))
+    }
+}
+
+/// The paper's objective on the prepared log, with the held-out check (module docs):
+/// the calibration, the check, and the warnings it leaves.
+pub fn gravity_calibration(
+    log: &mut PreparedLog,
+    opts: &PipelineOptions,
+    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+) -> Result<(Calibration, GravityCheck, Vec<String>)> {
+    let bias = static_bias(log);
+    let owned = std::mem::take(&mut log.prepared.log);
+    let t = (owned.t[0], owned.t[owned.len() - 1]);
+    let cut = owned
+        .t
+        .partition_point(|&x| x < t.0 + (t.1 - t.0) * 2.0 / 3.0);
+    // the track is built from the prepared log's samples, which it takes over; the
+    // check's parts are cut from the track
+    let mut obj = Objective::new_owned(owned, &opts.gravity)?;
+    let (replace, mut check) = held_out(&mut obj, t, cut, bias, opts)?;
+    let mut calibration = calibrate(&obj, &opts.calib, observer)?;
+    let mut warnings: Vec<String> = obj
+        .warnings()
+        .iter()
+        .map(|w| format!("objective: {w}"))
+        .collect();
+    let sv = calibration.model.p.singular_values();
+    let implausible = !(sv.min() >= PLAUSIBLE_P_GAIN.0 && sv.max() <= PLAUSIBLE_P_GAIN.1);
+    let write = match replace {
+        Some(m) => Some(m),
+        None if implausible => {
+            warnings.push(format!(
+                "the fit's P scales rotations by {:.3} to {:.3}, outside any gyro's [{}, {}]: \
+                 the log does not constrain it (saturated or missing rotations?); the \
+                 calibration is not trusted",
+                sv.min(),
+                sv.max(),
+                PLAUSIBLE_P_GAIN.0,
+                PLAUSIBLE_P_GAIN.1
+            ));
+            check.written = if bias.is_some() {
+                "bias only"
+            } else {
+                "nominal"
+            }
+            .into();
+            check.reason = format!("{}; the fit's P is implausible", check.reason);
+            Some(bias.map_or_else(ErrorModel::nominal, bias_model))
+        }
+        None => None,
+    };
+    if let Some(m) = write {
+        calibration.objective = obj.eval(&m.to_q());
+        calibration.model = m;
+    }
+    if check.split_s.is_none() {
+        warnings.push(check.reason.clone());
+    }
+    Ok((calibration, check, warnings))
+}
