@@ -56,7 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 println!(
                     "{:4} {:48} later {:3} (+{} clip) raw {:8.3} bias {:7.3} written {:7.3} truth {:6.3} {:>7.2}s {:24} {}",
                     r.seed, r.label, r.later, r.clipped, r.raw_deg, r.bias_deg, r.written_deg, r.truth_deg,
-                    r.elapsed_s, r.family, if r.harmed { "HARM" } else { "" }
+                    r.elapsed_s, r.family, if r.harmed { "HARM" } else if r.beyond_tolerance { "worse (within noise)" } else { "" }
                 );
             }
             Err(e) => println!("{seed:4} error: {e}"),

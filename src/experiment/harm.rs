@@ -9,7 +9,7 @@ use crate::model::ErrorModel;
 use crate::pipeline::{calibrate_with_settings_owned, CalibrateSettings};
 use crate::sim::classes::{draw, SessionDraw};
 use crate::sim::handheld::simulate;
-use crate::sim::score::{score, static_bias};
+use crate::sim::score::{score, static_bias, PoseScore};
 use serde::Serialize;
 
 /// The fraction of a session (of its duration) the calibration sees.
@@ -47,6 +47,10 @@ pub struct HarmRow {
     pub elapsed_s: f64,
     /// True when the written calibration is worse than the better of raw and bias-only
     /// beyond [`TOLERANCE`].
+    pub beyond_tolerance: bool,
+    /// True when it is also worse beyond the noise of the comparison: its mean squared
+    /// later-pose angle above the better baseline's by more than two standard errors of
+    /// the paired difference over the same transitions.
     pub harmed: bool,
 }
 
@@ -84,6 +88,8 @@ pub fn evaluate(d: &SessionDraw, settings: &CalibrateSettings) -> Result<HarmRow
         s(&true_model(&sim), None),
     );
     let (raw_deg, bias_deg, written_deg) = (raw.rms_deg(false), b.rms_deg(false), w.rms_deg(false));
+    let best = if raw_deg < bias_deg { &raw } else { &b };
+    let beyond_tolerance = written_deg > allowed(raw_deg.min(bias_deg));
     let family = match &r.poses {
         Some(p) => p.family.name().to_string(),
         None => format!("eq. 5 {}", r.calibration.method.label()),
@@ -100,8 +106,28 @@ pub fn evaluate(d: &SessionDraw, settings: &CalibrateSettings) -> Result<HarmRow
         truth_deg: tr.rms_deg(false),
         family,
         elapsed_s: r.elapsed_s,
-        harmed: written_deg > allowed(raw_deg.min(bias_deg)),
+        beyond_tolerance,
+        harmed: beyond_tolerance && beyond_noise(&w, best),
     })
+}
+
+/// True when `a`'s mean squared angle over the unclipped transitions exceeds `b`'s (the
+/// same transitions) by more than two standard errors of the paired difference.
+fn beyond_noise(a: &PoseScore, b: &PoseScore) -> bool {
+    let d: Vec<f64> = a
+        .transitions
+        .iter()
+        .zip(&b.transitions)
+        .filter(|(x, _)| !x.clipped)
+        .map(|(x, y)| x.angle_deg.powi(2) - y.angle_deg.powi(2))
+        .collect();
+    let n = d.len();
+    if n < 2 {
+        return !d.is_empty() && d[0] > 0.0;
+    }
+    let m = d.iter().sum::<f64>() / n as f64;
+    let var = d.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64;
+    m > 2.0 * (var / n as f64).sqrt()
 }
 
 /// The true model of `sim`, its g-sensitivity included.

@@ -130,8 +130,13 @@ impl Default for PoseOptions {
 pub struct PoseStats {
     /// The samples.
     pub span: PoseSpan,
-    /// Unit gravity direction, tool frame.
+    /// Unit gravity direction, tool frame (of the pose's mean attitude).
     pub g_ref: [f64; 3],
+    /// The gravity direction at the pose's first sample: `g_ref` turned by the attitude
+    /// the gyro shows there against the pose's mean (a hand's tremor).
+    pub g_first: [f64; 3],
+    /// The same at its last sample.
+    pub g_last: [f64; 3],
     /// Mean raw rate, rad/s.
     pub mean_rate: [f64; 3],
     /// Mean specific force, g.
@@ -218,6 +223,36 @@ fn mean_sd(v: impl Iterator<Item = [f64; 3]> + Clone, n: usize) -> ([f64; 3], [f
     (m, s.map(f64::sqrt))
 }
 
+/// The gravity directions at the first and last samples of the pose `span` of `log`
+/// whose mean gravity direction is `u`: the attitude the raw gyro integrates less the
+/// pose's own mean rate `mean_rate` (its bias, whatever the model: a pose returns to
+/// where it was) wobbles by `φ(t)` about its mean `φ̄`, and the body-frame gravity at
+/// `t` is `exp(-(φ(t) - φ̄)) u` (first order in the wobble, a few hundredths of a
+/// degree for a hand).
+fn wobble_ends(
+    log: &ImuLog,
+    span: PoseSpan,
+    mean_rate: [f64; 3],
+    u: Vector3<f64>,
+) -> ([f64; 3], [f64; 3]) {
+    let (a, b) = (span.start, span.end);
+    let mut phi = Vector3::zeros();
+    let mut sum = Vector3::zeros();
+    for k in a..b {
+        sum += phi;
+        if k + 1 < b {
+            let w = Vector3::from(log.gyro[k]) - Vector3::from(mean_rate);
+            phi += w * (log.t[k + 1] - log.t[k]);
+        }
+    }
+    let mean = sum / (b - a) as f64;
+    let turn = |d: Vector3<f64>| {
+        let v = UnitQuaternion::from_scaled_axis(-d) * u;
+        [v.x, v.y, v.z]
+    };
+    (turn(-mean), turn(phi - mean))
+}
+
 /// The statistics of one pose of `log` (its span must hold at least 2 samples).
 ///
 /// Its direction's and mean rate's standard errors come from batch means (tremor and a
@@ -253,9 +288,12 @@ pub fn pose_stats(
         Some(lat) => (u * earth_rate_ned(lat).z).into(),
         None => [0.0; 3],
     };
+    let (g_first, g_last) = wobble_ends(log, span, mr, u);
     PoseStats {
         span,
         g_ref: [u.x, u.y, u.z],
+        g_first,
+        g_last,
         mean_rate: mr,
         mean_force_g: mf.map(|v| v / G0),
         dir_sigma: (across.max(0.0).sqrt() / gn).hypot(reference_sigma_rad),
@@ -289,7 +327,7 @@ impl PoseObjective {
             if e <= s || crosses_gap || duration > opts.max_transition_s {
                 continue;
             }
-            let local_start = b.push(log, s, e, w[0].g_ref, w[1].g_ref);
+            let local_start = b.push(log, s, e, w[0].g_last, w[1].g_first);
             let sd = 0.5 * (w[0].gyro_sd + w[1].gyro_sd);
             let dt = duration / (e - s) as f64;
             let sigma =

@@ -28,9 +28,10 @@
 //! is better on held-out data; "not significantly worse" is no reason to take it. An
 //! in-sample likelihood-ratio test may then add parameters that no held-out item can
 //! judge (the g-sensitivity along an axis one pose alone sees) only when the larger
-//! family's held-out loss does not grow and its fit leaves the residuals those
-//! parameters act on near their noise floor ([`CHI_NEAR_FLOOR`]): on a misspecified
-//! fit an in-sample test proves nothing. **Final guard**: the chosen family's held-out
+//! family's held-out loss does not grow (its point estimate, to a [`NEGLIGIBLE`]
+//! fraction) and its fit leaves the residuals that inform those parameters near their
+//! noise floor ([`CHI_NEAR_FLOOR`]; known turns fitted exactly count as near: the user
+//! vouches for them): on a misspecified fit an in-sample test proves nothing. **Final guard**: the chosen family's held-out
 //! loss is never above bias-only's (or the raw gyro's, where that is better than
 //! bias-only by more than its standard error); where it would be, the simpler one is
 //! chosen and the reason says so.
@@ -112,7 +113,7 @@ pub struct SelfCheck {
 }
 
 /// What one family did on the held-out items.
-#[derive(Default)]
+#[derive(Clone, Default)]
 struct Held {
     /// Each item's loss, rad².
     items: Vec<f64>,
@@ -204,19 +205,34 @@ fn time_blocks(po: &PoseObjective) -> (Vec<usize>, usize) {
 }
 
 /// Cross-validation of `family` over contiguous time blocks of one log.
+///
+/// With `forward`, each block from the second on is scored by the model fitted to the
+/// blocks before it alone (what a calibration meets on the poses after it: a rolling
+/// origin), else by the model fitted to every other block.
 fn folds(
     po: &PoseObjective,
     family: Family,
     start: &SessionModels,
     bounds: &Bounds,
     s: Inflation,
+    forward: bool,
 ) -> Held {
     let (blocks, k) = time_blocks(po);
     let mut held = Held::default();
-    for b in 0..k {
+    for b in (forward as usize)..k {
         let fold = Fold {
-            held: blocks.iter().map(|&x| x == b).collect(),
+            held: blocks
+                .iter()
+                .map(|&x| {
+                    if forward {
+                        x >= b && x != ALWAYS_FITTED
+                    } else {
+                        x == b
+                    }
+                })
+                .collect(),
         };
+        let scored = |i: usize| blocks[i] == b;
         if fold.held.iter().all(|h| *h) {
             continue;
         }
@@ -237,7 +253,7 @@ fn folds(
             inflation: Some(vec![s]),
         };
         let m = fit_with(&[po], family, &st, bounds, LmMode::Subspace, &control).model;
-        held.add(po, &m.q(0), &m.g, b, &|i| fold.holds_out(i));
+        held.add(po, &m.q(0), &m.g, b, &scored);
     }
     held
 }
@@ -320,6 +336,9 @@ struct Candidate {
     fit: FamilyFit,
     /// Its held-out items.
     held: Held,
+    /// Its items held out forward (each block by the blocks before it; the sessions' own
+    /// check with several logs), once asked for.
+    forward: Option<Held>,
     /// Its in-sample statistics.
     in_sample: InSample,
 }
@@ -352,7 +371,7 @@ impl Candidates<'_> {
         let held = if self.cross {
             sessions(objs, f, &fit.model, bounds, &fit.inflation)
         } else {
-            folds(objs[0], f, &fit.model, bounds, fit.inflation[0])
+            folds(objs[0], f, &fit.model, bounds, fit.inflation[0], false)
         };
         let (log_lik, groups) = profile_log_lik(objs, &fit, bounds);
         let in_sample = InSample {
@@ -363,9 +382,29 @@ impl Candidates<'_> {
         self.done.push(Candidate {
             fit,
             held,
+            forward: None,
             in_sample,
         });
         &self.done[self.done.len() - 1]
+    }
+
+    /// The mean loss of `f` held out forward ([`folds`] with `forward`), rad².
+    fn forward_mean(&mut self, f: Family) -> f64 {
+        self.get(f);
+        let (objs, bounds, cross) = (self.objs, self.bounds, self.cross);
+        let c = self
+            .done
+            .iter_mut()
+            .find(|c| c.fit.family == f)
+            .expect("checked");
+        let held = c.forward.get_or_insert_with(|| {
+            if cross {
+                c.held.clone()
+            } else {
+                folds(objs[0], f, &c.fit.model, bounds, c.fit.inflation[0], true)
+            }
+        });
+        held.items.iter().sum::<f64>() / held.items.len().max(1) as f64
     }
 
     /// The group of residuals (transitions, poses, turns) that informs most what `big`
@@ -402,11 +441,12 @@ impl Candidates<'_> {
         (ca.mean(), cb.mean(), paired_se(&ca.held, &cb.held))
     }
 
-    /// Whether an in-sample test may take `big` over `small` (module docs): `big` not
-    /// worse held out beyond the comparison's noise, and the group of residuals that
-    /// informs what it adds near its noise floor in `big`'s fit; with the test's p-value.
+    /// Whether an in-sample test may take `big` over `small` (module docs): `big`'s
+    /// held-out point estimate not worse (beyond a [`NEGLIGIBLE`] fraction), and the group
+    /// of residuals that informs what it adds near its noise floor in `big`'s fit; with
+    /// the test's p-value.
     fn lr_test(&mut self, small: Family, big: Family) -> LrTest {
-        let (mb, ms, noise) = self.compare(big, small);
+        let (mb, ms, _) = self.compare(big, small);
         let group = self.evidence(big, small);
         let small_fit = self.get(small).in_sample.clone();
         let p = nested_lr_p(&small_fit, &self.get(big).in_sample);
@@ -415,7 +455,7 @@ impl Candidates<'_> {
             from: small,
             to: big,
             p_value: p,
-            admissible: mb <= ms + noise.max(NEGLIGIBLE * ms) && near,
+            admissible: mb <= ms * (1.0 + NEGLIGIBLE) && near,
         }
     }
 }
@@ -613,22 +653,51 @@ fn verdict(c: &mut Candidates<'_>) -> SelfCheck {
         lr_tests.push(t);
     }
     // the final guard: never worse held out than bias only (or the raw gyro, where that
-    // is better than bias only by more than its noise)
+    // is better than bias only by more than its noise), on the blocks held out as the
+    // check did and on each block held out forward, by the blocks before it alone
     let (m_nom, m_bias, se_nb) = c.compare(Family::Nominal, Family::Bias);
     let reference = if m_nom < m_bias - se_nb {
         Family::Nominal
     } else {
         Family::Bias
     };
-    let m_ref = mean(c, reference);
-    if chosen != reference && mean(c, chosen) > m_ref {
+    let fails = |c: &mut Candidates<'_>, f: Family| -> Option<&'static str> {
+        if f == reference {
+            None
+        } else if mean(c, f) > mean(c, reference) {
+            Some("on the held-out data")
+        } else if c.forward_mean(f) > c.forward_mean(reference) {
+            Some("on the blocks held out forward (each fitted on the blocks before it)")
+        } else {
+            None
+        }
+    };
+    if let Some(why) = fails(c, chosen) {
+        // the simpler families the chain passed, largest first, then the reference
+        let simpler = [
+            chosen.without_g(),
+            Family::Full,
+            Family::BiasScale,
+            Family::Bias,
+        ];
+        let checked: Vec<Family> = simpler
+            .into_iter()
+            .filter(|&f| f < chosen && f >= reference && c.done.iter().any(|x| x.fit.family == f))
+            .collect();
+        let mut fallback = reference;
+        for f in checked {
+            if fails(c, f).is_none() {
+                fallback = f;
+                break;
+            }
+        }
         reason = format!(
-            "{} would score worse on the held-out data than {}, so {} is written",
+            "{} would score worse {why} than {}, so {} is written",
             chosen.name(),
             reference.name(),
-            reference.name()
+            fallback.name()
         );
-        chosen = reference;
+        chosen = fallback;
     } else if reference == Family::Nominal && chosen == Family::Bias {
         reason = "the raw gyro scores better on the held-out data than a bias correction by \
                   more than its noise, so nothing is corrected"

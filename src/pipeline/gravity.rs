@@ -3,8 +3,8 @@
 //! bias-only correction (or the raw gyro).
 //!
 //! **The check.** The log is split in time: the method runs on its first two thirds, and
-//! the last third scores the result against the bias its static poses read (bias only)
-//! and the raw gyro, by eq. 5's epoch angles there (the propagation restarts at the
+//! the last third scores the result against the bias its static poses read (bias only;
+//! the raw gyro where the log has no static pose), by eq. 5's epoch angles there (the propagation restarts at the
 //! third's own alignment). The calibration is written when its mean squared held-out
 //! angle is below the better baseline's by more than one standard error of the paired
 //! difference (the larger of the epochs' and of [`BLOCKS`] contiguous blocks' of them:
@@ -177,16 +177,10 @@ fn held_out(
         };
         return Ok((bias.map(bias_model), check));
     };
-    // the better baseline: bias only, unless the raw gyro beats it by more than its noise
+    // the baseline: the bias the static poses read (a direct measure, which eq. 5's
+    // angles judge poorly: they never see a bias about gravity), else the raw gyro
     let (base, a_base) = match &a_bias {
-        Some(ab) => {
-            let (m_nom, m_b, se) = paired(&a_nom, ab);
-            if m_nom < m_b - se {
-                (ErrorModel::nominal(), &a_nom)
-            } else {
-                (baseline(), ab)
-            }
-        }
+        Some(ab) => (baseline(), ab),
         None => (ErrorModel::nominal(), &a_nom),
     };
     let base_name = if base.bias.norm() == 0.0 {
