@@ -190,6 +190,7 @@ def calibrate(
     gravity: float | None = None,
     latitude: float | None = None,
     method: Method = "imoa",
+    search: Literal["auto", "always"] = "auto",
     seed: int = 1,
     pop: int = 50,
     iters: int | None = None,

@@ -218,6 +218,7 @@ pub fn calibrate_settings(kw: &mut Kw<'_>, n_logs: usize) -> PyResult<CalibrateS
         method: kw.choice("method", d.method)?,
         seed: kw.or("seed", d.seed)?,
         optim: optim_settings(kw)?,
+        search: kw.choice("search", d.search)?,
     })
 }
 

@@ -8,7 +8,7 @@
 use super::pose_fit::lm_poses;
 use super::refine::{active_nuisance, lm_refine, LmOutcome, LmSettings};
 use super::scaled::{Bounds, GyroProblem};
-use crate::model::{ErrorModel, NQ};
+use crate::model::NQ;
 use crate::objective::{Objective, NG, NNUIS};
 use crate::optim::{
     self, HistoryPoint, Imoa, ImoaParams, Moa, MoaParams, OptimResult, ParamError, Pso, PsoParams,
@@ -237,7 +237,8 @@ impl Method {
         }
     }
 
-    /// Run the method from the nominal model.
+    /// Run the method from the box's centre (the nominal model unless a calibration
+    /// centres it on what the log shows, e.g. the bias its static poses read).
     pub fn run(&self, cx: &mut RunContext<'_, '_>) -> Result<Stage, ParamError> {
         match self {
             Method::Pso(p) => Ok(meta_stage(run_meta(cx, Pso::new(p.check()?), None), cx)),
@@ -257,8 +258,7 @@ fn imoa_stage(s: &ImoaSettings, cx: &mut RunContext<'_, '_>) -> Result<Stage, Pa
     let solver = Imoa::new(s.params.check()?);
     let (reference, reference_evals) = match s.reference {
         ImoaReference::Lm => {
-            let nominal = ErrorModel::nominal().to_q();
-            let lm = lm_any(cx.obj, &nominal, None, &cx.bounds, &s.lm);
+            let lm = lm_any(cx.obj, &cx.bounds.center, None, &cx.bounds, &s.lm);
             (Some(cx.bounds.x_of(&lm.q)), lm.evaluations)
         }
         ImoaReference::Best => (None, 0),
@@ -294,9 +294,9 @@ fn lm_objective(obj: &Objective, lm: &LmOutcome, exact: bool) -> f64 {
     }
 }
 
-/// LM from the nominal model; its history is the final point.
+/// LM from the box's centre; its history is the final point.
 fn lm_stage(obj: &Objective, bounds: &Bounds, l: &LmSettings) -> Stage {
-    let lm = lm_any(obj, &ErrorModel::nominal().to_q(), None, bounds, l);
+    let lm = lm_any(obj, &bounds.center, None, bounds, l);
     let objective = lm_objective(obj, &lm, false);
     let iterations = lm.iterations as u64;
     Stage {
@@ -342,12 +342,12 @@ pub fn refine(obj: &Objective, bounds: &Bounds, stage: Stage, l: &LmSettings) ->
 fn meta_stage(res: OptimResult, cx: &RunContext<'_, '_>) -> Stage {
     let mut q = cx.bounds.q_of(&res.best_x);
     let mut objective = cx.obj.eval(&q);
-    // a metaheuristic minimises J: it never returns a model worse than the nominal one
+    // a metaheuristic minimises J: it never returns a model worse than the box's centre
     // it could have kept (with no iterations its random initial best can be)
-    let nominal = ErrorModel::nominal().to_q();
-    let j0 = cx.obj.eval(&nominal);
+    let centre = cx.bounds.center;
+    let j0 = cx.obj.eval(&centre);
     if objective.is_nan() || objective > j0 {
-        q = nominal;
+        q = centre;
         objective = j0;
     }
     Stage {

@@ -9,7 +9,8 @@ use crate::objective::{Aggregate, ObjectiveOptions};
 use crate::optim::{Eq6Form, Termination};
 use crate::pipeline::settings::local_gravity;
 use crate::pipeline::{
-    CalibrateSettings, GravitySettings, ObjectiveChoice, OptimSettings, ReadSettings, Source,
+    CalibrateSettings, GlobalSearch, GravitySettings, ObjectiveChoice, OptimSettings, ReadSettings,
+    Source,
 };
 use crate::session::{ClockMode, ClockOptions};
 use clap::{Args, Parser, Subcommand};
@@ -418,9 +419,15 @@ pub struct CalibrateCmd {
     /// Local gravity.
     #[command(flatten)]
     pub gravity: GravityArgs,
-    /// The method (of eq. 5, or of the pose-to-pose global stage).
+    /// The method of the global search (of eq. 5, or of the pose-to-pose global stage);
+    /// LM from the start runs first either way
     #[arg(long, value_enum, default_value = "imoa")]
     pub method: MethodKind,
+    /// When the global search runs: `auto` only when LM from the start leaves the log far
+    /// above the noise floor its own data predict; `always` every time (the better of it
+    /// and LM from the start is kept)
+    #[arg(long, value_enum, default_value = "auto")]
+    pub search: GlobalSearch,
     /// Output params.json.
     #[arg(long)]
     pub out: PathBuf,
@@ -450,6 +457,7 @@ impl CalibrateCmd {
             method: self.method,
             seed: self.seed,
             optim: self.optim.optim_settings(),
+            search: self.search,
         }
     }
 }

@@ -6,7 +6,7 @@ use crate::calibrate::{ImoaReference, LmMode, MethodKind};
 use crate::imu::{AccelUnit, GyroTiming, GyroUnit};
 use crate::objective::Aggregate;
 use crate::optim::Eq6Form;
-use crate::pipeline::ObjectiveChoice;
+use crate::pipeline::{GlobalSearch, ObjectiveChoice};
 use crate::session::ClockMode;
 use crate::sim::Grade;
 use clap::builder::PossibleValue;
@@ -62,6 +62,11 @@ value_enum!(ClockMode {
     Auto => "auto", "fit t = a + T i when the steps jitter around an evident uniform rate, else keep";
     AsIs => "as-is", "keep the times as they are";
     Fit => "fit", "always fit the uniform clock (an error if the times are not uniform)";
+});
+
+value_enum!(GlobalSearch {
+    Auto => "auto", "only when LM from the start leaves the log far above its noise floor";
+    Always => "always", "every time; the better of it and LM from the start is kept";
 });
 
 value_enum!(ObjectiveChoice {

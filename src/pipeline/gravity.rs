@@ -17,9 +17,9 @@
 //! P that scales rotations by less than half or more than twice is no gyro's (the fit
 //! found a degenerate minimum): the baseline is written instead.
 
-use super::options::PipelineOptions;
+use super::options::{GlobalSearch, PipelineOptions};
 use super::prep::PreparedLog;
-use crate::calibrate::{calibrate, Calibration};
+use crate::calibrate::{calibrate, CalibOptions, Calibration, LmSettings, Method};
 use crate::error::Result;
 use crate::model::ErrorModel;
 use crate::objective::Objective;
@@ -30,6 +30,10 @@ use serde::Serialize;
 /// trusted: a MEMS gyro's scale error is tens of per cent at worst; beyond a factor of 2
 /// the fit has found a degenerate minimum (P shrinking to hide a bias), not a gyro.
 pub const PLAUSIBLE_P_GAIN: (f64, f64) = (0.5, 2.0);
+
+/// LM from the start reaches the floor when its J is at most this many times the noise
+/// floor the accelerometer's scatter predicts: the global search is left out.
+pub const NEAR_FLOOR: f64 = 2.0;
 
 /// Contiguous blocks of held-out epochs for the paired standard error.
 pub const BLOCKS: usize = 8;
@@ -106,6 +110,69 @@ fn paired(a: &[f64], b: &[f64]) -> (f64, f64, f64) {
     (mean(&la), mean(&lb), se_items.max(se_blocks))
 }
 
+/// The J a correct model leaves on `obj` from its reference's own scatter: an epoch's
+/// angle has two components of its standard error `σ_m`, so RMS `σ √2`, mean `σ √(π/2)`.
+pub fn noise_floor(obj: &Objective) -> f64 {
+    let e = obj.epochs();
+    let n = e.len().max(1) as f64;
+    match obj.aggregate() {
+        crate::objective::Aggregate::Rms => {
+            (2.0 * e.iter().map(|x| x.std_err * x.std_err).sum::<f64>() / n).sqrt()
+        }
+        crate::objective::Aggregate::Mean => {
+            e.iter().map(|x| x.std_err).sum::<f64>() / n * (std::f64::consts::PI / 2.0).sqrt()
+        }
+    }
+}
+
+/// LM's settings of a method (its own, or the defaults for a metaheuristic alone).
+fn lm_of(m: &Method) -> LmSettings {
+    match m {
+        Method::Lm(l) | Method::ImoaLm(_, l) => *l,
+        Method::Imoa(s) => s.lm,
+        Method::Pso(_) | Method::Moa(_) => LmSettings::default(),
+    }
+}
+
+/// The eq. 5 fit of `obj` from `start` (the bias the static poses read, or none): LM
+/// from there first; the method's global search in the box around it when `search` is
+/// [`GlobalSearch::Always`] or LM stays above [`NEAR_FLOOR`] times the noise floor, and
+/// the better of the two kept.
+fn fit(
+    obj: &Objective,
+    opts: &PipelineOptions,
+    start: Option<[f64; 3]>,
+    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+) -> Result<Calibration> {
+    let centre = start.map_or_else(ErrorModel::nominal, bias_model).to_q();
+    let calib = CalibOptions {
+        bounds: opts.calib.bounds.around(centre),
+        ..opts.calib.clone()
+    };
+    let lm = calibrate(
+        obj,
+        &CalibOptions {
+            method: Method::Lm(lm_of(&calib.method)),
+            ..calib.clone()
+        },
+        None,
+    )?;
+    let far = lm.objective > NEAR_FLOOR * noise_floor(obj);
+    let global = !matches!(calib.method, Method::Lm(_))
+        && (opts.search == GlobalSearch::Always || far || !lm.objective.is_finite());
+    if !global {
+        return Ok(lm);
+    }
+    let g = calibrate(obj, &calib, observer)?;
+    Ok(
+        if g.objective <= lm.objective || !lm.objective.is_finite() {
+            g
+        } else {
+            lm
+        },
+    )
+}
+
 /// The RMS of angles, deg.
 fn rms_deg(a: &[f64]) -> f64 {
     (a.iter().map(|x| x * x).sum::<f64>() / a.len().max(1) as f64)
@@ -134,7 +201,7 @@ fn held_out(
     // the fit on the head and the three models' epoch angles on the tail
     let scored = if t1 - cut_t >= MIN_CHECK_S {
         obj.with_parts(cut, |head, tail| -> Result<_> {
-            let fit = calibrate(head, &opts.calib, None)?;
+            let fit = fit(head, opts, bias, None)?;
             let angles = |m: &ErrorModel| tail.angles(&m.to_q());
             Ok((
                 angles(&fit.model),
@@ -236,7 +303,7 @@ pub fn gravity_calibration(
     // check's parts are cut from the track
     let mut obj = Objective::new_owned(owned, &opts.gravity)?;
     let (replace, mut check) = held_out(&mut obj, t, cut, bias, opts)?;
-    let mut calibration = calibrate(&obj, &opts.calib, observer)?;
+    let mut calibration = fit(&obj, opts, bias, observer)?;
     let mut warnings: Vec<String> = obj
         .warnings()
         .iter()

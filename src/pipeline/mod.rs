@@ -28,7 +28,7 @@ pub mod source;
 pub mod stream;
 
 pub use gravity::{GravityCheck, PLAUSIBLE_P_GAIN};
-pub use options::{ObjectiveChoice, ObjectiveKind, PipelineOptions};
+pub use options::{GlobalSearch, ObjectiveChoice, ObjectiveKind, PipelineOptions};
 pub use settings::{CalibrateSettings, GravitySettings, OptimSettings, ReadSettings};
 pub use source::{Params, Source};
 

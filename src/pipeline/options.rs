@@ -20,6 +20,20 @@ pub enum ObjectiveChoice {
     Poses,
 }
 
+/// When the global search runs (the method of `--method`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GlobalSearch {
+    /// LM from the start first; the global search only when that leaves the log far
+    /// above the noise floor its own data predict (eq. 5: the accelerometer's scatter;
+    /// pose to pose: the static poses').
+    #[default]
+    Auto,
+    /// The global search always runs (then LM from its result), and the better of it
+    /// and LM from the start is kept.
+    Always,
+}
+
 /// The objective a calibration ran on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -57,6 +71,8 @@ pub struct PipelineOptions {
     pub poses: PoseOptions,
     /// The method, its budget and seed, the box.
     pub calib: CalibOptions,
+    /// When the global search runs.
+    pub search: GlobalSearch,
 }
 
 impl PipelineOptions {

@@ -8,7 +8,7 @@
 //! Messages name the command-line options (`--max-time-s`); the Python keywords are the
 //! same names with underscores.
 
-use super::options::{ObjectiveChoice, PipelineOptions};
+use super::options::{GlobalSearch, ObjectiveChoice, PipelineOptions};
 use super::source::{accel_block, Source};
 use crate::attitude::AlignOptions;
 use crate::calibrate::{
@@ -306,6 +306,8 @@ pub struct CalibrateSettings {
     pub seed: u64,
     /// The optimisers' options.
     pub optim: OptimSettings,
+    /// When the global search runs.
+    pub search: GlobalSearch,
 }
 
 impl Default for CalibrateSettings {
@@ -321,6 +323,7 @@ impl Default for CalibrateSettings {
             method: MethodKind::Imoa,
             seed: 1,
             optim: OptimSettings::default(),
+            search: GlobalSearch::default(),
         }
     }
 }
@@ -382,6 +385,7 @@ impl CalibrateSettings {
                 ..Default::default()
             },
             calib,
+            search: self.search,
         })
     }
 
