@@ -142,7 +142,9 @@ fn metaheuristics_improve_reproduce_and_ignore_thread_count() {
     for m in ["pso", "moa", "imoa"] {
         let a = d.path().join(format!("{m}-a.json"));
         let b = d.path().join(format!("{m}-b.json"));
-        let common = ["--method", m, "--pop", "20", "--iters", "25", "--seed", "7"];
+        let common = [
+            "--method", m, "--search", "always", "--pop", "20", "--iters", "25", "--seed", "7",
+        ];
         let mut args = vec!["calibrate", s(&log), "--out", s(&a), "--threads", "1"];
         args.extend_from_slice(&common);
         ok(&args);

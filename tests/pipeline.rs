@@ -110,10 +110,10 @@ fn a_31_percent_scale_error_is_reached_from_the_defaults_and_holds_on_later_pose
     let r = calibrate_logs(std::slice::from_ref(&first), &o).unwrap();
     assert_eq!(r.objective, ObjectiveKind::Poses);
     let p = r.poses.as_ref().unwrap();
-    assert!(
-        p.global.is_some(),
-        "the start is far: the global stage must run"
-    );
+    // the start is far (a 31 % scale error), yet LM from it reaches the minimum: the
+    // wide global search is not needed
+    assert!(p.start_chi > 10.0, "start chi {}", p.start_chi);
+    assert!(p.global.is_none(), "LM from the start suffices");
     let m = &r.calibration.model;
     assert!(
         max_p_error(m, &sim) < 1e-3,

@@ -424,8 +424,8 @@ pub struct CalibrateCmd {
     #[arg(long, value_enum, default_value = "imoa")]
     pub method: MethodKind,
     /// When the global search runs: `auto` only when LM from the start leaves the log far
-    /// above the noise floor its own data predict; `always` every time (the better of it
-    /// and LM from the start is kept)
+    /// above the noise floor its own data predict; `always` every time, as asked (eq. 5:
+    /// without LM first)
     #[arg(long, value_enum, default_value = "auto")]
     pub search: GlobalSearch,
     /// Output params.json.

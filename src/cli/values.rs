@@ -66,7 +66,7 @@ value_enum!(ClockMode {
 
 value_enum!(GlobalSearch {
     Auto => "auto", "only when LM from the start leaves the log far above its noise floor";
-    Always => "always", "every time; the better of it and LM from the start is kept";
+    Always => "always", "the method as asked, without LM from the start first";
 });
 
 value_enum!(ObjectiveChoice {

@@ -125,6 +125,60 @@ pub fn noise_floor(obj: &Objective) -> f64 {
     }
 }
 
+/// A log that turns less than this in all (deg, the integrated |rate - bias|) has no
+/// rotation to calibrate P by: it determines the bias and nothing else.
+pub const NO_ROTATION_DEG: f64 = 10.0;
+
+/// How far `log` turns in all, deg: `Σ |ω_k - b| dt_k` over the samples whose rate leaves
+/// the bias `b` the static poses read by more than five times the rest's noise `noise`
+/// (rad/s; the noise itself would integrate to degrees over a long rest). `INFINITY`
+/// without a rest to measure `b` by.
+fn rotation_deg(log: &crate::imu::ImuLog, bias: Option<[f64; 3]>, noise: f64) -> f64 {
+    let Some(b) = bias else {
+        return f64::INFINITY;
+    };
+    (0..log.len())
+        .map(|k| {
+            let w = log.gyro[k];
+            let d = [w[0] - b[0], w[1] - b[1], w[2] - b[2]];
+            let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if r > 5.0 * noise {
+                r * log.dt(k)
+            } else {
+                0.0
+            }
+        })
+        .sum::<f64>()
+        .to_degrees()
+}
+
+/// What a log without rotation writes: the bias its rest reads (the raw gyro's where no
+/// static pose was found), in words.
+fn still(
+    turned: f64,
+    bias: Option<[f64; 3]>,
+    t: (f64, f64),
+) -> (Option<ErrorModel>, GravityCheck) {
+    let check = GravityCheck {
+        split_s: None,
+        calibrated_deg: None,
+        bias_only_deg: None,
+        nominal_deg: None,
+        written: if bias.is_some() { "bias only" } else { "nominal" }.into(),
+        reason: format!(
+            "the log turns {turned:.1} deg in all over {:.0} s: without rotation it determines \
+             the bias and nothing of P, so {} is written",
+            t.1 - t.0,
+            if bias.is_some() {
+                "the bias its rest reads"
+            } else {
+                "the raw gyro (no static pose to read a bias from)"
+            }
+        ),
+    };
+    (Some(bias.map_or_else(ErrorModel::nominal, bias_model)), check)
+}
+
 /// LM's settings of a method (its own, or the defaults for a metaheuristic alone).
 fn lm_of(m: &Method) -> LmSettings {
     match m {
@@ -134,10 +188,10 @@ fn lm_of(m: &Method) -> LmSettings {
     }
 }
 
-/// The eq. 5 fit of `obj` from `start` (the bias the static poses read, or none): LM
-/// from there first; the method's global search in the box around it when `search` is
-/// [`GlobalSearch::Always`] or LM stays above [`NEAR_FLOOR`] times the noise floor, and
-/// the better of the two kept.
+/// The eq. 5 fit of `obj` from `start` (the bias the static poses read, or none), in the
+/// box around it: with [`GlobalSearch::Auto`], LM from there first and the method's
+/// global search only when LM stays above [`NEAR_FLOOR`] times the noise floor (the
+/// better of the two kept); with [`GlobalSearch::Always`], the method as asked.
 fn fit(
     obj: &Objective,
     opts: &PipelineOptions,
@@ -149,6 +203,9 @@ fn fit(
         bounds: opts.calib.bounds.around(centre),
         ..opts.calib.clone()
     };
+    if opts.search == GlobalSearch::Always || matches!(calib.method, Method::Lm(_)) {
+        return Ok(calibrate(obj, &calib, observer)?);
+    }
     let lm = calibrate(
         obj,
         &CalibOptions {
@@ -157,10 +214,7 @@ fn fit(
         },
         None,
     )?;
-    let far = lm.objective > NEAR_FLOOR * noise_floor(obj);
-    let global = !matches!(calib.method, Method::Lm(_))
-        && (opts.search == GlobalSearch::Always || far || !lm.objective.is_finite());
-    if !global {
+    if lm.objective.is_finite() && lm.objective <= NEAR_FLOOR * noise_floor(obj) {
         return Ok(lm);
     }
     let g = calibrate(obj, &calib, observer)?;
@@ -299,10 +353,19 @@ pub fn gravity_calibration(
     let cut = owned
         .t
         .partition_point(|&x| x < t.0 + (t.1 - t.0) * 2.0 / 3.0);
+    let noise = log.prepared.statics.as_ref().map_or(0.0, |r| {
+        let g = r.floor.gyro_std_deg_s;
+        (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt().to_radians()
+    });
+    let turned = rotation_deg(&owned, bias, noise);
     // the track is built from the prepared log's samples, which it takes over; the
     // check's parts are cut from the track
     let mut obj = Objective::new_owned(owned, &opts.gravity)?;
-    let (replace, mut check) = held_out(&mut obj, t, cut, bias, opts)?;
+    let (replace, mut check) = if turned < NO_ROTATION_DEG {
+        still(turned, bias, t)
+    } else {
+        held_out(&mut obj, t, cut, bias, opts)?
+    };
     let mut calibration = fit(&obj, opts, bias, observer)?;
     let mut warnings: Vec<String> = obj
         .warnings()

@@ -254,7 +254,7 @@ fn poses(
         budget: opts.global_budget(),
         ..opts.calib.clone()
     };
-    let run = pose_path::run(&objs, &global, observer)?;
+    let run = pose_path::run(&objs, &global, opts.search, observer)?;
     let pos: Vec<&PoseObjective> = objs.iter().filter_map(|o| o.poses()).collect();
     let m = &run.fit.model;
     let mut warnings = Vec::new();
@@ -296,9 +296,9 @@ fn trust_warnings(run: &PoseRun, n_logs: usize) -> Vec<String> {
     if let Some(g) = &run.global {
         if g.kept {
             w.push(format!(
-                "the start (P = I, bias from the static poses) left the poses {:.0} times \
-                 their noise floor apart: the global search over a wide box ({} then LM) found \
-                 the calibration",
+                "LM from the start (P = I, bias from the static poses) left the poses far \
+                 from their noise floor (the start: {:.0} times it): the global search over a \
+                 wide box ({} then LM) found the calibration",
                 run.start_chi,
                 g.calibration.method.label()
             ));

@@ -29,8 +29,7 @@ pub enum GlobalSearch {
     /// pose to pose: the static poses').
     #[default]
     Auto,
-    /// The global search always runs (then LM from its result), and the better of it
-    /// and LM from the start is kept.
+    /// The method runs as asked (no LM from the start first).
     Always,
 }
 

@@ -2,8 +2,8 @@
 //! defaults:
 //!
 //! 1. **Start** at P = I, G = 0 with each log's bias from its own static poses.
-//! 2. **Reach**: when the start leaves the transitions far above their noise floor
-//!    (normalised RMS over [`FAR`]: a scale error of tens of per cent does), search a
+//! 2. **Reach**: when LM from the start leaves the transitions far above their noise
+//!    floor (normalised RMS over [`FAR`]: a missed minimum does), or always when asked, search a
 //!    wide box around the start with the global method (the paper's IMOA by default;
 //!    scale ±50 %, bias ±max(10 deg/s, 3 × the statics' bias)), then refine by LM, and
 //!    keep it if it beats LM from the start.
@@ -16,6 +16,7 @@
 //!    not have (or the global search missed the minimum).
 
 use super::check::{self_check, static_start, SelfCheck};
+use super::options::GlobalSearch;
 use crate::calibrate::pose_fit::{fit_family, Family, FamilyFit, SessionModels};
 use crate::calibrate::{calibrate, Bounds, CalibOptions, Calibration, LmMode};
 use crate::error::Result;
@@ -100,6 +101,7 @@ pub fn pose_rms(objs: &[&PoseObjective], m: &SessionModels) -> f64 {
 pub fn run(
     objs: &[Objective],
     calib: &CalibOptions,
+    search: GlobalSearch,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<PoseRun> {
     let pos: Vec<&PoseObjective> = objs.iter().filter_map(|o| o.poses()).collect();
@@ -109,7 +111,8 @@ pub fn run(
     let from_start = fit_family(&pos, Family::Full, &start, &bounds, LmMode::Subspace);
     let mut reached = from_start.clone();
     let mut global = None;
-    if start_chi > FAR {
+    // the global stage only where LM from the start is left far from the floor
+    if search == GlobalSearch::Always || transition_chi(&pos, &from_start.model) > FAR {
         let g = global_stage(objs, &start, calib, observer)?;
         let mut st = start.clone();
         st.p = core::array::from_fn(|k| g.calibration.model.to_q()[k]);
