@@ -1007,3 +1007,52 @@ fn a_drilling_log_with_depth_is_surveyed_by_measured_depth() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("measured-depth"));
 }
+
+/// The gyro columns of `src` times `f`, written to `dst`.
+fn scale_gyro(src: &Path, dst: &Path, f: f64) {
+    let text = std::fs::read_to_string(src).expect("read log");
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        if i == 0 {
+            out.push_str(line);
+        } else {
+            let v: Vec<String> = line
+                .split(',')
+                .enumerate()
+                .map(|(c, x)| match c {
+                    1..=3 => (x.parse::<f64>().expect("number") * f).to_string(),
+                    _ => x.to_string(),
+                })
+                .collect();
+            out.push_str(&v.join(","));
+        }
+        out.push('\n');
+    }
+    std::fs::write(dst, out).expect("write log");
+}
+
+#[test]
+fn a_gyro_in_the_wrong_unit_is_refused_with_the_unit_to_give() {
+    let d = tmp();
+    // slow moves (peaks near 20 deg/s): in deg/s read as rad/s they stay within any
+    // gyro's range, so only gravity can tell
+    let hh = simulate(
+        d.path(),
+        "handheld",
+        3,
+        &["--poses", "12", "--move-min-s", "6", "--move-max-s", "8"],
+    );
+    // in deg/s, read as rad/s (the default)
+    let in_deg = d.path().join("deg.csv");
+    scale_gyro(&hh.join("imu.csv"), &in_deg, 1f64.to_degrees());
+    // and the simulator's rad/s, declared deg/s
+    let in_rad = hh.join("imu.csv");
+    for (log, declared, unit) in [(&in_deg, "rad/s", "deg/s"), (&in_rad, "deg/s", "rad/s")] {
+        let p = d.path().join("p.json");
+        let o = run(&["calibrate", s(log), "--gyro-unit", declared, "--out", s(&p)]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{unit}: {err}");
+        assert!(err.contains(&format!("--gyro-unit {unit}")), "{err}");
+        assert!(!p.exists(), "nothing written");
+    }
+}

@@ -32,12 +32,23 @@ pub struct Log {
     pub log: ImuLog,
 }
 
-/// `obj` as a float64 array (numpy's `asarray`: no copy when it is one already).
+/// `obj` as a float64 array (numpy's `asarray`: no copy when it is one already); only
+/// real numbers (float, int and unsigned dtypes): a complex array would lose its
+/// imaginary part, strings would be parsed and booleans read as 0 and 1, silently.
 fn as_f64<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let np = obj.py().import("numpy")?;
+    let raw = np.call_method1("asarray", (obj,))?;
+    let dtype = raw.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u") {
+        return Err(PyValueError::new_err(format!(
+            "expected an array of real numbers (a float or int dtype), got dtype {}",
+            dtype.str()?
+        )));
+    }
     let kw = PyDict::new(obj.py());
     kw.set_item("dtype", np.getattr("float64")?)?;
-    let a = np.call_method("asarray", (obj,), Some(&kw))?;
+    let a = np.call_method("asarray", (raw,), Some(&kw))?;
     Ok(a.cast_into::<PyArrayDyn<f64>>()?)
 }
 

@@ -42,6 +42,23 @@ def test_wrong_shapes_are_value_errors(change, message):
     assert message in str(e.value)
 
 
+@pytest.mark.parametrize("dtype", [complex, str, bool, object])
+def test_arrays_of_other_than_real_numbers_are_refused(dtype):
+    t, g, a = arrays()
+    with pytest.raises(ValueError, match="expected an array of real numbers"):
+        gyrocomp.Log(t, g.astype(dtype), a)
+
+
+def test_absurd_option_values_are_value_errors():
+    t, g, a = arrays(3000)
+    log = gyrocomp.Log(t, g, a)
+    for kw in ({"pop": 2**64}, {"max_time_s": 1e20}, {"iters": 2**40}, {"threads": 2**40},
+               {"accel_window": 1e100}, {"residual_floor": float("nan")},
+               {"p_half_width": 1e308}):
+        with pytest.raises(ValueError):
+            gyrocomp.calibrate(log, objective="eq5", **kw)
+
+
 def test_nan_and_inf_name_the_row_and_column():
     t, g, a = arrays()
     g[5, 1] = np.nan

@@ -97,9 +97,11 @@ def test_two_sessions_and_a_drilling_log_on_eq5(cli, tmp_path):
     run(cli, "simulate", "--out", tmp_path / "d", "drilling", "--duration-s", "90",
         "--connection-at-s", "40", "--connection-s", "10")
     d = str(tmp_path / "d" / "imu.csv")
+    # The defaults run LM from the statics' bias first; `always` runs the method as asked.
     run(cli, "calibrate", d, "--method", "imoa", "--iters", "8", "--pop", "10",
-        "--objective", "eq5", "--out", tmp_path / "d.json")
-    cal = gyrocomp.calibrate(d, method="imoa", iters=8, pop=10, objective="eq5")
+        "--objective", "eq5", "--search", "always", "--out", tmp_path / "d.json")
+    cal = gyrocomp.calibrate(d, method="imoa", iters=8, pop=10, objective="eq5",
+                             search="always")
     assert_same_params(cal.to_json(), tmp_path / "d.json")
     assert cal.objective_kind == "gravity" and len(cal.history["iter"]) >= 8
 

@@ -65,7 +65,7 @@ impl Default for CalibOptions {
     fn default() -> Self {
         Self {
             method: Method::default(),
-            budget: Termination::iters(500),
+            budget: Termination::default(),
             seed: 1,
             bounds: Bounds::default(),
             ident_threshold: IDENT_SE_LIMIT,

@@ -440,6 +440,10 @@ pub struct CalibrateCmd {
     /// Print the params.json document on stdout too.
     #[arg(long)]
     pub json: bool,
+    /// Also draw each log's static poses over its gyro and accelerometer norms
+    /// (poses.svg/.png, poses-2.svg/.png, ...) into this folder, to check them by eye.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 impl CalibrateCmd {

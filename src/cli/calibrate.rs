@@ -26,6 +26,11 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
         .map(|p| a.read.read(p))
         .collect::<Result<_>>()?;
     let first_name = logs[0].name();
+    // the norms to draw, thinned, before the logs are handed over
+    let traces: Vec<NormTrace> = match &a.plot {
+        Some(_) => logs.iter().map(NormTrace::of).collect(),
+        None => Vec::new(),
+    };
     let iters = settings.progress_iters();
     let (r, doc): (RealCalibration, serde_json::Value) =
         with_threads(settings.optim.threads, || {
@@ -44,7 +49,106 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
     }
     summarise_real(&r, &first_name);
     eprintln!("wrote {}", a.out.display());
+    if let Some(dir) = &a.plot {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Error::io(dir, "cannot create the figure folder", e))?;
+        for (i, (trace, report)) in traces.iter().zip(&r.logs).enumerate() {
+            let stem = if i == 0 {
+                "poses".to_string()
+            } else {
+                format!("poses-{}", i + 1)
+            };
+            let (svg, _) = crate::report::figure::save(&trace.figure(report), dir, &stem)?;
+            eprintln!("wrote {} (and .png)", svg.display());
+        }
+    }
     Ok(())
+}
+
+/// A log's gyro and accelerometer norms, thinned for a figure: the largest gyro norm and
+/// the mean accelerometer norm of each of at most [`NormTrace::POINTS`] runs of samples
+/// (a peak stays visible, a rest stays flat), with the times of the runs' first samples.
+struct NormTrace {
+    name: String,
+    t: Vec<f64>,
+    sample_times: Vec<f64>,
+    gyro_deg_s: Vec<f64>,
+    accel_m_s2: Vec<f64>,
+}
+
+impl NormTrace {
+    /// Points per series at most.
+    const POINTS: usize = 4000;
+
+    fn of(log: &ImuLog) -> Self {
+        let n = log.len();
+        let per = n.div_ceil(Self::POINTS).max(1);
+        let t0 = log.t.first().copied().unwrap_or(0.0);
+        let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let mut out = NormTrace {
+            name: log.name(),
+            t: Vec::new(),
+            sample_times: log.t.iter().map(|t| t - t0).collect(),
+            gyro_deg_s: Vec::new(),
+            accel_m_s2: Vec::new(),
+        };
+        for a in (0..n).step_by(per) {
+            let b = (a + per).min(n);
+            out.t.push(log.t[a] - t0);
+            let g = log.gyro[a..b].iter().map(norm).fold(0.0, f64::max);
+            out.gyro_deg_s.push(g.to_degrees());
+            let m = log.accel[a..b].iter().map(norm).sum::<f64>() / (b - a) as f64;
+            out.accel_m_s2.push(m);
+        }
+        out
+    }
+
+    /// The figure: both norms over time with the static poses shaded.
+    fn figure(&self, report: &crate::pipeline::LogReport) -> crate::report::figure::Figure {
+        use crate::report::figure::{Figure, Panel, Series};
+        let at = |k: usize| self.sample_times.get(k).copied().unwrap_or(f64::NAN);
+        let spans: Vec<(f64, f64, String)> = report
+            .statics
+            .iter()
+            .map(|s| (at(s.start), at(s.end.saturating_sub(1)), String::new()))
+            .filter(|(a, b, _)| a.is_finite() && b.is_finite())
+            .collect();
+        let series = |name: &str, color, y: &[f64]| {
+            Series::line(
+                name,
+                color,
+                self.t.iter().copied().zip(y.iter().copied()).collect(),
+            )
+            .with_width(1)
+        };
+        let panel = |title: &str, y_label: &str, s: Series| Panel {
+            title: title.into(),
+            x_label: "time (s)".into(),
+            y_label: y_label.into(),
+            spans: spans.clone(),
+            series: vec![s],
+            ..Panel::default()
+        };
+        Figure::new(
+            &format!(
+                "{}: {} static poses found (shaded)",
+                self.name,
+                report.statics.len()
+            ),
+            vec![
+                panel(
+                    "gyro: largest |rate| per plotted point",
+                    "|ω| (deg/s)",
+                    series("gyro norm", (31, 119, 180), &self.gyro_deg_s),
+                ),
+                panel(
+                    "accelerometer: mean |a| per plotted point (before its calibration)",
+                    "|a| (m/s²)",
+                    series("accelerometer norm", (214, 39, 40), &self.accel_m_s2),
+                ),
+            ],
+        )
+    }
 }
 
 /// What the calibration did and how far to trust it, in words: the first lines of the

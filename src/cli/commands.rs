@@ -176,6 +176,9 @@ fn apply_setup(
     apply: &ApplyArgs,
     latitude: Option<f64>,
 ) -> Result<(ErrorModel, Option<AccelModel>, ApplyOptions)> {
+    if let Some(v) = latitude {
+        crate::pipeline::settings::within("--latitude", v, (-90.0, 90.0), " deg")?;
+    }
     let opts = ApplyOptions {
         clock: apply.clock.options(),
         rebias: apply.rebias,
@@ -215,6 +218,7 @@ fn print_lines(notes: &[String], warnings: &[String]) {
 /// The log whole when it is short (or needs the whole: `--rebias`, imu_tk's pair), else
 /// its chunks ([`crate::pipeline::stream`]).
 fn read_bounded(log: &LogArgs, whole: bool) -> Result<Bounded> {
+    log.read.settings().check()?;
     if whole || log.read.accel_file.is_some() {
         return Ok(Bounded::Whole(load_log(log)?));
     }
@@ -605,6 +609,7 @@ fn create_dir(dir: &Path) -> Result<()> {
 
 /// `gyrocomp experiment`: compute the outcome, then write its report.
 fn experiment(a: ExperimentCmd) -> Result<()> {
+    a.optim.optim_settings().check()?;
     let s = a.optim.settings(a.runs, a.seed);
     s.check()?;
     let meta = Meta::now();
@@ -671,6 +676,12 @@ fn demo_cmd(a: DemoCmd) -> Result<()> {
 
 /// `gyrocomp bench`.
 fn bench_cmd(a: BenchCmd) -> Result<()> {
+    use crate::pipeline::settings::{limits, within};
+    within("--pop", a.pop as f64, limits::POP, "")?;
+    within("--iters", a.iters as f64, limits::ITERS, "")?;
+    if let Some(t) = a.threads {
+        within("--threads", t as f64, limits::THREADS, "")?;
+    }
     let cfg = bench::BenchConfig {
         pop: a.pop,
         iters: a.iters,

@@ -9,6 +9,7 @@ use crate::model::ErrorModel;
 use crate::pipeline::{calibrate_with_settings_owned, CalibrateSettings};
 use crate::sim::classes::{draw, SessionDraw};
 use crate::sim::handheld::simulate;
+use crate::sim::inject::Fault;
 use crate::sim::score::{score, static_bias, PoseScore};
 use serde::Serialize;
 
@@ -62,11 +63,50 @@ pub fn allowed(best: f64) -> f64 {
 /// Calibrate the session of `draw` from `settings` on its first
 /// [`CALIBRATED_FRACTION`] and score it on the poses after that.
 pub fn evaluate(d: &SessionDraw, settings: &CalibrateSettings) -> Result<HarmRow> {
+    Ok(evaluate_with(d, settings, None)?.0)
+}
+
+/// What a calibration of a session with an injected fault did.
+#[derive(Clone, Debug)]
+pub enum Injected {
+    /// It refused the log, with this message.
+    Refused(String),
+    /// It wrote a calibration: its score and its warnings.
+    Calibrated(Box<HarmRow>, Vec<String>),
+}
+
+/// [`evaluate`] with `fault` injected into the part the calibration sees (the later
+/// poses are scored against the truth, as without it).
+pub fn evaluate_injected(
+    d: &SessionDraw,
+    settings: &CalibrateSettings,
+    fault: Fault,
+) -> Result<Injected> {
+    match evaluate_with(d, settings, Some(fault)) {
+        Ok((row, warnings)) => Ok(Injected::Calibrated(Box::new(row), warnings)),
+        Err(e) if e.kind() == crate::error::Kind::BadInput => Ok(Injected::Refused(e.to_string())),
+        Err(e) => Err(e),
+    }
+}
+
+/// [`evaluate`] with an optional fault, and the calibration's warnings.
+fn evaluate_with(
+    d: &SessionDraw,
+    settings: &CalibrateSettings,
+    fault: Option<Fault>,
+) -> Result<(HarmRow, Vec<String>)> {
     let sim = simulate(&d.params, d.seed)?;
     let t = &sim.true_t;
     let cut_t = t[0] + CALIBRATED_FRACTION * (t[t.len() - 1] - t[0]);
     let cut = t.partition_point(|&x| x < cut_t);
-    let head = sim.log.slice(0..cut);
+    let mut head = sim.log.slice(0..cut);
+    if let Some(f) = fault {
+        let poses: Vec<(usize, usize)> = crate::sim::score::true_poses(&sim)
+            .into_iter()
+            .filter(|p| p.1 <= cut)
+            .collect();
+        f.apply(&mut head, &poses);
+    }
     let (r, _) = calibrate_with_settings_owned(vec![head], settings, None)?;
     let mut written = r.calibration.model;
     if let Some(p) = &r.poses {
@@ -94,7 +134,7 @@ pub fn evaluate(d: &SessionDraw, settings: &CalibrateSettings) -> Result<HarmRow
         Some(p) => p.family.name().to_string(),
         None => format!("eq. 5 {}", r.calibration.method.label()),
     };
-    Ok(HarmRow {
+    let row = HarmRow {
         seed: d.seed,
         label: d.label(),
         cut_s: cut_t - t[0],
@@ -108,7 +148,8 @@ pub fn evaluate(d: &SessionDraw, settings: &CalibrateSettings) -> Result<HarmRow
         elapsed_s: r.elapsed_s,
         beyond_tolerance,
         harmed: beyond_tolerance && beyond_noise(&w, best),
-    })
+    };
+    Ok((row, r.warnings))
 }
 
 /// True when `a`'s mean squared angle over the unclipped transitions exceeds `b`'s (the

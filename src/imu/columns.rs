@@ -457,10 +457,11 @@ pub(super) fn parse_header(
         let (column, what) = canonical(role);
         ImuError::MissingColumn {
             file: file.into(),
+            line: 1,
             column,
             what,
-            accepted: accepted_list(role),
-            found: found(),
+            accepted: accepted_list(role).into(),
+            found: found().into(),
         }
     };
     for a in 0..3 {

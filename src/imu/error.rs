@@ -27,20 +27,22 @@ pub enum ImuError {
 
     /// A required column is missing from the header.
     #[error(
-        "{file}: line 1: missing required column `{column}` ({what}); accepted names \
+        "{file}: line {line}: missing required column `{column}` ({what}); accepted names \
          (case-insensitive): {accepted}; found columns: {found}"
     )]
     MissingColumn {
         /// The file.
         file: String,
+        /// The header's line (1 unless a preamble comes first).
+        line: u64,
         /// Canonical name of the missing column, e.g. `gx`.
         column: String,
         /// What the column holds, e.g. `gyro x`.
         what: String,
-        /// The accepted names, comma-separated.
-        accepted: String,
+        /// The accepted names, comma-separated (boxed: the error stays small).
+        accepted: Box<str>,
         /// The header's columns, comma-separated.
-        found: String,
+        found: Box<str>,
     },
 
     /// Two header columns give the same quantity, so the reader cannot choose.

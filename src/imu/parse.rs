@@ -401,8 +401,20 @@ fn read_bytes(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<ImuLog, Im
         .flexible(true)
         .trim(csv::Trim::All)
         .from_reader(bytes);
-    let headers = read_header(&mut rdr, file)?;
-    let layout = parse_header(&headers, file, opts)?;
+    // the header, after a preamble of `key,value` lines ([`is_preamble`])
+    let mut first_err: Option<ImuError> = None;
+    let mut line = 0;
+    let (headers, layout) = loop {
+        let headers = read_header(&mut rdr, file)?;
+        line += 1;
+        match parse_header(&headers, file, opts) {
+            Ok(l) => break (headers, l),
+            Err(e) if is_preamble(&headers, line) => {
+                first_err = Some(at_line(e, line));
+            }
+            Err(e) => return Err(first_err.unwrap_or(e)),
+        }
+    };
     let cols = RowColumns::new(&layout, file, opts)?;
     let mut rows = Rows::new(cols, file, headers.len(), opts.limits, 0);
     let mut lines_seen = LineCounter::new(bytes);
@@ -463,6 +475,9 @@ struct Stream<R> {
     eof: bool,
     first: bool,
     ws: bool,
+    /// The latest header error while the lines before the header may be a preamble
+    /// ([`is_preamble`]).
+    first_err: Option<ImuError>,
     state: Option<(Layout, Rows)>,
 }
 
@@ -480,6 +495,7 @@ impl<R: Read> Stream<R> {
             eof: false,
             first: true,
             ws: false,
+            first_err: None,
             state: None,
         }
     }
@@ -603,7 +619,14 @@ impl<R: Read> Stream<R> {
                         .iter()
                         .map(|c| String::from_utf8_lossy(c).into_owned())
                         .collect();
-                    let layout = parse_header(&headers, &self.file, &self.opts)?;
+                    let layout = match parse_header(&headers, &self.file, &self.opts) {
+                        Ok(l) => l,
+                        Err(e) if is_preamble(&headers, self.line) => {
+                            self.first_err = Some(at_line(e, self.line));
+                            continue;
+                        }
+                        Err(e) => return Err(self.first_err.take().unwrap_or(e)),
+                    };
                     let cols = RowColumns::new(&layout, &self.file, &self.opts)?;
                     // the rows the file holds, from this block's mean line length
                     let tail = &data[self.pos..];
@@ -804,6 +827,28 @@ fn is_blank(r: &csv::ByteRecord) -> bool {
 }
 
 /// The header: the first non-blank record.
+/// A header error `e` as of line `line` (the last line before the data that was not a
+/// header is the one the user meant as the header).
+fn at_line(mut e: ImuError, line: u64) -> ImuError {
+    if let ImuError::MissingColumn { line: l, .. } = &mut e {
+        *l = line;
+    }
+    e
+}
+
+/// Lines a preamble may hold before the header.
+pub const MAX_PREAMBLE: u64 = 32;
+
+/// True when a line that is not a header may be a preamble line (a device's `Fs,100`,
+/// `Device,MPU6050`): within the first [`MAX_PREAMBLE`] lines and not all numbers (a
+/// data row without a header is no preamble).
+fn is_preamble(cells: &[String], line: u64) -> bool {
+    line < MAX_PREAMBLE
+        && cells
+            .iter()
+            .any(|c| !c.is_empty() && c.trim().parse::<f64>().is_err())
+}
+
 fn read_header(rdr: &mut csv::Reader<&[u8]>, file: &str) -> Result<Vec<String>, ImuError> {
     let mut rec = csv::ByteRecord::new();
     loop {

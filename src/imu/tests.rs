@@ -744,3 +744,37 @@ fn a_depth_column_is_read_in_metres_or_feet() {
     let back = read_csv(&p, &opts()).unwrap();
     assert_eq!(back.md, log.md);
 }
+
+#[test]
+fn a_preamble_of_key_value_lines_before_the_header_is_skipped_on_both_paths() {
+    let plain = good_text(50);
+    let with = format!("Fs,100\nDevice,MPU6050\nRange,250 dps\n\n{plain}");
+    let base = read_csv_str(&plain, "test.csv", &opts()).unwrap();
+    for log in [
+        read_csv_str(&with, "test.csv", &opts()).unwrap(),
+        read_csv_str_by_csv_crate(&with, "test.csv", &opts()).unwrap(),
+    ] {
+        assert_eq!(
+            (&log.t, &log.gyro, &log.accel),
+            (&base.t, &base.gyro, &base.accel)
+        );
+    }
+    // a data row's error names its line in the file
+    let bad = with.replacen("\n0.", "\nNaN_", 3);
+    let e = read_csv_str(&bad, "test.csv", &opts())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 7"), "{e}");
+    // a broken header after a preamble is reported at its own line
+    let broken = format!("Fs,100\n{}", plain.replacen("gx", "gyro_xx", 1));
+    let e = read_csv_str(&broken, "test.csv", &opts())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 2: missing required column `gx`"), "{e}");
+    // rows of numbers without any header are no preamble: line 1 is the error
+    let headless: String = plain.lines().skip(1).map(|l| format!("{l}\n")).collect();
+    let e = read_csv_str(&headless, "test.csv", &opts())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 1: missing required column"), "{e}");
+}

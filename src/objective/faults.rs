@@ -3,11 +3,24 @@
 //! - **time gaps** (dropped samples): a step over 1.5 times the median one; nothing
 //!   measured the rotation in it;
 //! - **gyro saturation**: a run of at least [`SATURATION_RUN`] consecutive samples
-//!   holding an axis at exactly its extreme value, when that is a rate no MEMS gyro's
-//!   range is below ([`MIN_SATURATION_DEG_S`]): a clipped rate under-reports the rotation;
-//! - **a disturbed alignment window**: the first second's accelerometer norm more than
-//!   [`ALIGN_NORM_TOL`] from g or its scatter above it (free fall, shocks): the initial
-//!   attitude is then wrong, so the track starts at the first quiet second instead;
+//!   holding an axis at exactly its largest or its smallest value (either rail, at any
+//!   range), when that rail is far from the median of the samples off it (more than
+//!   [`RAIL_NOISES`] times the axis' sample-to-sample noise: the extreme of a channel at
+//!   rest is a few of its noises out), entered or left by a step of more than
+//!   [`STEEP_NOISES`] noises and two and a half counts (a quantised slow peak steps onto
+//!   its top by one count) and
+//!   not one sample read twice (every axis repeated): a clipped rate under-reports the
+//!   rotation;
+//! - **a stuck channel**: any gyro or accelerometer axis holding exactly one value for at
+//!   least [`STUCK_S`] (and [`STUCK_MIN_SAMPLES`] samples) where its noise elsewhere
+//!   moves it every few samples, while another channel shows the tool moving (ranges over
+//!   more than [`RAIL_NOISES`] times its noise): whatever it read there is not a
+//!   measurement;
+//! - **a disturbed alignment window**: the first second's accelerometer norm scattering by
+//!   more than [`ALIGN_NORM_TOL`] of g (shocks, motion) or more than [`ALIGN_LEVEL_TOL`]
+//!   from g (free fall; not less: an uncalibrated accelerometer at rest may be a tenth of
+//!   g off): the initial attitude is then wrong, so the track starts at the first quiet
+//!   second instead;
 //! - **a rate too low for the rotation**: more than [`MAX_DEG_PER_SAMPLE`] per sample
 //!   (warned: sampled rates then miss the coning between samples);
 //! - **an accelerometer far from g**: more than half the epochs with a norm more than
@@ -21,13 +34,26 @@
 
 use crate::imu::{ImuLog, G0};
 
-/// Consecutive samples at an axis' extreme value that make a saturated run.
-pub const SATURATION_RUN: usize = 5;
-/// The smallest extreme rate taken for saturation, deg/s (the smallest MEMS range is
-/// 125 deg/s; below 50 deg/s an extreme held for a few samples is a slow peak).
-pub const MIN_SATURATION_DEG_S: f64 = 50.0;
-/// Relative accelerometer norm error and scatter that disturb the alignment window.
+/// Consecutive samples at an axis' extreme value that make a saturated run: two (a
+/// smooth peak holds its extreme for two samples only where the quantisation is coarse
+/// against its curvature, and a transition lost to a false alarm costs less than one
+/// carried through a clip).
+pub const SATURATION_RUN: usize = 2;
+/// A clipped run is entered or left by a step of this many sample-to-sample noises at
+/// least.
+pub const STEEP_NOISES: f64 = 3.0;
+/// A rail is this many times the axis' sample-to-sample noise from its median at least.
+pub const RAIL_NOISES: f64 = 20.0;
+/// A channel held at one value this long is stuck, s.
+pub const STUCK_S: f64 = 0.5;
+/// A stuck run holds at least this many samples.
+pub const STUCK_MIN_SAMPLES: usize = 25;
+/// Relative accelerometer norm scatter that disturbs the alignment window.
 pub const ALIGN_NORM_TOL: f64 = 0.05;
+/// Relative accelerometer norm error that disturbs the alignment window (free fall; an
+/// uncalibrated accelerometer at rest is off g by up to about a tenth: 0.11 g is seen on
+/// hobby boards).
+pub const ALIGN_LEVEL_TOL: f64 = 0.3;
 /// Rotation per sample beyond which the rate is too low for the motion, deg.
 pub const MAX_DEG_PER_SAMPLE: f64 = 10.0;
 
@@ -38,6 +64,8 @@ pub struct Faults {
     pub gaps: Vec<(usize, usize)>,
     /// Saturated runs.
     pub saturated: Vec<(usize, usize)>,
+    /// Runs of a stuck channel.
+    pub stuck: Vec<(usize, usize)>,
     /// The first quiet second, when the first second is not (the track starts there).
     pub quiet_start: Option<usize>,
     /// One line per fault, with its times.
@@ -47,7 +75,13 @@ pub struct Faults {
 impl Faults {
     /// Every range the track must not carry gravity across, sorted, merged.
     pub fn regions(&self) -> Vec<(usize, usize)> {
-        let mut r: Vec<(usize, usize)> = self.gaps.iter().chain(&self.saturated).copied().collect();
+        let mut r: Vec<(usize, usize)> = self
+            .gaps
+            .iter()
+            .chain(&self.saturated)
+            .chain(&self.stuck)
+            .copied()
+            .collect();
         r.sort_unstable();
         let mut out: Vec<(usize, usize)> = Vec::new();
         for (a, b) in r {
@@ -87,6 +121,7 @@ pub fn detect(log: &ImuLog) -> Faults {
         ));
     }
     saturation(log, &mut f);
+    stuck(log, &mut f);
     quiet_start(log, &mut f);
     let worst = (0..n - 1)
         .map(|k| {
@@ -119,36 +154,82 @@ pub fn detect(log: &ImuLog) -> Faults {
     f
 }
 
-/// Runs of samples holding an axis at its extreme value.
+/// The robust sample-to-sample noise of series `x`: `1.4826 MAD(Δx) / √2` (never below
+/// the smallest non-zero step over √12: a quantised channel at rest).
+fn step_noise(x: impl Iterator<Item = f64> + Clone) -> f64 {
+    let d: Vec<f64> = x
+        .clone()
+        .zip(x.skip(1))
+        .map(|(a, b)| (b - a).abs())
+        .collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let mut v = d.clone();
+    v.sort_unstable_by(f64::total_cmp);
+    let mad = v[v.len() / 2];
+    let lsb = v.iter().copied().find(|&x| x > 0.0).unwrap_or(0.0);
+    (1.4826 * mad / std::f64::consts::SQRT_2).max(lsb / 12f64.sqrt())
+}
+
+/// Runs of samples holding a gyro axis at its largest or smallest value (module docs).
 fn saturation(log: &ImuLog, f: &mut Faults) {
     let n = log.len();
     for c in 0..3 {
-        let ext = log.gyro.iter().map(|g| g[c].abs()).fold(0.0f64, f64::max);
-        if ext.to_degrees() < MIN_SATURATION_DEG_S {
-            continue;
-        }
-        let mut k = 0;
-        while k < n {
-            if log.gyro[k][c].abs() == ext {
-                let v = log.gyro[k][c];
-                let mut e = k;
-                while e < n && log.gyro[e][c] == v {
-                    e += 1;
+        let axis = || log.gyro.iter().map(|g| g[c]);
+        let (lo, hi) = axis().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        let noise = step_noise(axis());
+        let far = RAIL_NOISES * noise;
+        // the channel's count (its smallest step): a step of one or two is never steep
+        let lsb = axis()
+            .zip(axis().skip(1))
+            .map(|(a, b)| (b - a).abs())
+            .filter(|&d| d > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let steep_step = (STEEP_NOISES * noise).max(if lsb.is_finite() { 2.5 * lsb } else { 0.0 });
+        for rail in [lo, hi] {
+            // the level of the samples off the rail (a clip may hold most of them)
+            let mut off: Vec<f64> = axis().filter(|&v| v != rail).collect();
+            if off.is_empty() {
+                continue;
+            }
+            let mid = off.len() / 2;
+            let med = *off.select_nth_unstable_by(mid, f64::total_cmp).1;
+            if (rail - med).abs() <= far {
+                continue;
+            }
+            let mut k = 0;
+            while k < n {
+                if log.gyro[k][c] == rail {
+                    let mut e = k;
+                    while e < n && log.gyro[e][c] == rail {
+                        e += 1;
+                    }
+                    // a clip cuts a signal that goes on beyond the rail: it enters or
+                    // leaves the run steeply (a quantised slow peak steps by one count),
+                    // and it is no duplicated sample (a host that read one sample twice
+                    // repeats every axis)
+                    let steep = |j: usize| (log.gyro[j][c] - rail).abs() > steep_step;
+                    let entered = (k > 0 && steep(k - 1)) || (e < n && steep(e));
+                    let duplicate = (k + 1..e).all(|j| log.gyro[j] == log.gyro[k]);
+                    if e - k >= SATURATION_RUN && entered && !duplicate {
+                        f.saturated.push((k.saturating_sub(1), (e + 1).min(n)));
+                    }
+                    k = e;
+                } else {
+                    k += 1;
                 }
-                if e - k >= SATURATION_RUN {
-                    f.saturated.push((k.saturating_sub(1), (e + 1).min(n)));
-                }
-                k = e;
-            } else {
-                k += 1;
             }
         }
     }
     f.saturated.sort_unstable();
+    f.saturated.dedup();
     if let Some(&(a, _)) = f.saturated.first() {
         let samples: usize = f.saturated.iter().map(|(a, b)| b - a).sum();
         f.warnings.push(format!(
-            "the gyro saturates: {} run(s) held at the axis' extreme rate ({} samples, first at \
+            "the gyro saturates: {} run(s) held at an axis' extreme rate ({} samples, first at \
              t = {:.3} s): those samples and the gravity carried through them leave the fit",
             f.saturated.len(),
             samples,
@@ -156,6 +237,192 @@ fn saturation(log: &ImuLog, f: &mut Faults) {
         ));
     }
 }
+
+/// Runs of a channel held at one value (module docs).
+fn stuck(log: &ImuLog, f: &mut Faults) {
+    let n = log.len();
+    let min = ((STUCK_S * log.rate_hz()).ceil() as usize).max(STUCK_MIN_SAMPLES);
+    let channels: [(&str, usize, bool); 6] = [
+        ("gyro x", 0, true),
+        ("gyro y", 1, true),
+        ("gyro z", 2, true),
+        ("accelerometer x", 0, false),
+        ("accelerometer y", 1, false),
+        ("accelerometer z", 2, false),
+    ];
+    let mut found: Vec<(usize, usize, &str)> = Vec::new();
+    for (name, c, gyro) in channels {
+        let at = |k: usize| {
+            if gyro {
+                log.gyro[k][c]
+            } else {
+                log.accel[k][c]
+            }
+        };
+        let mut k = 0;
+        while k < n {
+            let mut e = k + 1;
+            while e < n && at(e) == at(k) {
+                e += 1;
+            }
+            let run = e - k;
+            // a saturated run is reported as such
+            let clipped = gyro && f.saturated.iter().any(|&(a, b)| a <= k && e <= b);
+            if run >= min && !clipped {
+                found.push((k, e, name));
+            }
+            k = e;
+        }
+    }
+    if found.is_empty() {
+        return;
+    }
+    // a channel is only stuck if it moves elsewhere (a quantised channel at rest does)
+    found.retain(|&(a, b, name)| {
+        let moves = |k: usize| {
+            let c = channels.iter().find(|x| x.0 == name).expect("a channel");
+            if c.2 {
+                log.gyro[k][c.1] != log.gyro[k + 1][c.1]
+            } else {
+                log.accel[k][c.1] != log.accel[k + 1][c.1]
+            }
+        };
+        let outside = (0..a.saturating_sub(1))
+            .chain(b..n - 1)
+            .filter(|&k| moves(k))
+            .count();
+        outside * 4 > n - (b - a)
+    });
+    // and only while the tool moves (another channel ranging far beyond its noise): a
+    // channel quantised coarsely against its noise holds still at rest, and a channel
+    // stuck at rest reads what it would have read anyway
+    let noise: Vec<f64> = channels
+        .iter()
+        .map(|&(_, c, gyro)| {
+            if gyro {
+                step_noise(log.gyro.iter().map(|v| v[c]))
+            } else {
+                step_noise(log.accel.iter().map(|v| v[c]))
+            }
+        })
+        .collect();
+    found.retain(|&(a, b, name)| {
+        channels.iter().zip(&noise).any(|(&(other, c, gyro), &sd)| {
+            if other == name {
+                return false;
+            }
+            let (lo, hi) = (a..b)
+                .map(|k| {
+                    if gyro {
+                        log.gyro[k][c]
+                    } else {
+                        log.accel[k][c]
+                    }
+                })
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v), h.max(v))
+                });
+            hi - lo > RAIL_NOISES * sd
+        })
+    });
+    found.sort_unstable();
+    for &(a, b, name) in &found {
+        f.warnings.push(format!(
+            "the {name} channel holds one value for {:.2} s from t = {:.3} s: stuck, it \
+             leaves the fit there",
+            log.t[b - 1] - log.t[a],
+            log.t[a]
+        ));
+        f.stuck.push((a, b));
+    }
+}
+
+/// Repair single-sample spikes of `log` in place: a gyro or accelerometer sample that
+/// leaves both neighbours by more than [`SPIKE_NOISES`] times the channel's local
+/// sample-to-sample scatter (over the [`SPIKE_CONTEXT`] samples about it, the spike left
+/// out) while the two samples on each side agree with each other (within
+/// [`SPIKE_SPREAD`] scatters and a tenth of the jump: a short impulse of real motion rises
+/// and falls over several samples) becomes its neighbours' mean. Returns the samples
+/// repaired, with a warning line.
+pub fn repair_spikes(log: &mut ImuLog) -> (Vec<usize>, Option<String>) {
+    let n = log.len();
+    let mut fixed = Vec::new();
+    if n < 2 * SPIKE_CONTEXT + 3 {
+        return (fixed, None);
+    }
+    for gyro in [true, false] {
+        for c in 0..3 {
+            let x: Vec<f64> = if gyro {
+                log.gyro.iter().map(|v| v[c]).collect()
+            } else {
+                log.accel.iter().map(|v| v[c]).collect()
+            };
+            let d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+            // the channel's quantisation step: a one-step blip is no spike
+            let lsb = d
+                .iter()
+                .copied()
+                .filter(|&v| v > 0.0)
+                .fold(f64::INFINITY, f64::min);
+            let lsb = if lsb.is_finite() { lsb } else { 0.0 };
+            for k in 2..n - 2 {
+                let (a, b) = (x[k] - x[k - 1], x[k + 1] - x[k]);
+                let jump = a.abs().min(b.abs());
+                // isolated: the two samples on each side agree with each other (a short
+                // impulse of real motion rises and falls over several samples)
+                let around = [x[k - 2], x[k - 1], x[k + 1], x[k + 2]];
+                let (lo_v, hi_v) = around
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                        (l.min(v), h.max(v))
+                    });
+                if a * b >= 0.0 || jump <= SPIKE_NOISES * lsb || hi_v - lo_v >= 0.1 * jump {
+                    continue;
+                }
+                let lo = k.saturating_sub(SPIKE_CONTEXT);
+                let hi = (k + SPIKE_CONTEXT).min(n - 2);
+                let mut local: Vec<f64> = (lo..=hi)
+                    .filter(|&j| j + 1 != k && j != k && j != k - 1)
+                    .map(|j| d[j])
+                    .collect();
+                if local.len() < 4 {
+                    continue;
+                }
+                let mid = local.len() / 2;
+                let scale = *local.select_nth_unstable_by(mid, f64::total_cmp).1;
+                let scale = scale.max(lsb).max(1e-12);
+                if jump > SPIKE_NOISES * scale && hi_v - lo_v <= SPIKE_SPREAD * scale {
+                    let v = 0.5 * (x[k - 1] + x[k + 1]);
+                    if gyro {
+                        log.gyro[k][c] = v;
+                    } else {
+                        log.accel[k][c] = v;
+                    }
+                    fixed.push(k);
+                }
+            }
+        }
+    }
+    fixed.sort_unstable();
+    fixed.dedup();
+    let warning = fixed.first().map(|&k| {
+        format!(
+            "{} single-sample spike(s) (a sample leaving both neighbours by more than {} times \
+             the channel's local scatter, first at t = {:.3} s) replaced by their neighbours' mean",
+            fixed.len(),
+            SPIKE_NOISES,
+            log.t[k]
+        )
+    });
+    (fixed, warning)
+}
+
+/// A spike leaves both neighbours by this many times the local scatter.
+pub const SPIKE_NOISES: f64 = 30.0;
+/// The two samples on each side of a spike agree within this many local scatters.
+pub const SPIKE_SPREAD: f64 = 10.0;
+/// Samples on each side that measure a spike's local scatter.
+pub const SPIKE_CONTEXT: usize = 25;
 
 /// The accelerometer norm's mean and scatter over `[a, b)`, relative to g.
 fn norm_stats(log: &ImuLog, a: usize, b: usize) -> (f64, f64) {
@@ -172,9 +439,11 @@ fn norm_stats(log: &ImuLog, a: usize, b: usize) -> (f64, f64) {
 fn quiet_start(log: &ImuLog, f: &mut Faults) {
     let n = log.len();
     let w = ((log.rate_hz()).round() as usize).clamp(2, n);
+    // judged by the norm's scatter (shocks, motion) and a coarse level (free fall): an
+    // uncalibrated accelerometer's norm at rest may be a tenth of g off
     let quiet = |a: usize| {
         let (m, sd) = norm_stats(log, a, (a + w).min(n));
-        (m - 1.0).abs() <= ALIGN_NORM_TOL && sd <= ALIGN_NORM_TOL
+        (m - 1.0).abs() <= ALIGN_LEVEL_TOL && sd <= ALIGN_NORM_TOL
     };
     if quiet(0) {
         return;
@@ -187,8 +456,8 @@ fn quiet_start(log: &ImuLog, f: &mut Faults) {
         Some(a) => {
             f.quiet_start = Some(a);
             f.warnings.push(format!(
-                "the first second is not at rest (accelerometer norm off g: free fall or \
-                 shocks): the alignment and the propagation start at the first quiet second, \
+                "the first second is not at rest (the accelerometer norm scatters or is far \
+                 from g: shocks or free fall): the alignment and the propagation start at the first quiet second, \
                  t = {:.3} s",
                 log.t[a]
             ));
@@ -205,11 +474,22 @@ fn quiet_start(log: &ImuLog, f: &mut Faults) {
 mod tests {
     use super::*;
 
+    /// A pseudo-random rate noise of about 1e-3 rad/s (a real channel is never exact).
+    fn noise(k: usize, c: usize) -> f64 {
+        (((k * 7919 + c * 104_729) % 1009) as f64 / 1009.0 - 0.5) * 2e-3
+    }
+
     fn log(n: usize) -> ImuLog {
         ImuLog {
             t: (0..n).map(|k| k as f64 * 0.01).collect(),
             gyro: (0..n)
-                .map(|k| [0.0, 0.0, 0.5 * (k as f64 * 0.01).sin()])
+                .map(|k| {
+                    [
+                        noise(k, 0),
+                        noise(k, 1),
+                        0.5 * (k as f64 * 0.01).sin() + noise(k, 2),
+                    ]
+                })
                 .collect(),
             accel: vec![[0.0, 0.0, -G0]; n],
             ..Default::default()
@@ -223,6 +503,15 @@ mod tests {
             f.regions().is_empty() && f.quiet_start.is_none() && f.warnings.is_empty(),
             "{f:?}"
         );
+    }
+
+    #[test]
+    fn an_uncalibrated_accelerometer_at_rest_is_no_disturbed_start() {
+        // a hobby board's raw z channel 0.11 g off: |a| = 0.89 g, steady
+        let mut l = log(500);
+        l.accel.iter_mut().for_each(|a| a[2] = -0.89 * G0);
+        let f = detect(&l);
+        assert!(f.quiet_start.is_none(), "{:?}", f.warnings);
     }
 
     #[test]
@@ -252,11 +541,121 @@ mod tests {
         );
         assert_eq!(f.warnings.len(), 3, "{:?}", f.warnings);
         assert_eq!(f.regions(), vec![(200, 202), (299, 309)]);
-        // a slow peak held for a few samples is not saturation
+        // a smooth peak of a noisy channel is not saturation
         let mut l = log(600);
-        for g in &mut l.gyro[300..303] {
-            g[0] = 1.0;
+        for (k, g) in l.gyro[280..320].iter_mut().enumerate() {
+            g[0] += (std::f64::consts::PI * k as f64 / 40.0).sin();
         }
         assert!(detect(&l).saturated.is_empty());
+        // nor a sample read twice at a sharp peak (every axis repeated)
+        let mut l = log(600);
+        for (k, g) in l.gyro[290..310].iter_mut().enumerate() {
+            g[0] += 3.0 * (1.0 - (k as f64 - 10.0).abs() / 10.0);
+        }
+        l.gyro[301] = l.gyro[300];
+        assert!(
+            detect(&l).saturated.is_empty(),
+            "{:?}",
+            detect(&l).saturated
+        );
+        // nor a quantised slow peak that touches its top count more than once
+        let mut l = log(600);
+        for (k, g) in l.gyro.iter_mut().enumerate() {
+            let slow = 0.2 * (std::f64::consts::PI * k as f64 / 600.0).sin();
+            g[0] = (slow / 2e-3).round() * 2e-3;
+        }
+        assert!(
+            detect(&l).saturated.is_empty(),
+            "{:?}",
+            detect(&l).saturated
+        );
+        // nor is a channel quantised coarsely at rest (its extremes are a few steps out)
+        let mut l = log(600);
+        for (k, g) in l.gyro.iter_mut().enumerate() {
+            g[1] = (noise(k, 1) / 5e-4).round() * 5e-4;
+        }
+        assert!(detect(&l).regions().is_empty(), "{:?}", detect(&l));
+    }
+
+    #[test]
+    fn both_rails_at_any_range_are_saturation() {
+        // a 250 deg/s range hit both ways by a fast swing (the hobby board's turns)
+        let mut l = log(1000);
+        let clip = 250f64.to_radians();
+        // rests with noise, and a swing each way that goes beyond the range
+        for (k, g) in l.gyro.iter_mut().enumerate() {
+            let swing = match k {
+                300..400 => 8.0 * (std::f64::consts::PI * (k - 300) as f64 / 100.0).sin(),
+                600..700 => -8.0 * (std::f64::consts::PI * (k - 600) as f64 / 100.0).sin(),
+                _ => 0.0,
+            };
+            g[0] = (swing + noise(k, 0)).clamp(-clip, clip);
+        }
+        let f = detect(&l);
+        let high = f
+            .saturated
+            .iter()
+            .any(|&(a, b)| (a..b).any(|k| l.gyro[k][0] == clip));
+        let low = f
+            .saturated
+            .iter()
+            .any(|&(a, b)| (a..b).any(|k| l.gyro[k][0] == -clip));
+        assert!(high && low, "{:?}", f.saturated);
+        assert!(
+            f.warnings.iter().any(|w| w.contains("saturates")),
+            "{:?}",
+            f.warnings
+        );
+    }
+
+    #[test]
+    fn a_stuck_channel_is_found_and_a_constant_one_is_not() {
+        let mut l = log(600);
+        for (k, a) in l.accel.iter_mut().enumerate() {
+            a[0] = 0.01 * noise(k, 0) / 1e-3;
+        }
+        for a in &mut l.accel[200..300] {
+            a[0] = 0.003;
+        }
+        // held at rest (the rate only noise there): it reads what it would have anyway
+        for g in &mut l.gyro[150..350] {
+            g[2] = 0.0;
+        }
+        assert!(detect(&l).stuck.is_empty());
+        // held while the tool turns: stuck
+        let mut l2 = log(600);
+        l2.accel = l.accel.clone();
+        let l = l2;
+        let f = detect(&l);
+        assert_eq!(f.stuck, vec![(200, 300)], "{:?}", f.warnings);
+        assert!(
+            f.warnings.iter().any(|w| w.contains("accelerometer x")),
+            "{:?}",
+            f.warnings
+        );
+        // the y and z accelerometer channels never move: constant, not stuck
+        assert_eq!(f.stuck.len(), 1);
+    }
+
+    #[test]
+    fn a_single_sample_spike_is_repaired_and_motion_is_not() {
+        let mut l = log(600);
+        l.gyro[250][1] = 20.0;
+        let before = l.gyro.clone();
+        let (fixed, warning) = repair_spikes(&mut l);
+        assert_eq!(fixed, vec![250]);
+        assert!(warning.is_some_and(|w| w.contains("spike")));
+        let mean = 0.5 * (before[249][1] + before[251][1]);
+        assert!((l.gyro[250][1] - mean).abs() < 1e-15);
+        // every other sample as it was
+        assert!((0..600)
+            .filter(|&k| k != 250)
+            .all(|k| l.gyro[k] == before[k]));
+        // a step (a turn starting) is no spike
+        let mut l = log(600);
+        for g in &mut l.gyro[250..] {
+            g[1] += 2.0;
+        }
+        assert!(repair_spikes(&mut l).0.is_empty());
     }
 }

@@ -336,11 +336,15 @@ impl Termination {
 }
 
 impl Default for Termination {
-    /// 500 iterations, as in the paper's experiment.
+    /// 500 iterations, as in the paper's experiment, within [`DEFAULT_MAX_TIME`].
     fn default() -> Self {
-        Self::iters(500)
+        Self::iters(500).with_max_time(DEFAULT_MAX_TIME)
     }
 }
+
+/// The time limit of the default [`Termination`]: an hour (the defaults take seconds; a
+/// run that would take longer was asked for an absurd budget, and stops, saying so).
+pub const DEFAULT_MAX_TIME: Duration = Duration::from_secs(3600);
 
 /// Why a run stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -77,15 +77,19 @@ pub fn evaluate_objective(
             "--sections belongs to the pose objective: add --objective poses (or drop it)",
         ));
     }
-    let applied;
-    let (log, nuisance) = match params {
+    let (mut log, nuisance) = match params {
         Some(p) => {
             let accel = p.accel()?;
-            applied = apply_calibration(raw, &model, accel.as_ref(), &ApplyOptions::default())?;
-            (&applied.log, nuisance_of(&p.doc))
+            let applied = apply_calibration(raw, &model, accel.as_ref(), &ApplyOptions::default())?;
+            (applied.log, nuisance_of(&p.doc))
         }
-        None => (raw, [0.0; NNUIS]),
+        None => (raw.clone(), [0.0; NNUIS]),
     };
+    // as `calibrate` prepares a log: its single-sample spikes repaired
+    if let (_, Some(w)) = crate::objective::faults::repair_spikes(&mut log) {
+        warn(&format!("faults: {w}"));
+    }
+    let log = &log;
     let obj = Objective::new(log, &s.gravity.options())?;
     obj.warnings().iter().for_each(|w| warn(w));
     let q = model.to_q();

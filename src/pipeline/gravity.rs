@@ -154,17 +154,18 @@ fn rotation_deg(log: &crate::imu::ImuLog, bias: Option<[f64; 3]>, noise: f64) ->
 
 /// What a log without rotation writes: the bias its rest reads (the raw gyro's where no
 /// static pose was found), in words.
-fn still(
-    turned: f64,
-    bias: Option<[f64; 3]>,
-    t: (f64, f64),
-) -> (Option<ErrorModel>, GravityCheck) {
+fn still(turned: f64, bias: Option<[f64; 3]>, t: (f64, f64)) -> (Option<ErrorModel>, GravityCheck) {
     let check = GravityCheck {
         split_s: None,
         calibrated_deg: None,
         bias_only_deg: None,
         nominal_deg: None,
-        written: if bias.is_some() { "bias only" } else { "nominal" }.into(),
+        written: if bias.is_some() {
+            "bias only"
+        } else {
+            "nominal"
+        }
+        .into(),
         reason: format!(
             "the log turns {turned:.1} deg in all over {:.0} s: without rotation it determines \
              the bias and nothing of P, so {} is written",
@@ -176,7 +177,10 @@ fn still(
             }
         ),
     };
-    (Some(bias.map_or_else(ErrorModel::nominal, bias_model)), check)
+    (
+        Some(bias.map_or_else(ErrorModel::nominal, bias_model)),
+        check,
+    )
 }
 
 /// LM's settings of a method (its own, or the defaults for a metaheuristic alone).
@@ -355,7 +359,9 @@ pub fn gravity_calibration(
         .partition_point(|&x| x < t.0 + (t.1 - t.0) * 2.0 / 3.0);
     let noise = log.prepared.statics.as_ref().map_or(0.0, |r| {
         let g = r.floor.gyro_std_deg_s;
-        (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt().to_radians()
+        (g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+            .sqrt()
+            .to_radians()
     });
     let turned = rotation_deg(&owned, bias, noise);
     // the track is built from the prepared log's samples, which it takes over; the

@@ -9,7 +9,7 @@
 //! eq. 5 with the chosen method ([`crate::calibrate::calibrate`]). Everything that
 //! happened is in the [`RealCalibration`], and its `to_json` is params.json.
 //!
-//! The parts, each importing only those listed before it: [`options`], [`apply`],
+//! The parts, each importing only those listed before it: [`options`], [`units`], [`apply`],
 //! [`prep`], [`check`], [`pose_path`], [`stream`] (logs of any length), [`source`] (JSON
 //! inputs from files or text), [`settings`] (what a user asks `calibrate` for, with the
 //! command line's defaults), [`evaluate`] (`objective` and `allan`'s computations).
@@ -26,6 +26,7 @@ pub mod prep;
 pub mod settings;
 pub mod source;
 pub mod stream;
+pub mod units;
 
 pub use gravity::{GravityCheck, PLAUSIBLE_P_GAIN};
 pub use options::{GlobalSearch, ObjectiveChoice, ObjectiveKind, PipelineOptions};
@@ -186,6 +187,7 @@ pub fn calibrate_with_settings_owned(
     settings: &CalibrateSettings,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<(RealCalibration, serde_json::Value)> {
+    settings.check()?;
     let opts = settings.pipeline_options(&logs)?;
     opts.calib.check()?;
     let first = logs.first().map(ImuLog::name).unwrap_or_default();
@@ -194,6 +196,21 @@ pub fn calibrate_with_settings_owned(
         return Err(Error::bad_input(format!(
             "{first}: the calibration is not a number (a degenerate log): nothing written"
         )));
+    }
+    // the readers' plausibility, on writing: a file `compensate` would refuse is not written
+    if let Err(e) = r.calibration.model.check_plausible() {
+        return Err(Error::bad_input(format!(
+            "{first}: the calibration is not a gyro's ({e}); nothing written: check the \
+             gyro's unit (--gyro-unit) and that the log rests between its moves"
+        )));
+    }
+    let mut r = r;
+    let limit = settings.optim.time_limit_s();
+    if r.elapsed_s >= limit {
+        r.warnings.push(format!(
+            "the calibration stopped at its time limit of {limit} s (--max-time-s): the result \
+             is the best found by then"
+        ));
     }
     let mut doc = r.to_json();
     doc["log"] = serde_json::json!(first);

@@ -34,8 +34,9 @@ pub struct PreparedLog {
     pub turns: Vec<KnownTurn>,
     /// The log's name.
     pub name: String,
-    /// Saturated gyro runs `[start, end)` ([`crate::objective::faults`]): no transition
-    /// is carried through one.
+    /// Saturated gyro runs and stuck channels' runs `[start, end)`
+    /// ([`crate::objective::faults`]): no transition is carried through one, and no pose
+    /// holds one.
     pub saturated: Vec<(usize, usize)>,
 }
 
@@ -46,7 +47,12 @@ pub fn prepare_log(log: &ImuLog, opts: &PipelineOptions) -> Result<PreparedLog> 
 }
 
 /// [`prepare_log`] of a log it may keep: prepared in place, no copy of the samples.
-pub fn prepare_log_owned(log: ImuLog, opts: &PipelineOptions) -> Result<PreparedLog> {
+pub fn prepare_log_owned(mut log: ImuLog, opts: &PipelineOptions) -> Result<PreparedLog> {
+    // single-sample spikes would enter a pose's mean (a bias) or a turn
+    let (_, spikes) = crate::objective::faults::repair_spikes(&mut log);
+    if let Some(found) = super::units::check_gyro_unit(&log) {
+        return Err(Error::bad_input(found.message(&log.name())));
+    }
     let mut popts = opts.prepare.clone();
     if opts.accel.is_some() {
         popts.no_accel_fit = true;
@@ -78,19 +84,33 @@ pub fn prepare_log_owned(log: ImuLog, opts: &PipelineOptions) -> Result<Prepared
         None => (detected, Vec::new()),
     };
     let faults = crate::objective::faults::detect(&prepared.log);
+    prepared
+        .warnings
+        .extend(spikes.map(|w| format!("faults: {w}")));
     prepared.warnings.extend(
         faults
             .warnings
             .iter()
-            .filter(|w| w.starts_with("the gyro saturates"))
-            .map(|w| format!("gyro: {w}")),
+            .filter(|w| w.starts_with("the gyro saturates") || w.contains("stuck"))
+            .map(|w| format!("faults: {w}")),
     );
+    let bad: Vec<(usize, usize)> = faults
+        .saturated
+        .iter()
+        .chain(&faults.stuck)
+        .copied()
+        .collect();
+    // a pose that holds a stuck or clipped sample reads neither its rate nor gravity
+    let poses = poses
+        .into_iter()
+        .filter(|p| !bad.iter().any(|&(a, b)| a < p.end && p.start < b))
+        .collect();
     Ok(PreparedLog {
         accel,
         poses,
         turns,
         name,
-        saturated: faults.saturated,
+        saturated: bad,
         prepared,
     })
 }

@@ -83,8 +83,42 @@ impl ReadSettings {
         }
     }
 
-    /// Read a log (imu_tk's pair when `accel_file` is set).
+    /// Reject options out of their [`limits`].
+    pub fn check(&self) -> Result<()> {
+        if let Some(v) = self.rate_hz {
+            within("--rate-hz", v, limits::RATE_HZ, " Hz")?;
+        }
+        within("--max-accel-g", self.max_accel_g, limits::MAX_ACCEL_G, " g")?;
+        within("--min-step-s", self.min_step_s, limits::STEP_S, " s")?;
+        within("--max-step-s", self.max_step_s, limits::STEP_S, " s")?;
+        if let Some(v) = self.gyro_scale {
+            within(
+                "--gyro-scale (in magnitude)",
+                v.abs(),
+                limits::COUNT_SCALE,
+                "",
+            )?;
+        }
+        if let Some(v) = self.accel_scale {
+            within(
+                "--accel-scale (in magnitude)",
+                v.abs(),
+                limits::COUNT_SCALE,
+                "",
+            )?;
+        }
+        within(
+            "--zero-offset (in magnitude)",
+            self.zero_offset.abs(),
+            limits::ZERO_OFFSET,
+            "",
+        )?;
+        Ok(())
+    }
+
+    /// Read a log (imu_tk's pair when `accel_file` is set), its options checked first.
     pub fn read(&self, path: &Path) -> Result<ImuLog> {
+        self.check()?;
         Ok(match &self.accel_file {
             Some(a) => crate::imu::read_imu_tk_pair(path, a, &self.options())?,
             None => crate::imu::read_csv(path, &self.options())?,
@@ -147,6 +181,35 @@ impl GravitySettings {
         }
     }
 
+    /// Reject options out of their [`limits`].
+    pub fn check(&self) -> Result<()> {
+        if let Some(v) = self.epoch_every {
+            within("--epoch-every", v as f64, limits::EPOCH_EVERY, " samples")?;
+        }
+        within(
+            "--accel-window",
+            self.accel_window_s,
+            limits::WINDOW_S,
+            " s",
+        )?;
+        within(
+            "--align-window",
+            self.align_window_s,
+            limits::ALIGN_WINDOW_S,
+            " s",
+        )?;
+        if let Some(v) = self.latitude_deg {
+            within("--latitude", v, (-90.0, 90.0), " deg")?;
+        }
+        within(
+            "--residual-floor",
+            self.residual_floor_deg,
+            limits::RESIDUAL_FLOOR_DEG,
+            " deg",
+        )?;
+        Ok(())
+    }
+
     /// The options as params.json records them (`objective_options`).
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
@@ -159,6 +222,10 @@ impl GravitySettings {
         })
     }
 }
+
+/// The time limit of a global search when `--max-time-s` is not given, s
+/// ([`crate::optim::core::DEFAULT_MAX_TIME`]).
+pub const DEFAULT_MAX_TIME_S: f64 = crate::optim::core::DEFAULT_MAX_TIME.as_secs() as f64;
 
 /// The optimisers' options (`--pop`, `--iters`, the box, LM's and IMOA's choices).
 #[derive(Clone, Debug, PartialEq)]
@@ -239,11 +306,17 @@ impl OptimSettings {
             max_iters: self.iters.unwrap_or(500),
             max_evals: self.max_evals,
             target: self.target_deg.map(f64::to_radians),
-            max_time: self
-                .max_time_s
-                .filter(|s| s.is_finite() && *s >= 0.0)
-                .map(std::time::Duration::from_secs_f64),
+            max_time: Some(std::time::Duration::from_secs_f64(self.time_limit_s())),
         }
+    }
+
+    /// The time limit of every iterating stage, s: `--max-time-s`, else
+    /// [`DEFAULT_MAX_TIME_S`] (a run never goes on for hours unasked); out of
+    /// [`limits::TIME_S`] (refused by [`OptimSettings::check`]) the default too.
+    pub fn time_limit_s(&self) -> f64 {
+        self.max_time_s
+            .filter(|s| within("", *s, limits::TIME_S, "").is_ok())
+            .unwrap_or(DEFAULT_MAX_TIME_S)
     }
 
     /// The box.
@@ -267,19 +340,105 @@ impl OptimSettings {
         }
     }
 
-    /// Reject options the calibration cannot start with (before any log is read).
+    /// Reject options the calibration cannot start with (before any log is read): each
+    /// within its [`limits`].
     pub fn check(&self) -> Result<()> {
-        if let Some(t) = self.max_time_s {
-            if !(t.is_finite() && t >= 0.0) {
-                return Err(Error::bad_input(format!(
-                    "--max-time-s must be a number of seconds >= 0, got {t}"
-                )));
-            }
+        within("--pop", self.pop as f64, limits::POP, "")?;
+        if let Some(v) = self.iters {
+            within("--iters", v as f64, limits::ITERS, "")?;
         }
-        if self.threads == Some(0) {
-            return Err(Error::bad_input("--threads must be at least 1"));
+        if let Some(v) = self.max_evals {
+            within("--max-evals", v as f64, limits::EVALS, "")?;
         }
+        if let Some(v) = self.target_deg {
+            within("--target-deg", v, limits::TARGET_DEG, " deg")?;
+        }
+        if let Some(v) = self.max_time_s {
+            within("--max-time-s", v, limits::TIME_S, " s")?;
+        }
+        if let Some(v) = self.threads {
+            within("--threads", v as f64, limits::THREADS, "")?;
+        }
+        within("--p-half-width", self.p_half_width, limits::P_HALF, "")?;
+        within(
+            "--bias-half-width",
+            self.bias_half_width_deg_s,
+            limits::BIAS_HALF_DEG_S,
+            " deg/s",
+        )?;
+        within("--ident-threshold", self.ident_threshold, limits::IDENT, "")?;
         Ok(())
+    }
+}
+
+/// The ranges every numeric option is held to (the command line's and the Python
+/// package's): beyond them a run would not be a calibration (a window longer than an
+/// hour, a population of a million) or would not end (iterations, evaluations, time); each
+/// is far beyond any real use and still bounds the run's time and memory.
+pub mod limits {
+    /// Population of a metaheuristic.
+    pub const POP: (f64, f64) = (4.0, 10_000.0);
+    /// Iterations of a metaheuristic (0: its initial population only).
+    pub const ITERS: (f64, f64) = (0.0, 1e6);
+    /// Objective evaluations.
+    pub const EVALS: (f64, f64) = (1.0, 1e9);
+    /// A time limit, s (a day).
+    pub const TIME_S: (f64, f64) = (0.0, 86_400.0);
+    /// Worker threads.
+    pub const THREADS: (f64, f64) = (1.0, 1024.0);
+    /// The box's half-width on each P entry (P within I ± this).
+    pub const P_HALF: (f64, f64) = (1e-6, 1.0);
+    /// The box's half-width on each bias, deg/s (the reader's gyro range).
+    pub const BIAS_HALF_DEG_S: (f64, f64) = (1e-6, 2865.0);
+    /// A target objective, deg.
+    pub const TARGET_DEG: (f64, f64) = (0.0, 180.0);
+    /// The identifiability limit (a fraction of the box half-width).
+    pub const IDENT: (f64, f64) = (1e-9, 1e3);
+    /// A window of the objective (moving average, alignment), s.
+    pub const WINDOW_S: (f64, f64) = (0.0, 3600.0);
+    /// The initial alignment's window, s.
+    pub const ALIGN_WINDOW_S: (f64, f64) = (1e-3, 3600.0);
+    /// LM's residual floor, deg.
+    pub const RESIDUAL_FLOOR_DEG: (f64, f64) = (0.0, 90.0);
+    /// Samples between reference epochs.
+    pub const EPOCH_EVERY: (f64, f64) = (1.0, 1e7);
+    /// A survey's spacing in time, s (a station per millisecond at most).
+    pub const EVERY_S: (f64, f64) = (1e-3, 1e7);
+    /// A survey's spacing in depth, m.
+    pub const EVERY_M: (f64, f64) = (1e-3, 1e6);
+    /// A sample rate, Hz.
+    pub const RATE_HZ: (f64, f64) = (1e-3, 1e6);
+    /// The reader's accelerometer limit, g.
+    pub const MAX_ACCEL_G: (f64, f64) = (0.1, 1e4);
+    /// The reader's time-step limits, s.
+    pub const STEP_S: (f64, f64) = (1e-9, 1e6);
+    /// A raw-count scale (unit per count, in magnitude).
+    pub const COUNT_SCALE: (f64, f64) = (1e-12, 1e12);
+    /// A raw-count zero offset (in magnitude).
+    pub const ZERO_OFFSET: (f64, f64) = (0.0, 1e12);
+    /// Local gravity, m/s^2.
+    pub const GRAVITY_M_S2: (f64, f64) = (9.7, 9.9);
+}
+
+/// `value` is a number within `range` (inclusive), else a bad-input error naming the
+/// command-line `option`, its unit and its range.
+pub fn within(option: &str, value: f64, range: (f64, f64), unit: &str) -> Result<()> {
+    if value.is_finite() && value >= range.0 && value <= range.1 {
+        Ok(())
+    } else {
+        let show = |v: f64| {
+            if v != 0.0 && v.is_finite() && !(1e-3..1e7).contains(&v.abs()) {
+                format!("{v:e}")
+            } else {
+                format!("{v}")
+            }
+        };
+        Err(Error::bad_input(format!(
+            "{option} must be a number within [{}, {}]{unit}, got {}",
+            show(range.0),
+            show(range.1),
+            show(value)
+        )))
     }
 }
 
@@ -340,7 +499,12 @@ pub fn local_gravity(gravity: Option<f64>, latitude: Option<f64>) -> Result<f64>
 impl CalibrateSettings {
     /// Reject options out of range before any log is read.
     pub fn check(&self) -> Result<()> {
-        self.optim.check()
+        self.optim.check()?;
+        self.gravity_objective.check()?;
+        if let Some(g) = self.gravity_m_s2 {
+            within("--gravity", g, limits::GRAVITY_M_S2, " m/s^2")?;
+        }
+        Ok(())
     }
 
     /// The pipeline's options for `logs` (reads the sections and accelerometer inputs).
@@ -423,8 +587,8 @@ fn accel_params(s: &Source) -> Result<AccelModel> {
 /// calling thread evaluate its share of every batch and wakes one worker fewer: on the
 /// 2-core machine it cut PSO 50 x 500 from 0.16-0.23 s to 0.15 s.
 pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
-    if threads == Some(0) {
-        return Err(Error::bad_input("--threads must be at least 1"));
+    if let Some(t) = threads {
+        within("--threads", t as f64, limits::THREADS, "")?;
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
@@ -441,15 +605,16 @@ pub fn survey_options(
     align_window_s: f64,
     latitude_deg: Option<f64>,
 ) -> Result<crate::survey::SurveyOptions> {
-    if !(every_s > 0.0 && every_s.is_finite()) {
-        return Err(Error::bad_input(format!(
-            "--every must be > 0 s, got {every_s}"
-        )));
-    }
-    if !(accel_window_s >= 0.0 && accel_window_s.is_finite()) {
-        return Err(Error::bad_input(format!(
-            "--accel-window must be >= 0 s, got {accel_window_s}"
-        )));
+    within("--every", every_s, limits::EVERY_S, " s")?;
+    within("--accel-window", accel_window_s, limits::WINDOW_S, " s")?;
+    within(
+        "--align-window",
+        align_window_s,
+        limits::ALIGN_WINDOW_S,
+        " s",
+    )?;
+    if let Some(v) = latitude_deg {
+        within("--latitude", v, (-90.0, 90.0), " deg")?;
     }
     Ok(crate::survey::SurveyOptions {
         every_s,
@@ -470,11 +635,7 @@ pub fn depth_survey(
     opts: &crate::survey::SurveyOptions,
     every_m: f64,
 ) -> Result<Vec<crate::survey::DepthStation>> {
-    if !(every_m > 0.0 && every_m.is_finite()) {
-        return Err(Error::bad_input(format!(
-            "--every-m must be > 0 m, got {every_m}"
-        )));
-    }
+    within("--every-m", every_m, limits::EVERY_M, " m")?;
     if log.md.is_none() {
         return Err(Error::bad_input(format!(
             "{}: --every-m needs a measured-depth column (md, md_m, md_ft, depth, ...)",

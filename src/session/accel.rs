@@ -67,8 +67,19 @@ pub fn normal_gravity(latitude_deg: f64) -> Result<f64, SessionError> {
     Ok(GE * (1.0 + K * s2) / (1.0 - E2 * s2).sqrt())
 }
 
+/// The scales an accelerometer calibration may hold (a MEMS part is within a few per
+/// cent of 1; half or twice is a unit or a range mistake, not a calibration).
+pub const PLAUSIBLE_ACCEL_SCALE: std::ops::RangeInclusive<f64> = 0.5..=2.0;
+/// Largest |misalignment| of an accelerometer calibration, rad (about 11 deg; a mounted
+/// part is within a few tenths of a degree).
+pub const MAX_ACCEL_MISALIGNMENT_RAD: f64 = 0.2;
+/// Largest |bias| of an accelerometer calibration, m/s² (2 g; hobby parts are within
+/// 0.5).
+pub const MAX_ACCEL_BIAS_M_S2: f64 = 2.0 * G0;
+
 /// A 9-parameter accelerometer calibration `a_cal = T K (a_raw - b)` (module docs);
-/// invariant: every entry finite, every scale > 0.
+/// invariant: every entry finite and within the plausible ranges ([`PLAUSIBLE_ACCEL_SCALE`],
+/// [`MAX_ACCEL_MISALIGNMENT_RAD`], [`MAX_ACCEL_BIAS_M_S2`]).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(into = "AccelModelJson", try_from = "AccelModelJson")]
 pub struct AccelModel {
@@ -156,10 +167,29 @@ impl AccelModel {
             "finite parameters",
         )?;
         check_opt(
-            scale.iter().all(|&k| k > 0.0),
+            scale.iter().all(|k| PLAUSIBLE_ACCEL_SCALE.contains(k)),
             "AccelModel::K",
             format!("{scale:?}"),
-            "scales > 0",
+            &format!(
+                "scales within [{}, {}] (an accelerometer's; a reading in other units needs \
+                 its unit declared)",
+                PLAUSIBLE_ACCEL_SCALE.start(),
+                PLAUSIBLE_ACCEL_SCALE.end()
+            ),
+        )?;
+        check_opt(
+            misalignment
+                .iter()
+                .all(|t| t.abs() <= MAX_ACCEL_MISALIGNMENT_RAD),
+            "AccelModel::T",
+            format!("{misalignment:?}"),
+            &format!("misalignments within ±{MAX_ACCEL_MISALIGNMENT_RAD} rad"),
+        )?;
+        check_opt(
+            bias_m_s2.iter().all(|b| b.abs() <= MAX_ACCEL_BIAS_M_S2),
+            "AccelModel::b",
+            format!("{bias_m_s2:?}"),
+            &format!("biases within ±{MAX_ACCEL_BIAS_M_S2} m/s^2"),
         )?;
         Ok(AccelModel {
             mis: misalignment,
@@ -763,11 +793,16 @@ fn fit_size(
         return Ok(Err(format!("not determined: {}", bad.join(", "))));
     }
     let full = problem.full(&res.x);
-    let model = AccelModel::new(
+    // a fit out of any accelerometer's range is not a calibration (the poses are not
+    // what the model assumes): fewer parameters are tried instead
+    let model = match AccelModel::new(
         [full[6], full[7], full[8]],
         [full[3], full[4], full[5]],
         [full[0], full[1], full[2]],
-    )?;
+    ) {
+        Ok(m) => m,
+        Err(e) => return Ok(Err(format!("implausible fit ({e})"))),
+    };
     let se_of = |k: usize| if k < p { Some(ses[k] * range[k]) } else { None };
     let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     let mut warnings = Vec::new();

@@ -21,6 +21,7 @@ pub mod classes;
 pub mod drilling;
 pub mod error;
 pub mod handheld;
+pub mod inject;
 pub mod multiaxis;
 pub mod output;
 pub mod rng;

@@ -244,6 +244,13 @@ impl ToolParams {
         set(&mut n.gyro_quant_rad_s, self.gyro_quant_rad_s);
         set(&mut n.accel_noise_m_s2, self.accel_noise_m_s2);
         set(&mut n.mag_noise, self.mag_noise);
+        // noise levels far beyond any sensor's (a log of them is not finite)
+        check_range("arw-deg-rt-h", n.arw_deg_rt_h, 0.0, 1e5)?;
+        check_range("bias-instability-deg-h", n.bias_instability_deg_h, 0.0, 1e6)?;
+        check_range("bias-tau-s", n.bias_tau_s, 1e-3, 1e7)?;
+        check_range("gyro-quant-rad-s", n.gyro_quant_rad_s, 0.0, 1.0)?;
+        check_range("accel-noise-m-s2", n.accel_noise_m_s2, 0.0, 100.0)?;
+        check_range("mag-noise", n.mag_noise, 0.0, 1e3)?;
         check_range("temp-ramp-c", self.temp_ramp_c, -100.0, 100.0)?;
         check_range("temp-warmup-c", self.temp_warmup_c, -100.0, 100.0)?;
         check_range("temp-warmup-tau-s", self.temp_warmup_tau_s, 1.0, 1e5)?;
