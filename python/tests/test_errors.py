@@ -158,7 +158,7 @@ def test_bad_options():
         gyrocomp.compensate(log, 3.5)
     with pytest.raises(ValueError, match="--rebias needs --params"):
         gyrocomp.survey(log, rebias=True)
-    with pytest.raises(ValueError, match="--every must be > 0 s"):
+    with pytest.raises(ValueError, match=r"--every must be a number within \[0.001, 1e7\] s"):
         gyrocomp.survey(log, every=0)
     with pytest.raises(TypeError, match="unexpected argument '--rpmm'"):
         gyrocomp.simulate("drilling", rpmm=3)

@@ -180,13 +180,42 @@ fn in_short(r: &RealCalibration) -> String {
         }
         _ => {
             let c = &r.calibration;
-            s.push_str(&format!(
-                "the gyro was calibrated on the paper's gravity objective: J {:.4} -> {:.4} \
-                 deg; {} of 12 parameters are determined by this log",
-                c.objective_initial.to_degrees(),
-                c.objective.to_degrees(),
-                c.identifiability.identifiable
-            ));
+            match r.gravity_check.as_ref().map(|g| g.written.as_str()) {
+                // what the held-out third decided is what was written
+                Some(w @ ("bias only" | "nominal")) => s.push_str(&format!(
+                    "the paper's gravity objective was fitted, but its held-out last third \
+                     did not show the fit better than {}, so {} was written ({})",
+                    if w == "nominal" {
+                        "the raw gyro"
+                    } else {
+                        "the bias the rests read"
+                    },
+                    if w == "nominal" {
+                        "the nominal model"
+                    } else {
+                        "that bias"
+                    },
+                    r.gravity_check.as_ref().map_or("", |g| g.reason.as_str())
+                )),
+                _ => s.push_str(&format!(
+                    "the gyro was calibrated on the paper's gravity objective: J {:.4} -> \
+                     {:.4} deg; {} of 12 parameters are determined by this log",
+                    c.objective_initial.to_degrees(),
+                    c.objective.to_degrees(),
+                    c.identifiability.identifiable
+                )),
+            }
+            if let Some(h) = r
+                .gravity_check
+                .as_ref()
+                .filter(|g| g.written == "calibration")
+                .and_then(|g| g.calibrated_deg.zip(g.bias_only_deg.or(g.nominal_deg)))
+            {
+                s.push_str(&format!(
+                    "; on the held-out last third {:.4} deg against {:.4} for the baseline",
+                    h.0, h.1
+                ));
+            }
         }
     }
     if first.is_some_and(|l| l.accel.get("norm_after").is_some()) {

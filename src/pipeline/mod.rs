@@ -240,6 +240,7 @@ fn gravity(
         None,
     );
     report.warnings.extend(extra);
+    report.warnings.extend(at_the_box_edge(&calibration));
     Ok(RealCalibration {
         objective: ObjectiveKind::Gravity,
         objective_reason: reason,
@@ -250,6 +251,43 @@ fn gravity(
         poses: None,
         gravity_check: Some(check),
         elapsed_s: 0.0,
+    })
+}
+
+/// A written parameter this close to its search box's edge (a fraction of the
+/// half-width) is reported: the box, not the log, may have set it.
+pub const BOX_EDGE: f64 = 0.98;
+
+/// A warning naming every parameter of `c` on (or beyond) [`BOX_EDGE`] of its box.
+fn at_the_box_edge(c: &Calibration) -> Option<String> {
+    let q = c.model.to_q();
+    let half = c.bounds.half_widths();
+    let edge: Vec<String> = (0..q.len())
+        .filter(|&k| half[k] > 0.0 && ((q[k] - c.bounds.center[k]) / half[k]).abs() >= BOX_EDGE)
+        .map(|k| {
+            let (v, h) = if k >= 9 {
+                (q[k].to_degrees(), half[k].to_degrees())
+            } else {
+                (q[k], half[k])
+            };
+            let unit = if k >= 9 { " deg/s" } else { "" };
+            let centre = if k >= 9 {
+                c.bounds.center[k].to_degrees()
+            } else {
+                c.bounds.center[k]
+            };
+            format!(
+                "{} = {v:.4}{unit} (box {centre:.4} ± {h:.4})",
+                crate::model::Q_NAMES[k]
+            )
+        })
+        .collect();
+    (!edge.is_empty()).then(|| {
+        format!(
+            "box: {} on the edge of the search box: the box, not the log, may have set it; \
+             widen it (--p-half-width, --bias-half-width) and compare",
+            edge.join(", ")
+        )
     })
 }
 

@@ -126,7 +126,8 @@ pub struct ClockReport {
     pub period_s: f64,
     /// Nominal rate 1/T, Hz.
     pub rate_hz: f64,
-    /// Fitted offset a (time of sample number 0), s.
+    /// Fitted offset a (time of sample number 0), s; never below 0 when the first stamp
+    /// is not.
     pub offset_s: f64,
     /// Resolution of the time stamps, s, when the steps take few distinct values (times
     /// written with a fixed number of decimals); `None` otherwise.
@@ -371,7 +372,10 @@ pub(super) fn analyse_times(t: &[f64], opts: &ClockOptions) -> ClockReport {
         samples: n,
         period_s: period,
         rate_hz: 1.0 / period,
-        offset_s: a,
+        // a log whose stamps start at or after 0 never gets a fitted time before 0 (the
+        // intercept of a clock that starts at 0 with late stamps after it is a fraction
+        // of a period negative): the shift is far within the jitter
+        offset_s: if t[0] >= 0.0 { a.max(0.0) } else { a },
         resolution_s: resolution(&dt, t0),
         jitter_rms_s: (resid.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt(),
         jitter_max_s: resid.iter().fold(0.0f64, |m, r| m.max(r.abs())),
@@ -714,6 +718,29 @@ mod tests {
 
     /// 100 Hz then 50 Hz: not one uniform clock; auto keeps the times and says so, a
     /// forced fit is refused.
+    /// Stamps from 0 that only ever come late (a host's delay): the fitted clock's
+    /// intercept would be before 0; the fitted times start at 0 or later.
+    #[test]
+    fn a_log_from_zero_never_gets_a_negative_fitted_time() {
+        let mut rng = Rng::new(7);
+        let t: Vec<f64> = (0..3000)
+            .map(|k| {
+                if k == 0 {
+                    0.0
+                } else {
+                    k as f64 * T + 0.004 * rng.uniform()
+                }
+            })
+            .collect();
+        let r = analyse_clock(&log_with(t), &ClockOptions::default()).unwrap();
+        assert_eq!(r.applied, ClockMode::Fit, "{:?}", r.warnings);
+        assert!(
+            r.fitted_time(0).is_some_and(|t0| t0 >= 0.0),
+            "{}",
+            r.offset_s
+        );
+    }
+
     #[test]
     fn rate_change_is_not_fitted() {
         for jitter in [0.0, 0.004] {
