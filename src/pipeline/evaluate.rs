@@ -83,7 +83,12 @@ pub fn evaluate_objective(
             let applied = apply_calibration(raw, &model, accel.as_ref(), &ApplyOptions::default())?;
             (applied.log, nuisance_of(&p.doc))
         }
-        None => (raw.clone(), [0.0; NNUIS]),
+        // no params: the clock decision `calibrate` would make (a jittery host clock
+        // fitted), nothing else
+        None => (
+            apply_calibration(raw, &model, None, &ApplyOptions::default())?.log,
+            [0.0; NNUIS],
+        ),
     };
     // as `calibrate` prepares a log: its single-sample spikes repaired
     if let (_, Some(w)) = crate::objective::faults::repair_spikes(&mut log) {
