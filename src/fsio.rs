@@ -181,12 +181,91 @@ pub fn write_atomic_with(
     Ok(())
 }
 
+/// Write a set of files, each atomically and the set as a whole: every file is written
+/// and fsynced to its temporary (`.{name}.set.{pid}.{k}`, registered for
+/// [`remove_pending`]) before any is renamed over its target, so a failure (a full
+/// disk, an error, a signal) while writing leaves every target as it was; only the
+/// renames, in order, come after.
+pub fn write_set_atomic(files: &[(PathBuf, Vec<u8>)]) -> std::io::Result<()> {
+    let pid = std::process::id();
+    let mut staged: Vec<(PathBuf, &Path)> = Vec::with_capacity(files.len());
+    let cleanup = |staged: &[(PathBuf, &Path)]| {
+        for (tmp, _) in staged {
+            let _ = std::fs::remove_file(tmp);
+            unregister(tmp);
+        }
+    };
+    for (k, (path, bytes)) in files.iter().enumerate() {
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+        let Some(name) = name else {
+            cleanup(&staged);
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!("{}: not a file path", path.display()),
+            ));
+        };
+        let tmp = path.with_file_name(format!(".{name}.set.{pid}.{k}"));
+        register(&tmp);
+        staged.push((tmp.clone(), path));
+        let written = std::fs::File::create(&tmp).and_then(|mut f| {
+            f.write_all(bytes)?;
+            f.sync_all()
+        });
+        if let Err(e) = written {
+            cleanup(&staged);
+            return Err(e);
+        }
+    }
+    for (tmp, path) in &staged {
+        if let Err(e) = std::fs::rename(tmp, path) {
+            cleanup(&staged);
+            return Err(e);
+        }
+        unregister(tmp);
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// Tests that register temporaries or call [`remove_pending`] (which removes every
+    /// registered one, also another test's) run one at a time.
+    static SERIAL: Mutex<()> = Mutex::new(());
+
+    #[test]
+    fn a_set_is_written_whole_or_not_at_all() {
+        let _one = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.txt"), dir.path().join("b.txt"));
+        std::fs::write(&a, b"old a").unwrap();
+        // the second target cannot be written (its folder does not exist): a is untouched
+        let bad = dir.path().join("no/such/b.txt");
+        let set = [(a.clone(), b"new a".to_vec()), (bad, b"new b".to_vec())];
+        assert!(write_set_atomic(&set).is_err());
+        assert_eq!(std::fs::read(&a).unwrap(), b"old a");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(
+            names,
+            vec![std::ffi::OsString::from("a.txt")],
+            "no temporary left"
+        );
+        let set = [
+            (a.clone(), b"new a".to_vec()),
+            (b.clone(), b"new b".to_vec()),
+        ];
+        write_set_atomic(&set).unwrap();
+        assert_eq!(std::fs::read(&a).unwrap(), b"new a");
+        assert_eq!(std::fs::read(&b).unwrap(), b"new b");
+    }
+
     #[test]
     fn write_atomic_behaviour() {
+        let _one = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("out.txt");
         write_atomic(&path, b"first").unwrap();
@@ -225,6 +304,7 @@ mod tests {
 
     #[test]
     fn stale_temporaries_of_dead_processes_go_and_live_ones_stay() {
+        let _one = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("out.csv");
         // pid 4194305 is above Linux's largest pid_max (2^22): never alive

@@ -379,6 +379,24 @@ pub fn export_kalibr(r: &NoiseReport, topic: &str) -> Result<String, InteropErro
     let (aw, awd) = worst(3..6, &|a| {
         a.random_walk.map(|t| (t.value / 60.0, t.determined))
     });
+    // a YAML of `inf` or `NaN` is no noise model: say which term, and why it may be
+    let terms = [
+        ("accelerometer_noise_density", an),
+        ("accelerometer_random_walk", aw),
+        ("gyroscope_noise_density", gn),
+        ("gyroscope_random_walk", gw),
+        ("update_rate", r.rate_hz),
+    ];
+    if let Some((name, v)) = terms.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(InteropError::Unrepresentable {
+            format: "kalibr",
+            msg: format!(
+                "{}: {name} is {v}: the Allan fit of this log is not a number there (a \
+                 channel that never changes, or time stamps without a rate); nothing written",
+                r.log
+            ),
+        });
+    }
     let note = |d: bool| {
         if d {
             ""

@@ -938,6 +938,32 @@ fn exported_calibrations_apply_as_their_tools_apply_them() {
     let tiny = write(d.path(), "tiny.csv", &tiny);
     let o = run(&["export", s(&tiny), "--format", "kalibr", "--out", s(&yaml)]);
     assert_eq!(o.status.code(), Some(2));
+    // a channel that never changes (its Allan terms are 0 or not numbers): refused, or
+    // finite numbers, never `inf` or `NaN` with exit 0
+    let flat: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                format!("{l}\n")
+            } else {
+                let mut c: Vec<&str> = l.split(',').collect();
+                c[3] = "0.001";
+                format!("{}\n", c.join(","))
+            }
+        })
+        .collect();
+    let flat = write(d.path(), "flat.csv", &flat);
+    let o = run(&["export", s(&flat), "--format", "kalibr", "--out", s(&yaml)]);
+    if o.status.success() {
+        let y = std::fs::read_to_string(&yaml).unwrap().to_lowercase();
+        assert!(
+            [": inf", ": -inf", ": nan"].iter().all(|v| !y.contains(v)),
+            "{y}"
+        );
+    } else {
+        assert_eq!(o.status.code(), Some(2));
+    }
     // bad files: exit 2
     let bad = write(d.path(), "bad.calib", "1 2 x\n");
     assert_eq!(

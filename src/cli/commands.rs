@@ -587,11 +587,21 @@ fn allan_cmd(a: AllanCmd) -> Result<()> {
     eprintln!("{elapsed:.3} s (Allan deviation of 6 axes)");
     let doc = serde_json::to_value(&r).map_err(|e| Error::Internal(e.to_string()))?;
     if let Some(d) = &a.out {
-        write_atomic(&d.join("allan.csv"), r.to_csv().as_bytes())
-            .map_err(|e| Error::io(&d.join("allan.csv"), "cannot write", e))?;
-        crate::report::write_json(&d.join("allan.json"), &doc)?;
+        // every file rendered first, then written as one set (a failure or a signal while
+        // writing leaves the folder as it was)
         let fig = crate::report::noise::allan_figure(&r);
-        crate::report::figure::save(&fig, d, "allan")?;
+        let svg = crate::report::figure::render_svg(&fig)?;
+        let png = crate::report::figure::svg_to_png(&svg)?;
+        let mut json =
+            serde_json::to_vec_pretty(&doc).map_err(|e| Error::Internal(e.to_string()))?;
+        json.push(b'\n');
+        let set = [
+            (d.join("allan.csv"), r.to_csv().into_bytes()),
+            (d.join("allan.json"), json),
+            (d.join("allan.svg"), svg.into_bytes()),
+            (d.join("allan.png"), png),
+        ];
+        crate::fsio::write_set_atomic(&set).map_err(|e| Error::io(d, "cannot write", e))?;
         eprintln!(
             "wrote allan.csv, allan.json, allan.svg, allan.png -> {}",
             d.display()
