@@ -7,6 +7,7 @@ use super::progress::Progress;
 use crate::error::{Error, Result};
 use crate::fsio::write_atomic;
 use crate::imu::ImuLog;
+use crate::pipeline::gravity::Written;
 use crate::pipeline::prep::prepare_log;
 use crate::pipeline::{
     calibrate_with_settings_owned, params_text, ObjectiveKind, PipelineOptions, RealCalibration,
@@ -180,23 +181,27 @@ fn in_short(r: &RealCalibration) -> String {
         }
         _ => {
             let c = &r.calibration;
-            match r.gravity_check.as_ref().map(|g| g.written.as_str()) {
+            match r.gravity_check.as_ref().map(|g| g.written) {
                 // what the held-out third decided is what was written
-                Some(w @ ("bias only" | "nominal")) => s.push_str(&format!(
-                    "the paper's gravity objective was fitted, but its held-out last third \
-                     did not show the fit better than {}, so {} was written ({})",
-                    if w == "nominal" {
-                        "the raw gyro"
+                Some(w @ (Written::BiasOnly | Written::Nominal)) => {
+                    let g = r.gravity_check.as_ref();
+                    let (what, model) = if w == Written::Nominal {
+                        ("the raw gyro", "the nominal model")
                     } else {
-                        "the bias the rests read"
-                    },
-                    if w == "nominal" {
-                        "the nominal model"
+                        ("the bias the rests read", "that bias")
+                    };
+                    let why = g.map_or("", |g| g.reason.as_str());
+                    // a log that held a part out was judged on it; one that did not says why
+                    s.push_str(&if g.is_some_and(|g| g.split_s.is_some()) {
+                        format!(
+                            "the paper's gravity objective was fitted, but its held-out last \
+                             third did not show the fit better than {what}, so {model} was \
+                             written ({why})"
+                        )
                     } else {
-                        "that bias"
-                    },
-                    r.gravity_check.as_ref().map_or("", |g| g.reason.as_str())
-                )),
+                        format!("{what} was written: {why}")
+                    })
+                }
                 _ => s.push_str(&format!(
                     "the gyro was calibrated on the paper's gravity objective: J {:.4} -> \
                      {:.4} deg; {} of 12 parameters are determined by this log",
@@ -208,7 +213,7 @@ fn in_short(r: &RealCalibration) -> String {
             if let Some(h) = r
                 .gravity_check
                 .as_ref()
-                .filter(|g| g.written == "calibration")
+                .filter(|g| g.written == Written::Calibration)
                 .and_then(|g| g.calibrated_deg.zip(g.bias_only_deg.or(g.nominal_deg)))
             {
                 s.push_str(&format!(

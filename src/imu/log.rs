@@ -32,7 +32,35 @@ pub struct ImuLog {
 /// The fewest samples a log may have.
 pub const MIN_SAMPLES: usize = 10;
 
+/// The names of the six inertial channels as [`ImuLog::channel`] numbers them.
+pub const CHANNEL_NAMES: [&str; 6] = [
+    "gyro x",
+    "gyro y",
+    "gyro z",
+    "accelerometer x",
+    "accelerometer y",
+    "accelerometer z",
+];
+
 impl ImuLog {
+    /// Sample `k` of channel `ch`: 0-2 the gyro's x-z, 3-5 the accelerometer's x-z.
+    pub fn channel(&self, ch: usize, k: usize) -> f64 {
+        if ch < 3 {
+            self.gyro[k][ch]
+        } else {
+            self.accel[k][ch - 3]
+        }
+    }
+
+    /// [`ImuLog::channel`], to write.
+    pub fn channel_mut(&mut self, ch: usize, k: usize) -> &mut f64 {
+        if ch < 3 {
+            &mut self.gyro[k][ch]
+        } else {
+            &mut self.accel[k][ch - 3]
+        }
+    }
+
     /// Drop every sample and free their memory, keeping only the log's name (what a
     /// pipeline keeps of a log whose samples have been taken over by an objective).
     pub fn release(&mut self) {

@@ -21,7 +21,7 @@ mod write;
 
 pub use arrays::{ArrayColumns, ArrayReader};
 pub use error::ImuError;
-pub use log::{ImuLog, G0, MIN_SAMPLES};
+pub use log::{ImuLog, CHANNEL_NAMES, G0, MIN_SAMPLES};
 pub use options::{AccelUnit, GyroTiming, GyroUnit, Plausibility, ReadOptions};
 pub use parse::{read_csv, read_csv_bounded, read_csv_str, read_imu_tk_pair, Bounded, LogChunks};
 #[doc(hidden)]

@@ -32,7 +32,7 @@
 //! restarts the propagated gravity there at the accelerometer's gravity (a
 //! [`super::Reset`]), so that the rest of the log still counts.
 
-use crate::imu::{ImuLog, G0};
+use crate::imu::{ImuLog, CHANNEL_NAMES, G0};
 
 /// Consecutive samples at an axis' extreme value that make a saturated run: two (a
 /// smooth peak holds its extreme for two samples only where the quantisation is coarse
@@ -154,22 +154,39 @@ pub fn detect(log: &ImuLog) -> Faults {
     f
 }
 
-/// The robust sample-to-sample noise of series `x`: `1.4826 MAD(Δx) / √2` (never below
-/// the smallest non-zero step over √12: a quantised channel at rest).
-fn step_noise(x: impl Iterator<Item = f64> + Clone) -> f64 {
+/// The smallest non-zero value of `steps` (|Δx| of a channel: its count when it is
+/// quantised), 0 when every step is 0.
+fn smallest_step(steps: impl Iterator<Item = f64>) -> f64 {
+    let m = steps.filter(|&d| d > 0.0).fold(f64::INFINITY, f64::min);
+    if m.is_finite() {
+        m
+    } else {
+        0.0
+    }
+}
+
+/// The robust sample-to-sample noise of series `x`, `1.4826 MAD(Δx) / √2` (never below
+/// the smallest non-zero step over √12: a quantised channel at rest), and that smallest
+/// step.
+fn step_noise_and_count(x: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     let d: Vec<f64> = x
         .clone()
         .zip(x.skip(1))
         .map(|(a, b)| (b - a).abs())
         .collect();
-    if d.is_empty() {
-        return 0.0;
-    }
-    let mut v = d.clone();
-    v.sort_unstable_by(f64::total_cmp);
-    let mad = v[v.len() / 2];
-    let lsb = v.iter().copied().find(|&x| x > 0.0).unwrap_or(0.0);
-    (1.4826 * mad / std::f64::consts::SQRT_2).max(lsb / 12f64.sqrt())
+    let Some(mad) = crate::stats::upper_median(d.len(), |k| d[k]) else {
+        return (0.0, 0.0);
+    };
+    let lsb = smallest_step(d.iter().copied());
+    (
+        (1.4826 * mad / std::f64::consts::SQRT_2).max(lsb / 12f64.sqrt()),
+        lsb,
+    )
+}
+
+/// [`step_noise_and_count`]'s noise.
+fn step_noise(x: impl Iterator<Item = f64> + Clone) -> f64 {
+    step_noise_and_count(x).0
 }
 
 /// Runs of samples holding a gyro axis at its largest or smallest value (module docs).
@@ -180,23 +197,16 @@ fn saturation(log: &ImuLog, f: &mut Faults) {
         let (lo, hi) = axis().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
         });
-        let noise = step_noise(axis());
+        // the noise, and the channel's count: a step of one or two counts is never steep
+        let (noise, lsb) = step_noise_and_count(axis());
         let far = RAIL_NOISES * noise;
-        // the channel's count (its smallest step): a step of one or two is never steep
-        let lsb = axis()
-            .zip(axis().skip(1))
-            .map(|(a, b)| (b - a).abs())
-            .filter(|&d| d > 0.0)
-            .fold(f64::INFINITY, f64::min);
-        let steep_step = (STEEP_NOISES * noise).max(if lsb.is_finite() { 2.5 * lsb } else { 0.0 });
+        let steep_step = (STEEP_NOISES * noise).max(2.5 * lsb);
         for rail in [lo, hi] {
             // the level of the samples off the rail (a clip may hold most of them)
-            let mut off: Vec<f64> = axis().filter(|&v| v != rail).collect();
-            if off.is_empty() {
+            let off: Vec<f64> = axis().filter(|&v| v != rail).collect();
+            let Some(med) = crate::stats::upper_median(off.len(), |k| off[k]) else {
                 continue;
-            }
-            let mid = off.len() / 2;
-            let med = *off.select_nth_unstable_by(mid, f64::total_cmp).1;
+            };
             if (rail - med).abs() <= far {
                 continue;
             }
@@ -242,34 +252,19 @@ fn saturation(log: &ImuLog, f: &mut Faults) {
 fn stuck(log: &ImuLog, f: &mut Faults) {
     let n = log.len();
     let min = ((STUCK_S * log.rate_hz()).ceil() as usize).max(STUCK_MIN_SAMPLES);
-    let channels: [(&str, usize, bool); 6] = [
-        ("gyro x", 0, true),
-        ("gyro y", 1, true),
-        ("gyro z", 2, true),
-        ("accelerometer x", 0, false),
-        ("accelerometer y", 1, false),
-        ("accelerometer z", 2, false),
-    ];
-    let mut found: Vec<(usize, usize, &str)> = Vec::new();
-    for (name, c, gyro) in channels {
-        let at = |k: usize| {
-            if gyro {
-                log.gyro[k][c]
-            } else {
-                log.accel[k][c]
-            }
-        };
+    // runs `[a, b)` of channel `ch` ([`ImuLog::channel`]) holding one value
+    let mut found: Vec<(usize, usize, usize)> = Vec::new();
+    for ch in 0..CHANNEL_NAMES.len() {
         let mut k = 0;
         while k < n {
             let mut e = k + 1;
-            while e < n && at(e) == at(k) {
+            while e < n && log.channel(ch, e) == log.channel(ch, k) {
                 e += 1;
             }
-            let run = e - k;
             // a saturated run is reported as such
-            let clipped = gyro && f.saturated.iter().any(|&(a, b)| a <= k && e <= b);
-            if run >= min && !clipped {
-                found.push((k, e, name));
+            let clipped = ch < 3 && f.saturated.iter().any(|&(a, b)| a <= k && e <= b);
+            if e - k >= min && !clipped {
+                found.push((k, e, ch));
             }
             k = e;
         }
@@ -278,58 +273,37 @@ fn stuck(log: &ImuLog, f: &mut Faults) {
         return;
     }
     // a channel is only stuck if it moves elsewhere (a quantised channel at rest does)
-    found.retain(|&(a, b, name)| {
-        let moves = |k: usize| {
-            let c = channels.iter().find(|x| x.0 == name).expect("a channel");
-            if c.2 {
-                log.gyro[k][c.1] != log.gyro[k + 1][c.1]
-            } else {
-                log.accel[k][c.1] != log.accel[k + 1][c.1]
-            }
-        };
+    found.retain(|&(a, b, ch)| {
         let outside = (0..a.saturating_sub(1))
             .chain(b..n - 1)
-            .filter(|&k| moves(k))
+            .filter(|&k| log.channel(ch, k) != log.channel(ch, k + 1))
             .count();
         outside * 4 > n - (b - a)
     });
     // and only while the tool moves (another channel ranging far beyond its noise): a
     // channel quantised coarsely against its noise holds still at rest, and a channel
     // stuck at rest reads what it would have read anyway
-    let noise: Vec<f64> = channels
-        .iter()
-        .map(|&(_, c, gyro)| {
-            if gyro {
-                step_noise(log.gyro.iter().map(|v| v[c]))
-            } else {
-                step_noise(log.accel.iter().map(|v| v[c]))
-            }
-        })
+    let noise: Vec<f64> = (0..CHANNEL_NAMES.len())
+        .map(|ch| step_noise((0..n).map(|k| log.channel(ch, k))))
         .collect();
-    found.retain(|&(a, b, name)| {
-        channels.iter().zip(&noise).any(|(&(other, c, gyro), &sd)| {
-            if other == name {
-                return false;
+    found.retain(|&(a, b, ch)| {
+        noise.iter().enumerate().any(|(other, &sd)| {
+            other != ch && {
+                let (lo, hi) = (a..b)
+                    .map(|k| log.channel(other, k))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                        (l.min(v), h.max(v))
+                    });
+                hi - lo > RAIL_NOISES * sd
             }
-            let (lo, hi) = (a..b)
-                .map(|k| {
-                    if gyro {
-                        log.gyro[k][c]
-                    } else {
-                        log.accel[k][c]
-                    }
-                })
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-                    (l.min(v), h.max(v))
-                });
-            hi - lo > RAIL_NOISES * sd
         })
     });
-    found.sort_unstable();
-    for &(a, b, name) in &found {
+    found.sort_unstable_by_key(|&(a, b, ch)| (a, b, CHANNEL_NAMES[ch]));
+    for &(a, b, ch) in &found {
         f.warnings.push(format!(
-            "the {name} channel holds one value for {:.2} s from t = {:.3} s: stuck, it \
+            "the {} channel holds one value for {:.2} s from t = {:.3} s: stuck, it \
              leaves the fit there",
+            CHANNEL_NAMES[ch],
             log.t[b - 1] - log.t[a],
             log.t[a]
         ));
@@ -350,56 +324,42 @@ pub fn repair_spikes(log: &mut ImuLog) -> (Vec<usize>, Option<String>) {
     if n < 2 * SPIKE_CONTEXT + 3 {
         return (fixed, None);
     }
-    for gyro in [true, false] {
-        for c in 0..3 {
-            let x: Vec<f64> = if gyro {
-                log.gyro.iter().map(|v| v[c]).collect()
-            } else {
-                log.accel.iter().map(|v| v[c]).collect()
-            };
-            let d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
-            // the channel's quantisation step: a one-step blip is no spike
-            let lsb = d
+    for ch in 0..CHANNEL_NAMES.len() {
+        let x: Vec<f64> = (0..n).map(|k| log.channel(ch, k)).collect();
+        let d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+        // the channel's quantisation step: a one-step blip is no spike
+        let lsb = smallest_step(d.iter().copied());
+        for k in 2..n - 2 {
+            let (a, b) = (x[k] - x[k - 1], x[k + 1] - x[k]);
+            let jump = a.abs().min(b.abs());
+            // isolated: the two samples on each side agree with each other (a short
+            // impulse of real motion rises and falls over several samples)
+            let around = [x[k - 2], x[k - 1], x[k + 1], x[k + 2]];
+            let (lo_v, hi_v) = around
                 .iter()
-                .copied()
-                .filter(|&v| v > 0.0)
-                .fold(f64::INFINITY, f64::min);
-            let lsb = if lsb.is_finite() { lsb } else { 0.0 };
-            for k in 2..n - 2 {
-                let (a, b) = (x[k] - x[k - 1], x[k + 1] - x[k]);
-                let jump = a.abs().min(b.abs());
-                // isolated: the two samples on each side agree with each other (a short
-                // impulse of real motion rises and falls over several samples)
-                let around = [x[k - 2], x[k - 1], x[k + 1], x[k + 2]];
-                let (lo_v, hi_v) = around
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-                        (l.min(v), h.max(v))
-                    });
-                if a * b >= 0.0 || jump <= SPIKE_NOISES * lsb || hi_v - lo_v >= 0.1 * jump {
-                    continue;
-                }
-                let lo = k.saturating_sub(SPIKE_CONTEXT);
-                let hi = (k + SPIKE_CONTEXT).min(n - 2);
-                let mut local: Vec<f64> = (lo..=hi)
-                    .filter(|&j| j + 1 != k && j != k && j != k - 1)
-                    .map(|j| d[j])
-                    .collect();
-                if local.len() < 4 {
-                    continue;
-                }
-                let mid = local.len() / 2;
-                let scale = *local.select_nth_unstable_by(mid, f64::total_cmp).1;
-                let scale = scale.max(lsb).max(1e-12);
-                if jump > SPIKE_NOISES * scale && hi_v - lo_v <= SPIKE_SPREAD * scale {
-                    let v = 0.5 * (x[k - 1] + x[k + 1]);
-                    if gyro {
-                        log.gyro[k][c] = v;
-                    } else {
-                        log.accel[k][c] = v;
-                    }
-                    fixed.push(k);
-                }
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
+            if a * b >= 0.0 || jump <= SPIKE_NOISES * lsb || hi_v - lo_v >= 0.1 * jump {
+                continue;
+            }
+            let lo = k.saturating_sub(SPIKE_CONTEXT);
+            let hi = (k + SPIKE_CONTEXT).min(n - 2);
+            // the steps about k, without the two that touch it
+            let local: Vec<f64> = (lo..=hi)
+                .filter(|&j| j != k - 1 && j != k)
+                .map(|j| d[j])
+                .collect();
+            if local.len() < 4 {
+                continue;
+            }
+            let scale = crate::stats::upper_median(local.len(), |i| local[i])
+                .unwrap_or(0.0)
+                .max(lsb)
+                .max(1e-12);
+            if jump > SPIKE_NOISES * scale && hi_v - lo_v <= SPIKE_SPREAD * scale {
+                *log.channel_mut(ch, k) = 0.5 * (x[k - 1] + x[k + 1]);
+                fixed.push(k);
             }
         }
     }

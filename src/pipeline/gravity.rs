@@ -42,6 +42,42 @@ pub const BLOCKS: usize = 8;
 /// judge a calibration by.
 pub const MIN_CHECK_S: f64 = 10.0;
 
+/// What the eq. 5 path wrote (in params.json: `calibration`, `bias only`, `nominal`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Written {
+    /// The fitted calibration.
+    #[serde(rename = "calibration")]
+    Calibration,
+    /// The bias the static poses read.
+    #[serde(rename = "bias only")]
+    BiasOnly,
+    /// The nominal model (the raw gyro).
+    #[serde(rename = "nominal")]
+    Nominal,
+}
+
+impl Written {
+    /// The baseline a calibration must beat: the rests' bias when the log has a static
+    /// pose, else the raw gyro.
+    pub fn baseline(has_bias: bool) -> Self {
+        if has_bias {
+            Written::BiasOnly
+        } else {
+            Written::Nominal
+        }
+    }
+}
+
+impl std::fmt::Display for Written {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Written::Calibration => "calibration",
+            Written::BiasOnly => "bias only",
+            Written::Nominal => "nominal",
+        })
+    }
+}
+
 /// What the held-out check of the eq. 5 path found and wrote.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GravityCheck {
@@ -53,10 +89,24 @@ pub struct GravityCheck {
     pub bias_only_deg: Option<f64>,
     /// Under the raw gyro, deg.
     pub nominal_deg: Option<f64>,
-    /// What was written: `calibration`, `bias only` or `nominal`.
-    pub written: String,
+    /// What was written.
+    pub written: Written,
     /// Why, in one line.
     pub reason: String,
+}
+
+impl GravityCheck {
+    /// A check of a log that held no part out: `written`, and why.
+    fn unsplit(written: Written, reason: String) -> Self {
+        GravityCheck {
+            split_s: None,
+            calibrated_deg: None,
+            bias_only_deg: None,
+            nominal_deg: None,
+            written,
+            reason,
+        }
+    }
 }
 
 /// The bias the static intervals of `log` read: their mean raw rate, weighted by their
@@ -155,18 +205,9 @@ fn rotation_deg(log: &crate::imu::ImuLog, bias: Option<[f64; 3]>, noise: f64) ->
 /// What a log without rotation writes: the bias its rest reads (the raw gyro's where no
 /// static pose was found), in words.
 fn still(turned: f64, bias: Option<[f64; 3]>, t: (f64, f64)) -> (Option<ErrorModel>, GravityCheck) {
-    let check = GravityCheck {
-        split_s: None,
-        calibrated_deg: None,
-        bias_only_deg: None,
-        nominal_deg: None,
-        written: if bias.is_some() {
-            "bias only"
-        } else {
-            "nominal"
-        }
-        .into(),
-        reason: format!(
+    let check = GravityCheck::unsplit(
+        Written::baseline(bias.is_some()),
+        format!(
             "the log turns {turned:.1} deg in all over {:.0} s: without rotation it determines \
              the bias and nothing of P, so {} is written",
             t.1 - t.0,
@@ -176,7 +217,7 @@ fn still(turned: f64, bias: Option<[f64; 3]>, t: (f64, f64)) -> (Option<ErrorMod
                 "the raw gyro (no static pose to read a bias from)"
             }
         ),
-    };
+    );
     (
         Some(bias.map_or_else(ErrorModel::nominal, bias_model)),
         check,
@@ -251,11 +292,7 @@ fn held_out(
     let (t0, t1) = t;
     let cut_t = t0 + (t1 - t0) * 2.0 / 3.0;
     let baseline = || bias.map_or_else(ErrorModel::nominal, bias_model);
-    let baseline_name = if bias.is_some() {
-        "bias only"
-    } else {
-        "nominal"
-    };
+    let baseline_name = Written::baseline(bias.is_some());
     // the fit on the head and the three models' epoch angles on the tail
     let scored = if t1 - cut_t >= MIN_CHECK_S {
         obj.with_parts(cut, |head, tail| -> Result<_> {
@@ -272,18 +309,13 @@ fn held_out(
         None
     };
     let Some((a_cal, a_nom, a_bias)) = scored else {
-        let check = GravityCheck {
-            split_s: None,
-            calibrated_deg: None,
-            bias_only_deg: None,
-            nominal_deg: None,
-            written: if bias.is_some() {
-                "bias only"
+        let check = GravityCheck::unsplit(
+            if bias.is_some() {
+                Written::BiasOnly
             } else {
-                "calibration"
-            }
-            .into(),
-            reason: if bias.is_some() {
+                Written::Calibration
+            },
+            if bias.is_some() {
                 format!(
                     "the log cannot hold a part out ({:.1} s; {:.0} s without the Earth rate \
                      is needed), so nothing shows that a calibration beats the bias its \
@@ -299,7 +331,7 @@ fn held_out(
                     3.0 * MIN_CHECK_S
                 )
             },
-        };
+        );
         return Ok((bias.map(bias_model), check));
     };
     // the baseline: the bias the static poses read (a direct measure, which eq. 5's
@@ -309,7 +341,7 @@ fn held_out(
         None => (ErrorModel::nominal(), &a_nom),
     };
     let base_name = if base.bias.norm() == 0.0 {
-        "nominal"
+        Written::Nominal
     } else {
         baseline_name
     };
@@ -319,7 +351,7 @@ fn held_out(
         calibrated_deg: Some(rms_deg(&a_cal)),
         bias_only_deg: a_bias.as_deref().map(rms_deg),
         nominal_deg: Some(rms_deg(&a_nom)),
-        written: "calibration".into(),
+        written: Written::Calibration,
         reason: String::new(),
     };
     let (cal, base_rms) = (m_cal.sqrt().to_degrees(), m_base.sqrt().to_degrees());
@@ -332,7 +364,7 @@ fn held_out(
         );
         Ok((None, check))
     } else {
-        check.written = base_name.into();
+        check.written = base_name;
         check.reason = format!(
             "fitted on the first {:.0} s, the calibration carries gravity over the last third \
              at {cal:.3} deg RMS against {base_rms:.3} deg for {base_name}: not better by more \
@@ -392,12 +424,7 @@ pub fn gravity_calibration(
                 PLAUSIBLE_P_GAIN.0,
                 PLAUSIBLE_P_GAIN.1
             ));
-            check.written = if bias.is_some() {
-                "bias only"
-            } else {
-                "nominal"
-            }
-            .into();
+            check.written = Written::baseline(bias.is_some());
             check.reason = format!("{}; the fit's P is implausible", check.reason);
             Some(bias.map_or_else(ErrorModel::nominal, bias_model))
         }

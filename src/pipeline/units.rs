@@ -123,21 +123,14 @@ fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// below [`MIN_TRANSITIONS`].
 fn median_errors(log: &ImuLog) -> Option<([f64; 3], usize)> {
     let r = rests(log);
-    let median = |v: &mut Vec<f64>| {
-        let mid = v.len() / 2;
-        *v.select_nth_unstable_by(mid, f64::total_cmp).1
-    };
+    let median = |v: &[f64]| crate::stats::upper_median(v.len(), |k| v[k]).unwrap_or(0.0);
     // the bias, in the unit as read: the rests' median rate per axis
     let bias: [f64; 3] = core::array::from_fn(|c| {
-        let mut v: Vec<f64> = r
+        let v: Vec<f64> = r
             .iter()
             .flat_map(|&(a, b)| log.gyro[a..b].iter().map(move |w| w[c]))
             .collect();
-        if v.is_empty() {
-            0.0
-        } else {
-            median(&mut v)
-        }
+        median(&v)
     });
     let mut errors: [Vec<f64>; 3] = Default::default();
     for pair in r.windows(2) {
@@ -158,7 +151,7 @@ fn median_errors(log: &ImuLog) -> Option<([f64; 3], usize)> {
         }
     }
     let n = errors[0].len();
-    (n >= MIN_TRANSITIONS).then(|| (errors.map(|mut e| median(&mut e)), n))
+    (n >= MIN_TRANSITIONS).then(|| (errors.map(|e| median(&e)), n))
 }
 
 /// The unit as read, and the two rescalings the check tries.

@@ -22,7 +22,7 @@ pub enum Fault {
         /// The limit, deg/s.
         limit_deg_s: f64,
     },
-    /// A channel (0-2: gyro x-z, 3-5: accelerometer x-z) holding its value from
+    /// A channel ([`ImuLog::channel`]'s numbers: 0-2 gyro, 3-5 accelerometer) holding its value from
     /// `from_fraction` of the log to its end.
     Stuck {
         /// The channel.
@@ -107,20 +107,9 @@ impl Fault {
                 from_fraction,
             } => {
                 let from = ((from_fraction * n as f64) as usize).min(n.saturating_sub(1));
-                let at = |log: &ImuLog, k: usize| {
-                    if channel < 3 {
-                        log.gyro[k][channel]
-                    } else {
-                        log.accel[k][channel - 3]
-                    }
-                };
-                let v = at(log, from);
+                let v = log.channel(channel, from);
                 for k in from..n {
-                    if channel < 3 {
-                        log.gyro[k][channel] = v;
-                    } else {
-                        log.accel[k][channel - 3] = v;
-                    }
+                    *log.channel_mut(channel, k) = v;
                 }
             }
             Fault::Spike { channel, rad_s } => {
