@@ -191,6 +191,8 @@ def calibrate(
     latitude: float | None = None,
     method: Method = "imoa",
     search: Literal["auto", "always"] = "auto",
+    gyro_timing: Literal["leading", "trailing", "centred"] = "leading",
+    gyro_delay_ms: float | None = None,
     seed: int = 1,
     pop: int = 50,
     iters: int | None = None,

@@ -288,6 +288,8 @@ pub fn calibrate_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("latitude", g.latitude_deg)?;
     d.set_item("method", choice_name(&s.method))?;
     d.set_item("search", choice_name(&s.search))?;
+    d.set_item("gyro_timing", choice_name(&s.gyro_timing))?;
+    d.set_item("gyro_delay_ms", s.gyro_delay_ms)?;
     d.set_item("seed", s.seed)?;
     d.set_item("pop", o.pop)?;
     d.set_item("iters", o.iters)?;

@@ -219,6 +219,8 @@ pub fn calibrate_settings(kw: &mut Kw<'_>, n_logs: usize) -> PyResult<CalibrateS
         seed: kw.or("seed", d.seed)?,
         optim: optim_settings(kw)?,
         search: kw.choice("search", d.search)?,
+        gyro_timing: kw.choice("gyro_timing", d.gyro_timing)?,
+        gyro_delay_ms: kw.get("gyro_delay_ms")?,
     })
 }
 

@@ -4,7 +4,7 @@
 use super::sim_args::ScenarioArgs;
 use crate::calibrate::{Bounds, CalibOptions, ImoaReference, LmMode, MethodKind, MethodSet};
 use crate::experiment::settings::Settings;
-use crate::imu::{AccelUnit, GyroUnit, ReadOptions};
+use crate::imu::{AccelUnit, GyroTiming, GyroUnit, ReadOptions};
 use crate::objective::{Aggregate, ObjectiveOptions};
 use crate::optim::{Eq6Form, Termination};
 use crate::pipeline::settings::local_gravity;
@@ -428,6 +428,17 @@ pub struct CalibrateCmd {
     /// without LM first)
     #[arg(long, value_enum, default_value = "auto")]
     pub search: GlobalSearch,
+    /// Which interval a gyro sample's rate stands for: `leading` (sample k over
+    /// [t_k, t_k+1], gyrocomp's own), `trailing` (over (t_k-1, t_k]: an integrating gyro,
+    /// delta angles, a decimation filter), `centred` (the rate at t_k: an instantaneous
+    /// sample)
+    #[arg(long, value_enum, default_value = "leading")]
+    pub gyro_timing: GyroTiming,
+    /// The gyro's delay behind the accelerometer beyond its convention, ms [default:
+    /// fitted on the paper's objective where the log moves, applied only when the log's
+    /// last third shows it helps; params.json's `gyro_timing` says what was found]
+    #[arg(long, allow_negative_numbers = true)]
+    pub gyro_delay_ms: Option<f64>,
     /// Output params.json.
     #[arg(long)]
     pub out: PathBuf,
@@ -462,6 +473,8 @@ impl CalibrateCmd {
             seed: self.seed,
             optim: self.optim.optim_settings(),
             search: self.search,
+            gyro_timing: self.gyro_timing,
+            gyro_delay_ms: self.gyro_delay_ms,
         }
     }
 }

@@ -179,7 +179,7 @@ fn apply_setup(
     if let Some(v) = latitude {
         crate::pipeline::settings::within("--latitude", v, (-90.0, 90.0), " deg")?;
     }
-    let opts = ApplyOptions {
+    let mut opts = ApplyOptions {
         clock: apply.clock.options(),
         rebias: apply.rebias,
         no_accel: apply.no_accel,
@@ -189,6 +189,9 @@ fn apply_setup(
     let params = params
         .map(|p| Params::read(&Source::File(p.to_path_buf())))
         .transpose()?;
+    if let Some(p) = &params {
+        opts.timing = p.timing()?;
+    }
     let (model, accel) = crate::pipeline::source::apply_setup(params.as_ref(), &opts)?;
     Ok((model, accel, opts))
 }

@@ -114,6 +114,25 @@ pub enum ImuError {
         found: usize,
     },
 
+    /// The file ends inside its last line: no newline after it, and fewer fields or
+    /// fewer decimals in its last number than the lines before (a logger stopped while
+    /// writing).
+    #[error(
+        "{file}: line {line}, column {column}: the file ends inside this line ({what}): \
+         the log was cut while being written; delete the line or complete it"
+    )]
+    CutLine {
+        /// The file.
+        file: String,
+        /// Line, 1-based.
+        line: u64,
+        /// The column the line ends in (1-based).
+        column: usize,
+        /// What shows the cut, e.g. "5 of 7 fields" or "2 decimals where every line
+        /// before has 6".
+        what: String,
+    },
+
     /// The time does not strictly increase from one row to the next.
     #[error(
         "{file}: line {line}, column `{column}`: time does not increase: {value} after {prev} \

@@ -16,6 +16,7 @@ mod error;
 mod log;
 mod options;
 mod parse;
+mod timing;
 mod validate;
 mod write;
 
@@ -26,6 +27,7 @@ pub use options::{AccelUnit, GyroTiming, GyroUnit, Plausibility, ReadOptions};
 pub use parse::{read_csv, read_csv_bounded, read_csv_str, read_imu_tk_pair, Bounded, LogChunks};
 #[doc(hidden)]
 pub use parse::{read_csv_str_by_csv_crate, read_csv_str_in_blocks};
+pub use timing::{median_step, retime_gyro, GyroLag};
 pub use write::{header_of, write_chunk, write_csv};
 
 #[cfg(test)]

@@ -429,8 +429,18 @@ fn read_bytes(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<ImuLog, Im
         if is_blank(&rec) {
             continue;
         }
-        let line = lines_seen.line_of(rec.position().map_or(0, |p| p.byte()));
+        let start = rec.position().map_or(0, |p| p.byte()) as usize;
+        let line = lines_seen.line_of(start as u64);
         let cells: Vec<&[u8]> = rec.iter().collect();
+        // (after a CR line end the crate's record may start at the LF that follows it)
+        let rest = bytes.get(start..).unwrap_or_default();
+        let rest = &rest[rest
+            .iter()
+            .take_while(|&&b| b == b'\n' || b == b'\r')
+            .count()..];
+        if memchr::memchr2(b'\n', b'\r', rest).is_none() {
+            rows.check_last_line(&cells, line)?;
+        }
         rows.push(&cells, line)?;
         last_line = line;
     }
@@ -575,9 +585,12 @@ impl<R: Read> Stream<R> {
                 return Ok(Some(true));
             }
             let rest = &data[self.pos..];
-            let (end, next) = match memchr::memchr(b'\n', rest) {
-                Some(k) => (k, k + 1),
-                None if self.eof && !rest.is_empty() => (rest.len(), rest.len()),
+            let (end, next, unterminated) = match memchr::memchr(b'\n', rest) {
+                Some(k) => (k, k + 1, false),
+                // a last line ended by a bare CR is terminated (an old Mac line end)
+                None if self.eof && !rest.is_empty() => {
+                    (rest.len(), rest.len(), !rest.ends_with(b"\r"))
+                }
                 None => return Ok(Some(false)),
             };
             let text = &rest[..end];
@@ -604,7 +617,12 @@ impl<R: Read> Stream<R> {
                 }
             }
             match self.state.as_mut() {
-                Some((_, r)) => r.push(&cells, self.line)?,
+                Some((_, r)) => {
+                    if unterminated {
+                        r.check_last_line(&cells, self.line)?;
+                    }
+                    r.push(&cells, self.line)?
+                }
                 None => {
                     // the header: a leading `#` is dropped; without a comma and with
                     // several names, the file is whitespace-separated
@@ -676,6 +694,36 @@ pub(super) struct Rows {
     /// Samples read before those in `log` (handed out as chunks).
     before: usize,
     peak: Option<GyroPeak>,
+    /// The decimals of the last cell of every text row so far, while they agree
+    /// ([`Rows::check_last_line`]).
+    tail_decimals: TailDecimals,
+}
+
+/// The number of decimals in the last cell of the text rows read so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum TailDecimals {
+    /// No text row yet.
+    Unseen,
+    /// Every row has this many (a fixed-point writer: `%.6f`).
+    Fixed(usize),
+    /// The rows differ, or write exponents (a shortest-round-trip writer): a cut number
+    /// cannot be told from a short one.
+    Varying,
+}
+
+/// The decimals of a plain decimal cell (`-8.5986` has 4, `12` has 0); `None` for an
+/// exponent or anything else.
+fn decimals(cell: &[u8]) -> Option<usize> {
+    let body = cell
+        .strip_prefix(b"-")
+        .or(cell.strip_prefix(b"+"))
+        .unwrap_or(cell);
+    let (int, frac) = match memchr::memchr(b'.', body) {
+        Some(k) => (&body[..k], &body[k + 1..]),
+        None => (body, &body[body.len()..]),
+    };
+    let digits = |s: &[u8]| s.iter().all(u8::is_ascii_digit);
+    (digits(int) && digits(frac) && !(int.is_empty() && frac.is_empty())).then_some(frac.len())
 }
 
 impl Rows {
@@ -706,6 +754,7 @@ impl Rows {
             prev_t: None,
             before: 0,
             peak: None,
+            tail_decimals: TailDecimals::Unseen,
         }
     }
 
@@ -719,7 +768,46 @@ impl Rows {
                 found: cells.len(),
             });
         }
+        if let Some(last) = cells.last() {
+            self.tail_decimals = match (self.tail_decimals, decimals(last)) {
+                (TailDecimals::Unseen, Some(d)) => TailDecimals::Fixed(d),
+                (TailDecimals::Fixed(e), Some(d)) if d == e => TailDecimals::Fixed(e),
+                _ => TailDecimals::Varying,
+            };
+        }
         self.push_row(cells, line)
+    }
+
+    /// The last line of a file that does not end in a newline, before it is pushed: a
+    /// logger stopped while writing leaves fewer fields, or (from a fixed-point writer,
+    /// whose every earlier row has the same decimals in its last cell) fewer decimals.
+    /// A shortest-round-trip writer's rows differ in their decimals, so there a number cut
+    /// after its point cannot be told from a short one and is taken as written.
+    fn check_last_line(&self, cells: &[&[u8]], line: u64) -> Result<(), ImuError> {
+        let cut = |what: String| ImuError::CutLine {
+            file: self.file.clone(),
+            line,
+            column: cells.len(),
+            what,
+        };
+        if self.log.is_empty() && self.before == 0 {
+            return Ok(());
+        }
+        if cells.len() < self.expected {
+            return Err(cut(format!("{} of {} fields", cells.len(), self.expected)));
+        }
+        if let (TailDecimals::Fixed(e), Some(last)) = (self.tail_decimals, cells.last()) {
+            match decimals(last) {
+                Some(d) if d < e => {
+                    return Err(cut(format!(
+                        "{d} decimal(s) in `{}` where every line before has {e}",
+                        String::from_utf8_lossy(last)
+                    )))
+                }
+                _ => {}
+            }
+        }
+        Ok(())
     }
 
     /// One sample row of numbers, one per header column, at `line` (arrays: the row
@@ -1078,4 +1166,10 @@ impl<'a> LineCounter<'a> {
         self.pos = p;
         self.line
     }
+}
+
+/// [`decimals`] for the module's tests.
+#[cfg(test)]
+pub(super) fn decimals_for_tests(cell: &[u8]) -> Option<usize> {
+    decimals(cell)
 }

@@ -778,3 +778,75 @@ fn a_preamble_of_key_value_lines_before_the_header_is_skipped_on_both_paths() {
         .to_string();
     assert!(e.contains("line 1: missing required column"), "{e}");
 }
+
+/// A fixed-point log of `n` rows (`%.6f` in every cell) ending in a newline.
+fn fixed_text(n: usize) -> String {
+    let mut s = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..n {
+        let t = k as f64 / 100.0;
+        let _ = writeln!(
+            s,
+            "{t:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            0.01 * (k as f64).sin(),
+            -0.002,
+            0.003,
+            0.05,
+            -0.04,
+            -9.80665 - 0.001 * k as f64
+        );
+    }
+    s
+}
+
+/// The three text paths (streaming, block by block, the csv crate) on one text.
+fn read_every_way(text: &str) -> [Result<ImuLog, ImuError>; 3] {
+    [
+        read(text),
+        read_csv_str_in_blocks(text, "test.csv", &opts(), 64),
+        read_csv_str_by_csv_crate(text, "test.csv", &opts()),
+    ]
+}
+
+#[test]
+fn a_last_line_cut_while_being_written_is_refused_on_every_path() {
+    let whole = fixed_text(30);
+    // cut inside the last number (`-9.835650` -> `-9.83`) and inside the row (fewer fields)
+    let inside_number = &whole[..whole.len() - 4];
+    let inside_row = &whole[..whole.len() - 25];
+    for (text, what) in [(inside_number, "decimal"), (inside_row, "fields")] {
+        for r in read_every_way(text) {
+            let e = r.unwrap_err();
+            assert!(
+                matches!(&e, ImuError::CutLine { line: 31, .. }) && e.to_string().contains(what),
+                "{e}"
+            );
+            assert!(e.to_string().contains("delete the line"), "{e}");
+        }
+    }
+    // the same file without its final newline, and whole, are read as written
+    for text in [&whole[..whole.len() - 1], &whole[..]] {
+        for r in read_every_way(text) {
+            assert_eq!(r.unwrap().len(), 30);
+        }
+    }
+}
+
+#[test]
+fn a_short_last_number_from_a_round_trip_writer_is_taken_as_written() {
+    // `{}` writes the shortest round trip: the decimals differ from row to row, so a
+    // last line without a newline cannot be told from a cut one and is kept
+    let whole = good_text(30);
+    let text = whole.trim_end_matches('\n');
+    for r in read_every_way(text) {
+        assert_eq!(r.unwrap().len(), 30);
+    }
+    assert_eq!(decimals_of("-8.5986"), Some(4));
+    assert_eq!(decimals_of("12"), Some(0));
+    assert_eq!(decimals_of("1e-5"), None);
+    assert_eq!(decimals_of("+.5"), Some(1));
+    assert_eq!(decimals_of("-"), None);
+}
+
+fn decimals_of(s: &str) -> Option<usize> {
+    super::parse::decimals_for_tests(s.as_bytes())
+}

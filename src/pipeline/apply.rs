@@ -10,7 +10,7 @@
 
 use super::options::PipelineOptions;
 use crate::error::{Error, Result};
-use crate::imu::ImuLog;
+use crate::imu::{median_step, retime_gyro, GyroLag, ImuLog};
 use crate::model::ErrorModel;
 use crate::objective::{pose_stats, rebias, PoseSpan};
 use crate::session::{prepare_owned, AccelModel, ClockOptions, PrepareOptions, StaticOptions};
@@ -29,6 +29,9 @@ pub struct ApplyOptions {
     pub no_accel: bool,
     /// Latitude for the Earth rate in the rebias (its vertical component), deg.
     pub latitude_deg: Option<f64>,
+    /// The gyro's timing the calibration found (params.json's `gyro_timing`): the gyro
+    /// is re-timed into gyrocomp's convention, aligned with the accelerometer.
+    pub timing: GyroLag,
 }
 
 /// A log ready for the model, and the model.
@@ -108,6 +111,18 @@ pub fn apply_calibration_owned(
             .cloned(),
     );
     let mut out = std::mem::take(&mut prepared.log);
+    if !opts.timing.is_none() {
+        let period = median_step(&out.t);
+        let lag = opts.timing.lag_s(period);
+        retime_gyro(&mut out, lag);
+        notes.push(format!(
+            "timing: the gyro re-timed by {:.3} ms (the {} convention, a delay of {:.3} ms): \
+             sample k is now the mean rate over [t_k, t_k+1], aligned with the accelerometer",
+            lag * 1e3,
+            opts.timing.convention.name(),
+            opts.timing.delay_s * 1e3
+        ));
+    }
     let (accel, accel_notes) = accel_choice(accel, opts);
     if let Some(a) = accel {
         a.apply_in_place(&mut out);

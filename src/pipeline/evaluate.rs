@@ -80,7 +80,11 @@ pub fn evaluate_objective(
     let (mut log, nuisance) = match params {
         Some(p) => {
             let accel = p.accel()?;
-            let applied = apply_calibration(raw, &model, accel.as_ref(), &ApplyOptions::default())?;
+            let apply = ApplyOptions {
+                timing: p.timing()?,
+                ..ApplyOptions::default()
+            };
+            let applied = apply_calibration(raw, &model, accel.as_ref(), &apply)?;
             (applied.log, nuisance_of(&p.doc))
         }
         // no params: the clock decision `calibrate` would make (a jittery host clock

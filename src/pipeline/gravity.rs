@@ -19,8 +19,10 @@
 
 use super::options::{GlobalSearch, PipelineOptions};
 use super::prep::PreparedLog;
-use crate::calibrate::{calibrate, CalibOptions, Calibration, LmSettings, Method};
+use super::timing::{fit_lag, LagFit, TimingReport};
+use crate::calibrate::{calibrate, lm_refine, CalibOptions, Calibration, LmSettings, Method};
 use crate::error::Result;
+use crate::imu::{median_step, retime_gyro, GyroLag, ImuLog};
 use crate::model::ErrorModel;
 use crate::objective::Objective;
 use crate::optim::State;
@@ -376,15 +378,146 @@ fn held_out(
     }
 }
 
+/// The longest log whose gyro lag is fitted, samples: the profile refits eq. 5 on two
+/// thirds of the log some fifteen times ([`super::timing`]).
+pub const LAG_FIT_MAX_SAMPLES: usize = 400_000;
+
+/// The declared timing of `opts` on a clock of step `period`, as applied.
+pub fn declared_timing(opts: &PipelineOptions, period: f64, reason: String) -> TimingReport {
+    let applied = GyroLag {
+        convention: opts.timing.convention,
+        delay_s: opts.timing.delay_s.unwrap_or(0.0),
+    };
+    TimingReport {
+        applied,
+        lag_s: applied.lag_s(period),
+        period_s: period,
+        fit: None,
+        reason,
+    }
+}
+
+/// The gyro's timing for eq. 5 on `log` (raw rates, the prepared clock): the declared
+/// one, or (`--gyro-delay-ms` not given, the log turning) the lag fitted on its first
+/// part `..cut` ([`fit_lag`]) when that differs from the declared by more than three
+/// standard errors and carries gravity over the rest of the log better than the
+/// declared timing by more than the comparison's noise (the same paired test as the
+/// calibration's, module docs).
+fn choose_lag(
+    log: &ImuLog,
+    cut: usize,
+    turned: f64,
+    bias: Option<[f64; 3]>,
+    opts: &PipelineOptions,
+) -> TimingReport {
+    let period = median_step(&log.t);
+    let declared = |reason: String| declared_timing(opts, period, reason);
+    if opts.timing.delay_s.is_some() {
+        return declared("as given (--gyro-timing, --gyro-delay-ms)".into());
+    }
+    if turned < NO_ROTATION_DEG {
+        return declared("the log does not turn: a lag changes nothing it can see".into());
+    }
+    if log.len() > LAG_FIT_MAX_SAMPLES {
+        return declared(format!(
+            "the lag is not fitted on a log of {} samples (at most {LAG_FIT_MAX_SAMPLES}): \
+             give --gyro-delay-ms",
+            log.len()
+        ));
+    }
+    let (t0, t1) = (log.t[0], log.t[log.len() - 1]);
+    if cut < 2 || log.len() - cut < 2 || t1 - log.t[cut] < MIN_CHECK_S {
+        return declared(
+            "the log is too short to hold a part out for the lag: the declared timing is kept"
+                .into(),
+        );
+    }
+    let base = declared(String::new()).lag_s;
+    let centre = bias.map_or_else(ErrorModel::nominal, bias_model).to_q();
+    let bounds = opts.calib.bounds.around(centre);
+    let lm = lm_of(&opts.calib.method);
+    let head = log.slice(0..cut);
+    let retimed = |l: &ImuLog, lag: f64| {
+        let mut l = l.clone();
+        retime_gyro(&mut l, lag);
+        Objective::new_owned(l, &opts.gravity).ok()
+    };
+    let Some(obj0) = retimed(&head, base) else {
+        return declared("eq. 5 cannot be built on the log's first part".into());
+    };
+    let f0 = lm_refine(&obj0, &centre, &bounds, &lm);
+    let Some(fit) = fit_lag(&head, &f0.q, &f0.att, &opts.gravity, &bounds, &lm) else {
+        return declared("the lag's profile has no minimum: the declared timing is kept".into());
+    };
+    let with_fit = |mut r: TimingReport, fit: &LagFit| {
+        r.fit = Some(fit.summary());
+        r
+    };
+    if (fit.lag_s - base).abs() < 3.0 * fit.se_s {
+        return with_fit(
+            declared(format!(
+                "{}: within 3 standard errors of the declared {:.2} ms, which is kept",
+                fit.reading(),
+                base * 1e3
+            )),
+            &fit,
+        );
+    }
+    // each timing's fit on the first part, scored on the rest (as the calibration's
+    // check: the rest's propagation restarts at its first epoch's reference)
+    let score = |lag: f64, start: &[f64; 12]| {
+        retimed(log, lag)?.with_parts(cut, |head, tail| {
+            tail.angles(&lm_refine(head, start, &bounds, &lm).q)
+        })
+    };
+    let scored = (|| Some(paired(&score(fit.lag_s, &f0.q)?, &score(base, &centre)?)))();
+    let Some((m1, m0, se)) = scored else {
+        return with_fit(
+            declared("eq. 5 cannot be built on the log's last part".into()),
+            &fit,
+        );
+    };
+    let split = log.t[cut] - t0;
+    let (rms1, rms0) = (m1.sqrt().to_degrees(), m0.sqrt().to_degrees());
+    if m1 + se < m0 {
+        let applied = GyroLag {
+            convention: opts.timing.convention,
+            delay_s: fit.lag_s - opts.timing.convention.lag_steps() * period,
+        };
+        TimingReport {
+            applied,
+            lag_s: fit.lag_s,
+            period_s: period,
+            fit: Some(fit.summary()),
+            reason: format!(
+                "{}; fitted on the first {split:.0} s, it carries gravity over the rest at \
+                 {rms1:.3} deg RMS against {rms0:.3} deg at the declared timing: applied",
+                fit.reading()
+            ),
+        }
+    } else {
+        with_fit(
+            declared(format!(
+                "{}; fitted on the first {split:.0} s, it carries gravity over the rest at \
+                 {rms1:.3} deg RMS against {rms0:.3} deg at the declared timing, not better \
+                 by more than the comparison's noise: the declared timing is kept",
+                fit.reading()
+            )),
+            &fit,
+        )
+    }
+}
+
 /// The paper's objective on the prepared log, with the held-out check (module docs):
-/// the calibration, the check, and the warnings it leaves.
+/// the calibration, the check, the warnings it leaves, and the gyro timing applied
+/// ([`choose_lag`]).
 pub fn gravity_calibration(
     log: &mut PreparedLog,
     opts: &PipelineOptions,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
-) -> Result<(Calibration, GravityCheck, Vec<String>)> {
+) -> Result<(Calibration, GravityCheck, Vec<String>, TimingReport)> {
     let bias = static_bias(log);
-    let owned = std::mem::take(&mut log.prepared.log);
+    let mut owned = std::mem::take(&mut log.prepared.log);
     let t = (owned.t[0], owned.t[owned.len() - 1]);
     let cut = owned
         .t
@@ -396,6 +529,8 @@ pub fn gravity_calibration(
             .to_radians()
     });
     let turned = rotation_deg(&owned, bias, noise);
+    let timing = choose_lag(&owned, cut, turned, bias, opts);
+    retime_gyro(&mut owned, timing.lag_s);
     // the track is built from the prepared log's samples, which it takes over; the
     // check's parts are cut from the track
     let mut obj = Objective::new_owned(owned, &opts.gravity)?;
@@ -437,5 +572,5 @@ pub fn gravity_calibration(
     if check.split_s.is_none() {
         warnings.push(check.reason.clone());
     }
-    Ok((calibration, check, warnings))
+    Ok((calibration, check, warnings, timing))
 }

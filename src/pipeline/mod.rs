@@ -26,6 +26,7 @@ pub mod prep;
 pub mod settings;
 pub mod source;
 pub mod stream;
+pub mod timing;
 pub mod units;
 
 pub use gravity::{GravityCheck, PLAUSIBLE_P_GAIN};
@@ -97,6 +98,8 @@ pub struct RealCalibration {
     pub poses: Option<PoseRun>,
     /// The eq. 5 path's held-out check and what it wrote.
     pub gravity_check: Option<GravityCheck>,
+    /// The gyro timing applied to the first log (params.json's `gyro_timing`).
+    pub timing: Option<timing::TimingReport>,
     /// Every warning, one line each.
     pub warnings: Vec<String>,
     /// Wall time, s.
@@ -231,7 +234,7 @@ fn gravity(
     reason: String,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<RealCalibration> {
-    let (calibration, check, extra) = gravity::gravity_calibration(log, opts, observer)?;
+    let (calibration, check, extra, timing) = gravity::gravity_calibration(log, opts, observer)?;
     let mut report = log_report(
         log,
         calibration.model.to_q()[9..12]
@@ -250,6 +253,7 @@ fn gravity(
         calibration,
         poses: None,
         gravity_check: Some(check),
+        timing: Some(timing),
         elapsed_s: 0.0,
     })
 }
@@ -299,7 +303,20 @@ fn poses(
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
 ) -> Result<RealCalibration> {
     let mut objs: Vec<Objective> = Vec::with_capacity(logs.len());
+    let mut timing = None;
     for l in logs.iter_mut() {
+        // the declared timing: the pose objective integrates from rest to rest, which no
+        // shift in time changes, so it cannot fit a lag (super::timing)
+        let period = crate::imu::median_step(&l.prepared.log.t);
+        let t = gravity::declared_timing(
+            opts,
+            period,
+            "as declared (--gyro-timing, --gyro-delay-ms): the pose-to-pose objective \
+             integrates from rest to rest, which no lag changes, so it cannot fit one"
+                .into(),
+        );
+        crate::imu::retime_gyro(&mut l.prepared.log, t.lag_s);
+        timing.get_or_insert(t);
         objs.push(l.pose_objective(&opts.poses)?);
         // the pose objective holds its poses' statistics and its transitions' samples
         l.prepared.log.release();
@@ -331,6 +348,7 @@ fn poses(
         logs: reports,
         poses: Some(run),
         gravity_check: None,
+        timing,
         warnings,
         elapsed_s: 0.0,
     })
@@ -536,6 +554,9 @@ impl RealCalibration {
         }
         if let Some(c) = &self.gravity_check {
             doc["held_out"] = serde_json::to_value(c).unwrap_or_default();
+        }
+        if let Some(t) = &self.timing {
+            doc["gyro_timing"] = serde_json::to_value(t).unwrap_or_default();
         }
         doc["warnings"] = serde_json::to_value(&self.warnings).unwrap_or_default();
         doc

@@ -33,6 +33,17 @@ pub enum GlobalSearch {
     Always,
 }
 
+/// What a calibration takes the gyro's timing to be ([`crate::imu::timing`]).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct TimingChoice {
+    /// The sample's interval convention (`--gyro-timing`).
+    pub convention: crate::imu::GyroTiming,
+    /// The gyro's delay behind the accelerometer, s (`--gyro-delay-ms`): `None` fits it on
+    /// eq. 5 where the log moves ([`super::timing`]), kept only when the held-out part of
+    /// the log shows it helps.
+    pub delay_s: Option<f64>,
+}
+
 /// The objective a calibration ran on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -72,6 +83,8 @@ pub struct PipelineOptions {
     pub calib: CalibOptions,
     /// When the global search runs.
     pub search: GlobalSearch,
+    /// The gyro's timing.
+    pub timing: TimingChoice,
 }
 
 impl PipelineOptions {

@@ -8,14 +8,14 @@
 //! Messages name the command-line options (`--max-time-s`); the Python keywords are the
 //! same names with underscores.
 
-use super::options::{GlobalSearch, ObjectiveChoice, PipelineOptions};
+use super::options::{GlobalSearch, ObjectiveChoice, PipelineOptions, TimingChoice};
 use super::source::{accel_block, Source};
 use crate::attitude::AlignOptions;
 use crate::calibrate::{
     Bounds, CalibOptions, ImoaReference, LmMode, MethodKind, MethodSet, IDENT_SE_LIMIT,
 };
 use crate::error::{Error, Result};
-use crate::imu::{AccelUnit, GyroUnit, ImuLog, Plausibility, ReadOptions, G0};
+use crate::imu::{AccelUnit, GyroTiming, GyroUnit, ImuLog, Plausibility, ReadOptions, G0};
 use crate::objective::{Aggregate, ObjectiveOptions, PoseOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
 use crate::optim::{Eq6Form, Termination};
 use crate::session::{normal_gravity, AccelModel, ClockMode, ClockOptions, PrepareOptions};
@@ -418,6 +418,9 @@ pub mod limits {
     pub const ZERO_OFFSET: (f64, f64) = (0.0, 1e12);
     /// Local gravity, m/s^2.
     pub const GRAVITY_M_S2: (f64, f64) = (9.7, 9.9);
+    /// A gyro's delay behind the accelerometer, ms (in magnitude): a MEMS part's group
+    /// delay is tens of ms at the narrowest filter; a second is no filter's.
+    pub const DELAY_MS: (f64, f64) = (0.0, 1000.0);
 }
 
 /// `value` is a number within `range` (inclusive), else a bad-input error naming the
@@ -467,6 +470,11 @@ pub struct CalibrateSettings {
     pub optim: OptimSettings,
     /// When the global search runs.
     pub search: GlobalSearch,
+    /// The gyro sample's interval convention (`--gyro-timing`).
+    pub gyro_timing: GyroTiming,
+    /// The gyro's delay behind the accelerometer, ms (`--gyro-delay-ms`; `None`: fitted
+    /// on eq. 5 where the log moves and the held-out part shows it helps).
+    pub gyro_delay_ms: Option<f64>,
 }
 
 impl Default for CalibrateSettings {
@@ -483,6 +491,8 @@ impl Default for CalibrateSettings {
             seed: 1,
             optim: OptimSettings::default(),
             search: GlobalSearch::default(),
+            gyro_timing: GyroTiming::default(),
+            gyro_delay_ms: None,
         }
     }
 }
@@ -503,6 +513,14 @@ impl CalibrateSettings {
         self.gravity_objective.check()?;
         if let Some(g) = self.gravity_m_s2 {
             within("--gravity", g, limits::GRAVITY_M_S2, " m/s^2")?;
+        }
+        if let Some(d) = self.gyro_delay_ms {
+            within(
+                "--gyro-delay-ms (in magnitude)",
+                d.abs(),
+                limits::DELAY_MS,
+                " ms",
+            )?;
         }
         Ok(())
     }
@@ -550,6 +568,10 @@ impl CalibrateSettings {
             },
             calib,
             search: self.search,
+            timing: TimingChoice {
+                convention: self.gyro_timing,
+                delay_s: self.gyro_delay_ms.map(|d| d * 1e-3),
+            },
         })
     }
 

@@ -9,7 +9,7 @@
 
 use super::apply::{apply_calibration_owned, load_accel, read_json, Applied, ApplyOptions};
 use crate::error::{Error, Result};
-use crate::imu::ImuLog;
+use crate::imu::{GyroLag, ImuLog};
 use crate::model::{ErrorModel, ModelError};
 use crate::session::{parse_sections, read_sections, AccelModel, Section};
 use std::path::PathBuf;
@@ -83,6 +83,12 @@ impl Params {
         })
     }
 
+    /// The gyro timing of its `gyro_timing` block (gyrocomp's own when absent: a file
+    /// written before the block existed, or by hand).
+    pub fn timing(&self) -> Result<GyroLag> {
+        timing_block(&self.doc, &self.source.name())
+    }
+
     /// The accelerometer model of its `accel` block (`None` when absent or null).
     pub fn accel(&self) -> Result<Option<AccelModel>> {
         match &self.source {
@@ -90,6 +96,28 @@ impl Params {
             Source::Text { name, .. } => accel_block(&self.doc, name),
         }
     }
+}
+
+/// The `gyro_timing` block of a document named `name` ([`Params::timing`]).
+pub fn timing_block(doc: &serde_json::Value, name: &str) -> Result<GyroLag> {
+    let Some(block) = doc.get("gyro_timing").filter(|b| !b.is_null()) else {
+        return Ok(GyroLag::NONE);
+    };
+    let t: GyroLag = serde_json::from_value(block.clone()).map_err(|e| {
+        Error::bad_input(format!(
+            "{name}: gyro_timing is not a timing (`convention`: leading, trailing or \
+             centred; `delay_s`: a number): {e}"
+        ))
+    })?;
+    let (lo, hi) = super::settings::limits::DELAY_MS;
+    if !(t.delay_s.is_finite() && (lo..=hi).contains(&(t.delay_s.abs() * 1e3))) {
+        return Err(Error::bad_input(format!(
+            "{name}: gyro_timing.delay_s = {} is no gyro's delay (at most {} s in magnitude)",
+            t.delay_s,
+            hi * 1e-3
+        )));
+    }
+    Ok(t)
 }
 
 /// The `accel` block of a document named `name` (as [`load_accel`] reads a file's).
@@ -133,7 +161,11 @@ pub fn apply_setup(
 /// and the Python package's `compensate` and `survey` use.
 pub fn apply_params(raw: ImuLog, params: Option<&Params>, opts: &ApplyOptions) -> Result<Applied> {
     let (model, accel) = apply_setup(params, opts)?;
-    apply_calibration_owned(raw, &model, accel.as_ref(), opts)
+    let opts = ApplyOptions {
+        timing: params.map(Params::timing).transpose()?.unwrap_or_default(),
+        ..opts.clone()
+    };
+    apply_calibration_owned(raw, &model, accel.as_ref(), &opts)
 }
 
 #[cfg(test)]

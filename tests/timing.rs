@@ -1,0 +1,132 @@
+//! When a gyro sample was taken (docs/design.md §2): logs simulated in each convention
+//! (leading, centred, trailing) with a group delay are calibrated on the paper's
+//! objective with the lag fitted, and the fit must find the simulated lag and do as well
+//! as a calibration told the true timing.
+//!
+//! Tolerances: the lag within three of its standard errors (the simulators' rates are
+//! exact per-step means, their delays linear between samples, so the lag is exact up to
+//! the noise), and within 0.5 ms for a 5 ms delay at 100 and 200 Hz (the issue's bar;
+//! at 50 Hz the standard error alone is near 0.8 ms); Q no worse than the calibration told the truth by
+//! more than half of that calibration's own error and 5e-5 (the lag's own scatter moves
+//! Q a little); the lag is applied only where it is not 0.
+
+use gyrocomp::calibrate::MethodKind;
+use gyrocomp::imu::GyroTiming;
+use gyrocomp::pipeline::{
+    calibrate_with_settings_owned, CalibrateSettings, ObjectiveChoice, RealCalibration,
+};
+use gyrocomp::sim::multiaxis::{simulate, MultiaxisParams};
+use gyrocomp::sim::output::SimOutput;
+
+fn eq5_lm() -> CalibrateSettings {
+    CalibrateSettings {
+        objective: ObjectiveChoice::Gravity,
+        method: MethodKind::Lm,
+        ..CalibrateSettings::default()
+    }
+}
+
+fn session(seed: u64, rate_hz: f64, timing: GyroTiming, delay_ms: f64) -> SimOutput {
+    let mut p = MultiaxisParams {
+        rate_hz,
+        rot_rate_deg_s: 70.0,
+        ..MultiaxisParams::default()
+    };
+    p.tool.gyro_timing = timing;
+    p.tool.gyro_delay_ms = delay_ms;
+    p.tool.arw_deg_rt_h = Some(0.6);
+    simulate(&p, seed).expect("the session simulates")
+}
+
+fn max_dq(r: &RealCalibration, sim: &SimOutput) -> f64 {
+    let q = r.calibration.model.to_q();
+    q.iter()
+        .zip(&sim.truth.q)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_lag_of_every_convention_and_delay_is_found_and_applied() {
+    let cases = [
+        (31, 100.0, GyroTiming::Leading, 0.0),
+        (32, 100.0, GyroTiming::Trailing, 0.0),
+        (33, 50.0, GyroTiming::Centred, 0.0),
+        (34, 100.0, GyroTiming::Leading, 5.0),
+        (35, 200.0, GyroTiming::Trailing, 5.0),
+        (36, 50.0, GyroTiming::Centred, 2.5),
+    ];
+    for (seed, rate, timing, delay_ms) in cases {
+        let sim = session(seed, rate, timing, delay_ms);
+        let truth = timing.lag_steps() / rate + delay_ms * 1e-3;
+        let (fitted, _) =
+            calibrate_with_settings_owned(vec![sim.log.clone()], &eq5_lm(), None).unwrap();
+        let t = fitted.timing.as_ref().expect("eq. 5 reports its timing");
+        let fit = t.fit.as_ref().expect("a moving log's lag is fitted");
+        let err = (fit.lag_s - truth).abs();
+        assert!(
+            err <= 3.0 * fit.se_s.max(1e-5) && (delay_ms != 5.0 || err <= 5e-4),
+            "seed {seed}: lag {:.3} ± {:.3} ms, truth {:.3} ms",
+            fit.lag_s * 1e3,
+            fit.se_s * 1e3,
+            truth * 1e3
+        );
+        if truth == 0.0 {
+            assert_eq!(t.lag_s, 0.0, "seed {seed}: {}", t.reason);
+        } else {
+            assert_eq!(t.lag_s, fit.lag_s, "seed {seed}: {}", t.reason);
+            // a delay of half a step is the centred convention to any log: only the lag
+            // is seen, so the convention is checked where there is no delay
+            if delay_ms == 0.0 {
+                assert_eq!(fit.nearest, timing, "seed {seed}: {}", fit.reading);
+            }
+        }
+        // the calibration told the true timing
+        let told = CalibrateSettings {
+            gyro_timing: timing,
+            gyro_delay_ms: Some(delay_ms),
+            ..eq5_lm()
+        };
+        let (known, _) = calibrate_with_settings_owned(vec![sim.log.clone()], &told, None).unwrap();
+        let (a, b) = (max_dq(&fitted, &sim), max_dq(&known, &sim));
+        eprintln!(
+            "seed {seed} ({rate} Hz, {}, {delay_ms} ms): lag {:.3} ± {:.3} ms (truth {:.3}); \
+             max|dq| {a:.2e} fitted, {b:.2e} told; J {:.4} deg",
+            timing.name(),
+            fit.lag_s * 1e3,
+            fit.se_s * 1e3,
+            truth * 1e3,
+            fitted.calibration.objective.to_degrees()
+        );
+        assert!(
+            a <= 1.5 * b + 5e-5,
+            "seed {seed}: fitted lag max|dq| {a:.2e}, told the truth {b:.2e}"
+        );
+        // and the floor a wrong timing leaves: gyrocomp's convention taken as given
+        if truth > 0.0 {
+            let wrong = CalibrateSettings {
+                gyro_delay_ms: Some(0.0),
+                ..eq5_lm()
+            };
+            let (w, _) =
+                calibrate_with_settings_owned(vec![sim.log.clone()], &wrong, None).unwrap();
+            assert!(
+                w.calibration.objective > 3.0 * fitted.calibration.objective,
+                "seed {seed}: J {:.4} deg with the wrong timing, {:.4} fitted",
+                w.calibration.objective.to_degrees(),
+                fitted.calibration.objective.to_degrees()
+            );
+        }
+    }
+}
+
+#[test]
+fn the_pose_objective_keeps_the_declared_timing_and_says_why() {
+    let sim = session(37, 100.0, GyroTiming::Trailing, 0.0);
+    let (r, doc) =
+        calibrate_with_settings_owned(vec![sim.log], &CalibrateSettings::default(), None).unwrap();
+    let t = r.timing.as_ref().unwrap();
+    assert!(t.fit.is_none() && t.lag_s == 0.0);
+    assert!(t.reason.contains("cannot fit one"), "{}", t.reason);
+    assert_eq!(doc["gyro_timing"]["convention"], "leading");
+}
