@@ -130,3 +130,45 @@ fn the_pose_objective_keeps_the_declared_timing_and_says_why() {
     assert!(t.reason.contains("cannot fit one"), "{}", t.reason);
     assert_eq!(doc["gyro_timing"]["convention"], "leading");
 }
+
+/// Eq. 5's standard errors must cover the true error on logs of every convention (the
+/// lag fitted): white gyro noise only (the bias of a log with bias instability is the
+/// log's own mean bias, which its truth's constant does not hold), six logs, 72
+/// parameters. Tolerance: at least 95 % within three standard errors (a normal error
+/// leaves 0.3 % beyond) and none beyond five. Measured: 70 of 72 within three, the worst
+/// 4.3; before the jackknife (identifiability's `jackknife_blocks`) the same six logs had
+/// 48 of 72 within three and the worst at 14.9.
+#[test]
+fn eq5_standard_errors_cover_the_truth_on_every_convention() {
+    let timings = [
+        GyroTiming::Centred,
+        GyroTiming::Trailing,
+        GyroTiming::Leading,
+    ];
+    let (mut within, mut all, mut worst) = (0, 0, 0.0f64);
+    for seed in 41..=46u64 {
+        let mut p = MultiaxisParams {
+            rot_rate_deg_s: 70.0,
+            ..MultiaxisParams::default()
+        };
+        p.tool.gyro_timing = timings[(seed % 3) as usize];
+        p.tool.arw_deg_rt_h = Some(0.6);
+        p.tool.bias_instability_deg_h = Some(0.0);
+        let sim = simulate(&p, seed).unwrap();
+        let (r, _) = calibrate_with_settings_owned(vec![sim.log], &eq5_lm(), None).unwrap();
+        let id = &r.calibration.identifiability;
+        assert_eq!(id.jackknife_blocks, 16);
+        let q = r.calibration.model.to_q();
+        for (k, (qk, tk)) in q.iter().zip(&sim.truth.q).enumerate() {
+            let se =
+                id.standard_errors[k].unwrap_or_else(|| panic!("seed {seed}: Q{k} undetermined"));
+            let z = (qk - tk).abs() / se;
+            worst = worst.max(z);
+            all += 1;
+            within += usize::from(z < 3.0);
+        }
+    }
+    eprintln!("{within} of {all} within 3 standard errors, worst {worst:.2}");
+    assert!(within as f64 >= 0.95 * all as f64, "{within} of {all}");
+    assert!(worst < 5.0, "worst {worst}");
+}

@@ -51,6 +51,9 @@ pub struct Identifiability {
     /// The residuals' integrated autocorrelation time the standard errors carry (1:
     /// independent residuals).
     pub autocorr_time: f64,
+    /// Blocks of the delete-a-block jackknife that widened the standard errors (0: not
+    /// run, [`jackknife_scaled`]).
+    pub jackknife_blocks: usize,
     /// Per parameter: the marginal standard error in scaled coordinates (infinite when
     /// not determined at all).
     #[serde(skip)]
@@ -93,7 +96,77 @@ pub fn identifiability(
     let tau = residual_correlation_time(obj, &r);
     let mut id = report(&r, &jq, &h, &names, se_limit, nuisance);
     id.inflate(tau);
+    if let Some(jk) = jackknife_scaled(obj, q, att, &h, active) {
+        id.widen(&jk, &h, JACKKNIFE_BLOCKS);
+    }
     id
+}
+
+/// Blocks of eq. 5's delete-a-block jackknife.
+pub const JACKKNIFE_BLOCKS: usize = 16;
+
+/// The delete-a-block jackknife standard errors of Q in scaled coordinates on eq. 5
+/// (`None` with fewer than four epochs a block). The epochs are cut into
+/// [`JACKKNIFE_BLOCKS`] contiguous blocks; the fit without block b is one Gauss-Newton
+/// step from the whole fit, `Δ_b = −(A − A_b)⁺ (g − g_b)` with `A_b = J_bᵀ J_b`,
+/// `g_b = J_bᵀ r_b` (scaled columns, the nuisance unknowns fitted too; the pseudo-inverse
+/// on eigenvalues above 1e-6 of the largest, LM's subspace), and
+/// `var_k = (B − 1)/B Σ_b (Δ_bk − Δ̄_k)²` (Efron's jackknife). Residuals correlated over
+/// a block or more (a wandering bias, a random walk of the attitude) widen it where the
+/// autocorrelation time of a short log does not see them.
+pub fn jackknife_scaled(
+    obj: &Objective,
+    q: &[f64; NQ],
+    att: &[f64; NNUIS],
+    h: &[f64],
+    active: &[usize],
+) -> Option<Vec<f64>> {
+    let b = JACKKNIFE_BLOCKS;
+    if obj.poses().is_some() || obj.epochs().len() < 4 * b {
+        return None;
+    }
+    let mut cols: Vec<usize> = (0..NQ).collect();
+    cols.extend(active.iter().map(|&k| NQ + k));
+    let scale: Vec<f64> = cols
+        .iter()
+        .map(|&c| if c < NQ { h[c] } else { NUIS_SCALE })
+        .collect();
+    let parts = obj.block_normals(q, att, &cols, &scale, b);
+    let p = cols.len();
+    let mut a = DMatrix::<f64>::zeros(p, p);
+    let mut g = nalgebra::DVector::<f64>::zeros(p);
+    for (ab, gb) in &parts {
+        a += ab;
+        g += gb;
+    }
+    let mut deltas: Vec<Vec<f64>> = Vec::with_capacity(b);
+    for (ab, gb) in &parts {
+        let m = &a - ab;
+        let eig = SymmetricEigen::new(m);
+        let lmax = eig.eigenvalues.iter().copied().fold(0.0, f64::max);
+        if !(lmax > 0.0 && lmax.is_finite()) {
+            return None;
+        }
+        let rhs = -(&g - gb);
+        let mut d = nalgebra::DVector::<f64>::zeros(p);
+        for (i, &l) in eig.eigenvalues.iter().enumerate() {
+            if l > 1e-6 * lmax {
+                let v = eig.eigenvectors.column(i);
+                d += v * (v.dot(&rhs) / l);
+            }
+        }
+        deltas.push(d.iter().take(NQ).copied().collect());
+    }
+    let bf = b as f64;
+    Some(
+        (0..NQ)
+            .map(|k| {
+                let mean = deltas.iter().map(|d| d[k]).sum::<f64>() / bf;
+                let ss = deltas.iter().map(|d| (d[k] - mean).powi(2)).sum::<f64>();
+                ((bf - 1.0) / bf * ss).sqrt()
+            })
+            .collect(),
+    )
 }
 
 /// The identifiability report of a residual vector `r` and its Jacobian `jq` in scaled
@@ -173,6 +246,7 @@ pub fn report(
         residual_rms: (sigma2 * dof as f64 / m.max(1) as f64).sqrt(),
         with_nuisance,
         autocorr_time: 1.0,
+        jackknife_blocks: 0,
         scaled_standard_errors: marginal,
         names: names.iter().map(|n| n.to_string()).collect(),
     }
@@ -223,6 +297,23 @@ fn residual_correlation_time(obj: &Objective, r: &[f64]) -> f64 {
 }
 
 impl Identifiability {
+    /// Widen each parameter's standard error to at least `jk` (scaled coordinates, the
+    /// jackknife's, [`jackknife_scaled`]; `h` the half-widths), and re-judge it.
+    pub fn widen(&mut self, jk: &[f64], h: &[f64], blocks: usize) {
+        self.jackknife_blocks = blocks;
+        let mut poorly = Vec::new();
+        for k in 0..self.scaled_standard_errors.len().min(jk.len()) {
+            let scaled = self.scaled_standard_errors[k].max(jk[k]);
+            self.scaled_standard_errors[k] = scaled;
+            self.determined[k] = scaled <= self.se_limit;
+            self.standard_errors[k] = self.determined[k].then(|| scaled * h[k]);
+            if !self.determined[k] {
+                poorly.push(self.names[k].clone());
+            }
+        }
+        self.poorly_determined = poorly;
+    }
+
     /// Scale every standard error by `sqrt(tau)` for residuals correlated over `tau`
     /// samples (their integrated autocorrelation time), and re-judge them.
     pub fn inflate(&mut self, tau: f64) {

@@ -213,6 +213,49 @@ impl Track {
         });
     }
 
+    /// The normal equations of `blocks` contiguous blocks of epochs on the columns
+    /// `cols` (of Q's 12 and the nuisance unknowns after them), each column scaled by
+    /// `scale`: per block `(J_bᵀ J_b, J_bᵀ r_b)` in one pass, no Jacobian held. Epoch m is in
+    /// block `m · blocks / epochs`.
+    pub fn block_normals(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        cols: &[usize],
+        scale: &[f64],
+        blocks: usize,
+    ) -> Vec<(DMatrix<f64>, nalgebra::DVector<f64>)> {
+        let p = cols.len();
+        let blocks = blocks.max(1);
+        let ne = self.epochs.len().max(1);
+        let nuisance = cols.iter().any(|&c| c >= NQ);
+        let mut out = vec![(DMatrix::zeros(p, p), nalgebra::DVector::zeros(p)); blocks];
+        let mut row = 0usize;
+        let mut d = vec![0.0; p];
+        self.for_each_row(q, n, nuisance, |rv, dr| {
+            let b = ((row / 3) * blocks / ne).min(blocks - 1);
+            row += 1;
+            for (i, &c) in cols.iter().enumerate() {
+                d[i] = dr[c] * scale[i];
+            }
+            let (a, g) = &mut out[b];
+            for i in 0..p {
+                g[i] += d[i] * rv;
+                for k in 0..=i {
+                    a[(i, k)] += d[i] * d[k];
+                }
+            }
+        });
+        for (a, _) in &mut out {
+            for i in 0..p {
+                for k in 0..i {
+                    a[(k, i)] = a[(i, k)];
+                }
+            }
+        }
+        out
+    }
+
     /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.
     pub fn residuals(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> Vec<f64> {
         let sums = self.epoch_sums(q, self.perturbed_q0([n[0], n[1]]));

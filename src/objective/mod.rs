@@ -283,6 +283,18 @@ impl Objective {
         self.track().residuals(q, n)
     }
 
+    /// Per-block normal equations of the residuals ([`Track::block_normals`]).
+    pub fn block_normals(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        cols: &[usize],
+        scale: &[f64],
+        blocks: usize,
+    ) -> Vec<(DMatrix<f64>, nalgebra::DVector<f64>)> {
+        self.track().block_normals(q, n, cols, scale, blocks)
+    }
+
     /// J (rad) of one candidate with nuisance values `n` (straightforward path).
     pub fn eval_with_nuisance(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> f64 {
         self.track().eval_with_nuisance(q, n)
