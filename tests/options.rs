@@ -173,7 +173,11 @@ fn absurd_option_values_give_exit_2_or_a_result_never_a_crash() {
                     break;
                 };
                 let (code, err) = run(args, dir);
-                let fine = matches!(code, Some(0) | Some(2)) && !err.contains("panicked");
+                // a message speaks in the user's options and units, never in the code's
+                // names (`StaticOptions::window_s`)
+                let fine = matches!(code, Some(0) | Some(2))
+                    && !err.contains("panicked")
+                    && !err.contains("::");
                 if code == Some(0) {
                     accepted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     if std::env::var_os("SHOW_ACCEPTED").is_some() {

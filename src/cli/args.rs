@@ -435,8 +435,9 @@ pub struct CalibrateCmd {
     #[arg(long, value_enum, default_value = "leading")]
     pub gyro_timing: GyroTiming,
     /// The gyro's delay behind the accelerometer beyond its convention, ms [default:
-    /// fitted on the paper's objective where the log moves, applied only when the log's
-    /// last third shows it helps; params.json's `gyro_timing` says what was found]
+    /// fitted on the paper's objective where the log moves, applied only when the part of
+    /// the log the fit did not see shows it helps; params.json's `gyro_timing` says what
+    /// was found]
     #[arg(long, allow_negative_numbers = true)]
     pub gyro_delay_ms: Option<f64>,
     /// Output params.json.

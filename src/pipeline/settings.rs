@@ -500,7 +500,10 @@ impl Default for CalibrateSettings {
 /// Local gravity from `gravity`, else from `latitude` (normal gravity), else 9.80665.
 pub fn local_gravity(gravity: Option<f64>, latitude: Option<f64>) -> Result<f64> {
     match (gravity, latitude) {
-        (Some(g), _) => Ok(g),
+        (Some(g), _) => {
+            within("--gravity", g, limits::GRAVITY_M_S2, " m/s^2")?;
+            Ok(g)
+        }
         (None, Some(lat)) => Ok(normal_gravity(lat)?),
         (None, None) => Ok(G0),
     }
