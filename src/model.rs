@@ -175,18 +175,42 @@ impl ErrorModel {
             q: Some(self.to_q().to_vec()),
             g_rad_s_per_g: g,
             g_deg_s_per_g: g.map(|g| g.map(|r| r.map(f64::to_degrees))),
+            ..ModelJson::default()
         }
     }
 
     /// Read the model from any JSON object holding `P` and `bias_rad_s`, or `q`; other
     /// fields are ignored (so both `truth.json` and a `calibrate` result work).
     pub fn from_json_str(text: &str) -> Result<Self, ModelError> {
-        let j: ModelJson = serde_json::from_str(text).map_err(|e| ModelError::Json {
-            line: e.line(),
-            column: e.column(),
-            msg: e.to_string(),
+        let j: ModelJson = serde_json::from_str(text).map_err(|e| {
+            // an imu_tk .calib (numbers, no braces) is not JSON at all
+            let numbers = text
+                .trim_start()
+                .starts_with(|c: char| c.is_ascii_digit() || c == '-');
+            ModelError::Json {
+                line: e.line(),
+                column: e.column(),
+                msg: if numbers {
+                    "not a params.json but plain numbers (an imu_tk .calib?): convert it \
+                     with `gyrocomp import FILE --format imu_tk [--accel ACC.calib] --out \
+                     params.json`"
+                        .into()
+                } else {
+                    // serde names the Rust type it wanted; the user wants the file's shape
+                    e.to_string()
+                        .replace("struct ModelJson", "a params.json object")
+                },
+            }
         })?;
-        j.model()
+        j.model().map_err(|e| match e {
+            ModelError::Shape(m) if j.k_g.is_some() || j.cal_type.is_some() => {
+                ModelError::Shape(format!(
+                    "{m}; this is an imucal calibration: convert it with `gyrocomp import \
+                     FILE --format imucal --out params.json`"
+                ))
+            }
+            e => e,
+        })
     }
 
     /// Read the model from a JSON file (see [`ErrorModel::from_json_str`]).
@@ -216,6 +240,12 @@ pub struct ModelJson {
     /// Bias, deg/h (informative; ignored on reading).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bias_deg_h: Option<[f64; 3]>,
+    /// imucal's gyro gain (only to recognise an imucal file given as params).
+    #[serde(rename = "K_g", default, skip_serializing)]
+    pub k_g: Option<serde_json::Value>,
+    /// imucal's calibration type (the same).
+    #[serde(default, skip_serializing)]
+    pub cal_type: Option<serde_json::Value>,
     /// The 12-vector Q.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub q: Option<Vec<f64>>,
@@ -375,6 +405,23 @@ impl ModelError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn another_tools_calibration_given_as_params_says_how_to_import_it() {
+        let imucal = r#"{"K_g": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "b_g": [0, 0, 0],
+            "cal_type": "Ferraris"}"#;
+        let e = ErrorModel::from_json_str(imucal).unwrap_err().to_string();
+        assert!(e.contains("gyrocomp import FILE --format imucal"), "{e}");
+        let imu_tk = "1.0 0.0 0.0\n0.0 1.0 0.0\n0.0 0.0 1.0\n\n1 1 1\n";
+        let e = ErrorModel::from_json_str(imu_tk).unwrap_err().to_string();
+        assert!(e.contains("--format imu_tk"), "{e}");
+        // JSON of another shape: serde's message without the Rust type's name
+        let e = ErrorModel::from_json_str("true").unwrap_err().to_string();
+        assert!(
+            !e.contains("ModelJson") && e.contains("a params.json object"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn q_round_trip_and_order() {

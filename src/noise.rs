@@ -138,6 +138,7 @@ pub fn analyse(log: &ImuLog) -> NoiseReport {
         warnings: uniformity_warning(log)
             .into_iter()
             .chain(rest_warning(log))
+            .chain(unit_warning(log))
             .collect(),
     }
 }
@@ -153,6 +154,29 @@ fn rest_warning(log: &ImuLog) -> Option<String> {
              Allan deviation of motion is not the sensor's noise (use --start-s/--end-s on a \
              static stretch)",
             100.0 * rep.static_fraction
+        )
+    })
+}
+
+/// A gyro at rest reads its bias (hobby boards: a few deg/s) and the Earth rate; a mean
+/// rate beyond this, deg/s, on a log read as rad/s is a unit error or a turning tool.
+pub const REST_RATE_LIMIT_DEG_S: f64 = 20.0;
+
+/// A warning when the mean gyro rate is more than a gyro at rest reads
+/// ([`REST_RATE_LIMIT_DEG_S`]): the columns are likely in deg/s read as rad/s (which
+/// makes every noise term 57 times too large), or the log turns.
+fn unit_warning(log: &ImuLog) -> Option<String> {
+    let n = log.len().max(1) as f64;
+    let mean: [f64; 3] = core::array::from_fn(|c| log.gyro.iter().map(|g| g[c]).sum::<f64>() / n);
+    let norm = (mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2])
+        .sqrt()
+        .to_degrees();
+    (norm > REST_RATE_LIMIT_DEG_S).then(|| {
+        format!(
+            "the gyro reads {norm:.1} deg/s on average, more than a gyro at rest reads \
+             (its bias and the Earth rate): if the columns are in deg/s, give --gyro-unit \
+             deg/s (read as rad/s, every noise term is 57 times too large); if the tool \
+             turns, take a static stretch (--start-s/--end-s)"
         )
     })
 }
@@ -234,5 +258,31 @@ impl NoiseReport {
             }
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn still(rate: f64) -> ImuLog {
+        let mut log = ImuLog::default();
+        for k in 0..3000 {
+            let e = 1e-4 * (((k * 7919) % 101) as f64 - 50.0) / 50.0;
+            log.t.push(k as f64 * 0.01);
+            log.gyro.push([rate + e, rate - e, rate]);
+            log.accel.push([e, -e, -G0]);
+        }
+        log
+    }
+
+    #[test]
+    fn a_rest_reading_tens_of_deg_s_is_named_as_a_unit_error() {
+        // a hobby board's 1.5 deg/s bias per axis written in deg/s and read as rad/s
+        let w = analyse(&still(1.5)).warnings;
+        assert!(w.iter().any(|w| w.contains("--gyro-unit deg/s")), "{w:?}");
+        // the same bias read right (0.026 rad/s) is a rest
+        let w = analyse(&still(1.5f64.to_radians())).warnings;
+        assert!(!w.iter().any(|w| w.contains("--gyro-unit")), "{w:?}");
     }
 }

@@ -459,9 +459,10 @@ pub(super) fn parse_header(
             file: file.into(),
             line: 1,
             column,
-            what,
+            what: what.into(),
             accepted: accepted_list(role).into(),
             found: found().into(),
+            hint: separator_hint(headers).into(),
         }
     };
     for a in 0..3 {
@@ -487,3 +488,22 @@ pub(super) fn parse_header(
 
 // ---------------------------------------------------------------------------------------
 // Reading
+
+/// A hint for a header that is one cell holding another separator's names (a
+/// spreadsheet's CSV with `;` or tabs), else empty.
+fn separator_hint(headers: &[String]) -> String {
+    let [one] = headers else {
+        return String::new();
+    };
+    match [';', '|']
+        .into_iter()
+        .find(|&c| one.matches(c).count() >= 2)
+    {
+        Some(c) => format!(
+            ". The header is one cell separated by `{c}`: gyrocomp reads `,`-separated files \
+             (or blank-separated ones); save it from the spreadsheet as CSV with `,` between \
+             cells and `.` as the decimal mark"
+        ),
+        None => String::new(),
+    }
+}

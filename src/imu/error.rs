@@ -28,7 +28,7 @@ pub enum ImuError {
     /// A required column is missing from the header.
     #[error(
         "{file}: line {line}: missing required column `{column}` ({what}); accepted names \
-         (case-insensitive): {accepted}; found columns: {found}"
+         (case-insensitive): {accepted}; found columns: {found}{hint}"
     )]
     MissingColumn {
         /// The file.
@@ -37,12 +37,16 @@ pub enum ImuError {
         line: u64,
         /// Canonical name of the missing column, e.g. `gx`.
         column: String,
-        /// What the column holds, e.g. `gyro x`.
-        what: String,
+        /// What the column holds, e.g. `gyro x` (boxed, as the lists: the error stays
+        /// small).
+        what: Box<str>,
         /// The accepted names, comma-separated (boxed: the error stays small).
         accepted: Box<str>,
         /// The header's columns, comma-separated.
         found: Box<str>,
+        /// What to do about it, when the header shows (e.g. another separator); empty
+        /// or a sentence starting with `. `.
+        hint: Box<str>,
     },
 
     /// Two header columns give the same quantity, so the reader cannot choose.

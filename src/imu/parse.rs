@@ -931,10 +931,13 @@ pub const MAX_PREAMBLE: u64 = 32;
 /// `Device,MPU6050`): within the first [`MAX_PREAMBLE`] lines and not all numbers (a
 /// data row without a header is no preamble).
 fn is_preamble(cells: &[String], line: u64) -> bool {
-    line < MAX_PREAMBLE
-        && cells
-            .iter()
-            .any(|c| !c.is_empty() && c.trim().parse::<f64>().is_err())
+    // a cell of numbers joined by another separator (`0.29;0.0013;...`) is data too
+    let numbers = |c: &str| {
+        c.split(|ch: char| ch == ';' || ch == '|' || ch.is_whitespace())
+            .filter(|w| !w.is_empty())
+            .all(|w| w.parse::<f64>().is_ok())
+    };
+    line < MAX_PREAMBLE && cells.iter().any(|c| !c.is_empty() && !numbers(c.trim()))
 }
 
 fn read_header(rdr: &mut csv::Reader<&[u8]>, file: &str) -> Result<Vec<String>, ImuError> {

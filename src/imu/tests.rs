@@ -850,3 +850,22 @@ fn a_short_last_number_from_a_round_trip_writer_is_taken_as_written() {
 fn decimals_of(s: &str) -> Option<usize> {
     super::parse::decimals_for_tests(s.as_bytes())
 }
+
+#[test]
+fn a_semicolon_separated_file_is_named_at_its_header_with_what_to_do() {
+    let text = good_text(20).replace(',', ";");
+    for r in read_every_way(&text) {
+        let e = r.unwrap_err();
+        let m = e.to_string();
+        assert!(matches!(&e, ImuError::MissingColumn { line: 1, .. }), "{m}");
+        assert!(
+            m.contains("separated by `;`") && m.contains("`.` as the decimal mark"),
+            "{m}"
+        );
+    }
+    // a comma file's missing column says nothing of separators
+    let e = read(&good_text(20).replace("gx", "gq"))
+        .unwrap_err()
+        .to_string();
+    assert!(!e.contains("separated by"), "{e}");
+}
