@@ -309,12 +309,16 @@ pub fn summarise_real(r: &RealCalibration, first: &str) {
         let p = cal.model.p_rows();
         let b = cal.model.bias_deg_h();
         for row in 0..3 {
+            let n = row + 1;
             eprintln!(
-                "  P[{row}] = [{:+.6} {:+.6} {:+.6}]   b[{row}] = {:+.4} deg/s",
+                "  P{n}1 P{n}2 P{n}3 = [{:+.6} {:+.6} {:+.6}]   b{} = {:+.4} deg/s ({:+.1} \
+                 deg/h)",
                 p[row][0],
                 p[row][1],
                 p[row][2],
-                b[row] / 3600.0
+                ["x", "y", "z"][row],
+                b[row] / 3600.0,
+                b[row]
             );
         }
         if let Some(g) = cal.model.g_sens {

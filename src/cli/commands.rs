@@ -126,14 +126,19 @@ pub fn summarise(cal: &Calibration, log_name: &str) {
     let det = |k: usize| id.determined.get(k).copied().unwrap_or(false);
     let mark = |k: usize| if det(k) { ' ' } else { '*' };
     for r in 0..3 {
+        // the entries named as params.json and the warnings name them (P11..P33, bx..bz)
+        let n = r + 1;
         eprintln!(
-            "  P[{r}] = [{:+.6}{} {:+.6}{} {:+.6}{}]   b[{r}] = {:+.3} deg/h{}",
+            "  P{n}1 P{n}2 P{n}3 = [{:+.6}{} {:+.6}{} {:+.6}{}]   b{} = {:+.4} deg/s ({:+.1} \
+             deg/h){}",
             p[r][0],
             mark(3 * r),
             p[r][1],
             mark(3 * r + 1),
             p[r][2],
             mark(3 * r + 2),
+            ["x", "y", "z"][r],
+            b[r] / 3600.0,
             b[r],
             mark(9 + r)
         );
