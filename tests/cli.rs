@@ -1082,3 +1082,27 @@ fn a_gyro_in_the_wrong_unit_is_refused_with_the_unit_to_give() {
         assert!(!p.exists(), "nothing written");
     }
 }
+
+#[test]
+fn the_summary_counts_the_warnings_it_prints() {
+    // the eq. 5 path adds its identifiability warning to the run's own (a turntable
+    // determines 3 of 12); the pose path prints only the run's
+    let d = tmp();
+    for (scenario, extra) in [("turntable", &[][..]), ("handheld", &["--poses", "8"][..])] {
+        let sim = simulate(d.path(), scenario, 3, extra);
+        let out = d.path().join(format!("{scenario}.json"));
+        let o = ok(&["calibrate", s(&sim.join("imu.csv")), "--out", s(&out)]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        let printed = err.lines().filter(|l| l.starts_with("warning: ")).count();
+        let said = if err.contains(". No warning.") {
+            0
+        } else {
+            let k = err.find(" warning(s) at the end").expect("a count");
+            let head = &err[..k];
+            head[head.rfind(' ').map_or(0, |i| i + 1)..]
+                .parse::<usize>()
+                .expect("a number")
+        };
+        assert_eq!(said, printed, "{scenario}:\n{err}");
+    }
+}

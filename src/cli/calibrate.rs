@@ -226,7 +226,10 @@ fn in_short(r: &RealCalibration) -> String {
     if first.is_some_and(|l| l.accel.get("norm_after").is_some()) {
         s.push_str("; the accelerometer was calibrated first");
     }
-    let n = r.warnings.len();
+    // the eq. 5 summary adds its own identifiability warning (commands::summarise)
+    let identifiability =
+        r.objective == ObjectiveKind::Gravity && r.calibration.identifiability.identifiable < 12;
+    let n = r.warnings.len() + usize::from(identifiability);
     s.push_str(&if n == 0 {
         ". No warning.".to_string()
     } else {
