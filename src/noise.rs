@@ -192,21 +192,20 @@ fn num(v: f64) -> String {
 
 /// A warning when the steps are not uniform (more than 1 % from their median).
 fn uniformity_warning(log: &ImuLog) -> Option<String> {
-    let mut steps: Vec<f64> = log.t.windows(2).map(|w| w[1] - w[0]).collect();
-    if steps.is_empty() {
+    if log.len() < 2 {
         return None;
     }
-    let mid = steps.len() / 2;
-    let med = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let off = steps
-        .iter()
-        .filter(|s| (**s - med).abs() > 0.01 * med)
+    let med = crate::imu::median_step(&log.t);
+    let off = log
+        .t
+        .windows(2)
+        .filter(|w| (w[1] - w[0] - med).abs() > 0.01 * med)
         .count();
     (off > 0).then(|| {
         format!(
             "{off} of {} time steps differ from the median {med:.6} s by more than 1 %: \
              the Allan deviation assumes uniform sampling (at the mean rate {:.4} Hz)",
-            steps.len(),
+            log.len() - 1,
             log.rate_hz()
         )
     })

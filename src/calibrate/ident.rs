@@ -301,17 +301,27 @@ impl Identifiability {
     /// jackknife's, [`jackknife_scaled`]; `h` the half-widths), and re-judge it.
     pub fn widen(&mut self, jk: &[f64], h: &[f64], blocks: usize) {
         self.jackknife_blocks = blocks;
-        let mut poorly = Vec::new();
         for k in 0..self.scaled_standard_errors.len().min(jk.len()) {
             let scaled = self.scaled_standard_errors[k].max(jk[k]);
-            self.scaled_standard_errors[k] = scaled;
-            self.determined[k] = scaled <= self.se_limit;
-            self.standard_errors[k] = self.determined[k].then(|| scaled * h[k]);
-            if !self.determined[k] {
-                poorly.push(self.names[k].clone());
-            }
+            self.judge(k, scaled, scaled * h[k]);
         }
-        self.poorly_determined = poorly;
+        self.list_poorly_determined();
+    }
+
+    /// Parameter `k`'s scaled standard error is now `scaled`, `natural` in its own unit:
+    /// determined when `scaled` is within the limit (and only then given a value).
+    fn judge(&mut self, k: usize, scaled: f64, natural: f64) {
+        self.scaled_standard_errors[k] = scaled;
+        self.determined[k] = scaled <= self.se_limit;
+        self.standard_errors[k] = self.determined[k].then_some(natural);
+    }
+
+    /// `poorly_determined` from `determined`.
+    fn list_poorly_determined(&mut self) {
+        self.poorly_determined = (0..self.determined.len())
+            .filter(|&k| !self.determined[k])
+            .map(|k| self.names[k].clone())
+            .collect();
     }
 
     /// Scale every standard error by `sqrt(tau)` for residuals correlated over `tau`
@@ -327,21 +337,13 @@ impl Identifiability {
             .iter()
             .filter(|se| **se <= self.se_limit)
             .count();
-        let mut poorly = Vec::new();
-        for (k, se) in self.standard_errors.iter_mut().enumerate() {
-            // a stored SE is natural units; its scaled value is marginal / half-width
-            if let Some(v) = se {
-                *v *= f;
-            }
-            let scaled = self.scaled_standard_errors[k] * f;
-            self.scaled_standard_errors[k] = scaled;
-            self.determined[k] = scaled <= self.se_limit;
-            if !self.determined[k] {
-                *se = None;
-                poorly.push(self.names[k].clone());
-            }
+        for k in 0..self.standard_errors.len() {
+            // a stored SE is natural units (none when undetermined, which widening by
+            // f >= 1 keeps undetermined)
+            let natural = self.standard_errors[k].map_or(f64::NAN, |v| v * f);
+            self.judge(k, self.scaled_standard_errors[k] * f, natural);
         }
-        self.poorly_determined = poorly;
+        self.list_poorly_determined();
     }
 }
 

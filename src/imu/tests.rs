@@ -15,21 +15,35 @@ fn opts() -> ReadOptions {
     ReadOptions::default()
 }
 
-/// A valid canonical log as text: `n` rows at 100 Hz, level and static-ish.
+/// A valid canonical log as text: `n` rows at 100 Hz, level and static-ish, each number
+/// written as the shortest round trip.
 fn good_text(n: usize) -> String {
+    rows_text(n, None)
+}
+
+/// [`good_text`]'s rows with every number written with `decimals` decimals (a fixed-point
+/// writer's `%.6f`), or as the shortest round trip (`None`).
+fn rows_text(n: usize, decimals: Option<usize>) -> String {
     let mut s = String::from("t,gx,gy,gz,ax,ay,az\n");
     for k in 0..n {
         let t = k as f64 / 100.0;
-        let _ = writeln!(
-            s,
-            "{t},{},{},{},{},{},{}",
+        let row = [
+            t,
             0.01 * (k as f64).sin(),
             -0.002,
             2.5,
             0.01,
             -0.02,
-            -9.80665
-        );
+            -9.80665,
+        ];
+        let cells: Vec<String> = row
+            .iter()
+            .map(|v| match decimals {
+                Some(d) => format!("{v:.d$}"),
+                None => format!("{v}"),
+            })
+            .collect();
+        let _ = writeln!(s, "{}", cells.join(","));
     }
     s
 }
@@ -779,25 +793,6 @@ fn a_preamble_of_key_value_lines_before_the_header_is_skipped_on_both_paths() {
     assert!(e.contains("line 1: missing required column"), "{e}");
 }
 
-/// A fixed-point log of `n` rows (`%.6f` in every cell) ending in a newline.
-fn fixed_text(n: usize) -> String {
-    let mut s = String::from("t,gx,gy,gz,ax,ay,az\n");
-    for k in 0..n {
-        let t = k as f64 / 100.0;
-        let _ = writeln!(
-            s,
-            "{t:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
-            0.01 * (k as f64).sin(),
-            -0.002,
-            0.003,
-            0.05,
-            -0.04,
-            -9.80665 - 0.001 * k as f64
-        );
-    }
-    s
-}
-
 /// The three text paths (streaming, block by block, the csv crate) on one text.
 fn read_every_way(text: &str) -> [Result<ImuLog, ImuError>; 3] {
     [
@@ -809,7 +804,7 @@ fn read_every_way(text: &str) -> [Result<ImuLog, ImuError>; 3] {
 
 #[test]
 fn a_last_line_cut_while_being_written_is_refused_on_every_path() {
-    let whole = fixed_text(30);
+    let whole = rows_text(30, Some(6));
     // cut inside the last number (`-9.835650` -> `-9.83`) and inside the row (fewer fields)
     let inside_number = &whole[..whole.len() - 4];
     let inside_row = &whole[..whole.len() - 25];

@@ -78,14 +78,11 @@ impl GyroLag {
     }
 }
 
-/// The median step of `t`, s (`NaN` for fewer than two samples).
+/// The median step of `t` (the upper median for an even count), s (`NaN` for fewer than
+/// two samples).
 pub fn median_step(t: &[f64]) -> f64 {
-    if t.len() < 2 {
-        return f64::NAN;
-    }
-    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let mid = d.len() / 2;
-    *d.select_nth_unstable_by(mid, f64::total_cmp).1
+    let n = t.len().saturating_sub(1);
+    crate::stats::upper_median(n, |k| t[k + 1] - t[k]).unwrap_or(f64::NAN)
 }
 
 /// Re-time the gyro of `log` from samples of lag `lag_s` (module docs) into gyrocomp's
