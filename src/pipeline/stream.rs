@@ -119,6 +119,21 @@ pub fn second_pass(
     Ok(())
 }
 
+/// A warning when the params file's gyro timing is not applied: a long log is read chunk
+/// by chunk, and re-timing ([`crate::imu::retime_gyro`]) needs the samples across a
+/// chunk's end, which this path does not carry yet.
+fn timing_warning(opts: &ApplyOptions) -> Option<String> {
+    (!opts.timing.is_none()).then(|| {
+        format!(
+            "timing: the params file's gyro timing (the {} convention, a delay of {:.3} ms) \
+             is not applied to a log of more than {WHOLE_LIMIT} samples, read in chunks: \
+             the rates are taken as sample k over [t_k, t_k+1]; split the log to apply it",
+            opts.timing.convention.name(),
+            opts.timing.delay_s * 1e3
+        )
+    })
+}
+
 /// The clock's lines as [`super::apply`] gives them (`clock: ...`).
 pub fn clock_warnings(clock: &ClockReport) -> Vec<String> {
     clock
@@ -165,7 +180,9 @@ pub fn compensate_long(
         return Err(e);
     }
     written.map_err(|e| Error::io(out, "cannot write", e))?;
-    Ok((fp.samples, notes, clock_warnings(&fp.clock)))
+    let mut warnings = clock_warnings(&fp.clock);
+    warnings.extend(timing_warning(opts));
+    Ok((fp.samples, notes, warnings))
 }
 
 /// `survey` (by time) of a long log (module docs): the stations, the notes and the
@@ -202,7 +219,10 @@ pub fn survey_long(
         stations,
         t0,
         notes,
-        warnings: clock_warnings(&fp.clock),
+        warnings: clock_warnings(&fp.clock)
+            .into_iter()
+            .chain(timing_warning(opts))
+            .collect(),
     })
 }
 
