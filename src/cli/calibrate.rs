@@ -4,6 +4,7 @@
 use super::args::{CalibrateAccelCmd, CalibrateCmd};
 use super::commands::{summarise, with_threads};
 use super::progress::Progress;
+use crate::calibrate::pose_fit::Family;
 use crate::error::{Error, Result};
 use crate::fsio::write_atomic;
 use crate::imu::ImuLog;
@@ -163,21 +164,32 @@ fn in_short(r: &RealCalibration) -> String {
     ) {
         (Some(p), Some((raw, cal))) => {
             s.push_str(&format!(
-                "the gyro was calibrated with {} from its rests and rotations; at rest it now \
-                 reads {:.4} deg/s at most (raw {:.4})",
+                "the gyro was calibrated with {} from its rests and rotations; on the data it \
+                 was fitted on, at rest it now reads {:.4} deg/s at most (raw {:.4})",
                 p.family.name(),
                 cal.max_static_deg_s,
                 raw.max_static_deg_s
             ));
             if let (Some(a), Some(b)) = (raw.worst_turn_error_pct, cal.worst_turn_error_pct) {
                 s.push_str(&format!(
-                    ", and its known turns are {b:.4} % off (raw {a:.2} %)"
+                    ", its known turns are {b:.4} % off (raw {a:.2} %)"
                 ));
             }
             s.push_str(&format!(
-                "; pose to pose it carries gravity to {:.3} deg RMS (raw {:.3})",
+                " and pose to pose it carries gravity to {:.3} deg RMS (raw {:.3})",
                 cal.pose_rms_deg, raw.pose_rms_deg
             ));
+            // the number to judge it by: the chosen family on the blocks held out of its fit
+            let held = p.check.as_ref().and_then(|c| {
+                let of = |f| c.scores.iter().find(|s| s.family == f);
+                of(p.family).zip(of(Family::Nominal))
+            });
+            if let Some((h, n)) = held {
+                s.push_str(&format!(
+                    "; on blocks held out of the fit, {:.3} deg RMS (raw {:.3})",
+                    h.transition_rms_deg, n.transition_rms_deg
+                ));
+            }
         }
         _ => {
             let c = &r.calibration;
@@ -277,13 +289,13 @@ pub fn summarise_real(r: &RealCalibration, first: &str) {
                     .unwrap_or_default()
             };
             eprintln!(
-                "  pose to pose: raw {:.3} deg RMS, largest static rate {:.4} deg/s{}",
+                "  pose to pose (in-sample): raw {:.3} deg RMS, largest static rate {:.4} deg/s{}",
                 raw.pose_rms_deg,
                 raw.max_static_deg_s,
                 turns(raw)
             );
             eprintln!(
-                "  calibrated:   {:.3} deg RMS, largest static rate {:.4} deg/s{}",
+                "  calibrated (in-sample):   {:.3} deg RMS, largest static rate {:.4} deg/s{}",
                 cal.pose_rms_deg,
                 cal.max_static_deg_s,
                 turns(cal)

@@ -132,7 +132,8 @@ pub fn method_series(m: MethodKind, name: &str, points: Vec<(f64, f64)>, style: 
 
 /// Convergence: best objective (deg, log axis) vs iteration and vs evaluations (log
 /// axis); the median over runs with the min-max band for the metaheuristics, the final
-/// value of the LM methods as horizontal lines (LM's from the evaluations it took).
+/// value of the LM methods as horizontal lines vs iteration, and vs evaluations as a
+/// marker at the evaluations each took (LM's line from there on).
 pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
     let mut by_iter = Panel {
         title: "vs iteration".into(),
@@ -174,10 +175,11 @@ pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
         }
     }
     for (m, f, e) in finals {
+        // the values in the names: the two lines often nearly coincide
         let name = if m == MethodKind::Lm {
-            format!("LM final ({e:.0} residual evaluations)")
+            format!("LM final, J {f:.4} deg ({e:.0} residual evaluations)")
         } else {
-            "IMOA+LM final (median)".to_string()
+            format!("IMOA+LM final, J {f:.4} deg (median over runs)")
         };
         by_iter.series.push(method_series(
             m,
@@ -185,37 +187,28 @@ pub fn convergence_figure(title: &str, all: &[MethodRuns]) -> Figure {
             vec![(0.0, f), (max_iter, f)],
             Style::Line,
         ));
-        let from = if m == MethodKind::Lm {
-            e.max(1.0)
-        } else {
-            by_eval_start(&by_eval)
-        };
-        by_eval.series.push(method_series(
-            m,
-            &name,
-            vec![(from, f), (max_eval.max(e), f)],
-            Style::Line,
-        ));
         if m == MethodKind::Lm {
-            // where LM got there: its evaluations
-            by_eval
-                .series
-                .push(method_series(m, "", vec![(e.max(1.0), f)], Style::Points));
+            by_eval.series.push(method_series(
+                m,
+                &name,
+                vec![(e.max(1.0), f), (max_eval.max(e), f)],
+                Style::Line,
+            ));
         }
+        // where each got there: its evaluation count (IMOA+LM's includes IMOA's search)
+        by_eval.series.push(
+            method_series(
+                m,
+                &format!("{} converged (at its evaluation count)", label(m)),
+                vec![(e.max(1.0), f)],
+                Style::Points,
+            )
+            .with_marker(marker(m).0, marker(m).1 + 2),
+        );
     }
     let mut fig = Figure::new(title, vec![by_iter, by_eval]).with_shared_legend();
     fig.row_height = 400;
     fig
-}
-
-/// The first evaluation count drawn in the panel (where a line across it starts).
-fn by_eval_start(p: &Panel) -> f64 {
-    p.series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|q| q.0))
-        .filter(|x| *x > 0.0)
-        .fold(f64::INFINITY, f64::min)
-        .min(1e300)
 }
 
 /// A metaheuristic's median best objective (with the min-max band over several runs)

@@ -50,6 +50,17 @@ pub struct DemoOutcome {
     pub report: PathBuf,
 }
 
+/// Table 1's columns on stdout (the report has all 13): what a terminal of 100 columns shows.
+const STDOUT_COLUMNS: [(&str, &str); 7] = [
+    ("method", "method"),
+    ("runs", "runs"),
+    ("inclination RMSE (deg)", "RMSE"),
+    ("held-out RMSE (deg)", "held-out RMSE"),
+    ("time (s)", "time (s)"),
+    ("paper RMSE (deg)", "paper RMSE"),
+    ("paper time (s)", "paper time (s)"),
+];
+
 impl DemoOutcome {
     /// What the command prints on stdout: Table 1, the wall times.
     pub fn text(&self) -> String {
@@ -62,10 +73,11 @@ impl DemoOutcome {
         }
         format!(
             "Table 1: drilling, gyro inclination error over the 30 s stations ({} runs per \
-             method, {} iterations)\n{}\n{}total: {:.1} s\n",
+             method, {} iterations; RMSE in deg; all columns in the report)\n{}\n{}total: \
+             {:.1} s\n",
             self.runs,
             DRILLING_ITERS,
-            self.table1.to_text(),
+            self.table1.select(&STDOUT_COLUMNS).to_text(),
             summary.to_text(),
             self.elapsed_s
         )

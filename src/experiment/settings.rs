@@ -24,7 +24,8 @@ pub struct Settings {
     pub budget: Termination,
     /// The box.
     pub bounds: Bounds,
-    /// Relative singular-value threshold of the identifiability report.
+    /// The identifiability rule: a parameter or direction is determined when its standard
+    /// error (from the log's residual noise) is at most this fraction of its box half-width.
     pub ident_threshold: f64,
     /// The worker threads the user asked for (recorded in the summary; `None` = all).
     pub threads: Option<usize>,
@@ -130,7 +131,9 @@ impl Settings {
              - Population {}, {} iterations{}; box: ±{} on each P entry, ±{} deg/s on each bias \
              (scaled coordinates x = (Q - Q_nominal)/half-width)\n\
              - LM: {} mode, initial roll/pitch {}; IMOA Q_ref (eq. 8): {}; eq. 6: {} reading\n\
-             - Identifiability threshold: singular value > {:.0e} of the largest\n",
+             - Identifiability: a parameter or direction counts as determined when its standard \
+             error, from the log's residual noise, is at most {} of its box half-width \
+             (`--ident-se`)\n",
             self.kinds
                 .iter()
                 .map(|k| k.name())
@@ -148,10 +151,11 @@ impl Settings {
             self.bounds.p_half,
             self.bounds.bias_half_rad_s.to_degrees(),
             format!("{:?}", m.lm.mode).to_lowercase(),
-            if m.lm.attitude {
-                "estimated jointly (with the reference offset)"
-            } else {
-                "fixed"
+            match (m.lm.attitude, m.lm.reference_offset) {
+                (true, true) => "estimated jointly, with a body-frame reference offset",
+                (true, false) => "estimated jointly",
+                (false, true) => "fixed; a body-frame reference offset estimated",
+                (false, false) => "fixed",
             },
             format!("{:?}", m.imoa.reference).to_lowercase(),
             format!("{:?}", m.imoa.params.eq6).to_lowercase(),

@@ -124,18 +124,30 @@ fn drilling_pipeline() {
     assert_eq!(table.rows[0][0], "raw gyro");
     check_outputs(dir.path(), &["fig3_drilling_log", "fig4_inclination_error"]);
     check_figures(drilling::report::figures(&out));
+    // the best is judged on the held-out log, and named with both of its numbers
     let best = out
         .rows
         .iter()
-        .min_by(|a, b| a.rmse_deg.mean.total_cmp(&b.rmse_deg.mean))
+        .min_by(|a, b| {
+            a.held_out_rmse_deg
+                .mean
+                .total_cmp(&b.held_out_rmse_deg.mean)
+        })
         .unwrap();
     check_opening(
         dir.path(),
         &[
-            format!("RMSE from {:.2} deg (raw gyro)", out.raw.rmse_deg),
-            format!("to {:.3} deg", best.rmse_deg.mean),
+            format!(
+                "the best method is {}",
+                crate::experiment::common::label(best.method)
+            ),
+            format!("RMSE {:.3} deg there", best.held_out_rmse_deg.mean),
+            format!("(raw gyro {:.2} deg)", out.raw.held_out_rmse_deg),
+            format!(
+                "itself {:.3} deg (raw {:.2} deg",
+                best.rmse_deg.mean, out.raw.rmse_deg
+            ),
             format!("floor of {:.3} deg", out.truth.rmse_deg),
-            format!("to {:.3} deg.", best.held_out_rmse_deg.mean),
         ],
     );
     let js: serde_json::Value =

@@ -194,6 +194,7 @@ pub fn calibrate_with_settings_owned(
     let opts = settings.pipeline_options(&logs)?;
     opts.calib.check()?;
     let first = logs.first().map(ImuLog::name).unwrap_or_default();
+    let seconds: f64 = logs.iter().map(ImuLog::duration).sum();
     let r = calibrate_owned(logs, &opts, observer)?;
     if !(r.calibration.model.is_finite() && r.calibration.objective.is_finite()) {
         return Err(Error::bad_input(format!(
@@ -207,6 +208,7 @@ pub fn calibrate_with_settings_owned(
              gyro's unit (--gyro-unit) and that the log rests between its moves"
         )));
     }
+    refuse_when_nothing_is_determined(&r, &first, seconds)?;
     let mut r = r;
     let limit = settings.optim.time_limit_s();
     if r.elapsed_s >= limit {
@@ -219,6 +221,31 @@ pub fn calibrate_with_settings_owned(
     doc["log"] = serde_json::json!(first);
     doc["objective_options"] = settings.gravity_objective.to_json();
     Ok((r, doc))
+}
+
+/// A calibration that learned nothing is not written: the paper's objective determined
+/// none of the 12 directions, no static pose gives the bias, and the held-out check did
+/// not fall back to a simpler model (a 10-sample log, say). Writing it would hand the user
+/// the nominal model dressed as a calibration.
+fn refuse_when_nothing_is_determined(r: &RealCalibration, first: &str, seconds: f64) -> Result<()> {
+    let fell_back = r
+        .gravity_check
+        .as_ref()
+        .is_some_and(|g| g.written != gravity::Written::Calibration);
+    let nothing = r.objective == ObjectiveKind::Gravity
+        && r.calibration.identifiability.identifiable == 0
+        && !fell_back
+        && r.logs.iter().all(|l| l.statics.is_empty());
+    if !nothing {
+        return Ok(());
+    }
+    Err(Error::bad_input(format!(
+        "{first}: the log ({seconds:.1} s) determines none of the 12 parameter directions and \
+         has no static pose: there is nothing to calibrate, and nothing was written. A \
+         calibration needs static poses (3 or more for the pose-to-pose objective, each at \
+         least 0.5 s) or turns about a horizontal axis that gravity sees; a multi-axis log \
+         (`gyrocomp simulate multiaxis`) determines all 12"
+    )))
 }
 
 /// params.json's text: the document, pretty-printed.

@@ -37,6 +37,8 @@ pub enum Style {
     Dashed,
     /// Dotted line.
     Dotted,
+    /// Long dashes (a fourth line style beside solid, dashed and dotted).
+    LongDashed,
     /// Markers only.
     Points,
     /// Solid line with markers.
@@ -46,6 +48,16 @@ pub enum Style {
 }
 
 impl Style {
+    /// The dash pattern (on, off) in px; `None` for a solid line.
+    fn dashes(self) -> Option<(u32, u32)> {
+        match self {
+            Style::Dashed | Style::DashedPoints => Some((8, 5)),
+            Style::Dotted => Some((2, 4)),
+            Style::LongDashed => Some((18, 6)),
+            Style::Line | Style::LinePoints | Style::Points => None,
+        }
+    }
+
     fn has_line(self) -> bool {
         !matches!(self, Style::Points)
     }
@@ -669,11 +681,10 @@ fn draw_sample<DB: DrawingBackend>(
     }
     if e.style.has_line() {
         let st = ShapeStyle::from(&c).stroke_width(e.width.clamp(2, 8));
-        let (on, off) = match e.style {
-            Style::Dashed | Style::DashedPoints => (8, 5),
-            Style::Dotted => (2, 4),
-            _ => (w, 0),
-        };
+        let (on, off) = e
+            .style
+            .dashes()
+            .map_or((w, 0), |(on, off)| (on as i32, off as i32));
         let mut x0 = x;
         while x0 < x + w {
             let x1 = (x0 + on).min(x + w);
@@ -1083,17 +1094,14 @@ where
     // markers stay opaque (the opacity is for lines lying under others)
     let mc = rgba(s.color, 1.0);
     for seg in segments(&s.points, lx, ly) {
-        match s.style {
-            Style::Line | Style::LinePoints => chart
+        match (s.style.has_line(), s.style.dashes()) {
+            (false, _) => Ok(()),
+            (true, None) => chart
                 .draw_series(LineSeries::new(seg.clone(), style))
                 .map(|_| ()),
-            Style::Dashed | Style::DashedPoints => chart
-                .draw_series(DashedLineSeries::new(seg.clone(), 8, 5, style))
+            (true, Some((on, off))) => chart
+                .draw_series(DashedLineSeries::new(seg.clone(), on, off, style))
                 .map(|_| ()),
-            Style::Dotted => chart
-                .draw_series(DashedLineSeries::new(seg.clone(), 2, 4, style))
-                .map(|_| ()),
-            Style::Points => Ok(()),
         }
         .map_err(draw_err("series"))?;
         if s.style.has_markers() {

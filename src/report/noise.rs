@@ -32,36 +32,51 @@ pub fn allan_figure(r: &NoiseReport) -> Figure {
         let ys = axes.iter().flat_map(|a| a.curve.iter().map(|p| p.adev));
         let (ymin, ymax) = ys.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
         let mut series = Vec::new();
+        let mut drawn = [false; 5];
         for (k, a) in axes.iter().enumerate() {
-            for line in term_lines(a, lo, hi) {
+            for (j, line) in term_lines(a, lo, hi) {
                 let line: Vec<(f64, f64)> = line
                     .into_iter()
                     .filter(|p| p.1 >= ymin / 3.0 && p.1 <= ymax * 3.0)
                     .collect();
-                series.push(
-                    Series::line("", colors::AXES[k], line)
-                        .with_style(Style::Dashed)
-                        .with_width(1),
-                );
+                drawn[j] |= !line.is_empty();
+                let (style, _) = TERM_LOOK[j];
+                let s = Series::line("", colors::AXES[k], line)
+                    .with_style(style)
+                    .with_width(if j == SUM { 2 } else { 1 });
+                series.push(if j == SUM { s.with_opacity(0.45) } else { s });
             }
         }
         for (k, a) in axes.iter().enumerate() {
             let pts: Vec<(f64, f64)> = a.curve.iter().map(|p| (p.tau_s, p.adev)).collect();
-            let name = format!("{} axis", ["x", "y", "z"][k.min(2)]);
-            series.push(axis_series(k, &name, pts));
+            // the error bar as a band, symmetric on the log axis: adev / (1 + e), adev (1 + e)
+            let band = a
+                .curve
+                .iter()
+                .map(|p| {
+                    let e = 1.0 + (p.err / p.adev).max(0.0);
+                    (p.tau_s, p.adev / e, p.adev * e)
+                })
+                .collect();
+            let name = format!("{} axis (band: its error bar)", ["x", "y", "z"][k.min(2)]);
+            series.push(axis_series(k, &name, pts).with_band(band));
         }
-        // a legend entry only: the dashed lines are in their axis' colour
-        series.push(
-            Series::line(
-                "fitted noise terms and their sum (dashed, the axis' colour)",
-                colors::RAW,
-                Vec::new(),
-            )
-            .with_style(Style::Dashed)
-            .with_width(1),
-        );
+        // legend entries only, in grey: the lines are in their axis' colour
+        for (j, &(style, name)) in TERM_LOOK.iter().enumerate() {
+            if drawn[j] {
+                series.push(
+                    Series::line(
+                        &format!("{name} (the axis' colour)"),
+                        colors::RAW,
+                        Vec::new(),
+                    )
+                    .with_style(style)
+                    .with_width(if j == SUM { 2 } else { 1 }),
+                );
+            }
+        }
         Panel {
-            title: format!("{what}: Allan deviation (markers) and the fitted noise terms (dashed)"),
+            title: format!("{what}: Allan deviation (markers) and the fitted noise terms"),
             x_label: "cluster time tau (s, log scale)".into(),
             y_label: format!("Allan deviation ({unit}, log scale)"),
             log_x: true,
@@ -85,23 +100,40 @@ pub fn allan_figure(r: &NoiseReport) -> Figure {
     fig
 }
 
+/// Index of the fitted sum in [`TERM_LOOK`] (after the four terms).
+const SUM: usize = 4;
+
+/// Each term's line style and legend name (0 quantisation, 1 white noise, 2 bias
+/// instability, 3 random walk, as [`crate::stats::allan::NoiseTerms::component`]; then
+/// the sum): the slope on the log-log axes says which term a line is, the style says it
+/// too.
+const TERM_LOOK: [(Style, &str); 5] = [
+    (Style::Dotted, "quantisation, slope -1"),
+    (Style::Dashed, "white noise (ARW / VRW), slope -1/2"),
+    (Style::LongDashed, "bias instability, flat"),
+    (Style::Dotted, "random walk (RRW / AcRW), slope +1/2"),
+    (Style::Line, "fitted sum of the terms (pale)"),
+];
+
 /// Each determined term's share of the curve, `sqrt(component)`, over the plot (in the
-/// curve's unit), and the whole fit.
-fn term_lines(a: &AxisNoise, lo: f64, hi: f64) -> Vec<Vec<(f64, f64)>> {
+/// curve's unit), and the whole fit (index [`SUM`]), with the term's index.
+fn term_lines(a: &AxisNoise, lo: f64, hi: f64) -> Vec<(usize, Vec<(f64, f64)>)> {
     let (l0, l1) = (lo.log10(), hi.log10());
     let xs: Vec<f64> = (0..=40)
         .map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / 40.0))
         .collect();
-    let mut out: Vec<Vec<(f64, f64)>> = (0..4)
+    let mut out: Vec<(usize, Vec<(f64, f64)>)> = (0..4)
         .filter(|&j| xs.iter().any(|&x| a.fit.component(j, x) > 0.0))
         .map(|j| {
-            xs.iter()
+            let line = xs
+                .iter()
                 .map(|&x| (x, a.fit.component(j, x).sqrt()))
-                .collect()
+                .collect();
+            (j, line)
         })
         .collect();
     if !out.is_empty() {
-        out.push(xs.iter().map(|&x| (x, a.fit.sigma(x))).collect());
+        out.push((SUM, xs.iter().map(|&x| (x, a.fit.sigma(x))).collect()));
     }
     out
 }

@@ -82,6 +82,25 @@ impl Table {
         out
     }
 
+    /// The columns named by `keep` (header, new header), in that order; a name that is not a
+    /// column is skipped. For a terminal view of a wide table.
+    pub fn select(&self, keep: &[(&str, &str)]) -> Table {
+        let cols: Vec<(usize, &str)> = keep
+            .iter()
+            .filter_map(|(h, new)| self.headers.iter().position(|x| x == h).map(|c| (c, *new)))
+            .collect();
+        Table {
+            headers: cols.iter().map(|(_, new)| new.to_string()).collect(),
+            rows: (0..self.rows.len())
+                .map(|r| {
+                    cols.iter()
+                        .map(|&(c, _)| self.cell(r, c).to_string())
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
     /// Plain text with aligned columns (for the terminal).
     pub fn to_text(&self) -> String {
         let ncol = self.headers.len();
@@ -158,5 +177,13 @@ mod tests {
         assert_eq!(lines[1], "-".repeat(18));
         assert_eq!(lines[2], "raw     5.30");
         assert_eq!(lines[3], "imoa|x  1.2, 0.1");
+    }
+
+    #[test]
+    fn select_keeps_and_renames_columns_in_order() {
+        let t = sample().select(&[("RMSE (deg)", "RMSE"), ("nope", "x"), ("method", "m")]);
+        assert_eq!(t.headers, ["RMSE", "m"]);
+        assert_eq!(t.rows[0], ["5.30", "raw"]);
+        assert_eq!(t.rows[2], ["", "short"]);
     }
 }

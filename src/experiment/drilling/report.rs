@@ -366,20 +366,21 @@ fn setup(o: &Outcome) -> String {
     )
 }
 
-/// One clause for the demo's opening: what the drilling calibration achieved.
+/// One clause for the demo's opening: what the drilling calibration achieved, judged on
+/// the held-out log (in-sample RMSE rewards fitting the calibration log's own noise).
 pub fn headline(o: &Outcome) -> String {
-    let Some(best) = common::best_by(&o.rows, |r| r.rmse_deg.mean) else {
+    let Some(best) = common::best_by(&o.rows, |r| r.held_out_rmse_deg.mean) else {
         return "on a simulated drilling log no method ran".to_string();
     };
     format!(
-        "on a simulated drilling log, {} brings the inclination RMSE at the survey stations \
-         from {:.2} deg (raw gyro) to {:.3} deg, and to {:.3} deg on a second log of the same \
-         tool that the fit did not see (raw {:.2} deg)",
+        "on a simulated drilling log, {} does best on a second log of the same tool that the \
+         fit did not see: inclination RMSE at the survey stations {:.3} deg there (raw gyro \
+         {:.2} deg), {:.3} deg on the calibration log itself (raw {:.2} deg)",
         label(best.method),
-        o.raw.rmse_deg,
-        best.rmse_deg.mean,
         best.held_out_rmse_deg.mean,
         o.raw.held_out_rmse_deg,
+        best.rmse_deg.mean,
+        o.raw.rmse_deg,
     )
 }
 
@@ -400,32 +401,57 @@ pub fn in_short(o: &Outcome) -> String {
         o.raw.stations.len(),
         o.config.every_s,
     );
-    let Some(best) = common::best_by(&o.rows, |r| r.rmse_deg.mean) else {
+    // judged where a user relies on it: on the log the fit did not see
+    let Some(best) = common::best_by(&o.rows, |r| r.held_out_rmse_deg.mean) else {
         s.push_str("No method ran.");
         return s;
     };
     let (b, b2) = (best.rmse_deg.mean, best.held_out_rmse_deg.mean);
     let spread = if best.rmse_deg.n > 1 {
         format!(
-            " (mean of {} runs, {:.3} to {:.3})",
+            "; mean of {} runs, {:.3} to {:.3}",
             best.rmse_deg.n, best.rmse_deg.best, best.rmse_deg.worst
         )
     } else {
         String::new()
     };
+    let _ = write!(
+        s,
+        "Judged on a second log of the same tool that the fit did not see, the best method \
+         is {} ({:.2} s per run): inclination RMSE {b2:.3} deg there (raw gyro {raw2:.2} deg), \
+         and on the calibration log itself {b:.3} deg (raw {raw:.2} deg{spread}), against a \
+         floor of {floor:.3} deg that even the true model leaves (noise and alignment). ",
+        label(best.method),
+        best.elapsed_s.mean,
+    );
+    if let Some(in_best) = common::best_by(&o.rows, |r| r.rmse_deg.mean) {
+        if in_best.method != best.method {
+            let _ = write!(
+                s,
+                "On the calibration log alone {} is lowest ({:.3} deg against {b:.3}), but it \
+                 does not carry over: {:.3} deg on the held-out log. ",
+                label(in_best.method),
+                in_best.rmse_deg.mean,
+                in_best.held_out_rmse_deg.mean,
+            );
+        }
+    }
     let others: Vec<String> = o
         .rows
         .iter()
         .filter(|r| r.method != best.method)
-        .map(|r| format!("{} {:.3}", label(r.method), r.rmse_deg.mean))
+        .map(|r| {
+            format!(
+                "{} {:.3} / {:.3}",
+                label(r.method),
+                r.rmse_deg.mean,
+                r.held_out_rmse_deg.mean
+            )
+        })
         .collect();
     let _ = write!(
         s,
-        "The best method, {}, brings the inclination RMSE from {raw:.2} deg (raw gyro) to \
-         {b:.3} deg{spread}, against a floor of {floor:.3} deg that even the true model \
-         leaves (noise and alignment); on a second log of the same tool that the fit did not \
-         see, from {raw2:.2} to {b2:.3} deg. The others: {} deg. This log {}. ",
-        label(best.method),
+        "The others (calibration log / held-out, deg): {}. This log {}. ",
         others.join(", "),
         common::determined_in_words(&o.methods),
     );

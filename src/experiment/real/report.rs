@@ -16,26 +16,32 @@ use crate::report::{self, Figure, Table};
 use std::fmt::Write;
 use std::path::Path;
 
-/// A model's look in Figure 6: colour by objective (the eq. 5 variant), marker by
-/// method (LM a filled square, IMOA an open triangle), the raw gyro a grey dot and the
-/// pipeline, the headline, a black diamond.
-fn row_series(r: &ModelRow, pts: Vec<(f64, f64)>) -> Series {
-    let s = Series::line(&r.name, colors::RAW, pts).with_style(Style::Points);
+/// A model's look in Figure 6, the same in every panel: the raw gyro a grey dot, the
+/// pipeline (the headline) a black diamond, LM a filled square, IMOA an open triangle
+/// (each panel holds one eq. 5 variant, so the legend names the method alone).
+fn row_series(r: &ModelRow, pts: Vec<(f64, f64)>, imoa_runs: usize) -> Series {
+    let s = |name: &str| Series::line(name, colors::RAW, pts.clone()).with_style(Style::Points);
     match r.source {
-        RowSource::Raw => s.with_marker(Marker::Circle, 5),
+        RowSource::Raw => s(&r.name).with_marker(Marker::Circle, 5),
         RowSource::Pipeline => Series {
             color: colors::TRUTH,
-            ..s.with_marker(Marker::Diamond, 6)
+            ..s(&r.name).with_marker(Marker::Diamond, 6)
         },
-        RowSource::Variant { variant, method } => {
-            let c = colors::QUALITATIVE[variant % colors::QUALITATIVE.len()];
-            let s = Series { color: c, ..s };
-            if method == MethodKind::Lm {
-                s.with_marker(Marker::Square, 5)
-            } else {
-                s.with_marker(Marker::Triangle, 6).hollow()
-            }
-        }
+        RowSource::Variant {
+            method: MethodKind::Lm,
+            ..
+        } => Series {
+            color: colors::LM,
+            ..s("LM on the panel's eq. 5 variant").with_marker(Marker::Square, 5)
+        },
+        RowSource::Variant { .. } => Series {
+            color: colors::IMOA,
+            ..s(&format!(
+                "IMOA on the panel's eq. 5 variant (best of {imoa_runs} runs)"
+            ))
+            .with_marker(Marker::Triangle, 6)
+            .hollow()
+        },
     }
 }
 
@@ -968,13 +974,12 @@ fn log_figure(o: &Outcome) -> Figure {
     fig
 }
 
-/// Figure 6: each model's turn errors and static residual rates (log scales), with the
-/// targets.
+/// Figure 6: each model's turn errors and static residual rates (log scales), one row
+/// of panels per eq. 5 variant (its LM and IMOA beside the raw gyro and the pipeline),
+/// with the targets as dashed lines; every row on the same y ranges.
 fn checks_figure(o: &Outcome) -> Figure {
     let turns: Vec<_> = o.sections.iter().filter(|s| is_turn(s)).collect();
     let poses: Vec<_> = o.sections.iter().filter(|s| !is_turn(s)).collect();
-    let n = o.rows.len() as f64;
-    let off = |i: usize| (i as f64 - (n - 1.0) / 2.0) * 0.6 / n.max(1.0);
     let ticks = |v: &[&crate::session::Section]| -> Vec<(f64, String)> {
         v.iter()
             .enumerate()
@@ -982,66 +987,93 @@ fn checks_figure(o: &Outcome) -> Figure {
             .collect()
     };
     let (turn_floor, rate_floor) = (1e-3, 1e-4);
-    let turn_pts: Vec<Vec<(f64, f64)>> = o
-        .rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            turns
-                .iter()
+    let turn_errors = |r: &ModelRow| -> Vec<f64> {
+        turns
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let a = turn_axis(s).unwrap_or(0);
+                let angle = s.known_angle_deg().unwrap_or(f64::NAN);
+                (r.checks.turns[k].1[a].abs() - angle).abs()
+            })
+            .collect()
+    };
+    let rates = |r: &ModelRow| -> Vec<f64> {
+        let worst = |v: &[f64; 3]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        r.checks.statics.iter().map(|(_, v)| worst(v)).collect()
+    };
+    // one y range per check over every model, so that the rows compare by eye
+    let range = |vals: Vec<f64>, floor: f64| {
+        let (lo, hi) = vals
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, 0.0f64), |(l, h), &v| {
+                (l.min(v.max(floor)), h.max(v))
+            });
+        (lo.min(hi) / 1.6, hi.max(lo) * 1.6)
+    };
+    let turn_range = range(o.rows.iter().flat_map(turn_errors).collect(), turn_floor);
+    let rate_range = range(o.rows.iter().flat_map(rates).collect(), rate_floor);
+    let imoa_runs = o.config.settings.runs;
+    let mut panels = Vec::new();
+    for (vi, v) in o.variants.iter().enumerate() {
+        let shown: Vec<&ModelRow> = o
+            .rows
+            .iter()
+            .filter(|r| match r.source {
+                RowSource::Variant { variant, .. } => variant == vi,
+                _ => true,
+            })
+            .collect();
+        let n = shown.len() as f64;
+        let off = |i: usize| (i as f64 - (n - 1.0) / 2.0) * 0.5 / n.max(1.0);
+        let pts = |vals: Vec<f64>, i: usize| -> Vec<(f64, f64)> {
+            vals.into_iter()
                 .enumerate()
-                .map(|(k, s)| {
-                    let a = turn_axis(s).unwrap_or(0);
-                    let angle = s.known_angle_deg().unwrap_or(f64::NAN);
-                    (
-                        k as f64 + off(i),
-                        (r.checks.turns[k].1[a].abs() - angle).abs(),
-                    )
-                })
+                .map(|(k, y)| (k as f64 + off(i), y))
                 .collect()
-        })
-        .collect();
-    let rate_pts: Vec<Vec<(f64, f64)>> = o
-        .rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let worst = |v: &[f64; 3]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let st = r.checks.statics.iter().enumerate();
-            st.map(|(k, (_, v))| (k as f64 + off(i), worst(v)))
-                .collect()
-        })
-        .collect();
-    let mut p1 = checks_panel(
-        "each turn: how far |∫ rate about its axis| is from 360 deg",
-        ("turn", "|turn error| (deg, log scale)"),
-        ticks(&turns),
-        [360.0 * TURN_TOL, 360.0 * STRICT_TURN_TOL],
-        (turn_floor, "deg"),
-        &turn_pts,
-    );
-    let mut p2 = checks_panel(
-        "each static pose: the largest |mean rate| over the axes",
-        ("static pose", "|mean rate| (deg/s, log scale)"),
-        ticks(&poses),
-        [STATIC_TOL_DEG_S, STRICT_STATIC_TOL_DEG_S],
-        (rate_floor, "deg/s"),
-        &rate_pts,
-    );
-    for (i, r) in o.rows.iter().enumerate() {
-        let clamp = |v: &[(f64, f64)], f: f64| v.iter().map(|&(x, y)| (x, y.max(f))).collect();
-        p1.series
-            .push(row_series(r, clamp(&turn_pts[i], turn_floor)));
-        p2.series
-            .push(row_series(r, clamp(&rate_pts[i], rate_floor)));
+        };
+        let turn_pts: Vec<_> = (0..shown.len())
+            .map(|i| pts(turn_errors(shown[i]), i))
+            .collect();
+        let rate_pts: Vec<_> = (0..shown.len()).map(|i| pts(rates(shown[i]), i)).collect();
+        let mut p1 = checks_panel(
+            &format!("{}: each turn, |∫ rate about its axis| - 360 deg", v.name),
+            ("turn", "|turn error| (deg, log)"),
+            ticks(&turns),
+            [360.0 * TURN_TOL, 360.0 * STRICT_TURN_TOL],
+            (turn_floor, "deg"),
+            &turn_pts,
+        );
+        let mut p2 = checks_panel(
+            &format!("{}: each static pose, largest |mean rate|", v.name),
+            ("static pose", "|mean rate| (deg/s, log)"),
+            ticks(&poses),
+            [STATIC_TOL_DEG_S, STRICT_STATIC_TOL_DEG_S],
+            (rate_floor, "deg/s"),
+            &rate_pts,
+        );
+        p1.y_range = Some(turn_range);
+        p2.y_range = Some(rate_range);
+        for (i, r) in shown.iter().enumerate() {
+            let clamp = |v: &[(f64, f64)], f: f64| v.iter().map(|&(x, y)| (x, y.max(f))).collect();
+            p1.series
+                .push(row_series(r, clamp(&turn_pts[i], turn_floor), imoa_runs));
+            p2.series
+                .push(row_series(r, clamp(&rate_pts[i], rate_floor), imoa_runs));
+        }
+        panels.push(p1);
+        panels.push(p2);
     }
     let mut fig = Figure::new(
-        "Figure 6: real log, raw vs compensated against the known truth (lower is better)",
-        vec![p1, p2],
+        "Figure 6: real log, raw vs compensated against the known truth, one row per eq. 5 \
+         variant (lower is better)",
+        panels,
     )
     .with_shared_legend();
+    fig.cols = 2;
     fig.width = 1200;
-    fig.row_height = 400;
+    fig.row_height = 290;
     fig
 }
 
@@ -1072,17 +1104,22 @@ fn checks_panel(
         x_ticks: Some(ticks),
         ..Default::default()
     };
+    // the names come from the constants the lines are drawn at
+    let names = [
+        format!(
+            "target: turns within {} % of 360 deg, rest under {} deg/s",
+            TURN_TOL * 100.0,
+            STATIC_TOL_DEG_S
+        ),
+        format!(
+            "the pipeline's target: {} % and {} deg/s",
+            STRICT_TURN_TOL * 100.0,
+            STRICT_STATIC_TOL_DEG_S
+        ),
+    ];
     for (name, v, c) in [
-        (
-            "target: turns within 1 % of 360 deg, rest under 0.05 deg/s",
-            target,
-            colors::TRUTH,
-        ),
-        (
-            "the pipeline's target: 0.05 % and 0.01 deg/s",
-            strict,
-            colors::RAW,
-        ),
+        (&names[0], target, colors::TRUTH),
+        (&names[1], strict, colors::RAW),
     ] {
         p.series.push(
             Series::line(name, c, vec![(xr.0, v), (xr.1, v)])

@@ -385,14 +385,24 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
         "Figure 2: gyro axes, raw vs compensated vs true",
         "fig2_gyro_axes",
     ));
+    let z_errors: Vec<String> = o
+        .rows
+        .iter()
+        .map(|r| format!("{} {:.3}", label(r.method), r.rate_rms_deg_s[2]))
+        .collect();
     let _ = write!(
         md,
         "Figure 2 shows the first {:.0} s. x and y: the compensation removes the bias and \
          cross-coupling seen by gravity. z: the rate about the vertical is invisible to \
-         gravity, so IMOA leaves it wherever its search ended and LM (subspace mode) leaves \
-         it at the raw value: neither can correct the z scale factor or bias from this log.\n\n\
+         gravity, so no method can correct the z scale factor or bias from this log. The z \
+         rate error over the whole log (RMS, deg/s): {} against {:.3} raw. None of these is \
+         an estimate of the z axis: a metaheuristic leaves z where its search ended, LM \
+         where its steps in the weakly determined directions took it, and the log checks \
+         neither.\n\n\
          Outputs: `table.csv`, `summary.json`, figures as SVG and PNG.\n",
-        cfg.window_s
+        cfg.window_s,
+        z_errors.join(", "),
+        o.raw.rate_rms_deg_s[2],
     );
     md
 }
