@@ -1106,3 +1106,22 @@ fn the_summary_counts_the_warnings_it_prints() {
         assert_eq!(said, printed, "{scenario}:\n{err}");
     }
 }
+
+/// A log too short to determine anything (10 samples, no static pose) is refused with exit
+/// 2 and a message in the user's terms; nothing is written. Before, it calibrated with
+/// exit 0 ("J 0.0073 -> 0.0000 deg") and wrote the nominal model as a calibration.
+#[test]
+fn a_log_that_determines_nothing_is_refused() {
+    let d = tmp();
+    let log = write(d.path(), "ten.csv", &good_rows(10));
+    let out = d.path().join("p.json");
+    let o = run(&["calibrate", s(&log), "--out", s(&out)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("determines none of the 12") && err.contains("nothing was written"),
+        "{err}"
+    );
+    assert!(!err.contains("::"), "{err}");
+    assert!(!out.exists());
+}
