@@ -1,10 +1,13 @@
 //! `gyrocomp bench`: measure this machine. Prints the objective's cost in ns per sample
-//! per candidate (whole population, all threads) and the end-to-end times of PSO, MOA
-//! and IMOA on the paper's turntable log and of LM on a multi-axis log.
+//! per candidate (whole population, all threads) against the machine's limit for the
+//! kernel's counted operations ([`super::machine`]), and the end-to-end times of PSO,
+//! MOA and IMOA on the paper's turntable log and of LM on a multi-axis log.
 
 use crate::calibrate::{calibrate, CalibOptions, ImoaReference, MethodKind, MethodSet};
 use crate::error::Result;
+use crate::experiment::machine::Machine;
 use crate::model::{ErrorModel, NQ};
+use crate::objective::opcount::{self, OpCounts};
 use crate::objective::{kernel, Objective, ObjectiveOptions};
 use crate::optim::Termination;
 use crate::sim::{multiaxis, turntable};
@@ -24,6 +27,10 @@ pub struct Throughput {
     pub batch_s: f64,
     /// ns per sample per candidate.
     pub ns_per_sample_candidate: f64,
+    /// The kernel's operations per sample per candidate on this case (counted).
+    pub ops: OpCounts,
+    /// The machine's limit for them, ns per sample per candidate ([`Machine::limit_ns`]).
+    pub limit_ns: f64,
 }
 
 /// A population of `pop` candidates spread around the nominal model (deterministic).
@@ -78,6 +85,8 @@ fn timed(case: &str, obj: &Objective, pop: usize, budget_s: f64, eval: BatchEval
         candidates: pop,
         batch_s,
         ns_per_sample_candidate: batch_s * 1e9 / (obj.samples() * pop) as f64,
+        ops: OpCounts::default(),
+        limit_ns: f64::NAN,
     }
 }
 
@@ -131,6 +140,8 @@ pub struct BenchOutcome {
     pub narrow_lanes: usize,
     /// The kernel's instruction set here.
     pub instruction_set: &'static str,
+    /// The machine: CPU, vector width as executed, cores, clock.
+    pub machine: Machine,
     /// The objective's throughput.
     pub objective: Vec<Throughput>,
     /// The end-to-end calibrations.
@@ -140,9 +151,20 @@ pub struct BenchOutcome {
 impl BenchOutcome {
     /// The lines `gyrocomp bench` prints on stderr.
     pub fn text(&self) -> String {
+        let m = &self.machine;
         let mut s = format!(
-            "gyrocomp bench: {} worker threads, {} instruction set, {} candidates per wide chunk ({} per register)\n",
-            self.threads, self.instruction_set, self.lanes, self.narrow_lanes
+            "gyrocomp bench: {} ({}, family {} model {}: {}), {} core(s), clock {:.2} GHz (measured); {}; {} worker threads, {} candidates per wide chunk ({} per register)\n",
+            if m.brand.is_empty() { &m.vendor } else { &m.brand },
+            m.vendor,
+            m.family,
+            m.model,
+            m.microarchitecture,
+            m.cores,
+            m.clock_ghz,
+            m.width_in_words(),
+            self.threads,
+            self.lanes,
+            self.narrow_lanes
         );
         for t in &self.objective {
             s.push_str(&format!(
@@ -152,6 +174,19 @@ impl BenchOutcome {
                 t.candidates,
                 t.batch_s * 1e3,
                 t.ns_per_sample_candidate
+            ));
+            let o = &t.ops;
+            s.push_str(&format!(
+                "           limit here {:.3} ns ({:.0} FMA + {:.0} mul + {:.0} add + {:.1} div/sqrt per sample and candidate on {} FMA and {} add pipe(s) of {} bits): the kernel at {:.0} % of it\n",
+                t.limit_ns,
+                o.fma,
+                o.mul,
+                o.add,
+                o.div_sqrt,
+                m.fma_pipes,
+                m.add_pipes,
+                m.datapath_bits,
+                100.0 * t.limit_ns / t.ns_per_sample_candidate
             ));
         }
         for e in &self.end_to_end {
@@ -194,6 +229,7 @@ pub fn run(a: &BenchConfig) -> Result<BenchOutcome> {
     };
     let obj_exact = Objective::new(&tt, &exact)?;
     let obj_default = Objective::new(&tt, &ObjectiveOptions::default())?;
+    let machine = Machine::detect(kernel::instruction_set());
     let mut tp = Vec::new();
     for (case, obj, team) in [
         ("turntable, every sample, no filter", &obj_exact, false),
@@ -208,11 +244,14 @@ pub fn run(a: &BenchConfig) -> Result<BenchOutcome> {
             false,
         ),
     ] {
-        tp.push(if team {
+        let mut t = if team {
             team_throughput(case, obj, a.pop, 1.0)
         } else {
             throughput(case, obj, a.pop, 1.0)
-        });
+        };
+        t.ops = opcount::count(obj.track(), &ErrorModel::nominal().to_q());
+        t.limit_ns = machine.limit_ns(&t.ops, rayon::current_num_threads());
+        tp.push(t);
     }
     let mut set = MethodSet::default().with_pop(a.pop);
     set.imoa.reference = ImoaReference::Best;
@@ -260,6 +299,7 @@ pub fn run(a: &BenchConfig) -> Result<BenchOutcome> {
         lanes: kernel::LANES,
         narrow_lanes: kernel::NARROW_LANES,
         instruction_set: kernel::instruction_set(),
+        machine,
         objective: tp,
         end_to_end: e2e,
     })

@@ -19,6 +19,7 @@ pub mod demo;
 pub mod drilling;
 pub mod harm;
 pub mod ident;
+pub mod machine;
 pub mod real;
 pub mod runs;
 pub mod settings;

@@ -344,6 +344,12 @@ fn eval_chunk<V: Lanes, const QUALITY: bool>(obj: &Track, cands: &[[f64; NQ]]) -
     (a, c)
 }
 
+/// [`eval_chunk`] on any [`Lanes`] type (without the quality sums): what
+/// [`super::opcount`] runs its counting lane through.
+pub(crate) fn eval_chunk_with<V: Lanes>(obj: &Track, cands: &[[f64; NQ]]) -> ChunkSums {
+    eval_chunk::<V, false>(obj, cands)
+}
+
 /// Per-lane model constants of a chunk: the P entries and `-P b`; idle lanes hold the
 /// nominal model.
 #[inline(always)]

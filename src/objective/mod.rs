@@ -28,6 +28,7 @@ pub mod epochs;
 pub mod exact;
 pub mod faults;
 pub mod kernel;
+pub mod opcount;
 pub mod options;
 pub mod poses;
 pub mod simd;

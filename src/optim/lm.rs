@@ -7,7 +7,12 @@
 //! `δ = -Σ_{i ∈ I} v_i (v_iᵀ Jᵀ r) / (λ_i + μ)`, where `I` is every direction for
 //! [`Regularisation::Prior`] (with `JᵀJ + w² I` and the prior's gradient added) and only
 //! the identifiable ones `λ_i > (rel · σ_max)²` for [`Regularisation::Subspace`]. A step
-//! is accepted when the cost falls; then `μ ← μ/3`, else `μ ← 4μ` and retry.
+//! is accepted when the cost falls; then `μ ← μ/10` where the gain ratio `ρ` (actual over
+//! predicted decrease) exceeds 3/4, else `μ ← μ/3`; a rejected step sets `μ ← 4μ` and
+//! retries. Where `ρ > 1.25` (large residuals: `JᵀJ` overstates the curvature) the step
+//! is doubled while that lowers the cost. The iterations stop when the undamped step
+//! could lower `χ²` by less than [`LmOptions::chi2_tol`] (the residuals' own variance as
+//! the unit), or on the relative-cost and step tolerances.
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
@@ -140,6 +145,12 @@ pub struct LmOptions {
     pub ftol: f64,
     /// Stop when the step norm is below this (in the problem's coordinates).
     pub xtol: f64,
+    /// Stop when the full Gauss-Newton step (in the directions stepped in) would lower
+    /// `χ² = |r|² / σ²` by less than this, with `σ² = |r|² / (m - p)` the residuals' own
+    /// variance: the estimate is then within about `√chi2_tol` standard errors of the
+    /// linearised minimum, closer than the data can tell (with correlated residuals the
+    /// true standard errors are larger still, so the rule is conservative).
+    pub chi2_tol: f64,
     /// The regularisation.
     pub regularisation: Regularisation,
 }
@@ -150,6 +161,7 @@ impl Default for LmOptions {
             max_iters: 50,
             ftol: 1e-12,
             xtol: 1e-10,
+            chi2_tol: 1e-4,
             regularisation: Regularisation::Subspace {
                 rel_threshold: 1e-3,
                 se_limit: None,
@@ -240,11 +252,27 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
             .iter()
             .map(|&i| eig.eigenvectors.column(i).dot(&g))
             .collect();
+        // the statistical stop: what the undamped step could still gain, in χ²
+        let gn_gain: f64 = keep
+            .iter()
+            .zip(&proj)
+            .map(|(&i, pj)| 0.5 * pj * pj / eig.eigenvalues[i])
+            .sum();
+        let sigma2 = 2.0 * cost / normal.r.len().saturating_sub(p).max(1) as f64;
+        if sigma2 > 0.0 && 2.0 * gn_gain / sigma2 < opts.chi2_tol {
+            converged = true;
+            history.push(cost);
+            break;
+        }
         let mut accepted = false;
         for _ in 0..30 {
             let mut step = DVector::zeros(p);
+            // the decrease the linear model predicts for this step
+            let mut predicted = 0.0;
             for (j, &i) in keep.iter().enumerate() {
-                step -= eig.eigenvectors.column(i) * (proj[j] / (eig.eigenvalues[i] + mu));
+                let (l, pj) = (eig.eigenvalues[i], proj[j]);
+                step -= eig.eigenvectors.column(i) * (pj / (l + mu));
+                predicted += pj * pj * (l + 2.0 * mu) / (2.0 * (l + mu) * (l + mu));
             }
             let xn: Vec<f64> = x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
             let rn = problem.residuals(&xn);
@@ -253,9 +281,28 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
             if cn.is_finite() && cn <= cost {
                 let rel = (cost - cn) / cost.max(1e-300);
                 let small_step = step.norm() < opts.xtol;
+                // the gain ratio ρ: where the linear model held (ρ > 3/4) the damping
+                // falls by 10, else by 3 (it rose by 4 on a rejected step)
+                let rho = (cost - cn) / predicted.max(1e-300);
+                let (mut xn, mut cn) = (xn, cn);
+                // the data gained more than the model predicted (large residuals, where
+                // JᵀJ overstates the curvature): further along the same step while that
+                // keeps lowering the cost (one residual evaluation each, up to 8 times)
+                let mut k = 2.0;
+                while rho > 1.25 && k <= 8.0 {
+                    let xk: Vec<f64> = x.iter().zip(step.iter()).map(|(a, b)| a + k * b).collect();
+                    let ck = half_sq(&problem.residuals(&xk)) + prior_cost(&xk);
+                    evals += 1;
+                    if !(ck.is_finite() && ck < cn) {
+                        break;
+                    }
+                    (xn, cn) = (xk, ck);
+                    k *= 2.0;
+                }
                 x = xn;
                 cost = cn;
-                mu = (mu / 3.0).max(1e-15 * lmax);
+                let shrink = if rho > 0.75 { 10.0 } else { 3.0 };
+                mu = (mu / shrink).max(1e-15 * lmax);
                 accepted = true;
                 if rel < opts.ftol || small_step {
                     converged = true;
