@@ -172,3 +172,45 @@ fn eq5_standard_errors_cover_the_truth_on_every_convention() {
     assert!(within as f64 >= 0.95 * all as f64, "{within} of {all}");
     assert!(worst < 5.0, "worst {worst}");
 }
+
+/// The defaults keep what eq. 5 determines (issue 22's bar): on multi-axis logs in the
+/// integrating (trailing) and centred conventions, the pose-to-pose defaults, which keep
+/// gyrocomp's convention, end within twice eq. 5 LM's max |q - q_true| (its lag fitted),
+/// with every parameter of P and b determined. Measured: defaults 1.1e-4 .. 2.6e-4, eq. 5
+/// 3.7e-4 .. 5.6e-4 over the four logs (printed with --nocapture): the rests pin the bias
+/// and the pose-to-pose integrals do not depend on when within a step a sample was taken.
+#[test]
+fn the_defaults_do_as_well_as_eq5_on_integrating_multiaxis_logs() {
+    for (seed, timing) in [
+        (51, GyroTiming::Trailing),
+        (52, GyroTiming::Trailing),
+        (53, GyroTiming::Centred),
+        (54, GyroTiming::Trailing),
+    ] {
+        let sim = session(seed, 100.0, timing, 0.0);
+        let (d, _) = calibrate_with_settings_owned(
+            vec![sim.log.clone()],
+            &CalibrateSettings::default(),
+            None,
+        )
+        .unwrap();
+        let (e, _) = calibrate_with_settings_owned(vec![sim.log.clone()], &eq5_lm(), None).unwrap();
+        let (a, b) = (max_dq(&d, &sim), max_dq(&e, &sim));
+        eprintln!(
+            "seed {seed} ({}): max|dq| defaults {a:.2e} ({:?}), eq. 5 LM {b:.2e}",
+            timing.name(),
+            d.objective
+        );
+        assert!(a <= 2.0 * b, "seed {seed}: defaults {a:.2e}, eq. 5 {b:.2e}");
+        let poses = d.poses.as_ref().expect("the defaults take the poses here");
+        assert!(
+            !poses.family_reason.contains("poorly determined"),
+            "{}",
+            poses.family_reason
+        );
+        assert_eq!(
+            d.calibration.identifiability.identifiable, 12,
+            "seed {seed}: the defaults determine all 12"
+        );
+    }
+}
