@@ -107,8 +107,10 @@ impl LeastSquares for GyroLeastSquares<'_> {
     }
     fn normal_equations(&self, x: &[f64]) -> Normal {
         let (q, a) = self.split(x);
-        let full = self.obj.normal_equations(&q, &a, !self.active.is_empty());
         let (cols, scale) = self.columns();
+        // only the directions of the columns LM steps in are carried
+        let dirs = cols.iter().map(|&c| c + 1).max().unwrap_or(NQ);
+        let full = self.obj.normal_equations_of(&q, &a, dirs);
         full.select_scaled(&cols, &scale)
     }
 }

@@ -8,7 +8,8 @@
 //! - [`turntable`]: paper 3.1, convergence and the gyro axes, identifiability 2 of 12;
 //! - [`drilling`]: paper 3.2, Table 1, held-out log, parameter error against the truth;
 //! - [`real`]: the real hand-held log, turn integrals and static rates;
-//! - [`demo`]: all three with fewer runs; [`bench`](mod@bench): this machine's speed;
+//! - [`demo`]: all three with fewer runs; [`bench`](mod@bench): this machine's speed,
+//!   against the limit [`machine`] states (CPU, vector width as executed, clock);
 //! - [`settings`]: what runs; [`runs`]: every method over independent seeds, in
 //!   parallel, with progress (statistics: [`crate::stats`]);
 //!   [`ident`]: the identifiable subspace and the parameter-error split;

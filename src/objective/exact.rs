@@ -141,15 +141,24 @@ impl Track {
     /// Jacobian (3 rows an epoch) is never held: memory is `O(columns²)` beside `r`, and
     /// equal to the products of the held Jacobian up to the order of summation.
     pub fn normal_equations(&self, q: &[f64; NQ], n: &[f64; NNUIS], nuisance: bool) -> Normal {
-        let ncol = if nuisance { ND } else { NQ };
+        self.normal_equations_of(q, n, if nuisance { ND } else { NQ })
+    }
+
+    /// [`Track::normal_equations`] with derivatives along the first `dirs` unknowns (of
+    /// the 17) only; the other rows and columns are zero. What LM asks for when it
+    /// estimates the initial attitude but not the reference offset (14 directions, 18 %
+    /// less arithmetic than 17).
+    pub fn normal_equations_of(&self, q: &[f64; NQ], n: &[f64; NNUIS], dirs: usize) -> Normal {
+        let ncol = if dirs > NQ { ND } else { NQ };
+        let used = dirs.clamp(1, ND);
         let mut r = Vec::with_capacity(3 * self.epochs.len());
         let mut ata = [[0.0f64; ND]; ND];
         let mut atr = [0.0f64; ND];
-        self.for_each_row(q, n, nuisance, |rv, row| {
+        self.for_each_row_in(q, n, used, |rv, row| {
             r.push(rv);
-            for a in 0..ncol {
+            for a in 0..used.min(ncol) {
                 atr[a] += row[a] * rv;
-                for b in a..ncol {
+                for b in a..used.min(ncol) {
                     ata[a][b] += row[a] * row[b];
                 }
             }
@@ -165,11 +174,10 @@ impl Track {
     /// Jacobian's singular values and right singular vectors without holding it or
     /// squaring its condition number.
     pub fn r_factor(&self, q: &[f64; NQ], n: &[f64; NNUIS], cols: &[usize]) -> (Vec<f64>, RowQr) {
-        let nuisance = cols.iter().any(|&c| c >= NQ);
         let mut r = Vec::with_capacity(3 * self.epochs.len());
         let mut qr = RowQr::new(cols.len());
         let mut picked = vec![0.0; cols.len()];
-        self.for_each_row(q, n, nuisance, |rv, row| {
+        self.for_each_row_in(q, n, Self::dirs_of(cols), |rv, row| {
             r.push(rv);
             for (x, &c) in picked.iter_mut().zip(cols) {
                 *x = row[c];
@@ -188,11 +196,43 @@ impl Track {
         q: &[f64; NQ],
         n: &[f64; NNUIS],
         nuisance: bool,
+        visit: impl FnMut(f64, &[f64; ND]),
+    ) {
+        self.for_each_row_in(q, n, if nuisance { ND } else { NQ }, visit)
+    }
+
+    /// [`Track::for_each_row`] with derivatives along the first `dirs` unknowns only (12:
+    /// Q; 14: Q and the initial attitude; 17: all), the others zero in `visit`'s row: the
+    /// dual numbers carry no direction a caller does not use (each direction's arithmetic
+    /// is its own, so the ones carried have the same bits at every `dirs`).
+    fn for_each_row_in(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        dirs: usize,
+        visit: impl FnMut(f64, &[f64; ND]),
+    ) {
+        match dirs {
+            0..=NQ => self.rows_with::<NQ>(q, n, visit),
+            13..=14 => self.rows_with::<14>(q, n, visit),
+            _ => self.rows_with::<ND>(q, n, visit),
+        }
+    }
+
+    /// The derivative directions a caller of columns `cols` needs ([`Track::for_each_row_in`]).
+    fn dirs_of(cols: &[usize]) -> usize {
+        cols.iter().map(|&c| c + 1).max().unwrap_or(0)
+    }
+
+    fn rows_with<const N: usize>(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
         mut visit: impl FnMut(f64, &[f64; ND]),
     ) {
-        let qd: [Dual<ND>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
-        let nd: [Dual<ND>; NNUIS] = core::array::from_fn(|k| {
-            if nuisance {
+        let qd: [Dual<N>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
+        let nd: [Dual<N>; NNUIS] = core::array::from_fn(|k| {
+            if NQ + k < N {
                 Dual::var(n[k], NQ + k)
             } else {
                 Dual::cst(n[k])
@@ -208,7 +248,11 @@ impl Track {
             ];
             let w = self.weights[i];
             for v in cross_unit_ref(&gr, &g) {
-                visit(v.v * w, &v.d.map(|d| d * w));
+                let mut row = [0.0; ND];
+                for (r, d) in row.iter_mut().zip(v.d) {
+                    *r = d * w;
+                }
+                visit(v.v * w, &row);
             }
         });
     }
@@ -228,11 +272,10 @@ impl Track {
         let p = cols.len();
         let blocks = blocks.max(1);
         let ne = self.epochs.len().max(1);
-        let nuisance = cols.iter().any(|&c| c >= NQ);
         let mut out = vec![(DMatrix::zeros(p, p), nalgebra::DVector::zeros(p)); blocks];
         let mut row = 0usize;
         let mut d = vec![0.0; p];
-        self.for_each_row(q, n, nuisance, |rv, dr| {
+        self.for_each_row_in(q, n, Self::dirs_of(cols), |rv, dr| {
             let b = ((row / 3) * blocks / ne).min(blocks - 1);
             row += 1;
             for (i, &c) in cols.iter().enumerate() {

@@ -15,6 +15,8 @@
 //! - [`simd`]: f64 lanes (AVX-512, AVX2, portable; bit-identical);
 //! - [`kernel`]: the fast path, a whole population in one pass over the log per SIMD
 //!   chunk of candidates;
+//! - [`opcount`]: the kernel's operations per sample, counted by a tallying lane type
+//!   run through the same generic kernel (what `gyrocomp bench` states its limit from);
 //! - [`team`]: threads that stay awake between an optimiser's batches;
 //! - [`exact`]: the straightforward path (exact exponential map, generic over
 //!   [`crate::dual::Real`]) for the residuals, their exact Jacobian and as the
@@ -271,6 +273,12 @@ impl Objective {
     /// The residuals' normal equations ([`Track::normal_equations`]).
     pub fn normal_equations(&self, q: &[f64; NQ], n: &[f64; NNUIS], nuisance: bool) -> Normal {
         self.track().normal_equations(q, n, nuisance)
+    }
+
+    /// [`Track::normal_equations_of`]: the normal equations with derivatives along the
+    /// first `dirs` of the 17 unknowns only.
+    pub fn normal_equations_of(&self, q: &[f64; NQ], n: &[f64; NNUIS], dirs: usize) -> Normal {
+        self.track().normal_equations_of(q, n, dirs)
     }
 
     /// The residuals and their Jacobian's triangular factor on the columns `cols`
@@ -560,6 +568,31 @@ mod tests {
             assert!((&got.jtj - &want.jtj).amax() <= 1e-12 * scale);
             assert!((&got.jtr - &want.jtr).amax() <= 1e-12 * scale.sqrt() * want.jtr.amax().sqrt());
             assert_eq!(got.jtj, got.jtj.transpose());
+        }
+        // fewer directions carried: the same bits on the ones carried, zeros elsewhere
+        let all = obj.normal_equations(&q, &att, true);
+        for dirs in [12, 14] {
+            let some = obj.normal_equations_of(&q, &att, dirs);
+            assert_eq!(some.r, all.r);
+            for a in 0..some.jtr.len() {
+                let kept = a < dirs;
+                assert_eq!(
+                    some.jtr[a].to_bits(),
+                    if kept { all.jtr[a] } else { 0.0 }.to_bits()
+                );
+                for b in 0..some.jtj.ncols() {
+                    let want = if kept && b < dirs {
+                        all.jtj[(a, b)]
+                    } else {
+                        0.0
+                    };
+                    assert_eq!(
+                        some.jtj[(a, b)].to_bits(),
+                        want.to_bits(),
+                        "{dirs}: {a},{b}"
+                    );
+                }
+            }
         }
     }
 
