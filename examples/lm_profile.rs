@@ -1,5 +1,6 @@
-//! LM's iterations on one log's eq. 5 (defaults): cost, time per iteration, the stop.
-//! `cargo run --release --example lm_profile -- LOG [SAMPLES]`
+//! LM's iterations on one log's eq. 5 (defaults, from the nominal model): the cost after
+//! each, the time per iteration. `cargo run --release --example lm_profile -- LOG
+//! [SAMPLES]`; `LM_PRIOR=1` damps toward the nominal model instead of the subspace steps.
 use gyrocomp::calibrate::{lm_refine, Bounds, LmSettings};
 use gyrocomp::imu::{read_csv, ReadOptions};
 use gyrocomp::model::ErrorModel;
