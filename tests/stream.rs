@@ -242,3 +242,56 @@ fn a_quoted_cell_past_the_first_chunk_falls_back_to_the_csv_reader() {
     assert_eq!(streamed.len(), n);
     assert_eq!(streamed.gyro, whole.gyro);
 }
+
+/// A params file's gyro timing is applied to a long log too: `compensate` streamed gives
+/// the whole-log path's compensated gyro (re-timed, the same lag) to 1e-9 deg/s (the
+/// whole path's lag comes from the median step of its times, the streamed one's from the
+/// clock's fitted period), says so in a note, and no longer warns.
+#[test]
+fn a_long_logs_gyro_is_retimed_as_the_whole_logs() {
+    use gyrocomp::imu::{GyroLag, GyroTiming};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let n = WHOLE_LIMIT + 30_000;
+    let log_path = dir.path().join("long.csv");
+    std::fs::write(&log_path, jittered_csv(n)).expect("write log");
+    let (p, model, accel) = params(dir.path());
+    let timing = GyroLag {
+        convention: GyroTiming::Trailing,
+        delay_s: 0.002,
+    };
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&p).expect("params")).expect("json");
+    doc["gyro_timing"] = serde_json::to_value(timing).expect("timing json");
+    std::fs::write(&p, doc.to_string()).expect("write params");
+    let out = dir.path().join("comp.csv");
+    let o = apply_cmd("compensate", &log_path, &p, &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("the gyro re-timed by"), "{err}");
+    assert!(!err.contains("not applied"), "{err}");
+
+    let raw = read_csv(&log_path, &ReadOptions::default()).expect("read whole");
+    let opts = ApplyOptions {
+        timing,
+        ..ApplyOptions::default()
+    };
+    let ap = apply_calibration(&raw, &model, Some(&accel), &opts).expect("apply");
+    let mut whole = ap.log.clone();
+    let ImuLog { gyro, accel: f, .. } = &mut whole;
+    ap.model.compensate_all(gyro, f);
+    let streamed = read_csv(&out, &ReadOptions::default()).expect("read output");
+    assert_eq!(streamed.len(), n);
+    let worst = streamed
+        .gyro
+        .iter()
+        .zip(&whole.gyro)
+        .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-9f64.to_radians(),
+        "re-timed gyro differs by {worst} rad/s"
+    );
+    // and the timing did something: the untimed output differs
+    let (_, untimed) = whole_path(&log_path, &model, &accel);
+    assert_ne!(streamed.gyro, untimed.gyro);
+}

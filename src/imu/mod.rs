@@ -27,7 +27,7 @@ pub use options::{AccelUnit, GyroTiming, GyroUnit, Plausibility, ReadOptions};
 pub use parse::{read_csv, read_csv_bounded, read_csv_str, read_imu_tk_pair, Bounded, LogChunks};
 #[doc(hidden)]
 pub use parse::{read_csv_str_by_csv_crate, read_csv_str_in_blocks};
-pub use timing::{median_step, retime_gyro, GyroLag};
+pub use timing::{context_samples, median_step, retime_gyro, retimed, GyroLag};
 pub use write::{header_of, write_chunk, write_csv};
 
 #[cfg(test)]

@@ -93,7 +93,23 @@ pub fn retime_gyro(log: &mut ImuLog, lag_s: f64) {
     if lag_s == 0.0 || n < 2 || !lag_s.is_finite() {
         return;
     }
-    let t = &log.t;
+    log.gyro = retimed(&log.t, &log.gyro, lag_s, 0..n);
+}
+
+/// The samples `range` of [`retime_gyro`]'s result on the times `t` and rates `gyro`
+/// given (the whole log, or a window of it: a window that reaches at least
+/// [`context_samples`] beyond `range` on each side, or to the log's ends, gives the
+/// whole log's values to the bit). What a log read chunk by chunk is re-timed with.
+pub fn retimed(
+    t: &[f64],
+    gyro: &[[f64; 3]],
+    lag_s: f64,
+    range: std::ops::Range<usize>,
+) -> Vec<[f64; 3]> {
+    let n = t.len().min(gyro.len());
+    if n < 2 {
+        return gyro[range].to_vec();
+    }
     // the centre of step k, before the lag (the last step repeats the one before)
     let centre = |k: usize| {
         if k + 1 < n {
@@ -102,21 +118,34 @@ pub fn retime_gyro(log: &mut ImuLog, lag_s: f64) {
             t[k] + 0.5 * (t[k] - t[k - 1])
         }
     };
-    let src = log.gyro.clone();
     // sample j's rate stands for the time centre(j) - lag; step k wants centre(k)
     let mut j = 0;
-    for k in 0..n {
-        let want = centre(k) + lag_s;
-        while j + 1 < n && centre(j + 1) <= want {
-            j += 1;
-        }
-        let c0 = centre(j);
-        log.gyro[k] = if want <= c0 || j + 1 >= n {
-            src[j]
-        } else {
-            let a = (want - c0) / (centre(j + 1) - c0);
-            core::array::from_fn(|c| src[j][c] + a * (src[j + 1][c] - src[j][c]))
-        };
+    range
+        .map(|k| {
+            let want = centre(k) + lag_s;
+            while j + 1 < n && centre(j + 1) <= want {
+                j += 1;
+            }
+            let c0 = centre(j);
+            if want <= c0 || j + 1 >= n {
+                gyro[j]
+            } else {
+                let a = (want - c0) / (centre(j + 1) - c0);
+                core::array::from_fn(|c| gyro[j][c] + a * (gyro[j + 1][c] - gyro[j][c]))
+            }
+        })
+        .collect()
+}
+
+/// The samples a window for [`retimed`] must reach beyond its range on each side, for a
+/// lag of `lag_s` on a clock of step `period_s`: the lag in steps and a margin of three
+/// (interpolation takes two; a clock's jitter moves a centre by less than a step).
+pub fn context_samples(lag_s: f64, period_s: f64) -> usize {
+    let steps = (lag_s.abs() / period_s.max(1e-12)).ceil();
+    if steps.is_finite() {
+        steps as usize + 3
+    } else {
+        usize::MAX / 4
     }
 }
 

@@ -10,9 +10,11 @@
 //!    measures the rest test's noise floor from the chunks' blocks
 //!    ([`crate::session::statics::FloorTally`]).
 //! 2. **Pass 2** reads it again and, chunk by chunk, puts the samples on the decided
-//!    clock ([`crate::session::Numbering`]), applies the accelerometer block, then
-//!    compensates and writes the rows (`compensate`) or propagates the attitude and takes
-//!    the stations (`survey`, [`crate::survey::StreamSurvey`]).
+//!    clock ([`crate::session::Numbering`]), applies the accelerometer block, re-times the
+//!    gyro by the params file's timing (each chunk held until the next arrives, so that
+//!    its last samples see the next one's first: [`Retimer`]), then compensates and
+//!    writes the rows (`compensate`) or propagates the attitude and takes the stations
+//!    (`survey`, [`crate::survey::StreamSurvey`]).
 //!
 //! What needs the whole log at once stays whole: `--rebias` (static intervals and their
 //! poses over the whole log) and the survey by depth.
@@ -20,7 +22,8 @@
 use super::apply::{accel_choice, ApplyOptions};
 use crate::error::{Error, Result};
 use crate::imu::{
-    header_of, read_csv_bounded, write_chunk, Bounded, ImuLog, LogChunks, ReadOptions,
+    context_samples, header_of, read_csv_bounded, retimed, write_chunk, Bounded, ImuLog, LogChunks,
+    ReadOptions,
 };
 use crate::model::ErrorModel;
 use crate::session::{
@@ -91,6 +94,7 @@ pub fn second_pass(
     read: &ReadOptions,
     first: &FirstPass,
     accel: Option<&AccelModel>,
+    lag_s: f64,
     mut each: impl FnMut(usize, &mut ImuLog) -> Result<()>,
 ) -> Result<()> {
     let Bounded::Long(mut chunks) = read_csv_bounded(path, read, WHOLE_LIMIT)? else {
@@ -100,12 +104,27 @@ pub fn second_pass(
         )));
     };
     let mut numbering = Numbering::new(&first.clock);
+    // with a lag, a chunk is handed on once the next has come: its last samples are
+    // re-timed from the next one's first ([`Retimer`])
+    let mut retimer =
+        (lag_s != 0.0 && lag_s.is_finite()).then(|| Retimer::new(lag_s, 1.0 / first.rate_hz()));
     while let Some((k0, c)) = chunks.next_chunk()? {
         numbering.fit_times(&first.clock, k0, &mut c.t);
         if let Some(a) = accel {
             a.apply_in_place(c);
         }
-        each(k0, c)?;
+        match retimer.as_mut() {
+            None => each(k0, c)?,
+            Some(r) => {
+                if let Some((h0, mut h)) = r.release(Some(c)) {
+                    each(h0, &mut h)?;
+                }
+                r.hold(k0, c);
+            }
+        }
+    }
+    if let Some((h0, mut h)) = retimer.as_mut().and_then(|r| r.release(None)) {
+        each(h0, &mut h)?;
     }
     let n = chunks.finish()?;
     if n != first.samples {
@@ -119,19 +138,84 @@ pub fn second_pass(
     Ok(())
 }
 
-/// A warning when the params file's gyro timing is not applied: a long log is read chunk
-/// by chunk, and re-timing ([`crate::imu::retime_gyro`]) needs the samples across a
-/// chunk's end, which this path does not carry yet.
-fn timing_warning(opts: &ApplyOptions) -> Option<String> {
+/// The gyro of a log read chunk by chunk re-timed as [`crate::imu::retime_gyro`] does the
+/// whole log: each chunk is held until the next arrives, and re-timed in a window that
+/// reaches [`context_samples`] into the chunks on either side (the raw samples before it
+/// kept from the last chunk, the first of the next): the whole log's values to the bit on
+/// the same times, when every chunk but the last holds at least that many samples (the
+/// reader's chunks hold 2^18).
+struct Retimer {
+    lag_s: f64,
+    context: usize,
+    /// The chunk waiting for the next one: its first sample's index and its samples.
+    held: Option<(usize, ImuLog)>,
+    /// The raw times and rates just before the held chunk.
+    behind: (Vec<f64>, Vec<[f64; 3]>),
+}
+
+impl Retimer {
+    fn new(lag_s: f64, period_s: f64) -> Self {
+        Retimer {
+            lag_s,
+            context: context_samples(lag_s, period_s),
+            held: None,
+            behind: (Vec::new(), Vec::new()),
+        }
+    }
+
+    /// Hold chunk `c` (starting at sample `k0`) until the next one comes.
+    fn hold(&mut self, k0: usize, c: &ImuLog) {
+        self.held = Some((k0, c.clone()));
+    }
+
+    /// The held chunk, re-timed with the first samples of `next` (`None`: the log's end).
+    fn release(&mut self, next: Option<&ImuLog>) -> Option<(usize, ImuLog)> {
+        let (k0, mut h) = self.held.take()?;
+        let ahead = next.map_or(0, |c| self.context.min(c.len()));
+        let b = self.behind.0.len();
+        let mut t = std::mem::take(&mut self.behind.0);
+        let mut g = std::mem::take(&mut self.behind.1);
+        t.extend_from_slice(&h.t);
+        g.extend_from_slice(&h.gyro);
+        if let Some(c) = next {
+            t.extend_from_slice(&c.t[..ahead]);
+            g.extend_from_slice(&c.gyro[..ahead]);
+        }
+        let end = b + h.len();
+        let out = retimed(&t, &g, self.lag_s, b..end);
+        let from = end.saturating_sub(self.context);
+        self.behind = (t[from..end].to_vec(), g[from..end].to_vec());
+        h.gyro = out;
+        Some((k0, h))
+    }
+}
+
+/// The note the whole-log path gives when it re-times the gyro ([`super::apply`]).
+fn timing_note(opts: &ApplyOptions, lag_s: f64) -> Option<String> {
     (!opts.timing.is_none()).then(|| {
         format!(
-            "timing: the params file's gyro timing (the {} convention, a delay of {:.3} ms) \
-             is not applied to a log of more than {WHOLE_LIMIT} samples, read in chunks: \
-             the rates are taken as sample k over [t_k, t_k+1]; split the log to apply it",
+            "timing: the gyro re-timed by {:.3} ms (the {} convention, a delay of {:.3} ms): \
+             sample k is now the mean rate over [t_k, t_k+1], aligned with the accelerometer",
+            lag_s * 1e3,
             opts.timing.convention.name(),
             opts.timing.delay_s * 1e3
         )
     })
+}
+
+/// The lag the params file's timing gives on the first pass's clock, s: on the step the
+/// clock found (what the whole-log path's median step is on a uniform or fitted clock).
+fn lag_of(opts: &ApplyOptions, first: &FirstPass) -> f64 {
+    if opts.timing.is_none() {
+        return 0.0;
+    }
+    let p = first.clock.period_s;
+    let period = if p.is_finite() && p > 0.0 {
+        p
+    } else {
+        1.0 / first.rate_hz()
+    };
+    opts.timing.lag_s(period)
 }
 
 /// The clock's lines as [`super::apply`] gives them (`clock: ...`).
@@ -156,11 +240,13 @@ pub fn compensate_long(
 ) -> Result<(usize, Vec<String>, Vec<String>)> {
     let name = path.display().to_string();
     let fp = first_pass(chunks, opts, &name, |_| {})?;
-    let (accel, notes) = accel_choice(accel, opts);
+    let (accel, mut notes) = accel_choice(accel, opts);
+    let lag = lag_of(opts, &fp);
+    notes.extend(timing_note(opts, lag));
     let mut failure: Option<Error> = None;
     let written = crate::fsio::write_atomic_with(out, |w| {
         let mut header: Option<Vec<&'static str>> = None;
-        let r = second_pass(path, read, &fp, accel, |_, c| {
+        let r = second_pass(path, read, &fp, accel, lag, |_, c| {
             if header.is_none() {
                 let h = header_of(c);
                 writeln!(w, "{}", h.join(",")).map_err(|e| Error::io(out, "cannot write", e))?;
@@ -180,9 +266,7 @@ pub fn compensate_long(
         return Err(e);
     }
     written.map_err(|e| Error::io(out, "cannot write", e))?;
-    let mut warnings = clock_warnings(&fp.clock);
-    warnings.extend(timing_warning(opts));
-    Ok((fp.samples, notes, warnings))
+    Ok((fp.samples, notes, clock_warnings(&fp.clock)))
 }
 
 /// `survey` (by time) of a long log (module docs): the stations, the notes and the
@@ -198,7 +282,7 @@ pub fn survey_long(
     survey: &SurveyOptions,
 ) -> Result<LongSurvey> {
     let name = path.display().to_string();
-    let (accel, notes) = accel_choice(accel, opts);
+    let (accel, mut notes) = accel_choice(accel, opts);
     let mut tally: Option<std::result::Result<RestTally, _>> = None;
     let fp = first_pass(chunks, opts, &name, |c| {
         let t = tally.get_or_insert_with(|| RestTally::new(&StaticOptions::default(), c.rate_hz()));
@@ -210,7 +294,9 @@ pub fn survey_long(
         .and_then(|t| t.ok())
         .and_then(|t| t.finish(&name).ok());
     let mut sv = StreamSurvey::new(model, survey, fp.rate_hz(), rest);
-    second_pass(path, read, &fp, accel, |k0, c| {
+    let lag = lag_of(opts, &fp);
+    notes.extend(timing_note(opts, lag));
+    second_pass(path, read, &fp, accel, lag, |k0, c| {
         sv.push(k0, c);
         Ok(())
     })?;
@@ -219,10 +305,7 @@ pub fn survey_long(
         stations,
         t0,
         notes,
-        warnings: clock_warnings(&fp.clock)
-            .into_iter()
-            .chain(timing_warning(opts))
-            .collect(),
+        warnings: clock_warnings(&fp.clock),
     })
 }
 
@@ -237,4 +320,50 @@ pub struct LongSurvey {
     pub notes: Vec<String>,
     /// The clock's lines.
     pub warnings: Vec<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A log of `n` samples on a jittered clock whose rates change every sample.
+    fn wavy(n: usize) -> ImuLog {
+        let mut log = ImuLog::default();
+        for k in 0..n {
+            let x = k as f64;
+            log.t.push(0.01 * x + 0.002 * (x * 0.37).sin());
+            log.gyro
+                .push([(x * 0.05).sin(), (x * 0.11).cos(), 0.3 * (x * 0.023).sin()]);
+            log.accel.push([0.0, 0.0, -9.8]);
+        }
+        log
+    }
+
+    /// Re-timed chunk by chunk (chunks of 37, 200 and 999 samples, the last one shorter)
+    /// the gyro is the whole log's re-timed gyro to the bit, for lags of either sign and
+    /// of more than a step.
+    #[test]
+    fn chunk_by_chunk_retiming_is_the_whole_logs() {
+        let log = wavy(1000);
+        for lag in [0.005, 0.01, 0.0237, -0.013] {
+            let want = retimed(&log.t, &log.gyro, lag, 0..log.len());
+            for size in [37, 200, 999] {
+                let mut r = Retimer::new(lag, 0.01);
+                let mut got: Vec<[f64; 3]> = Vec::new();
+                let mut k0 = 0;
+                while k0 < log.len() {
+                    let c = log.slice(k0..(k0 + size).min(log.len()));
+                    if let Some((h0, h)) = r.release(Some(&c)) {
+                        assert_eq!(h0, got.len());
+                        got.extend(h.gyro);
+                    }
+                    r.hold(k0, &c);
+                    k0 += size;
+                }
+                let (_, h) = r.release(None).expect("the last chunk");
+                got.extend(h.gyro);
+                assert_eq!(got, want, "lag {lag}, chunks of {size}");
+            }
+        }
+    }
 }
