@@ -612,10 +612,10 @@ fn verdict(c: &mut Candidates<'_>) -> SelfCheck {
         format!("{} has the lowest held-out loss", chosen.name())
     } else {
         format!(
-            "{} is the simplest family within one standard error of the best on the held-out \
-             data ({}: larger families did not show they are better)",
-            chosen.name(),
-            best.name()
+            "{} scored best on the held-out data, but {}, simpler, is within one standard \
+             error of it (a larger family must show it is better)",
+            best.name(),
+            chosen.name()
         )
     };
     // parameters no held-out item can judge: an in-sample test, where it is admissible
@@ -624,7 +624,7 @@ fn verdict(c: &mut Candidates<'_>) -> SelfCheck {
         *reason = format!(
             "{reason}; {} adds parameters the held-out items cannot judge, and a \
              likelihood-ratio test on all the data (whose residuals that inform them are \
-             near their noise floor) finds them significant (p = {:.1e})",
+             near their noise floor) finds them significant (p = {:.1e}), so it is taken",
             t.to.name(),
             t.p_value
         );
