@@ -115,13 +115,7 @@ pub fn apply_calibration_owned(
         let period = median_step(&out.t);
         let lag = opts.timing.lag_s(period);
         retime_gyro(&mut out, lag);
-        notes.push(format!(
-            "timing: the gyro re-timed by {:.3} ms (the {} convention, a delay of {:.3} ms): \
-             sample k is now the mean rate over [t_k, t_k+1], aligned with the accelerometer",
-            lag * 1e3,
-            opts.timing.convention.name(),
-            opts.timing.delay_s * 1e3
-        ));
+        notes.push(timing_note(&opts.timing, lag));
     }
     let (accel, accel_notes) = accel_choice(accel, opts);
     if let Some(a) = accel {
@@ -209,4 +203,16 @@ impl ApplyOptions {
             ..Self::default()
         }
     }
+}
+
+/// The note of a log whose gyro was re-timed by `lag_s` (the params file's `timing`), on
+/// the whole-log path and the streamed one.
+pub(crate) fn timing_note(timing: &GyroLag, lag_s: f64) -> String {
+    format!(
+        "timing: the gyro re-timed by {:.3} ms (the {} convention, a delay of {:.3} ms): \
+         sample k is now the mean rate over [t_k, t_k+1], aligned with the accelerometer",
+        lag_s * 1e3,
+        timing.convention.name(),
+        timing.delay_s * 1e3
+    )
 }

@@ -190,17 +190,9 @@ impl Retimer {
     }
 }
 
-/// The note the whole-log path gives when it re-times the gyro ([`super::apply`]).
+/// The whole-log path's note when the gyro is re-timed ([`super::apply`]).
 fn timing_note(opts: &ApplyOptions, lag_s: f64) -> Option<String> {
-    (!opts.timing.is_none()).then(|| {
-        format!(
-            "timing: the gyro re-timed by {:.3} ms (the {} convention, a delay of {:.3} ms): \
-             sample k is now the mean rate over [t_k, t_k+1], aligned with the accelerometer",
-            lag_s * 1e3,
-            opts.timing.convention.name(),
-            opts.timing.delay_s * 1e3
-        )
-    })
+    (!opts.timing.is_none()).then(|| super::apply::timing_note(&opts.timing, lag_s))
 }
 
 /// The lag the params file's timing gives on the first pass's clock, s: on the step the
