@@ -6,7 +6,7 @@
 
 use super::scaled::Bounds;
 use crate::model::NQ;
-use crate::objective::{Objective, NNUIS};
+use crate::objective::{directions_for, Objective, NNUIS};
 use crate::optim::lm::{levenberg_marquardt, LeastSquares, LmOptions, Normal, Regularisation};
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -109,8 +109,7 @@ impl LeastSquares for GyroLeastSquares<'_> {
         let (q, a) = self.split(x);
         let (cols, scale) = self.columns();
         // only the directions of the columns LM steps in are carried
-        let dirs = cols.iter().map(|&c| c + 1).max().unwrap_or(NQ);
-        let full = self.obj.normal_equations_of(&q, &a, dirs);
+        let full = self.obj.normal_equations_of(&q, &a, directions_for(&cols));
         full.select_scaled(&cols, &scale)
     }
 }

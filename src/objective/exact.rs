@@ -150,15 +150,15 @@ impl Track {
     /// less arithmetic than 17).
     pub fn normal_equations_of(&self, q: &[f64; NQ], n: &[f64; NNUIS], dirs: usize) -> Normal {
         let ncol = if dirs > NQ { ND } else { NQ };
-        let used = dirs.clamp(1, ND);
+        let used = dirs.clamp(1, ND); // at most ncol
         let mut r = Vec::with_capacity(3 * self.epochs.len());
         let mut ata = [[0.0f64; ND]; ND];
         let mut atr = [0.0f64; ND];
         self.for_each_row_in(q, n, used, |rv, row| {
             r.push(rv);
-            for a in 0..used.min(ncol) {
+            for a in 0..used {
                 atr[a] += row[a] * rv;
-                for b in a..used.min(ncol) {
+                for b in a..used {
                     ata[a][b] += row[a] * row[b];
                 }
             }
@@ -177,7 +177,7 @@ impl Track {
         let mut r = Vec::with_capacity(3 * self.epochs.len());
         let mut qr = RowQr::new(cols.len());
         let mut picked = vec![0.0; cols.len()];
-        self.for_each_row_in(q, n, Self::dirs_of(cols), |rv, row| {
+        self.for_each_row_in(q, n, directions_for(cols), |rv, row| {
             r.push(rv);
             for (x, &c) in picked.iter_mut().zip(cols) {
                 *x = row[c];
@@ -217,11 +217,6 @@ impl Track {
             13..=14 => self.rows_with::<14>(q, n, visit),
             _ => self.rows_with::<ND>(q, n, visit),
         }
-    }
-
-    /// The derivative directions a caller of columns `cols` needs ([`Track::for_each_row_in`]).
-    fn dirs_of(cols: &[usize]) -> usize {
-        cols.iter().map(|&c| c + 1).max().unwrap_or(0)
     }
 
     fn rows_with<const N: usize>(
@@ -275,7 +270,7 @@ impl Track {
         let mut out = vec![(DMatrix::zeros(p, p), nalgebra::DVector::zeros(p)); blocks];
         let mut row = 0usize;
         let mut d = vec![0.0; p];
-        self.for_each_row_in(q, n, Self::dirs_of(cols), |rv, dr| {
+        self.for_each_row_in(q, n, directions_for(cols), |rv, dr| {
             let b = ((row / 3) * blocks / ne).min(blocks - 1);
             row += 1;
             for (i, &c) in cols.iter().enumerate() {
@@ -336,6 +331,12 @@ impl Track {
         let q0 = Quat::<T>::from_unit(&self.q0);
         q0.mul(&Quat::exp_rotvec([a[0], a[1], T::cst(0.0)]))
     }
+}
+
+/// The derivative directions (the first so many of the 17 unknowns) that columns `cols`
+/// of the residuals' Jacobian need: what [`Track::normal_equations_of`] is given.
+pub fn directions_for(cols: &[usize]) -> usize {
+    cols.iter().map(|&c| c + 1).max().unwrap_or(0)
 }
 
 /// An attitude whose gravity direction in body axes is `g` (roll and pitch from `g`,

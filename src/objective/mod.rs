@@ -39,7 +39,7 @@ pub mod team;
 pub(crate) mod tests_support;
 
 pub use epochs::{Epoch, Reset, Track};
-pub use exact::{aggregate, angle, NNUIS};
+pub use exact::{aggregate, angle, directions_for, NNUIS};
 pub use options::{Aggregate, ObjectiveError, ObjectiveOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
 pub use poses::{
     pose_stats, rebias, Inflation, KnownTurn, PoseObjective, PoseOptions, PoseSpan, PoseStats, NG,

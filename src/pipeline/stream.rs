@@ -107,7 +107,7 @@ pub fn second_pass(
     // with a lag, a chunk is handed on once the next has come: its last samples are
     // re-timed from the next one's first ([`Retimer`])
     let mut retimer =
-        (lag_s != 0.0 && lag_s.is_finite()).then(|| Retimer::new(lag_s, 1.0 / first.rate_hz()));
+        (lag_s != 0.0 && lag_s.is_finite()).then(|| Retimer::new(lag_s, period_of(first)));
     while let Some((k0, c)) = chunks.next_chunk()? {
         numbering.fit_times(&first.clock, k0, &mut c.t);
         if let Some(a) = accel {
@@ -195,19 +195,24 @@ fn timing_note(opts: &ApplyOptions, lag_s: f64) -> Option<String> {
     (!opts.timing.is_none()).then(|| super::apply::timing_note(&opts.timing, lag_s))
 }
 
-/// The lag the params file's timing gives on the first pass's clock, s: on the step the
-/// clock found (what the whole-log path's median step is on a uniform or fitted clock).
-fn lag_of(opts: &ApplyOptions, first: &FirstPass) -> f64 {
-    if opts.timing.is_none() {
-        return 0.0;
-    }
+/// The step the first pass's clock found, s (what the whole-log path's median step is on
+/// a uniform or fitted clock); the mean step where it found none.
+fn period_of(first: &FirstPass) -> f64 {
     let p = first.clock.period_s;
-    let period = if p.is_finite() && p > 0.0 {
+    if p.is_finite() && p > 0.0 {
         p
     } else {
         1.0 / first.rate_hz()
-    };
-    opts.timing.lag_s(period)
+    }
+}
+
+/// The lag the params file's timing gives on the first pass's clock, s.
+fn lag_of(opts: &ApplyOptions, first: &FirstPass) -> f64 {
+    if opts.timing.is_none() {
+        0.0
+    } else {
+        opts.timing.lag_s(period_of(first))
+    }
 }
 
 /// The clock's lines as [`super::apply`] gives them (`clock: ...`).
