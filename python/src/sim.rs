@@ -1,57 +1,37 @@
-//! `gyrocomp.simulate`: a log with known truth, its options parsed by the command line's
-//! own parser (so they, their defaults and their checks are `gyrocomp simulate`'s).
+//! `gyrocomp.simulate`: a log with known truth, its options read by the library's own
+//! table of a scenario's options (`gyrocomp::sim::scenario`), which `gyrocomp simulate`
+//! spells with dashes; their defaults and checks are the library's.
 
 use crate::log::Log;
-use crate::util::{source, to_object, OrPy};
-use clap::{CommandFactory, Parser};
-use gyrocomp::cli::sim_args::ScenarioArgs;
+use crate::util::{source, to_json, to_object, OrPy};
 use gyrocomp::pipeline::Source;
-use gyrocomp::sim::{Scenario, Sensor, SimOutput};
+use gyrocomp::sim::scenario::{options_of, scenario_with, OptionError};
+use gyrocomp::sim::{Sensor, SimOutput};
 use gyrocomp::Error;
 use numpy::PyArray1;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList, PyTuple};
+use pyo3::types::PyDict;
 use std::path::PathBuf;
 
-/// `gyrocomp simulate SCENARIO [options]`, without the global options.
-#[derive(Parser, Debug)]
-#[command(name = "simulate")]
-struct SimulateCli {
-    #[command(subcommand)]
-    scenario: ScenarioArgs,
+/// The keyword options as the library's named options.
+fn arguments(options: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, serde_json::Value)>> {
+    let Some(d) = options else {
+        return Ok(Vec::new());
+    };
+    d.iter()
+        .filter(|(_, v)| !v.is_none())
+        .map(|(k, v)| Ok((k.extract::<String>()?, to_json(&v)?)))
+        .collect()
 }
 
-/// The scenario's command-line arguments from keyword options: `name=value` becomes
-/// `--name=value` (underscores to dashes), `True` a bare flag, `False` nothing, a list
-/// comma-separated values.
-fn arguments(scenario: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
-    let mut args = vec!["simulate".to_string(), scenario.to_string()];
-    let Some(d) = options else { return Ok(args) };
-    for (k, v) in d.iter() {
-        let flag = format!("--{}", k.extract::<String>()?.replace('_', "-"));
-        if v.is_none() {
-            continue;
-        }
-        if v.is_instance_of::<PyBool>() {
-            if v.extract::<bool>()? {
-                args.push(flag);
-            }
-            continue;
-        }
-        let text = if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
-            v.try_iter()?
-                .map(|x| Ok(x?.repr()?.to_string()))
-                .collect::<PyResult<Vec<_>>>()?
-                .join(",")
-        } else if v.is_instance_of::<pyo3::types::PyFloat>() {
-            v.repr()?.to_string()
-        } else {
-            v.str()?.to_string()
-        };
-        args.push(format!("{flag}={text}"));
+/// A scenario's option error as Python's: an unknown keyword is a TypeError, a bad value
+/// a ValueError.
+fn option_error(e: OptionError) -> PyErr {
+    match e {
+        OptionError::UnknownOption { .. } => PyTypeError::new_err(format!("simulate(): {e}")),
+        _ => PyValueError::new_err(format!("simulate(): {e}")),
     }
-    Ok(args)
 }
 
 /// A simulated log and its truth: ``log``, ``truth`` (truth.json), ``true_angles``, and
@@ -134,22 +114,7 @@ pub fn simulate(
     out: Option<PathBuf>,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Simulation> {
-    let args = arguments(scenario, options)?;
-    let cli = SimulateCli::try_parse_from(&args).map_err(|e| {
-        let text = e.to_string();
-        let first = text
-            .lines()
-            .next()
-            .unwrap_or("")
-            .trim_start_matches("error: ");
-        match e.kind() {
-            clap::error::ErrorKind::UnknownArgument => {
-                PyTypeError::new_err(format!("simulate(): {first}"))
-            }
-            _ => PyValueError::new_err(format!("simulate(): {first}")),
-        }
-    })?;
-    let mut sc = Scenario::from(cli.scenario);
+    let mut sc = scenario_with(scenario, &arguments(options)?).map_err(option_error)?;
     if let Some(t) = truth {
         let src = source(t, "<truth>")?;
         let text = match &src {
@@ -179,15 +144,15 @@ pub fn simulate(
     Ok(Simulation { sim, log })
 }
 
-/// The options of a scenario, with their units and defaults (``gyrocomp simulate
-/// SCENARIO --help``).
+/// The options of a scenario with their defaults, one ``name = default`` a line (the
+/// names carry their units: ``duration_s``, ``rpm``, ``arw_deg_rt_h``; ``gyrocomp
+/// simulate SCENARIO --help`` describes each).
 #[pyfunction]
 pub fn simulate_options(scenario: &str) -> PyResult<String> {
-    let mut cmd = SimulateCli::command();
-    let sub = cmd.find_subcommand_mut(scenario).ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "scenario: '{scenario}' is not one of 'turntable', 'multiaxis', 'drilling', 'handheld'"
-        ))
-    })?;
-    Ok(sub.render_long_help().to_string())
+    let options =
+        options_of(scenario).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(options
+        .iter()
+        .map(|(name, default)| format!("{name} = {default}\n"))
+        .collect())
 }

@@ -1,7 +1,8 @@
 //! Shared pieces: errors as Python exceptions, keyword options, JSON to Python objects,
-//! the library's choices parsed by the command line's own value names.
+//! the library's choices parsed by their names (the library's own tables, which the
+//! command line reads too).
 
-use clap::ValueEnum;
+use gyrocomp::Choice;
 use gyrocomp::pipeline::{CalibrateSettings, Params, Source};
 use gyrocomp::{Error, Kind};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
@@ -92,8 +93,8 @@ impl<'py> Kw<'py> {
         Ok(self.get(name)?.unwrap_or(default))
     }
 
-    /// A choice by the command line's name for it (`"deg/s"`, `"imoa+lm"`), or `default`.
-    pub fn choice<T: ValueEnum + Clone>(&mut self, name: &str, default: T) -> PyResult<T> {
+    /// A choice by its name (`"deg/s"`, `"imoa+lm"`), or `default`.
+    pub fn choice<T: Choice>(&mut self, name: &str, default: T) -> PyResult<T> {
         match self.get::<String>(name)? {
             None => Ok(default),
             Some(s) => parse_choice(name, &s),
@@ -114,26 +115,50 @@ impl<'py> Kw<'py> {
     }
 }
 
-/// A choice by the command line's name for it.
-pub fn parse_choice<T: ValueEnum + Clone>(option: &str, s: &str) -> PyResult<T> {
-    T::from_str(s, false).map_err(|_| {
-        let names: Vec<String> = T::value_variants()
-            .iter()
-            .filter_map(|v| v.to_possible_value())
-            .map(|p| format!("'{}'", p.get_name()))
-            .collect();
-        PyValueError::new_err(format!(
-            "{option}: '{s}' is not one of {}",
-            names.join(", ")
-        ))
+/// A choice by its name.
+pub fn parse_choice<T: Choice>(option: &str, s: &str) -> PyResult<T> {
+    T::from_name(s).ok_or_else(|| {
+        PyValueError::new_err(format!("{option}: '{s}' is not one of {}", T::names()))
     })
 }
 
-/// The command line's name of a choice.
-pub fn choice_name<T: ValueEnum>(v: &T) -> String {
-    v.to_possible_value()
-        .map(|p| p.get_name().to_string())
-        .unwrap_or_default()
+/// The name of a choice.
+pub fn choice_name<T: Choice>(v: &T) -> String {
+    v.name().to_string()
+}
+
+/// A Python value as JSON (a bool, an int, a float, a str, None, or a list or tuple of
+/// them).
+pub fn to_json(v: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
+    use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyString, PyTuple};
+    use serde_json::Value;
+    Ok(if v.is_none() {
+        Value::Null
+    } else if v.is_instance_of::<PyBool>() {
+        Value::Bool(v.extract()?)
+    } else if v.is_instance_of::<PyInt>() {
+        match v.extract::<i64>() {
+            Ok(i) => Value::from(i),
+            Err(_) => Value::from(v.extract::<u64>()?),
+        }
+    } else if v.is_instance_of::<PyFloat>() {
+        serde_json::Number::from_f64(v.extract()?)
+            .map(Value::Number)
+            .unwrap_or(Value::Null)
+    } else if v.is_instance_of::<PyString>() {
+        Value::String(v.extract()?)
+    } else if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        Value::Array(
+            v.try_iter()?
+                .map(|x| to_json(&x?))
+                .collect::<PyResult<Vec<_>>>()?,
+        )
+    } else {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "a number, a bool, a str or a list was expected, not {}",
+            v.get_type().name()?
+        )));
+    })
 }
 
 /// A JSON value as Python objects (through `json.loads`: numbers exactly).

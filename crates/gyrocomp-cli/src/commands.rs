@@ -1,0 +1,628 @@
+//! What each command does.
+
+use super::args::*;
+use super::common::{check_out, load_log, load_model, with_threads};
+use super::progress::Bar;
+use gyrocomp::error::{Error, Result};
+use gyrocomp::fsio::write_atomic;
+use gyrocomp::imu::{read_csv_bounded, write_csv, Bounded, ImuLog};
+use gyrocomp::model::ErrorModel;
+use gyrocomp::pipeline::apply::{apply_calibration_owned, load_accel, Applied, ApplyOptions};
+use gyrocomp::pipeline::evaluate::{evaluate_objective, log_span, ObjectiveSettings};
+use gyrocomp::pipeline::stream::{compensate_long, survey_long, WHOLE_LIMIT};
+use gyrocomp::pipeline::{Params, Source};
+use gyrocomp::session::AccelModel;
+use gyrocomp::sim::{Scenario, Sensor};
+use gyrocomp::survey::{survey, SurveyOptions};
+use gyrocomp_report::experiment::common::Meta;
+use gyrocomp_report::experiment::runs::Tracker;
+use gyrocomp_report::experiment::{bench, demo, drilling, real, turntable};
+use std::path::Path;
+
+/// Run one command.
+pub fn run(cmd: Command) -> Result<()> {
+    match cmd {
+        Command::Simulate(a) => simulate(a),
+        Command::Objective(a) => objective(a),
+        Command::Calibrate(a) => super::calibrate::calibrate_cmd(a),
+        Command::CalibrateAccel(a) => super::calibrate::calibrate_accel_cmd(a),
+        Command::Compensate(a) => compensate(a),
+        Command::Survey(a) => survey_cmd(a),
+        Command::Allan(a) => allan_cmd(a),
+        Command::Export(a) => export_cmd(a),
+        Command::Import(a) => import_cmd(a),
+        Command::Experiment(a) => experiment(a),
+        Command::Demo(a) => demo_cmd(a),
+        Command::Bench(a) => bench_cmd(a),
+    }
+}
+
+fn simulate(a: SimulateArgs) -> Result<()> {
+    let out = a
+        .out
+        .clone()
+        .ok_or_else(|| Error::bad_input("--out DIR is required"))?;
+    let mut scenario = Scenario::from(a.scenario.clone());
+    if let Some(t) = &a.truth {
+        let text = std::fs::read_to_string(t).map_err(|e| Error::io(t, "cannot read", e))?;
+        let sensor = Sensor::from_truth_json(&text)
+            .map_err(|e| Error::bad_input(format!("{}: {e}", t.display())))?;
+        scenario.tool_mut().sensor = Some(sensor);
+    }
+    let sim = scenario.simulate(a.seed)?;
+    sim.write(&out)?;
+    eprintln!(
+        "simulated {} ({} samples, {:.1} s at {:.1} Hz, seed {}) -> {}",
+        scenario.name(),
+        sim.log.len(),
+        sim.log.duration(),
+        sim.log.rate_hz(),
+        a.seed,
+        out.display()
+    );
+    Ok(())
+}
+
+fn objective(a: ObjectiveCmd) -> Result<()> {
+    let raw = load_log(&a.log)?;
+    let params = a
+        .params
+        .clone()
+        .map(|p| Params::read(&Source::File(p)))
+        .transpose()?;
+    let s = ObjectiveSettings {
+        objective: a.objective_kind,
+        gravity: a.objective.settings(),
+        sections: a.sections.clone().map(Source::File),
+    };
+    let v = evaluate_objective(&raw, params.as_ref(), &s, &mut |w| {
+        eprintln!("warning: {w}")
+    })?;
+    if a.json {
+        println!("{}", v.to_json());
+    }
+    eprintln!(
+        "{}: J = {:.6} deg ({}) over {} {} ({} samples)",
+        v.log, v.objective_deg, v.kind, v.items, v.what, v.samples
+    );
+    Ok(())
+}
+
+/// The model, the accelerometer block and the apply options of a params file.
+fn apply_setup(
+    params: Option<&Path>,
+    apply: &ApplyArgs,
+    latitude: Option<f64>,
+) -> Result<(ErrorModel, Option<AccelModel>, ApplyOptions)> {
+    if let Some(v) = latitude {
+        gyrocomp::pipeline::limits::within("--latitude", v, (-90.0, 90.0), " deg")?;
+    }
+    let mut opts = ApplyOptions {
+        clock: apply.clock.options(),
+        rebias: apply.rebias,
+        no_accel: apply.no_accel,
+        latitude_deg: latitude,
+        ..ApplyOptions::default()
+    };
+    let params = params
+        .map(|p| Params::read(&Source::File(p.to_path_buf())))
+        .transpose()?;
+    if let Some(p) = &params {
+        opts.timing = p.timing()?;
+    }
+    let (model, accel) = gyrocomp::pipeline::source::apply_setup(params.as_ref(), &opts)?;
+    Ok((model, accel, opts))
+}
+
+/// The log read and the params file applied to it (clock, accel block, rebias).
+fn applied_to(
+    raw: ImuLog,
+    params: Option<&Path>,
+    apply: &ApplyArgs,
+    latitude: Option<f64>,
+) -> Result<Applied> {
+    let (model, accel, opts) = apply_setup(params, apply, latitude)?;
+    let a = apply_calibration_owned(raw, &model, accel.as_ref(), &opts)?;
+    print_lines(&a.notes, &a.warnings);
+    Ok(a)
+}
+
+fn print_lines(notes: &[String], warnings: &[String]) {
+    for n in notes {
+        eprintln!("{n}");
+    }
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// The log whole when it is short (or needs the whole: `--rebias`, imu_tk's pair), else
+/// its chunks ([`gyrocomp::pipeline::stream`]).
+fn read_bounded(log: &LogArgs, whole: bool) -> Result<Bounded> {
+    log.read.settings().check()?;
+    if whole || log.read.accel_file.is_some() {
+        return Ok(Bounded::Whole(load_log(log)?));
+    }
+    Ok(read_csv_bounded(
+        &log.log,
+        &log.read_options(),
+        WHOLE_LIMIT,
+    )?)
+}
+
+fn compensate(a: CompensateCmd) -> Result<()> {
+    check_out(&a.out)?;
+    let (samples, model, notes, warnings) = match read_bounded(&a.log, a.apply.rebias)? {
+        Bounded::Whole(raw) => {
+            let ap = applied_to(raw, Some(&a.params), &a.apply, a.latitude)?;
+            let mut log = ap.log;
+            let ImuLog { gyro, accel, .. } = &mut log;
+            ap.model.compensate_all(gyro, accel);
+            write_csv(&a.out, &log)?;
+            (log.len(), ap.model, ap.notes, ap.warnings)
+        }
+        Bounded::Long(chunks) => {
+            let (model, accel, opts) = apply_setup(Some(&a.params), &a.apply, a.latitude)?;
+            let read = a.log.read_options();
+            let (n, notes, warnings) = compensate_long(
+                &a.log.log,
+                &read,
+                chunks,
+                &model,
+                accel.as_ref(),
+                &opts,
+                &a.out,
+            )?;
+            print_lines(&notes, &warnings);
+            (n, model, notes, warnings)
+        }
+    };
+    eprintln!("compensated {samples} samples -> {}", a.out.display());
+    if a.json {
+        let doc = serde_json::json!({
+            "samples": samples,
+            "out": a.out.display().to_string(),
+            "model": model.to_json(),
+            "notes": notes,
+            "warnings": warnings,
+        });
+        println!("{doc}");
+    }
+    Ok(())
+}
+
+fn survey_cmd(a: SurveyCmd) -> Result<()> {
+    let opts = gyrocomp::pipeline::settings::survey_options(
+        a.every,
+        a.accel_window,
+        a.align_window,
+        a.latitude,
+    )?;
+    check_out(&a.out)?;
+    let truth = a.truth.as_deref().map(read_truth).transpose()?;
+    let whole = a.apply.rebias || a.every_m.is_some();
+    let (st, t0) = match read_bounded(&a.log, whole)? {
+        Bounded::Whole(raw) => {
+            let ap = applied_to(raw, a.params.as_deref(), &a.apply, a.latitude)?;
+            if let Some(m) = a.every_m {
+                return depth_survey(&a, &ap.log, &ap.model, &opts, m);
+            }
+            (survey(&ap.log, &ap.model, &opts), ap.log.t[0])
+        }
+        Bounded::Long(chunks) => {
+            let (model, accel, apply) = apply_setup(a.params.as_deref(), &a.apply, a.latitude)?;
+            let read = a.log.read_options();
+            let r = survey_long(
+                &a.log.log,
+                &read,
+                chunks,
+                &model,
+                accel.as_ref(),
+                &apply,
+                &opts,
+            )?;
+            print_lines(&r.notes, &r.warnings);
+            (r.stations, r.t0)
+        }
+    };
+    write_atomic(&a.out, gyrocomp::survey::to_csv(&st).as_bytes())
+        .map_err(|e| Error::io(&a.out, "cannot write", e))?;
+    let cmp = gyrocomp::survey::compare_at_rest(&st);
+    let mut doc = serde_json::json!({ "stations": st.len(), "every_s": a.every,
+        "gyro_vs_accel_at_rest": cmp });
+    eprintln!(
+        "{} stations every {} s -> {}",
+        st.len(),
+        a.every,
+        a.out.display()
+    );
+    match (cmp.rms_deg, cmp.max_deg) {
+        (Some(rms), Some(max)) => eprintln!(
+            "gyro vs accelerometer inclination at the {} quasi-static stations of {} (the \
+             accelerometer is a fair reference only at rest): RMS {rms:.3} deg, max {max:.3} deg",
+            cmp.stations, cmp.of
+        ),
+        _ => eprintln!(
+            "no station is quasi-static (the tool moves at each one, or the log has no rest \
+             to measure its noise from): the accelerometer is no fair reference for the gyro \
+             here, so they are not compared{}",
+            if truth.is_none() {
+                "; give --truth to compare with a known inclination"
+            } else {
+                ""
+            }
+        ),
+    }
+    if let Some(tr) = &truth {
+        let at = |t: f64| interpolate(tr, t);
+        let (mut sg, mut sa, mut n) = (0.0, 0.0, 0usize);
+        for s in &st {
+            if let Some(v) = at(s.t_s + t0) {
+                sg += (s.inc_gyro_deg - v).powi(2);
+                sa += (s.inc_accel_deg - v).powi(2);
+                n += 1;
+            }
+        }
+        if n == 0 {
+            return Err(Error::bad_input(format!(
+                "{}: its times do not overlap the log's",
+                a.truth.as_deref().unwrap_or(Path::new("")).display()
+            )));
+        }
+        let (rg, ra) = ((sg / n as f64).sqrt(), (sa / n as f64).sqrt());
+        eprintln!(
+            "against the truth at {n} stations: gyro inclination RMS {rg:.3} deg, accelerometer \
+             {ra:.3} deg"
+        );
+        doc["truth"] =
+            serde_json::json!({ "stations": n, "gyro_rms_deg": rg, "accel_rms_deg": ra });
+    }
+    if a.json {
+        println!("{doc}");
+    }
+    Ok(())
+}
+
+/// `survey --every-m`: stations by measured depth, positions raw and compensated.
+fn depth_survey(
+    a: &SurveyCmd,
+    log: &ImuLog,
+    model: &ErrorModel,
+    opts: &SurveyOptions,
+    every_m: f64,
+) -> Result<()> {
+    let st = gyrocomp::pipeline::settings::depth_survey(log, model, opts, every_m)?;
+    write_atomic(&a.out, gyrocomp::survey::depth_csv(&st).as_bytes())
+        .map_err(|e| Error::io(&a.out, "cannot write", e))?;
+    let (f, l) = (&st[0], &st[st.len() - 1]);
+    let d = |p: &gyrocomp::wellpath::Position, q: &gyrocomp::wellpath::Position| {
+        ((p.tvd_m - q.tvd_m).powi(2)
+            + (p.north_m - q.north_m).powi(2)
+            + (p.east_m - q.east_m).powi(2))
+        .sqrt()
+    };
+    let shift = d(&l.raw_pos, &l.cal_pos);
+    eprintln!(
+        "{} stations every {every_m} m from {:.1} to {:.1} m MD -> {}",
+        st.len(),
+        f.md_m,
+        l.md_m,
+        a.out.display()
+    );
+    eprintln!(
+        "at the last station: compensated TVD {:.3} m, N {:.3} m, E {:.3} m; the raw gyro \
+         puts it {shift:.3} m away (TVD {:+.3} m, N {:+.3} m, E {:+.3} m)",
+        l.cal_pos.tvd_m,
+        l.cal_pos.north_m,
+        l.cal_pos.east_m,
+        l.raw_pos.tvd_m - l.cal_pos.tvd_m,
+        l.raw_pos.north_m - l.cal_pos.north_m,
+        l.raw_pos.east_m - l.cal_pos.east_m
+    );
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({ "stations": st.len(), "every_m": every_m,
+                "last": { "md_m": l.md_m, "raw": l.raw_pos, "compensated": l.cal_pos,
+                          "raw_minus_compensated_m": shift } })
+        );
+    }
+    Ok(())
+}
+
+/// A true inclination series: (t s, inclination deg), time increasing.
+fn read_truth(p: &Path) -> Result<Vec<(f64, f64)>> {
+    let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read", e))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::trim)
+        .collect();
+    let col = |name: &str| {
+        header.iter().position(|h| *h == name).ok_or_else(|| {
+            Error::bad_input(format!(
+                "{}: line 1: expected a `{name}` column (header: {})",
+                p.display(),
+                header.join(",")
+            ))
+        })
+    };
+    let (ct, ci) = (col("t_s")?, col("inc_true_deg")?);
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (i, l) in lines.enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = l.split(',').collect();
+        let num = |c: usize| -> Result<f64> {
+            f.get(c)
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    Error::bad_input(format!(
+                        "{}: line {}, column {}: expected a finite number",
+                        p.display(),
+                        i + 2,
+                        c + 1
+                    ))
+                })
+        };
+        let (t, v) = (num(ct)?, num(ci)?);
+        if out.last().is_some_and(|&(t0, _)| t <= t0) {
+            return Err(Error::bad_input(format!(
+                "{}: line {}: time does not increase",
+                p.display(),
+                i + 2
+            )));
+        }
+        out.push((t, v));
+    }
+    if out.is_empty() {
+        return Err(Error::bad_input(format!("{}: no rows", p.display())));
+    }
+    Ok(out)
+}
+
+/// Linear interpolation of a series at `t` (`None` outside its span).
+fn interpolate(s: &[(f64, f64)], t: f64) -> Option<f64> {
+    let k = s.partition_point(|&(ti, _)| ti <= t);
+    if k == 0 {
+        return (s[0].0 == t).then_some(s[0].1);
+    }
+    if k == s.len() {
+        return (s[k - 1].0 >= t - 1e-9).then_some(s[k - 1].1);
+    }
+    let ((t0, v0), (t1, v1)) = (s[k - 1], s[k]);
+    Some(v0 + (v1 - v0) * (t - t0) / (t1 - t0))
+}
+
+/// `gyrocomp export`.
+fn export_cmd(a: ExportCmd) -> Result<()> {
+    use gyrocomp::interop::{export_imu_tk, export_imucal, export_kalibr, Bundle};
+    let write = |p: &Path, text: &str| -> Result<()> {
+        write_atomic(p, text.as_bytes()).map_err(|e| Error::io(p, "cannot write", e))?;
+        eprintln!("wrote {}", p.display());
+        Ok(())
+    };
+    if a.format == InteropFormat::Kalibr {
+        check_out(&a.out)?;
+        let log = a.read.read(&a.input)?;
+        let r = gyrocomp::noise::analyse(&log);
+        return write(&a.out, &export_kalibr(&r, &a.topic)?);
+    }
+    let bundle = Bundle {
+        gyro: load_model(Some(&a.input))?,
+        accel: load_accel(&a.input)?,
+    };
+    match a.format {
+        InteropFormat::Imucal => {
+            check_out(&a.out)?;
+            write(&a.out, &export_imucal(&bundle)?)
+        }
+        _ => {
+            let name = a
+                .out
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let gyro_path = a.out.with_file_name(format!("{name}_gyro.calib"));
+            let acc_path = a.out.with_file_name(format!("{name}_acc.calib"));
+            check_out(&gyro_path)?;
+            let (g, acc, warnings) = export_imu_tk(&bundle)?;
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
+            write(&gyro_path, &g)?;
+            if let Some(t) = acc {
+                write(&acc_path, &t)?;
+            }
+            eprintln!("imu_tk applies X = T K (X_raw - B) to each sensor");
+            Ok(())
+        }
+    }
+}
+
+/// `gyrocomp import`.
+fn import_cmd(a: ImportCmd) -> Result<()> {
+    use gyrocomp::interop::{import_imu_tk, import_imucal};
+    check_out(&a.out)?;
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read", e));
+    let name = a.input.display().to_string();
+    let (bundle, warnings) = match a.format {
+        InteropFormat::ImuTk => {
+            let g = read(&a.input)?;
+            let acc = a.accel.as_deref().map(read).transpose()?;
+            let acc_name = a
+                .accel
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default();
+            (
+                import_imu_tk((&g, &name), acc.as_deref().map(|t| (t, acc_name.as_str())))?,
+                Vec::new(),
+            )
+        }
+        InteropFormat::Imucal => import_imucal(&read(&a.input)?, &name)?,
+        InteropFormat::Kalibr => {
+            return Err(Error::bad_input(
+                "Kalibr's imu.yaml holds noise densities, not a calibration: nothing to import",
+            ))
+        }
+    };
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    let m = &bundle.gyro;
+    m.check_plausible().map_err(|e| {
+        Error::bad_input(format!(
+            "{name}: the imported calibration is not plausible: {e}"
+        ))
+    })?;
+    let mut doc = serde_json::to_value(m.to_json()).map_err(|e| Error::Internal(e.to_string()))?;
+    doc["accel"] = serde_json::to_value(&bundle.accel).unwrap_or_default();
+    doc["imported_from"] =
+        serde_json::json!({ "file": name, "format": format!("{:?}", a.format).to_lowercase() });
+    doc["warnings"] = serde_json::json!(warnings);
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::Internal(e.to_string()))?;
+    write_atomic(&a.out, text.as_bytes()).map_err(|e| Error::io(&a.out, "cannot write", e))?;
+    eprintln!("wrote {} (w = P (w_raw - b - G f))", a.out.display());
+    Ok(())
+}
+
+/// `gyrocomp allan`.
+fn allan_cmd(a: AllanCmd) -> Result<()> {
+    if let Some(d) = &a.out {
+        create_dir(d)?;
+        check_out(&d.join("allan.json"))?;
+    }
+    let log = log_span(load_log(&a.log)?, a.start_s, a.end_s)?;
+    let start = std::time::Instant::now();
+    let r = with_threads(a.threads, || gyrocomp::noise::analyse(&log))?;
+    let elapsed = start.elapsed().as_secs_f64();
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    eprint!("{}", r.to_text());
+    eprintln!("{elapsed:.3} s (Allan deviation of 6 axes)");
+    let doc = serde_json::to_value(&r).map_err(|e| Error::Internal(e.to_string()))?;
+    if let Some(d) = &a.out {
+        // every file rendered first, then written as one set (a failure or a signal while
+        // writing leaves the folder as it was)
+        let fig = gyrocomp_report::noise::allan_figure(&r);
+        let svg = gyrocomp_report::figure::render_svg(&fig)?;
+        let png = gyrocomp_report::figure::svg_to_png(&svg)?;
+        let mut json =
+            serde_json::to_vec_pretty(&doc).map_err(|e| Error::Internal(e.to_string()))?;
+        json.push(b'\n');
+        let set = [
+            (d.join("allan.csv"), r.to_csv().into_bytes()),
+            (d.join("allan.json"), json),
+            (d.join("allan.svg"), svg.into_bytes()),
+            (d.join("allan.png"), png),
+        ];
+        gyrocomp::fsio::write_set_atomic(&set).map_err(|e| Error::io(d, "cannot write", e))?;
+        eprintln!(
+            "wrote allan.csv, allan.json, allan.svg, allan.png -> {}",
+            d.display()
+        );
+    }
+    if a.json {
+        println!("{doc}");
+    }
+    Ok(())
+}
+
+fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create the output folder", e))
+}
+
+/// `gyrocomp experiment`: compute the outcome, then write its report.
+fn experiment(a: ExperimentCmd) -> Result<()> {
+    a.optim.optim_settings().check()?;
+    let s = a.optim.settings(a.runs, a.seed);
+    s.check()?;
+    let meta = Meta::now();
+    let data = if a.kind == ExperimentKind::Real {
+        real::resolve_data(&a.data)?
+    } else {
+        a.data.clone()
+    };
+    create_dir(&a.out)?;
+    let bar = Bar::new(a.kind.name());
+    with_threads(a.optim.threads, || -> Result<()> {
+        let elapsed = match a.kind {
+            ExperimentKind::Turntable => {
+                let cfg = turntable::Config::new(s, a.seed);
+                let o = turntable::compute(&cfg, &Tracker::new(cfg.cost(), Some(&bar)))?;
+                bar.finish();
+                let t = turntable::report::report(&o, &a.out, &meta)?;
+                eprint!("{}", t.to_text());
+                eprintln!(
+                    "turntable: {} of 12 directions identifiable",
+                    o.identifiable
+                );
+                o.elapsed_s
+            }
+            ExperimentKind::Drilling => {
+                let cfg = drilling::Config::new(s, a.seed);
+                let o = drilling::compute(&cfg, &Tracker::new(cfg.cost(), Some(&bar)))?;
+                bar.finish();
+                let t = drilling::report::report(&o, &a.out, &meta)?;
+                println!("Table 1 (drilling, {} runs per method)", cfg.settings.runs);
+                print!("{}", t.to_text());
+                o.elapsed_s
+            }
+            ExperimentKind::Real => {
+                let cfg = real::Config::new(s, data.clone());
+                let o = real::compute(&cfg, &Tracker::new(cfg.cost(), Some(&bar)))?;
+                bar.finish();
+                let t = real::report::report(&o, &a.out, &meta)?;
+                eprint!("{}", t.to_text());
+                o.elapsed_s
+            }
+        };
+        eprintln!("{}: {elapsed:.1} s", a.kind.name());
+        Ok(())
+    })??;
+    eprintln!("report: {}", a.out.join("report.md").display());
+    Ok(())
+}
+
+/// `gyrocomp demo`.
+fn demo_cmd(a: DemoCmd) -> Result<()> {
+    let cfg = demo::DemoConfig {
+        out: a.out,
+        runs: a.runs,
+        data: a.data,
+    };
+    let bar = Bar::new("demo");
+    let o = with_threads(None, || demo::run(&cfg, Some(&bar)))??;
+    bar.finish();
+    print!("{}", o.text());
+    eprintln!("report: {}", o.report.display());
+    Ok(())
+}
+
+/// `gyrocomp bench`.
+fn bench_cmd(a: BenchCmd) -> Result<()> {
+    use gyrocomp::pipeline::limits::{self, within};
+    within("--pop", a.pop as f64, limits::POP, "")?;
+    within("--iters", a.iters as f64, limits::ITERS, "")?;
+    if let Some(t) = a.threads {
+        within("--threads", t as f64, limits::THREADS, "")?;
+    }
+    let cfg = bench::BenchConfig {
+        pop: a.pop,
+        iters: a.iters,
+    };
+    let o = with_threads(a.threads, || bench::run(&cfg))??;
+    eprint!("{}", o.text());
+    if a.json {
+        let text =
+            serde_json::to_string_pretty(&o).map_err(|e| Error::Internal(format!("bench: {e}")))?;
+        println!("{text}");
+    }
+    Ok(())
+}

@@ -1,0 +1,377 @@
+//! The straightforward path of the objective, generic over [`Real`]: the exact
+//! exponential map with libm sin/cos per sample. It serves the residual form (three
+//! components of `G_m × ĝ_m` per epoch, whose norm is `sin θ_m`), its exact Jacobian
+//! (dual numbers) and the reference the fast path ([`super::kernel`]) is tested against.
+
+use super::epochs::Track;
+use super::options::Aggregate;
+use crate::attitude::{gravity_attitude, Quat};
+use crate::dual::{Dual, Real};
+use crate::model::NQ;
+use crate::optim::lm::{Normal, RowQr};
+use nalgebra::{DMatrix, DVector, Vector3};
+
+/// Number of nuisance unknowns of the residual form: initial roll/pitch offsets (2) and
+/// the reference direction's body-frame offset (3).
+pub const NNUIS: usize = 5;
+
+/// Derivative directions of the residual form: the 12 Q entries, then the nuisance ones.
+const ND: usize = NQ + NNUIS;
+
+impl Track {
+    /// Window sums of the propagated gravity direction, one per epoch, on the
+    /// straightforward path: exact exponential map (libm sin/cos) per sample, from the
+    /// initial attitude `q0`, with compensation `ω = P (ω_raw - b)` (paper eq. 2).
+    ///
+    /// Memory: the samples of the widest window only (a ring of `max(hi - lo + 1)`
+    /// directions), not one direction per sample (with dual numbers of 17 derivatives
+    /// that was 432 bytes a sample); each window is summed in sample order, as before.
+    pub fn epoch_sums<T: Real>(&self, q: &[T; NQ], q0: Quat<T>) -> Vec<[T; 3]> {
+        let mut out: Vec<[T; 3]> = Vec::with_capacity(self.epochs.len());
+        self.for_each_epoch_sum(q, q0, |_, s| out.push(s));
+        out
+    }
+
+    /// [`Track::epoch_sums`] handed to `visit(m, sum)` in epoch order as each window
+    /// closes, instead of collected (a dual number of 17 derivatives is 144 bytes; the
+    /// normal equations need one epoch's sum at a time).
+    pub fn for_each_epoch_sum<T: Real>(
+        &self,
+        q: &[T; NQ],
+        q0: Quat<T>,
+        mut visit: impl FnMut(usize, [T; 3]),
+    ) {
+        let zero = T::cst(0.0);
+        let width = self
+            .epochs
+            .iter()
+            .map(|e| e.hi + 1 - e.lo)
+            .max()
+            .unwrap_or(1);
+        let mut ring: Vec<[T; 3]> = vec![[zero; 3]; width];
+        let mut done = 0usize;
+        let mut next = self.epochs.iter().peekable();
+        let mut att = q0;
+        let mut resets = self.resets.iter().peekable();
+        for (k, (s, &dt)) in self.rot.iter().zip(&self.dt).enumerate() {
+            if let Some(r) = resets.next_if(|r| r.sample == k) {
+                att = Quat::from_unit(&gravity_attitude(&r.g));
+            }
+            let d = match &self.down_n {
+                None => att.down_in_body(),
+                Some(v) => att.to_body([T::cst(v[k][0]), T::cst(v[k][1]), T::cst(v[k][2])]),
+            };
+            ring[k % width] = d;
+            // the windows that close at this sample (hi non-decreasing)
+            while let Some(ep) = next.next_if(|ep| ep.hi == k) {
+                let mut acc = [zero; 3];
+                for j in ep.lo..=ep.hi {
+                    let v = &ring[j % width];
+                    acc[0] += v[0];
+                    acc[1] += v[1];
+                    acc[2] += v[2];
+                }
+                visit(done, acc);
+                done += 1;
+            }
+            // θ = P (ω_raw dt - b dt)
+            let (rx, ry, rz) = (s[0], s[1], s[2]);
+            let ux = q[9] * (-dt) + rx;
+            let uy = q[10] * (-dt) + ry;
+            let uz = q[11] * (-dt) + rz;
+            let th = [
+                q[0] * ux + q[1] * uy + q[2] * uz,
+                q[3] * ux + q[4] * uy + q[5] * uz,
+                q[6] * ux + q[7] * uy + q[8] * uz,
+            ];
+            att = att.mul(&Quat::exp_rotvec(th));
+        }
+        // a window past the last sample (not built so, but never silently dropped)
+        for _ in next {
+            visit(done, [zero; 3]);
+            done += 1;
+        }
+    }
+
+    /// Per-epoch angles θ_m (rad) of one candidate Q, on the straightforward path.
+    pub fn angles(&self, q: &[f64; NQ]) -> Vec<f64> {
+        let sums = self.epoch_sums(q, Quat::from_unit(&self.q0));
+        self.epochs
+            .iter()
+            .zip(sums.iter())
+            .map(|(ep, g)| angle(&ep.g_ref, g))
+            .collect()
+    }
+
+    /// J(Q) (rad) of one candidate on the straightforward path (the reference the fast
+    /// path is tested against).
+    pub fn eval_reference(&self, q: &[f64; NQ]) -> f64 {
+        aggregate(self.aggregate, &self.angles(q))
+    }
+
+    /// Weighted residuals (3 per epoch: `w_m (G_m + δ) × ĝ_m`, ĝ unit) and their exact
+    /// Jacobian (dual numbers), with respect to Q and, when `nuisance` is true, also to
+    /// the [`NNUIS`] nuisance unknowns `n` (columns 12..17): two small rotations (rad) of
+    /// the initial attitude about body x and y (the initial roll and pitch estimated
+    /// jointly, docs/algorithms.md LM), and a constant body-frame offset `δ` of the reference
+    /// direction (rad; the accelerometer bias over g, which otherwise masquerades as gyro
+    /// errors: on a level turntable it makes the z scale look visible).
+    pub fn residuals_jacobian(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        nuisance: bool,
+    ) -> (Vec<f64>, DMatrix<f64>) {
+        let ncol = if nuisance { ND } else { NQ };
+        let rows = 3 * self.epochs.len();
+        let mut r = Vec::with_capacity(rows);
+        let mut jac = DMatrix::zeros(rows, ncol);
+        self.for_each_row(q, n, nuisance, |rv, row| {
+            for (k, d) in row[..ncol].iter().enumerate() {
+                jac[(r.len(), k)] = *d;
+            }
+            r.push(rv);
+        });
+        (r, jac)
+    }
+
+    /// The Gauss-Newton normal equations of the weighted residuals at `q`, `n`: the
+    /// residuals `r`, `JᵀJ` and `Jᵀr`, with the columns of [`Track::residuals_jacobian`],
+    /// accumulated epoch by epoch from the exact derivatives (dual numbers) so that the
+    /// Jacobian (3 rows an epoch) is never held: memory is `O(columns²)` beside `r`, and
+    /// equal to the products of the held Jacobian up to the order of summation.
+    pub fn normal_equations(&self, q: &[f64; NQ], n: &[f64; NNUIS], nuisance: bool) -> Normal {
+        self.normal_equations_of(q, n, if nuisance { ND } else { NQ })
+    }
+
+    /// [`Track::normal_equations`] with derivatives along the first `dirs` unknowns (of
+    /// the 17) only; the other rows and columns are zero. What LM asks for when it
+    /// estimates the initial attitude but not the reference offset (14 directions, 18 %
+    /// less arithmetic than 17).
+    pub fn normal_equations_of(&self, q: &[f64; NQ], n: &[f64; NNUIS], dirs: usize) -> Normal {
+        let ncol = if dirs > NQ { ND } else { NQ };
+        let used = dirs.clamp(1, ND); // at most ncol
+        let mut r = Vec::with_capacity(3 * self.epochs.len());
+        let mut ata = [[0.0f64; ND]; ND];
+        let mut atr = [0.0f64; ND];
+        self.for_each_row_in(q, n, used, |rv, row| {
+            r.push(rv);
+            for a in 0..used {
+                atr[a] += row[a] * rv;
+                for b in a..used {
+                    ata[a][b] += row[a] * row[b];
+                }
+            }
+        });
+        let jtj = DMatrix::from_fn(ncol, ncol, |a, b| ata[a.min(b)][a.max(b)]);
+        let jtr = DVector::from_fn(ncol, |a, _| atr[a]);
+        Normal { r, jtj, jtr }
+    }
+
+    /// The weighted residuals at `q`, `n` and the triangular factor of their Jacobian
+    /// restricted to the columns `cols` (indices into [`Track::residuals_jacobian`]'s 17
+    /// with `nuisance`), in that order, accumulated epoch by epoch ([`RowQr`]): the
+    /// Jacobian's singular values and right singular vectors without holding it or
+    /// squaring its condition number.
+    pub fn r_factor(&self, q: &[f64; NQ], n: &[f64; NNUIS], cols: &[usize]) -> (Vec<f64>, RowQr) {
+        let mut r = Vec::with_capacity(3 * self.epochs.len());
+        let mut qr = RowQr::new(cols.len());
+        let mut picked = vec![0.0; cols.len()];
+        self.for_each_row_in(q, n, directions_for(cols), |rv, row| {
+            r.push(rv);
+            for (x, &c) in picked.iter_mut().zip(cols) {
+                *x = row[c];
+            }
+            qr.push(&mut picked);
+        });
+        (r, qr)
+    }
+
+    /// Each weighted residual at `q`, `n` in order (3 per epoch, as each epoch's window
+    /// closes) with its exact derivatives (dual numbers) by the 12 Q entries and the
+    /// [`NNUIS`] nuisance unknowns (zero without `nuisance`): `visit(r_i, ∂r_i)`. The one
+    /// pass the Jacobian, its normal equations and its triangular factor are made from.
+    fn for_each_row(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        nuisance: bool,
+        visit: impl FnMut(f64, &[f64; ND]),
+    ) {
+        self.for_each_row_in(q, n, if nuisance { ND } else { NQ }, visit)
+    }
+
+    /// [`Track::for_each_row`] with derivatives along the first `dirs` unknowns only (12:
+    /// Q; 14: Q and the initial attitude; 17: all), the others zero in `visit`'s row: the
+    /// dual numbers carry no direction a caller does not use (each direction's arithmetic
+    /// is its own, so the ones carried have the same bits at every `dirs`).
+    fn for_each_row_in(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        dirs: usize,
+        visit: impl FnMut(f64, &[f64; ND]),
+    ) {
+        match dirs {
+            0..=NQ => self.rows_with::<NQ>(q, n, visit),
+            13..=14 => self.rows_with::<14>(q, n, visit),
+            _ => self.rows_with::<ND>(q, n, visit),
+        }
+    }
+
+    fn rows_with<const N: usize>(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        mut visit: impl FnMut(f64, &[f64; ND]),
+    ) {
+        let qd: [Dual<N>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
+        let nd: [Dual<N>; NNUIS] = core::array::from_fn(|k| {
+            if NQ + k < N {
+                Dual::var(n[k], NQ + k)
+            } else {
+                Dual::cst(n[k])
+            }
+        });
+        let q0 = self.perturbed_q0([nd[0], nd[1]]);
+        self.for_each_epoch_sum(&qd, q0, |i, g| {
+            let ep = &self.epochs[i];
+            let gr = [
+                nd[2] + ep.g_ref[0],
+                nd[3] + ep.g_ref[1],
+                nd[4] + ep.g_ref[2],
+            ];
+            let w = self.weights[i];
+            for v in cross_unit_ref(&gr, &g) {
+                let mut row = [0.0; ND];
+                for (r, d) in row.iter_mut().zip(v.d) {
+                    *r = d * w;
+                }
+                visit(v.v * w, &row);
+            }
+        });
+    }
+
+    /// The normal equations of `blocks` contiguous blocks of epochs on the columns
+    /// `cols` (of Q's 12 and the nuisance unknowns after them), each column scaled by
+    /// `scale`: per block `(J_bᵀ J_b, J_bᵀ r_b)` in one pass, no Jacobian held. Epoch m is in
+    /// block `m · blocks / epochs`.
+    pub fn block_normals(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        cols: &[usize],
+        scale: &[f64],
+        blocks: usize,
+    ) -> Vec<(DMatrix<f64>, nalgebra::DVector<f64>)> {
+        let p = cols.len();
+        let blocks = blocks.max(1);
+        let ne = self.epochs.len().max(1);
+        let mut out = vec![(DMatrix::zeros(p, p), nalgebra::DVector::zeros(p)); blocks];
+        let mut row = 0usize;
+        let mut d = vec![0.0; p];
+        self.for_each_row_in(q, n, directions_for(cols), |rv, dr| {
+            let b = ((row / 3) * blocks / ne).min(blocks - 1);
+            row += 1;
+            for (i, &c) in cols.iter().enumerate() {
+                d[i] = dr[c] * scale[i];
+            }
+            let (a, g) = &mut out[b];
+            for i in 0..p {
+                g[i] += d[i] * rv;
+                for k in 0..=i {
+                    a[(i, k)] += d[i] * d[k];
+                }
+            }
+        });
+        for (a, _) in &mut out {
+            for i in 0..p {
+                for k in 0..i {
+                    a[(k, i)] = a[(i, k)];
+                }
+            }
+        }
+        out
+    }
+
+    /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.
+    pub fn residuals(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> Vec<f64> {
+        let sums = self.epoch_sums(q, self.perturbed_q0([n[0], n[1]]));
+        self.epochs
+            .iter()
+            .zip(sums.iter())
+            .zip(&self.weights)
+            .flat_map(|((ep, g), w)| {
+                let gr = [n[2] + ep.g_ref[0], n[3] + ep.g_ref[1], n[4] + ep.g_ref[2]];
+                cross_unit_ref(&gr, g).map(|v| v * *w)
+            })
+            .collect()
+    }
+
+    /// J (rad) of one candidate with nuisance values `n` (straightforward path): the
+    /// angles between the offset references `G_m + δ` and the propagated gravity.
+    pub fn eval_with_nuisance(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> f64 {
+        let sums = self.epoch_sums(q, self.perturbed_q0([n[0], n[1]]));
+        let th: Vec<f64> = self
+            .epochs
+            .iter()
+            .zip(sums.iter())
+            .map(|(ep, g)| {
+                let v = Vector3::new(n[2] + ep.g_ref[0], n[3] + ep.g_ref[1], n[4] + ep.g_ref[2])
+                    .normalize();
+                angle(&[v.x, v.y, v.z], g)
+            })
+            .collect();
+        aggregate(self.aggregate, &th)
+    }
+
+    /// The initial attitude rotated by small body-x and body-y angles:
+    /// `q0 ⊗ exp((a_x, a_y, 0))`.
+    pub fn perturbed_q0<T: Real>(&self, a: [T; 2]) -> Quat<T> {
+        let q0 = Quat::<T>::from_unit(&self.q0);
+        q0.mul(&Quat::exp_rotvec([a[0], a[1], T::cst(0.0)]))
+    }
+}
+
+/// The derivative directions (the first so many of the 17 unknowns) that columns `cols`
+/// of the residuals' Jacobian need: what [`Track::normal_equations_of`] is given.
+pub fn directions_for(cols: &[usize]) -> usize {
+    cols.iter().map(|&c| c + 1).max().unwrap_or(0)
+}
+
+/// `atan2(|G × g|, G · g)` for a unit reference G and any non-zero g.
+#[inline]
+pub fn angle(g_ref: &[f64; 3], g: &[f64; 3]) -> f64 {
+    let c = cross(g_ref, g);
+    let s = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    let d = g_ref[0] * g[0] + g_ref[1] * g[1] + g_ref[2] * g[2];
+    s.atan2(d)
+}
+
+fn cross<T: Real>(a: &[f64; 3], b: &[T; 3]) -> [T; 3] {
+    [
+        b[2] * a[1] - b[1] * a[2],
+        b[0] * a[2] - b[2] * a[0],
+        b[1] * a[0] - b[0] * a[1],
+    ]
+}
+
+/// `a × b / |b|` with a reference `a` that carries derivatives too.
+fn cross_unit_ref<T: Real>(a: &[T; 3], b: &[T; 3]) -> [T; 3] {
+    let n = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
+    let inv = T::cst(1.0) / n;
+    [
+        (b[2] * a[1] - b[1] * a[2]) * inv,
+        (b[0] * a[2] - b[2] * a[0]) * inv,
+        (b[1] * a[0] - b[0] * a[1]) * inv,
+    ]
+}
+
+/// Aggregate per-epoch angles: mean, or RMS.
+pub fn aggregate(a: Aggregate, theta: &[f64]) -> f64 {
+    let m = theta.len().max(1) as f64;
+    match a {
+        Aggregate::Mean => theta.iter().sum::<f64>() / m,
+        Aggregate::Rms => (theta.iter().map(|t| t * t).sum::<f64>() / m).sqrt(),
+    }
+}

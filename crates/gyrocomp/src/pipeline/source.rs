@@ -1,0 +1,218 @@
+//! JSON inputs (params files, sections files) named by a file or given as text: the
+//! command line reads files, the Python package also takes dicts and calibration objects
+//! (as their JSON text), and both parse them here the same way.
+//!
+//! A params document given as text is read exactly as the same text in a file would be
+//! (the model from [`ErrorModel::from_json_str`], the accelerometer block as
+//! [`super::apply::load_accel`] reads it), so a calibration handed on in memory gives
+//! the bits a params.json on disk gives.
+
+use super::apply::{apply_calibration_owned, load_accel, read_json, Applied, ApplyOptions};
+use crate::error::{Error, Result};
+use crate::imu::{GyroLag, ImuLog};
+use crate::model::{ErrorModel, ModelError};
+use crate::session::{parse_sections, read_sections, AccelModel, Section};
+use std::path::PathBuf;
+
+/// A JSON input: a file, or text with the name messages give it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// A file.
+    File(PathBuf),
+    /// JSON text.
+    Text {
+        /// Its name in messages (e.g. `<sections>`).
+        name: String,
+        /// The JSON.
+        text: String,
+    },
+}
+
+impl Source {
+    /// The name messages give it (the file's path, or the text's name).
+    pub fn name(&self) -> String {
+        match self {
+            Source::File(p) => p.display().to_string(),
+            Source::Text { name, .. } => name.clone(),
+        }
+    }
+
+    /// The sections it holds, against a log of `log_len` samples.
+    pub fn sections(&self, log_len: usize) -> Result<Vec<Section>> {
+        Ok(match self {
+            Source::File(p) => read_sections(p, log_len)?,
+            Source::Text { name, text } => parse_sections(text, name, log_len)?,
+        })
+    }
+}
+
+/// A params document (params.json, truth.json, or any JSON with `P` and `bias_rad_s`,
+/// or `q`): the gyro model it holds and the document itself.
+#[derive(Clone, Debug)]
+pub struct Params {
+    /// Where it came from.
+    pub source: Source,
+    /// The gyro model.
+    pub model: ErrorModel,
+    /// The whole document.
+    pub doc: serde_json::Value,
+}
+
+impl Params {
+    /// Read the model and the document.
+    pub fn read(source: &Source) -> Result<Self> {
+        let (model, doc) = match source {
+            Source::File(p) => (ErrorModel::load(p)?, read_json(p)?),
+            Source::Text { name, text } => {
+                let model = ErrorModel::from_json_str(text).map_err(|e| match e {
+                    e @ ModelError::Io { .. } => e,
+                    e => ModelError::InFile {
+                        path: name.clone(),
+                        inner: Box::new(e),
+                    },
+                })?;
+                let doc = serde_json::from_str(text)
+                    .map_err(|e| Error::bad_input(format!("{name}: not JSON: {e}")))?;
+                (model, doc)
+            }
+        };
+        Ok(Self {
+            source: source.clone(),
+            model,
+            doc,
+        })
+    }
+
+    /// The gyro timing of its `gyro_timing` block (gyrocomp's own when absent: a file
+    /// written before the block existed, or by hand).
+    pub fn timing(&self) -> Result<GyroLag> {
+        timing_block(&self.doc, &self.source.name())
+    }
+
+    /// The accelerometer model of its `accel` block (`None` when absent or null).
+    pub fn accel(&self) -> Result<Option<AccelModel>> {
+        match &self.source {
+            Source::File(p) => load_accel(p),
+            Source::Text { name, .. } => accel_block(&self.doc, name),
+        }
+    }
+}
+
+/// The `gyro_timing` block of a document named `name` ([`Params::timing`]).
+pub fn timing_block(doc: &serde_json::Value, name: &str) -> Result<GyroLag> {
+    let Some(block) = doc.get("gyro_timing").filter(|b| !b.is_null()) else {
+        return Ok(GyroLag::NONE);
+    };
+    let t: GyroLag = serde_json::from_value(block.clone()).map_err(|e| {
+        Error::bad_input(format!(
+            "{name}: gyro_timing is not a timing (`convention`: leading, trailing or \
+             centred; `delay_s`: a number): {e}"
+        ))
+    })?;
+    let (lo, hi) = super::limits::DELAY_MS;
+    if !(t.delay_s.is_finite() && (lo..=hi).contains(&(t.delay_s.abs() * 1e3))) {
+        return Err(Error::bad_input(format!(
+            "{name}: gyro_timing.delay_s = {} is no gyro's delay (at most {} s in magnitude)",
+            t.delay_s,
+            hi * 1e-3
+        )));
+    }
+    Ok(t)
+}
+
+/// The `accel` block of a document named `name` (as [`load_accel`] reads a file's).
+pub fn accel_block(doc: &serde_json::Value, name: &str) -> Result<Option<AccelModel>> {
+    // a params.json holds the block under "accel"; calibrate-accel writes the model alone
+    let block = match doc.get("accel") {
+        Some(b) => b.clone(),
+        None if doc.get("form").is_some() => doc.clone(),
+        None => return Ok(None),
+    };
+    if block.is_null() {
+        return Ok(None);
+    }
+    let m: AccelModel = serde_json::from_value(block).map_err(|e| {
+        Error::bad_input(format!(
+            "{name}: the accel block is not an accelerometer model: {e}"
+        ))
+    })?;
+    Ok(Some(m))
+}
+
+/// The model and accelerometer block of applying `params` (none: the nominal gyro and no
+/// accelerometer block) with `opts`, checked as every front end checks them (`rebias`
+/// keeps P and G from the params, so it needs them).
+pub fn apply_setup(
+    params: Option<&Params>,
+    opts: &ApplyOptions,
+) -> Result<(ErrorModel, Option<AccelModel>)> {
+    if opts.rebias && params.is_none() {
+        return Err(Error::bad_input(
+            "--rebias needs --params (it keeps P and G from them)",
+        ));
+    }
+    let model = params.map_or_else(ErrorModel::nominal, |p| p.model);
+    let accel = params.map(Params::accel).transpose()?.flatten();
+    Ok((model, accel))
+}
+
+/// `raw` with `params` applied ([`apply_setup`], then
+/// [`super::apply::apply_calibration_owned`]): what `gyrocomp compensate` and `survey`
+/// and the Python package's `compensate` and `survey` use.
+pub fn apply_params(raw: ImuLog, params: Option<&Params>, opts: &ApplyOptions) -> Result<Applied> {
+    let (model, accel) = apply_setup(params, opts)?;
+    let opts = ApplyOptions {
+        timing: params.map(Params::timing).transpose()?.unwrap_or_default(),
+        ..opts.clone()
+    };
+    apply_calibration_owned(raw, &model, accel.as_ref(), &opts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_reads_as_the_same_file_does() {
+        let dir = tempfile::tempdir().unwrap();
+        let accel =
+            AccelModel::new([0.001, 0.0, -0.002], [1.0, 1.01, 0.99], [0.1, 0.2, 0.3]).unwrap();
+        let doc = serde_json::json!({
+            "P": [[1.01, 0.002, 0.0], [0.0, 0.99, 0.0], [0.0, 0.0001, 1.0]],
+            "bias_rad_s": [0.001, -0.002, 0.0003],
+            "accel": accel,
+        });
+        let text = serde_json::to_string_pretty(&doc).unwrap();
+        let path = dir.path().join("p.json");
+        std::fs::write(&path, &text).unwrap();
+        let f = Params::read(&Source::File(path)).unwrap();
+        let t = Params::read(&Source::Text {
+            name: "<params>".into(),
+            text: text.clone(),
+        })
+        .unwrap();
+        assert_eq!(f.model, t.model);
+        assert_eq!(f.doc, t.doc);
+        assert_eq!(f.accel().unwrap(), Some(accel));
+        assert_eq!(t.accel().unwrap(), f.accel().unwrap());
+        let broken = text.replace("bias_m_s2", "bias");
+        let e = Params::read(&Source::Text {
+            name: "<params>".into(),
+            text: broken,
+        })
+        .unwrap()
+        .accel()
+        .unwrap_err();
+        assert!(
+            e.to_string().starts_with("<params>: the accel block"),
+            "{e}"
+        );
+        let bad = Params::read(&Source::Text {
+            name: "<params>".into(),
+            text: "{\"q\": [1, 2]}".into(),
+        })
+        .unwrap_err();
+        assert_eq!(bad.kind(), crate::Kind::BadInput);
+        assert!(bad.to_string().starts_with("<params>: "), "{bad}");
+    }
+}

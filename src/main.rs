@@ -1,5 +1,0 @@
-//! The `gyrocomp` command line (docs/design.md §8).
-
-fn main() {
-    std::process::exit(gyrocomp::cli::main());
-}
