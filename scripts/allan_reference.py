@@ -7,7 +7,7 @@ of its six channels, as read back from the file.
     pip install allantools numpy
     python3 scripts/allan_reference.py
 
-writes tests/data/allan_input.csv and tests/data/allan_reference.csv
+writes crates/gyrocomp/tests/data/allan_input.csv and crates/gyrocomp/tests/data/allan_reference.csv
 (channel 0-2 gyro x, y, z in rad/s, 3-5 accelerometer x, y, z in m/s^2).
 """
 import csv
@@ -19,7 +19,7 @@ import numpy as np
 RATE = 100.0
 N = 4096
 HERE = os.path.dirname(os.path.abspath(__file__))
-OUT = os.path.join(HERE, "..", "tests", "data")
+OUT = os.path.join(HERE, "..", "crates", "gyrocomp", "tests", "data")
 
 
 def main():

@@ -1,18 +1,18 @@
 #!/usr/bin/env python3
 """Reference values for tests/cli.rs `exported_calibrations_apply_as_their_tools_apply_them`:
-the files `gyrocomp export` wrote from tests/data/interop_params.json, applied to the raw
-log tests/data/interop_raw.csv by the other tools' own rules:
+the files `gyrocomp export` wrote from crates/gyrocomp/tests/data/interop_params.json, applied to the raw
+log crates/gyrocomp/tests/data/interop_raw.csv by the other tools' own rules:
 
 - imucal (the package itself, pip install imucal): FerrarisCalibrationInfo loaded from
-  tests/data/interop_imucal.json, `calibrate(acc, gyr, "m/s^2", "rad/s")`;
+  crates/gyrocomp/tests/data/interop_imucal.json, `calibrate(acc, gyr, "m/s^2", "rad/s")`;
 - imu_tk (C++, not on a registry): its documented model X = T K (X_raw - B), applied here
-  with numpy to the 21 numbers of tests/data/interop_gyro.calib and interop_acc.calib.
+  with numpy to the 21 numbers of crates/gyrocomp/tests/data/interop_gyro.calib and interop_acc.calib.
 
-    gyrocomp export tests/data/interop_params.json --format imucal --out tests/data/interop_imucal.json
-    gyrocomp export tests/data/interop_params.json --format imu_tk --out tests/data/interop
+    gyrocomp export crates/gyrocomp/tests/data/interop_params.json --format imucal --out crates/gyrocomp/tests/data/interop_imucal.json
+    gyrocomp export crates/gyrocomp/tests/data/interop_params.json --format imu_tk --out crates/gyrocomp/tests/data/interop
     python3 scripts/interop_reference.py
 
-writes tests/data/interop_applied_imucal.csv and interop_applied_imu_tk.csv
+writes crates/gyrocomp/tests/data/interop_applied_imucal.csv and interop_applied_imu_tk.csv
 (t, gx, gy, gz, ax, ay, az: calibrated).
 """
 import csv
@@ -22,7 +22,7 @@ import numpy as np
 from imucal.management import load_calibration_info
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-D = os.path.join(HERE, "..", "tests", "data")
+D = os.path.join(HERE, "..", "crates", "gyrocomp", "tests", "data")
 
 
 def read_raw():

@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""Reference positions for src/wellpath.rs: 101 stations over 1000 m of measured depth
+"""Reference positions for crates/gyrocomp/src/wellpath.rs: 101 stations over 1000 m of measured depth
 (a vertical start, a build, a turn, a hold and a drop; numpy seed 7 adds survey noise),
 positioned by welleng's minimum curvature (welleng.survey.Survey: n, e, tvd, dls).
 
     pip install welleng
     python3 scripts/mincurve_reference.py
 
-writes tests/data/mincurve_reference.csv: md_m, inc_deg, azi_deg, north_m, east_m,
+writes crates/gyrocomp/tests/data/mincurve_reference.csv: md_m, inc_deg, azi_deg, north_m, east_m,
 tvd_m, dls_deg_30m.
 """
 import csv
@@ -27,7 +27,7 @@ def main():
     inc[0] = 0.0
     azi = (azi + rng.normal(0, 0.2, md.size)) % 360.0
     s = we.survey.Survey(md=md, inc=inc, azi=azi)
-    path = os.path.join(HERE, "..", "tests", "data", "mincurve_reference.csv")
+    path = os.path.join(HERE, "..", "crates", "gyrocomp", "tests", "data", "mincurve_reference.csv")
     with open(path, "w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["md_m", "inc_deg", "azi_deg", "north_m", "east_m", "tvd_m", "dls_deg_30m"])

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Near-minimax (Chebyshev) polynomial coefficients of the kernel's series.
 
-Generator of the `*_C` tables in src/kernel.rs; run `python3 scripts/minimax.py` (needs
+Generator of the `*_C` tables in crates/gyrocomp/src/objective/kernel.rs; run `python3 scripts/minimax.py` (needs
 mpmath, which ships with sympy) and paste its output. Each fit is mpmath's `chebyfit`
 at 40 significant digits; the printed error is the fit's largest absolute error over
 the interval (the functions are ~1 there, so it is also the relative error), before the
@@ -65,7 +65,7 @@ for name, f, hi, n in FITS:
 if __name__ == "__main__":
     import pathlib
 
-    out = pathlib.Path(__file__).resolve().parent.parent / "tests" / "data" / "series_reference.csv"
+    out = pathlib.Path(__file__).resolve().parent.parent / "crates" / "gyrocomp" / "tests" / "data" / "series_reference.csv"
     out.parent.mkdir(parents=True, exist_ok=True)
     rows = ["name,x,value"]
     for name, f, hi, _ in FITS:

@@ -1,11 +1,11 @@
-"""Reference values for src/stats/dist.rs (the survival functions of the F and chi^2
+"""Reference values for crates/gyrocomp/src/stats/dist.rs (the survival functions of the F and chi^2
 distributions), from scipy. Run: python3 scripts/stats_reference.py (writes
-tests/data/f_reference.csv and tests/data/chi2_reference.csv)."""
+crates/gyrocomp/tests/data/f_reference.csv and crates/gyrocomp/tests/data/chi2_reference.csv)."""
 from pathlib import Path
 
 from scipy import stats
 
-out = Path(__file__).resolve().parent.parent / "tests" / "data"
+out = Path(__file__).resolve().parent.parent / "crates" / "gyrocomp" / "tests" / "data"
 with open(out / "f_reference.csv", "w") as fh:
     fh.write("f,d1,d2,sf\n")
     for d1 in [1, 2, 3, 6, 9, 12]:

@@ -307,6 +307,7 @@ def survey(
     *,
     every: float = 30.0,
     every_m: float | None = None,
+    truth: PathLike | None = None,
     accel_window: float = 1.0,
     align_window: float = 1.0,
     latitude: float | None = None,
@@ -317,7 +318,10 @@ def survey(
 ) -> dict[str, Any]:
     """Inclination, toolface (and azimuth) every ``every`` s, accelerometer vs gyro, as
     ``gyrocomp survey``; with ``every_m``, stations by measured depth. Returns
-    ``{"stations": {column: array}, "csv": str, ...}`` with survey.csv's columns."""
+    ``{"stations": {column: array}, "csv": str, ...}`` with survey.csv's columns; with
+    ``truth`` (a truth_inclination.csv: ``t_s``, ``inc_true_deg``), also ``"truth"``:
+    the stations in its span and the gyro's and the accelerometer's RMS against it, as
+    ``gyrocomp survey --truth``."""
 
 def allan(
     log: Log | PathLike,
@@ -353,8 +357,10 @@ def simulate(
     **options: Any,
 ) -> Simulation:
     """Simulate a log with known truth, as ``gyrocomp simulate SCENARIO``. Options are
-    the scenario's command-line options with underscores (``duration_s=600``,
-    ``tool_seed=2``, ``mag=True``): ``simulate_options(scenario)`` lists them."""
+    the library's names of the scenario's parameters, which the command line spells with
+    dashes (``duration_s=600``, ``tool_seed=2``, ``mag=True``, ``pose_min_s=8``):
+    ``simulate_options(scenario)`` lists them with their defaults."""
 
 def simulate_options(scenario: str) -> str:
-    """The scenario's options with units and defaults (``simulate SCENARIO --help``)."""
+    """The scenario's options with their defaults, one ``name = default`` a line (the
+    names carry their units; ``gyrocomp simulate SCENARIO --help`` describes each)."""

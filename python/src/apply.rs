@@ -250,6 +250,7 @@ pub fn survey<'py>(
     let accel_window: f64 = kw.or("accel_window", d.accel_window_s)?;
     let align_window: f64 = kw.or("align_window", d.align.window_s)?;
     let every_m: Option<f64> = kw.get("every_m")?;
+    let truth: Option<std::path::PathBuf> = kw.get("truth")?;
     let opts = apply_options(&mut kw)?;
     let logs = one_log(log, &mut kw)?;
     kw.finish()?;
@@ -280,6 +281,11 @@ pub fn survey<'py>(
             let st = gyrocomp::survey::survey(&ap.log, &ap.model, &sopts);
             doc["every_s"] = serde_json::json!(every);
             doc["gyro_vs_accel_at_rest"] = serde_json::json!(compare_at_rest(&st));
+            if let Some(p) = &truth {
+                let tr = gyrocomp::pipeline::truth::TrueInclination::read(p)?;
+                doc["truth"] = serde_json::to_value(tr.compare(&st, ap.log.t[0])?)
+                    .unwrap_or_default();
+            }
             Ok((doc, to_csv(&st)))
         })
         .py()?;

@@ -257,7 +257,7 @@ pub fn calibrate(
     let logs = crate::log::logs(logs, &mut kw)?;
     kw.finish()?;
     let slice = logs.slice();
-    let (real, doc) = py
+    let (real, file) = py
         .detach(|| {
             gyrocomp::pipeline::settings::with_threads(settings.optim.threads, || {
                 calibrate_with_settings(slice, &settings, None)
@@ -265,8 +265,9 @@ pub fn calibrate(
             .and_then(|r| r)
         })
         .py()?;
-    let text = String::from_utf8(params_text(&doc).py()?)
+    let text = String::from_utf8(params_text(&file).py()?)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    let doc = file.to_value();
     Ok(Calibration { real, doc, text })
 }
 

@@ -153,6 +153,10 @@ pub fn simulate_options(scenario: &str) -> PyResult<String> {
         options_of(scenario).map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok(options
         .iter()
-        .map(|(name, default)| format!("{name} = {default}\n"))
+        .map(|(name, default)| match default {
+            // an option the scenario's own default or the tool's grade decides
+            serde_json::Value::Null => format!("{name} = (the scenario's default)\n"),
+            d => format!("{name} = {d}\n"),
+        })
         .collect())
 }

@@ -142,7 +142,7 @@ def test_simulate_takes_the_command_lines_options():
     # the same tool (its S and bias read back from truth.json's numbers, as `--truth` reads
     # them: exactly)
     assert np.array_equal(same_tool.log.gyro, sim.log.gyro)
-    assert "--duration-s" in gyrocomp.simulate_options("drilling")
+    assert "duration_s = 360.0" in gyrocomp.simulate_options("drilling")
 
 
 def test_survey_and_allan_return_arrays_and_the_reports():

@@ -160,9 +160,9 @@ def test_bad_options():
         gyrocomp.survey(log, rebias=True)
     with pytest.raises(ValueError, match=r"--every must be a number within \[0.001, 1e7\] s"):
         gyrocomp.survey(log, every=0)
-    with pytest.raises(TypeError, match="unexpected argument '--rpmm'"):
+    with pytest.raises(TypeError, match="drilling has no option 'rpmm'; its options are rate_hz"):
         gyrocomp.simulate("drilling", rpmm=3)
-    with pytest.raises(ValueError, match="invalid value"):
+    with pytest.raises(ValueError, match="invalid value \"fast\" for 'rpm': .*expected a number"):
         gyrocomp.simulate("drilling", rpm="fast")
     with pytest.raises(ValueError, match="is not one of 'turntable'"):
         gyrocomp.simulate_options("flight")

@@ -149,3 +149,16 @@ def test_results_do_not_depend_on_the_thread_count(at_root):
     a, b = json.loads(one.to_json()), json.loads(two.to_json())
     a.pop("elapsed_s"), b.pop("elapsed_s")
     assert a == b
+
+
+def test_a_survey_against_the_truth(cli, tmp_path):
+    # the library's comparison with a known inclination, from Python and from the CLI
+    sim = gyrocomp.simulate("drilling", seed=4, duration_s=120, connection_at_s=60,
+                            out=tmp_path / "sim")
+    truth = tmp_path / "sim" / "truth_inclination.csv"
+    out = run(cli, "survey", tmp_path / "sim" / "imu.csv", "--truth", truth,
+              "--out", tmp_path / "s.csv", "--json")
+    cli_doc = json.loads(out.stdout)
+    py = gyrocomp.survey(tmp_path / "sim" / "imu.csv", truth=truth)
+    assert py["truth"] == cli_doc["truth"]
+    assert py["truth"]["stations"] == len(py["stations"]["t_s"])

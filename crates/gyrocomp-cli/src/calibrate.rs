@@ -10,7 +10,7 @@ use gyrocomp::fsio::write_atomic;
 use gyrocomp::imu::ImuLog;
 use gyrocomp::pipeline::prep::prepare_log;
 use gyrocomp::pipeline::{
-    calibrate_with_settings_owned, params_text, PipelineOptions, RealCalibration,
+    calibrate_with_settings_owned, params_text, ParamsFile, PipelineOptions, RealCalibration,
 };
 use gyrocomp::session::{read_sections, PrepareOptions};
 use std::path::Path;
@@ -33,16 +33,15 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
         None => Vec::new(),
     };
     let iters = settings.progress_iters();
-    let (r, doc): (RealCalibration, serde_json::Value) =
-        with_threads(settings.optim.threads, || {
-            let mut bar = Progress::new(iters.max(1), a.method.name());
-            let mut obs = |s: &gyrocomp::optim::State| bar.set(s.iter);
-            // the logs are handed over: each is prepared in place and its samples are
-            // released once its objective holds what it needs
-            let r = calibrate_with_settings_owned(logs, &settings, Some(&mut obs));
-            bar.finish();
-            r
-        })??;
+    let (r, doc): (RealCalibration, ParamsFile) = with_threads(settings.optim.threads, || {
+        let mut bar = Progress::new(iters.max(1), a.method.name());
+        let mut obs = |s: &gyrocomp::optim::State| bar.set(s.iter);
+        // the logs are handed over: each is prepared in place and its samples are
+        // released once its objective holds what it needs
+        let r = calibrate_with_settings_owned(logs, &settings, Some(&mut obs));
+        bar.finish();
+        r
+    })??;
     let text = params_text(&doc)?;
     write_atomic(&a.out, &text).map_err(|e| Error::io(&a.out, "cannot write", e))?;
     if a.json {

@@ -10,7 +10,8 @@ use gyrocomp::model::ErrorModel;
 use gyrocomp::pipeline::apply::{apply_calibration_owned, load_accel, Applied, ApplyOptions};
 use gyrocomp::pipeline::evaluate::{evaluate_objective, log_span, ObjectiveSettings};
 use gyrocomp::pipeline::stream::{compensate_long, survey_long, WHOLE_LIMIT};
-use gyrocomp::pipeline::{Params, Source};
+use gyrocomp::pipeline::truth::TrueInclination;
+use gyrocomp::pipeline::{Params, ParamsFile, Source};
 use gyrocomp::session::AccelModel;
 use gyrocomp::sim::{Scenario, Sensor};
 use gyrocomp::survey::{survey, SurveyOptions};
@@ -199,7 +200,7 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
         a.latitude,
     )?;
     check_out(&a.out)?;
-    let truth = a.truth.as_deref().map(read_truth).transpose()?;
+    let truth = a.truth.as_deref().map(TrueInclination::read).transpose()?;
     let whole = a.apply.rebias || a.every_m.is_some();
     let (st, t0) = match read_bounded(&a.log, whole)? {
         Bounded::Whole(raw) => {
@@ -254,28 +255,13 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
         ),
     }
     if let Some(tr) = &truth {
-        let at = |t: f64| interpolate(tr, t);
-        let (mut sg, mut sa, mut n) = (0.0, 0.0, 0usize);
-        for s in &st {
-            if let Some(v) = at(s.t_s + t0) {
-                sg += (s.inc_gyro_deg - v).powi(2);
-                sa += (s.inc_accel_deg - v).powi(2);
-                n += 1;
-            }
-        }
-        if n == 0 {
-            return Err(Error::bad_input(format!(
-                "{}: its times do not overlap the log's",
-                a.truth.as_deref().unwrap_or(Path::new("")).display()
-            )));
-        }
-        let (rg, ra) = ((sg / n as f64).sqrt(), (sa / n as f64).sqrt());
+        let c = tr.compare(&st, t0)?;
         eprintln!(
-            "against the truth at {n} stations: gyro inclination RMS {rg:.3} deg, accelerometer \
-             {ra:.3} deg"
+            "against the truth at {} stations: gyro inclination RMS {:.3} deg, accelerometer \
+             {:.3} deg",
+            c.stations, c.gyro_rms_deg, c.accel_rms_deg
         );
-        doc["truth"] =
-            serde_json::json!({ "stations": n, "gyro_rms_deg": rg, "accel_rms_deg": ra });
+        doc["truth"] = serde_json::to_value(&c).unwrap_or_default();
     }
     if a.json {
         println!("{doc}");
@@ -328,74 +314,6 @@ fn depth_survey(
         );
     }
     Ok(())
-}
-
-/// A true inclination series: (t s, inclination deg), time increasing.
-fn read_truth(p: &Path) -> Result<Vec<(f64, f64)>> {
-    let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read", e))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .map(str::trim)
-        .collect();
-    let col = |name: &str| {
-        header.iter().position(|h| *h == name).ok_or_else(|| {
-            Error::bad_input(format!(
-                "{}: line 1: expected a `{name}` column (header: {})",
-                p.display(),
-                header.join(",")
-            ))
-        })
-    };
-    let (ct, ci) = (col("t_s")?, col("inc_true_deg")?);
-    let mut out: Vec<(f64, f64)> = Vec::new();
-    for (i, l) in lines.enumerate() {
-        if l.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = l.split(',').collect();
-        let num = |c: usize| -> Result<f64> {
-            f.get(c)
-                .and_then(|v| v.trim().parse::<f64>().ok())
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    Error::bad_input(format!(
-                        "{}: line {}, column {}: expected a finite number",
-                        p.display(),
-                        i + 2,
-                        c + 1
-                    ))
-                })
-        };
-        let (t, v) = (num(ct)?, num(ci)?);
-        if out.last().is_some_and(|&(t0, _)| t <= t0) {
-            return Err(Error::bad_input(format!(
-                "{}: line {}: time does not increase",
-                p.display(),
-                i + 2
-            )));
-        }
-        out.push((t, v));
-    }
-    if out.is_empty() {
-        return Err(Error::bad_input(format!("{}: no rows", p.display())));
-    }
-    Ok(out)
-}
-
-/// Linear interpolation of a series at `t` (`None` outside its span).
-fn interpolate(s: &[(f64, f64)], t: f64) -> Option<f64> {
-    let k = s.partition_point(|&(ti, _)| ti <= t);
-    if k == 0 {
-        return (s[0].0 == t).then_some(s[0].1);
-    }
-    if k == s.len() {
-        return (s[k - 1].0 >= t - 1e-9).then_some(s[k - 1].1);
-    }
-    let ((t0, v0), (t1, v1)) = (s[k - 1], s[k]);
-    Some(v0 + (v1 - v0) * (t - t0) / (t1 - t0))
 }
 
 /// `gyrocomp export`.
@@ -480,13 +398,15 @@ fn import_cmd(a: ImportCmd) -> Result<()> {
             "{name}: the imported calibration is not plausible: {e}"
         ))
     })?;
-    let mut doc = serde_json::to_value(m.to_json()).map_err(|e| Error::Internal(e.to_string()))?;
-    doc["accel"] = serde_json::to_value(&bundle.accel).unwrap_or_default();
-    doc["imported_from"] =
-        serde_json::json!({ "file": name, "format": format!("{:?}", a.format).to_lowercase() });
-    doc["warnings"] = serde_json::json!(warnings);
-    let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::Internal(e.to_string()))?;
-    write_atomic(&a.out, text.as_bytes()).map_err(|e| Error::io(&a.out, "cannot write", e))?;
+    let doc = ParamsFile {
+        accel: bundle.accel.clone(),
+        imported_from: Some(
+            serde_json::json!({ "file": name, "format": format!("{:?}", a.format).to_lowercase() }),
+        ),
+        warnings,
+        ..ParamsFile::of_model(m)
+    };
+    write_atomic(&a.out, &doc.to_text()?).map_err(|e| Error::io(&a.out, "cannot write", e))?;
     eprintln!("wrote {} (w = P (w_raw - b - G f))", a.out.display());
     Ok(())
 }

@@ -1,6 +1,13 @@
-//! The command line (docs/cli.md): clap parsing, the commands, progress bars. The only
-//! layer that names clap; every error it meets is a [`gyrocomp::Error`], whose kind gives the
-//! exit code.
+//! The command line (docs/cli.md): clap parsing, the commands, progress bars, on top of
+//! the library (`gyrocomp`) and the reports (`gyrocomp-report`). The only crate that
+//! names clap; every error it meets is a [`gyrocomp::Error`], whose kind gives the exit
+//! code.
+#![warn(missing_docs)]
+// gyrocomp::Error is 128 bytes (a bad cell's file, line, column and value, as Strings)
+// and clippy flags every function here that returns it, as it does not in the library
+// that defines it. It travels once per failed command, never in a loop, so boxing it
+// would buy nothing here and would change the library's error type for every caller.
+#![allow(clippy::result_large_err)]
 
 pub mod args;
 pub mod calibrate;

@@ -447,6 +447,28 @@ mod tests {
     }
 
     #[test]
+    fn the_flags_are_the_librarys_option_names_with_dashes() {
+        // the command line and the Python package spell the same options
+        let mut cmd = Cli::command();
+        for name in gyrocomp::sim::SCENARIOS {
+            let sub = cmd.find_subcommand_mut(name).unwrap();
+            let mut flags: Vec<String> = sub
+                .get_arguments()
+                .filter_map(|a| a.get_long())
+                .map(|l| l.replace('-', "_"))
+                .collect();
+            let mut names: Vec<String> = gyrocomp::sim::scenario::options_of(name)
+                .unwrap()
+                .into_iter()
+                .map(|(n, _)| n)
+                .collect();
+            flags.sort();
+            names.sort();
+            assert_eq!(flags, names, "{name}");
+        }
+    }
+
+    #[test]
     fn help_states_units_and_defaults() {
         let mut cmd = Cli::command();
         for name in ["turntable", "multiaxis", "drilling", "handheld"] {

@@ -1125,3 +1125,50 @@ fn a_log_that_determines_nothing_is_refused() {
     assert!(!err.contains("::"), "{err}");
     assert!(!out.exists());
 }
+
+#[test]
+fn a_params_file_is_read_by_the_type_that_wrote_it() {
+    // calibrate writes a versioned file; compensate reads it back strictly: a misspelt
+    // field is refused with its line and column, and nothing is written
+    let d = tmp();
+    let sim = d.path().join("sim");
+    let o = run(&["simulate", "multiaxis", "--out", s(&sim), "--seed", "2"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = sim.join("imu.csv");
+    let p = d.path().join("p.json");
+    let o = run(&["calibrate", s(&log), "--out", s(&p)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(text.contains("\"format_version\": 1"), "{text}");
+    let out = d.path().join("c.csv");
+    let o = run(&["compensate", s(&log), "--params", s(&p), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let typo = d.path().join("typo.json");
+    std::fs::write(&typo, text.replacen("\"bias_deg_h\"", "\"bias_deg_hr\"", 1)).unwrap();
+    let out2 = d.path().join("c2.csv");
+    let o = run(&[
+        "compensate",
+        s(&log),
+        "--params",
+        s(&typo),
+        "--out",
+        s(&out2),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("typo.json: line ") && err.contains("unknown field `bias_deg_hr`"),
+        "{err}"
+    );
+    assert!(!out2.exists());
+    // a document without the version (a truth.json) is still a model
+    let o = run(&[
+        "compensate",
+        s(&log),
+        "--params",
+        s(&sim.join("truth.json")),
+        "--out",
+        s(&out2),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -8,7 +8,7 @@ Used for two things:
   2. speed: ns per sample per candidate of this loop, to compare with `gyrocomp bench`
      / params.json `elapsed_s / evaluations / samples` measured in the same run.
 
-Usage: python3 benches/numba_reference.py LOG_DIR [--threads]
+Usage: python3 crates/gyrocomp-report/benches/numba_reference.py LOG_DIR [--threads]
 With LOG_DIR a 5000-sample turntable log, it also runs `gyrocomp calibrate --method pso
 --pop 50 --iters 500 --epoch-every 1 --accel-window 0` and prints the speed ratio.
 (LOG_DIR from `gyrocomp simulate turntable --out LOG_DIR`; needs numpy and numba:

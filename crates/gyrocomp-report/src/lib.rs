@@ -8,6 +8,11 @@
 //! it (docs/design.md §7), so a crash never leaves a half-written report.
 
 #![warn(missing_docs)]
+// gyrocomp::Error is 128 bytes (a bad cell's file, line, column and value, as Strings)
+// and clippy flags every function here that returns it, as it does not in the library
+// that defines it. It travels once per failed command, never in a loop, so boxing it
+// would buy nothing here and would change the library's error type for every caller.
+#![allow(clippy::result_large_err)]
 
 pub mod experiment;
 pub mod figure;

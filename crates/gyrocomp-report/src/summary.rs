@@ -5,7 +5,8 @@
 use gyrocomp::calibrate::pose_fit::Family;
 use gyrocomp::calibrate::Calibration;
 use gyrocomp::pipeline::gravity::Written;
-use gyrocomp::pipeline::{ObjectiveKind, RealCalibration};
+use gyrocomp::pipeline::pose_path::PoseRun;
+use gyrocomp::pipeline::{LogReport, ObjectiveKind, RealCalibration};
 
 /// A calibration's summary, a line each, with the identifiability warning (a line that
 /// begins `warning:`).
@@ -46,9 +47,10 @@ pub fn calibration_lines(cal: &Calibration, log_name: &str) -> Vec<String> {
         ));
     }
     if (0..12).any(|k| !det(k)) {
-        out.push(format!(
+        out.push(
             "  * not determined by this log (not an estimate; see params.json `parameters`)"
-        ));
+                .to_string(),
+        );
     }
     if id.identifiable < 12 {
         out.push(format!(
@@ -176,108 +178,123 @@ fn in_short(r: &RealCalibration) -> String {
 /// model, the parameters, the warnings (lines that begin `warning:`) and the time.
 pub fn real_lines(r: &RealCalibration, first: &str) -> Vec<String> {
     let mut out = Vec::new();
-    out.push(format!("{}", in_short(r)));
+    out.push(in_short(r));
     out.push(format!("objective: {}", r.objective_reason));
     for l in &r.logs {
-        let c = &l.clock;
-        let n_static = l.statics.len();
-        out.push(format!(
-            "{}: clock {} at {:.4} Hz (jitter {:.2} ms RMS, {} missing samples); {} static \
-             intervals",
-            l.log,
-            if c["applied"] == "fit" {
-                "fitted"
-            } else {
-                "as-is"
-            },
-            c["rate_hz"].as_f64().unwrap_or(f64::NAN),
-            c["jitter_rms_s"].as_f64().unwrap_or(0.0) * 1e3,
-            c["missing_samples"].as_u64().unwrap_or(0),
-            n_static
-        ));
-        if let Some(acc) = l.accel.get("norm_after") {
-            out.push(format!(
-                "  accelerometer: {} parameters, | |a| - g | over the poses: RMS {:.4} m/s^2 \
-                 (before {:.4})",
-                l.accel["parameters"],
-                acc["rms_m_s2"].as_f64().unwrap_or(f64::NAN),
-                l.accel["norm_before"]["rms_m_s2"]
-                    .as_f64()
-                    .unwrap_or(f64::NAN)
-            ));
-        }
-        if let (Some(raw), Some(cal)) = (&l.raw, &l.calibrated) {
-            let turns = |p: &gyrocomp::pipeline::PoseCheck| {
-                p.worst_turn_error_pct
-                    .map(|v| format!(", worst known turn {v:.3} % off"))
-                    .unwrap_or_default()
-            };
-            out.push(format!(
-                "  pose to pose (in-sample): raw {:.3} deg RMS, largest static rate {:.4} deg/s{}",
-                raw.pose_rms_deg,
-                raw.max_static_deg_s,
-                turns(raw)
-            ));
-            out.push(format!(
-                "  calibrated (in-sample):   {:.3} deg RMS, largest static rate {:.4} deg/s{}",
-                cal.pose_rms_deg,
-                cal.max_static_deg_s,
-                turns(cal)
-            ));
-        }
+        log_lines(&mut out, l);
     }
     if let Some(p) = &r.poses {
-        out.push(format!("model: {} ({})", p.family.name(), p.family_reason));
-        if let Some(c) = &p.check {
-            for s in &c.scores {
-                out.push(format!(
-                    "  held out: {:<16} pose RMS {:8.3} deg, largest static {:.4} deg/s, all items {:8.3} deg{}",
-                    s.family.name(),
-                    s.transition_rms_deg,
-                    s.max_static_deg_s,
-                    s.held_out_rms_deg,
-                    if s.family == c.chosen { "  <- chosen" } else { "" }
-                ));
-            }
-        }
+        model_lines(&mut out, p);
     }
     if r.objective == ObjectiveKind::Gravity {
         out.extend(calibration_lines(&r.calibration, first));
     } else {
-        let cal = &r.calibration;
-        let p = cal.model.p_rows();
-        let b = cal.model.bias_deg_h();
-        for row in 0..3 {
-            let n = row + 1;
-            out.push(format!(
-                "  P{n}1 P{n}2 P{n}3 = [{:+.6} {:+.6} {:+.6}]   b{} = {:+.4} deg/s ({:+.1} \
-                 deg/h)",
-                p[row][0],
-                p[row][1],
-                p[row][2],
-                ["x", "y", "z"][row],
-                b[row] / 3600.0,
-                b[row]
-            ));
-        }
-        if let Some(g) = cal.model.g_sens {
-            out.push(format!(
-                "  G (deg/s per g) = [{:+.4} {:+.4} {:+.4}; {:+.4} {:+.4} {:+.4}; {:+.4} {:+.4} {:+.4}]",
-                g[(0, 0)].to_degrees(),
-                g[(0, 1)].to_degrees(),
-                g[(0, 2)].to_degrees(),
-                g[(1, 0)].to_degrees(),
-                g[(1, 1)].to_degrees(),
-                g[(1, 2)].to_degrees(),
-                g[(2, 0)].to_degrees(),
-                g[(2, 1)].to_degrees(),
-                g[(2, 2)].to_degrees()
-            ));
-        }
+        parameter_lines(&mut out, &r.calibration);
     }
     for w in &r.warnings {
         out.push(format!("warning: {w}"));
     }
     out.push(format!("{:.3} s", r.elapsed_s));
     out
+}
+
+/// One log's lines of the summary: its clock and statics, the accelerometer fit, and
+/// the pose-to-pose checks.
+fn log_lines(out: &mut Vec<String>, l: &LogReport) {
+    let c = &l.clock;
+    let n_static = l.statics.len();
+    out.push(format!(
+        "{}: clock {} at {:.4} Hz (jitter {:.2} ms RMS, {} missing samples); {} static \
+         intervals",
+        l.log,
+        if c["applied"] == "fit" {
+            "fitted"
+        } else {
+            "as-is"
+        },
+        c["rate_hz"].as_f64().unwrap_or(f64::NAN),
+        c["jitter_rms_s"].as_f64().unwrap_or(0.0) * 1e3,
+        c["missing_samples"].as_u64().unwrap_or(0),
+        n_static
+    ));
+    if let Some(acc) = l.accel.get("norm_after") {
+        out.push(format!(
+            "  accelerometer: {} parameters, | |a| - g | over the poses: RMS {:.4} m/s^2 \
+             (before {:.4})",
+            l.accel["parameters"],
+            acc["rms_m_s2"].as_f64().unwrap_or(f64::NAN),
+            l.accel["norm_before"]["rms_m_s2"]
+                .as_f64()
+                .unwrap_or(f64::NAN)
+        ));
+    }
+    if let (Some(raw), Some(cal)) = (&l.raw, &l.calibrated) {
+        let turns = |p: &gyrocomp::pipeline::PoseCheck| {
+            p.worst_turn_error_pct
+                .map(|v| format!(", worst known turn {v:.3} % off"))
+                .unwrap_or_default()
+        };
+        out.push(format!(
+            "  pose to pose (in-sample): raw {:.3} deg RMS, largest static rate {:.4} deg/s{}",
+            raw.pose_rms_deg,
+            raw.max_static_deg_s,
+            turns(raw)
+        ));
+        out.push(format!(
+            "  calibrated (in-sample):   {:.3} deg RMS, largest static rate {:.4} deg/s{}",
+            cal.pose_rms_deg,
+            cal.max_static_deg_s,
+            turns(cal)
+        ));
+    }
+}
+
+/// The lines of the chosen pose-fit model and its held-out scores.
+fn model_lines(out: &mut Vec<String>, p: &PoseRun) {
+    out.push(format!("model: {} ({})", p.family.name(), p.family_reason));
+    if let Some(c) = &p.check {
+        for s in &c.scores {
+            out.push(format!(
+                "  held out: {:<16} pose RMS {:8.3} deg, largest static {:.4} deg/s, all items {:8.3} deg{}",
+                s.family.name(),
+                s.transition_rms_deg,
+                s.max_static_deg_s,
+                s.held_out_rms_deg,
+                if s.family == c.chosen { "  <- chosen" } else { "" }
+            ));
+        }
+    }
+}
+
+/// The fitted parameters' lines of a calibration not on the gravity objective.
+fn parameter_lines(out: &mut Vec<String>, cal: &Calibration) {
+    let p = cal.model.p_rows();
+    let b = cal.model.bias_deg_h();
+    for row in 0..3 {
+        let n = row + 1;
+        out.push(format!(
+            "  P{n}1 P{n}2 P{n}3 = [{:+.6} {:+.6} {:+.6}]   b{} = {:+.4} deg/s ({:+.1} \
+             deg/h)",
+            p[row][0],
+            p[row][1],
+            p[row][2],
+            ["x", "y", "z"][row],
+            b[row] / 3600.0,
+            b[row]
+        ));
+    }
+    if let Some(g) = cal.model.g_sens {
+        out.push(format!(
+            "  G (deg/s per g) = [{:+.4} {:+.4} {:+.4}; {:+.4} {:+.4} {:+.4}; {:+.4} {:+.4} {:+.4}]",
+            g[(0, 0)].to_degrees(),
+            g[(0, 1)].to_degrees(),
+            g[(0, 2)].to_degrees(),
+            g[(1, 0)].to_degrees(),
+            g[(1, 1)].to_degrees(),
+            g[(1, 2)].to_degrees(),
+            g[(2, 0)].to_degrees(),
+            g[(2, 1)].to_degrees(),
+            g[(2, 2)].to_degrees()
+        ));
+    }
 }

@@ -128,7 +128,7 @@ fn the_pose_objective_keeps_the_declared_timing_and_says_why() {
     let t = r.timing.as_ref().unwrap();
     assert!(t.fit.is_none() && t.lag_s == 0.0);
     assert!(t.reason.contains("cannot fit one"), "{}", t.reason);
-    assert_eq!(doc["gyro_timing"]["convention"], "leading");
+    assert_eq!(doc.to_value()["gyro_timing"]["convention"], "leading");
 }
 
 /// Eq. 5's standard errors must cover the true error on logs of every convention (the

@@ -17,7 +17,7 @@ use crate::optim::{
 use serde::Serialize;
 
 /// Which method, without its parameters (names, labels, the command line's choice).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
 pub enum MethodKind {
     /// Particle swarm.
     #[serde(rename = "pso")]

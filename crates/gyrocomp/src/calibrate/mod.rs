@@ -262,44 +262,6 @@ impl Calibration {
             })
             .collect()
     }
-
-    /// The `params.json` document (docs/design.md §7).
-    pub fn to_json(&self) -> serde_json::Value {
-        let m = self.model.to_json();
-        let deg = |v: f64| v.to_degrees();
-        let mut doc = serde_json::json!({
-            "method": self.method.name(),
-            "seed": self.seed,
-            "P": m.p,
-            "bias_rad_s": m.bias_rad_s,
-            "bias_deg_h": m.bias_deg_h,
-            "q": m.q,
-            "objective_initial_deg": deg(self.objective_initial),
-            "objective_deg": deg(self.objective),
-            "evaluations": self.evaluations,
-            "iterations": self.iterations,
-            "elapsed_s": self.elapsed_s,
-            "bounds": {
-                "p_half_width": self.bounds.p_half,
-                "bias_half_width_rad_s": self.bounds.bias_half_rad_s,
-                "bias_half_width_deg_s": self.bounds.bias_half_rad_s.to_degrees(),
-                "coordinates": "x = (Q - Q_nominal) / half_width, box [-1, 1]^12",
-            },
-            "initial_attitude_offset_deg": [deg(self.nuisance[0]), deg(self.nuisance[1])],
-            "reference_offset_mg": [self.nuisance[2] * 1e3, self.nuisance[3] * 1e3, self.nuisance[4] * 1e3],
-            "identifiability": self.identifiability,
-            "parameters": self.parameters_json(),
-            "history": self.history.iter().map(|h| serde_json::json!({
-                "iter": h.iter, "evals": h.evals, "best_deg": deg(h.best_f)
-            })).collect::<Vec<_>>(),
-        });
-        // the g-sensitivity, when the model has one (compensate and survey apply it)
-        if let Some(g) = m.g_rad_s_per_g {
-            doc["G_rad_s_per_g"] = serde_json::json!(g);
-            doc["G_deg_s_per_g"] = serde_json::json!(m.g_deg_s_per_g);
-        }
-        doc
-    }
 }
 
 #[cfg(test)]

@@ -379,56 +379,7 @@ pub(super) fn parse_header(
         let Some((role, suffix)) = classify(header) else {
             continue;
         };
-        let (mut mul, div) = (suffix.mul, suffix.div);
-        // Unit options apply to gyro/accel columns without a unit in their name.
-        let flag = match role {
-            Role::Gyro(_) => {
-                let (f, name) = unit_factor_gyro(opts.gyro_unit);
-                Some((
-                    f,
-                    name,
-                    opts.gyro_unit != GyroUnit::default(),
-                    "--gyro-unit",
-                ))
-            }
-            Role::Accel(_) => {
-                let (f, name) = unit_factor_accel(opts.accel_unit);
-                Some((
-                    f,
-                    name,
-                    opts.accel_unit != AccelUnit::default(),
-                    "--accel-unit",
-                ))
-            }
-            _ => None,
-        };
-        if let Some((f, flag_unit, explicit, option)) = flag {
-            match suffix.unit {
-                None => mul = f,
-                Some(u) if explicit && u != flag_unit => {
-                    return Err(ImuError::UnitConflict {
-                        file: file.into(),
-                        column: header.clone(),
-                        header_unit: u.into(),
-                        flag: format!("{option} {flag_unit}"),
-                    });
-                }
-                Some(_) => {}
-            }
-        }
-        // raw counts: (value - zero offset) * scale, in the column's unit
-        let (scale, offset) = match role {
-            Role::Gyro(_) => (opts.gyro_scale.unwrap_or(1.0), opts.zero_offset),
-            Role::Accel(_) => (opts.accel_scale.unwrap_or(1.0), opts.zero_offset),
-            _ => (1.0, 0.0),
-        };
-        let col = Col {
-            idx,
-            header: header.clone(),
-            mul: mul * scale,
-            div,
-            offset,
-        };
+        let col = header_col(idx, header, role, suffix, file, opts)?;
         let slot = layout.slot(role);
         if let Some(prev) = slot {
             return Err(ImuError::DuplicateColumn {
@@ -440,19 +391,94 @@ pub(super) fn parse_header(
         }
         *slot = Some(col);
     }
+    check_required(&layout, headers, file)?;
+    Ok(layout)
+}
 
-    let found = || {
-        let mut s = headers
-            .iter()
-            .take(30)
-            .map(|h| format!("`{h}`"))
-            .collect::<Vec<_>>()
-            .join(", ");
-        if headers.len() > 30 {
-            let _ = write!(s, ", ... ({} in all)", headers.len());
+/// The unit option for a gyro/accel column: factor, unit name, whether it was set
+/// explicitly, and the option's name; `None` for other roles.
+fn unit_flag(role: Role, opts: &ReadOptions) -> Option<(f64, &'static str, bool, &'static str)> {
+    match role {
+        Role::Gyro(_) => {
+            let (f, name) = unit_factor_gyro(opts.gyro_unit);
+            Some((
+                f,
+                name,
+                opts.gyro_unit != GyroUnit::default(),
+                "--gyro-unit",
+            ))
         }
-        s
+        Role::Accel(_) => {
+            let (f, name) = unit_factor_accel(opts.accel_unit);
+            Some((
+                f,
+                name,
+                opts.accel_unit != AccelUnit::default(),
+                "--accel-unit",
+            ))
+        }
+        _ => None,
+    }
+}
+
+/// The column at `idx` with its conversion to SI units; an error if a unit option
+/// contradicts the unit in its name.
+fn header_col(
+    idx: usize,
+    header: &str,
+    role: Role,
+    suffix: Suffix,
+    file: &str,
+    opts: &ReadOptions,
+) -> Result<Col, ImuError> {
+    let (mut mul, div) = (suffix.mul, suffix.div);
+    // Unit options apply to gyro/accel columns without a unit in their name.
+    if let Some((f, flag_unit, explicit, option)) = unit_flag(role, opts) {
+        match suffix.unit {
+            None => mul = f,
+            Some(u) if explicit && u != flag_unit => {
+                return Err(ImuError::UnitConflict {
+                    file: file.into(),
+                    column: header.to_owned(),
+                    header_unit: u.into(),
+                    flag: format!("{option} {flag_unit}"),
+                });
+            }
+            Some(_) => {}
+        }
+    }
+    // raw counts: (value - zero offset) * scale, in the column's unit
+    let (scale, offset) = match role {
+        Role::Gyro(_) => (opts.gyro_scale.unwrap_or(1.0), opts.zero_offset),
+        Role::Accel(_) => (opts.accel_scale.unwrap_or(1.0), opts.zero_offset),
+        _ => (1.0, 0.0),
     };
+    Ok(Col {
+        idx,
+        header: header.to_owned(),
+        mul: mul * scale,
+        div,
+        offset,
+    })
+}
+
+/// The first 30 headers, quoted, for a missing-column message.
+fn found_list(headers: &[String]) -> String {
+    let mut s = headers
+        .iter()
+        .take(30)
+        .map(|h| format!("`{h}`"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if headers.len() > 30 {
+        let _ = write!(s, ", ... ({} in all)", headers.len());
+    }
+    s
+}
+
+/// An error unless the layout has all gyro and accel axes, and all magnetometer axes
+/// or none.
+fn check_required(layout: &Layout, headers: &[String], file: &str) -> Result<(), ImuError> {
     let missing = |role: Role| {
         let (column, what) = canonical(role);
         ImuError::MissingColumn {
@@ -461,7 +487,7 @@ pub(super) fn parse_header(
             column,
             what: what.into(),
             accepted: accepted_list(role).into(),
-            found: found().into(),
+            found: found_list(headers).into(),
             hint: separator_hint(headers).into(),
         }
     };
@@ -483,7 +509,7 @@ pub(super) fn parse_header(
             }
         }
     }
-    Ok(layout)
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------

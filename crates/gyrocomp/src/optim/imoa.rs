@@ -184,6 +184,126 @@ enum Plan {
     Emergency(usize),
 }
 
+/// The start-of-iteration values every move of an IMOA iteration reads.
+struct Moves<'a> {
+    /// The box's lower bounds.
+    lb: &'a [f64],
+    /// The box's upper bounds.
+    ub: &'a [f64],
+    /// The dimension D.
+    d: usize,
+    /// MOA Eq2 `direct_i = X_i`.
+    direct: Vec<Vec<f64>>,
+    /// MOA Eq3 `step = (1 - t/T) * r`.
+    step: f64,
+    /// The iteration fraction t/T.
+    frac: f64,
+    /// X_gb, the best at the start of the iteration.
+    gb: Vec<f64>,
+}
+
+/// Phase 1's outcome: each meerkat's plan, the Eq7 trial points, the meerkats moved so
+/// far, and which meerkats' substituted candidates batch A evaluates.
+struct Decisions {
+    plans: Vec<Plan>,
+    trials: Vec<Vec<f64>>,
+    moved: Vec<usize>,
+    needs_f: Vec<bool>,
+}
+
+/// Batch A evaluated: its candidates, where each meerkat's D substituted candidates
+/// start (`usize::MAX`: none), where the Eq7 trial points start, values and qualities.
+struct BatchA {
+    batch: Vec<Vec<f64>>,
+    offset: Vec<usize>,
+    trial_start: usize,
+    f: Vec<f64>,
+    q: Option<Vec<f64>>,
+}
+
+/// Paper eq. 6 (guided spiral) on `x` with guidance factor `b`, then the rebirth.
+fn eq6_spiral(rng: &mut ChaCha8Rng, x: &mut [f64], b: f64, mv: &Moves) {
+    let a1: f64 = rng.gen();
+    let spiral = (1.0 - b).powi(2) * b.exp() * (2.0 * std::f64::consts::PI * a1).cos();
+    let gb = &mv.gb;
+    for k in 0..mv.d {
+        x[k] += mv.step * (spiral + b * gb[k]);
+    }
+    rebirth(rng, x, mv.lb, mv.ub);
+}
+
+/// MOA Eq7's trial point of `x` (rebirth applied).
+fn eq7_trial(rng: &mut ChaCha8Rng, x: &[f64], mv: &Moves) -> Vec<f64> {
+    let a: f64 = rng.gen();
+    let mut em: Vec<f64> = (0..mv.d)
+        .map(|k| x[k] + (2.0 * a * mv.gb[k] - x[k]))
+        .collect();
+    rebirth(rng, &mut em, mv.lb, mv.ub);
+    em
+}
+
+/// Paper eq. 7 on `x` towards partner `j` with the eqs. 9-10 weights `w`, then the
+/// rebirth.
+fn eq7_reward(rng: &mut ChaCha8Rng, x: &mut [f64], j: usize, w: (f64, f64), mv: &Moves) {
+    let (wi, wj) = w;
+    let xj = &mv.direct[j];
+    for k in 0..mv.d {
+        x[k] += mv.step * (wj * xj[k] - wi * x[k]);
+    }
+    rebirth(rng, x, mv.lb, mv.ub);
+}
+
+/// Paper eqs. 11-12 (whole-route local migration) on `x`, then the rebirth.
+fn eq11_migrate(rng: &mut ChaCha8Rng, x: &mut [f64], mv: &Moves) {
+    let gb = &mv.gb;
+    let div = x
+        .iter()
+        .zip(gb)
+        .map(|(v, g)| (v - g) * (v - g))
+        .sum::<f64>()
+        .sqrt();
+    let route = 1.0 - (2.0 * mv.frac).sin();
+    let r: f64 = rng.gen();
+    for k in 0..mv.d {
+        x[k] = route * div * x[k] - (2.0 * r * gb[k] - x[k]);
+    }
+    rebirth(rng, x, mv.lb, mv.ub);
+}
+
+/// Batch A (paper eqs. 8-10): for every meerkat that `needs_f`, the D candidates
+/// `q_ref` with dimension k replaced by its `direct` value, then the Eq7 `trials`, all
+/// evaluated in one call.
+fn eval_batch_a<P: Problem + ?Sized>(
+    problem: &Counted<P>,
+    q_ref: &[f64],
+    direct: &[Vec<f64>],
+    needs_f: &[bool],
+    trials: Vec<Vec<f64>>,
+) -> BatchA {
+    let n = needs_f.len();
+    let d = problem.dim();
+    let mut offset = vec![usize::MAX; n];
+    let mut batch: Vec<Vec<f64>> = Vec::new();
+    for m in (0..n).filter(|&m| needs_f[m]) {
+        offset[m] = batch.len();
+        for k in 0..d {
+            let mut c = q_ref.to_vec();
+            c[k] = direct[m][k];
+            batch.push(c);
+        }
+    }
+    let trial_start = batch.len();
+    batch.extend(trials);
+    let (f, q) = problem.eval_with_quality(&batch);
+    BatchA {
+        batch,
+        offset,
+        trial_start,
+        f,
+        q,
+    }
+}
+
 impl Imoa {
     /// A solver with validated parameters.
     pub fn new(params: ValidImoaParams) -> Self {
@@ -226,6 +346,84 @@ impl Imoa {
             Eq6Form::Printed => vec![self.params.printed_beta; fitness.len()],
             Eq6Form::Working if self.has_quality.iter().all(|&h| h) => self.quality.clone(),
             Eq6Form::Working => rank_quality(fitness),
+        }
+    }
+
+    /// Phase 1, in meerkat order: the sentry draw, eq. 6 moves made at once, eq. 7
+    /// partners drawn, Eq7 trial points computed.
+    fn decide(&self, state: &mut State, mv: &Moves, rng: &mut ChaCha8Rng) -> Decisions {
+        let prm = self.params;
+        let n = state.population.len();
+        let beta = self.betas(&state.fitness);
+        let mut plans: Vec<Plan> = Vec::with_capacity(n);
+        let mut trials: Vec<Vec<f64>> = Vec::new();
+        let mut moved: Vec<usize> = Vec::with_capacity(n);
+        let mut needs_f = vec![false; n];
+        for i in 0..n {
+            if rng.gen::<f64>() < prm.sentry {
+                if rng.gen::<f64>() < prm.p {
+                    // paper eq. 6
+                    eq6_spiral(rng, &mut state.population[i], beta[i], mv);
+                    moved.push(i);
+                    plans.push(Plan::Spiral);
+                } else {
+                    let j = partner(rng, i, n);
+                    needs_f[i] = true;
+                    needs_f[j] = true;
+                    plans.push(Plan::Reward(j));
+                }
+            } else {
+                // MOA Eq7
+                let em = eq7_trial(rng, &state.population[i], mv);
+                plans.push(Plan::Emergency(trials.len()));
+                trials.push(em);
+            }
+        }
+        Decisions {
+            plans,
+            trials,
+            moved,
+            needs_f,
+        }
+    }
+
+    /// Phase 2, in meerkat order: eq. 7 reward moves, Eq8 acceptances (batch A's value
+    /// and quality reused) or eq. 11 migrations; the meerkats moved are added to `moved`.
+    fn reward_or_migrate(
+        &mut self,
+        state: &mut State,
+        mv: &Moves,
+        plans: &[Plan],
+        a: &BatchA,
+        moved: &mut Vec<usize>,
+        rng: &mut ChaCha8Rng,
+    ) {
+        let d = mv.d;
+        for (i, plan) in plans.iter().enumerate() {
+            match *plan {
+                Plan::Spiral => {}
+                Plan::Reward(j) => {
+                    let f_i = &a.f[a.offset[i]..a.offset[i] + d];
+                    let f_j = &a.f[a.offset[j]..a.offset[j] + d];
+                    let (ti, tj) = reward_scores(f_i, f_j); // eqs. 9-10
+                    let w = reward_weights(ti, tj);
+                    eq7_reward(rng, &mut state.population[i], j, w, mv); // eq. 7
+                    moved.push(i);
+                }
+                Plan::Emergency(e) => {
+                    let k = a.trial_start + e;
+                    if a.f[k] < state.fitness[i] {
+                        // MOA Eq8 (value and quality reused)
+                        state.population[i].clone_from(&a.batch[k]);
+                        state.fitness[i] = a.f[k];
+                        self.set_quality(i, a.q.as_ref().map(|q| q[k]));
+                    } else {
+                        // paper eqs. 11-12
+                        eq11_migrate(rng, &mut state.population[i], mv);
+                        moved.push(i);
+                    }
+                }
+            }
         }
     }
 }
@@ -290,109 +488,31 @@ impl Solver for Imoa {
         let prm = self.params;
         let (lb, ub) = (problem.lower(), problem.upper());
         let n = state.population.len();
-        let d = problem.dim();
-        let direct = state.population.clone(); // MOA Eq2
         let frac = state.progress();
-        let step = (1.0 - frac) * prm.r; // MOA Eq3
-        let gb = state.best_x.clone();
-        let beta = self.betas(&state.fitness);
-        let q_ref = self.reference.clone().unwrap_or_else(|| gb.clone()); // eq. 8
+        let mv = Moves {
+            lb,
+            ub,
+            d: problem.dim(),
+            direct: state.population.clone(), // MOA Eq2
+            step: (1.0 - frac) * prm.r,       // MOA Eq3
+            frac,
+            gb: state.best_x.clone(),
+        };
+        let q_ref = self.reference.clone().unwrap_or_else(|| mv.gb.clone()); // eq. 8
 
         // Phase 1: decisions, eq. 6 moves, Eq7 trial points.
-        let mut plans: Vec<Plan> = Vec::with_capacity(n);
-        let mut trials: Vec<Vec<f64>> = Vec::new();
-        let mut moved: Vec<usize> = Vec::with_capacity(n);
-        let mut needs_f = vec![false; n];
-        for i in 0..n {
-            if rng.gen::<f64>() < prm.sentry {
-                if rng.gen::<f64>() < prm.p {
-                    // paper eq. 6
-                    let b = beta[i];
-                    let a1: f64 = rng.gen();
-                    let spiral =
-                        (1.0 - b).powi(2) * b.exp() * (2.0 * std::f64::consts::PI * a1).cos();
-                    let x = &mut state.population[i];
-                    for k in 0..d {
-                        x[k] += step * (spiral + b * gb[k]);
-                    }
-                    rebirth(rng, x, lb, ub);
-                    moved.push(i);
-                    plans.push(Plan::Spiral);
-                } else {
-                    let j = partner(rng, i, n);
-                    needs_f[i] = true;
-                    needs_f[j] = true;
-                    plans.push(Plan::Reward(j));
-                }
-            } else {
-                // MOA Eq7
-                let x = &state.population[i];
-                let a: f64 = rng.gen();
-                let mut em: Vec<f64> = (0..d).map(|k| x[k] + (2.0 * a * gb[k] - x[k])).collect();
-                rebirth(rng, &mut em, lb, ub);
-                plans.push(Plan::Emergency(trials.len()));
-                trials.push(em);
-            }
-        }
+        let Decisions {
+            plans,
+            trials,
+            mut moved,
+            needs_f,
+        } = self.decide(&mut state, &mv, rng);
 
         // Batch A: substituted candidates (paper eqs. 8-10), then Eq7 trial points.
-        let mut offset = vec![usize::MAX; n];
-        let mut batch: Vec<Vec<f64>> = Vec::new();
-        for m in (0..n).filter(|&m| needs_f[m]) {
-            offset[m] = batch.len();
-            for k in 0..d {
-                let mut c = q_ref.clone();
-                c[k] = direct[m][k];
-                batch.push(c);
-            }
-        }
-        let trial_start = batch.len();
-        batch.extend(trials);
-        let (fa, qa) = problem.eval_with_quality(&batch);
+        let a = eval_batch_a(problem, &q_ref, &mv.direct, &needs_f, trials);
 
         // Phase 2: reward moves, Eq8 or eq. 11, in meerkat order.
-        for (i, plan) in plans.iter().enumerate() {
-            match *plan {
-                Plan::Spiral => {}
-                Plan::Reward(j) => {
-                    let f_i = &fa[offset[i]..offset[i] + d];
-                    let f_j = &fa[offset[j]..offset[j] + d];
-                    let (ti, tj) = reward_scores(f_i, f_j); // eqs. 9-10
-                    let (wi, wj) = reward_weights(ti, tj);
-                    let x = &mut state.population[i];
-                    for k in 0..d {
-                        x[k] += step * (wj * direct[j][k] - wi * x[k]); // eq. 7
-                    }
-                    rebirth(rng, x, lb, ub);
-                    moved.push(i);
-                }
-                Plan::Emergency(e) => {
-                    let a = trial_start + e;
-                    if fa[a] < state.fitness[i] {
-                        // MOA Eq8 (value and quality reused)
-                        state.population[i].clone_from(&batch[a]);
-                        state.fitness[i] = fa[a];
-                        self.set_quality(i, qa.as_ref().map(|q| q[a]));
-                    } else {
-                        // paper eqs. 11-12
-                        let x = &mut state.population[i];
-                        let div = x
-                            .iter()
-                            .zip(&gb)
-                            .map(|(v, g)| (v - g) * (v - g))
-                            .sum::<f64>()
-                            .sqrt();
-                        let route = 1.0 - (2.0 * frac).sin();
-                        let r: f64 = rng.gen();
-                        for k in 0..d {
-                            x[k] = route * div * x[k] - (2.0 * r * gb[k] - x[k]);
-                        }
-                        rebirth(rng, x, lb, ub);
-                        moved.push(i);
-                    }
-                }
-            }
-        }
+        self.reward_or_migrate(&mut state, &mv, &plans, &a, &mut moved, rng);
 
         // Batch B.
         moved.sort_unstable();
@@ -400,7 +520,7 @@ impl Solver for Imoa {
         state.update_best();
 
         // MOA Eq10 + Eq11, batch C.
-        if eq10_levy_phase(rng, &mut state.population, step, &prm.moa(), lb, ub) {
+        if eq10_levy_phase(rng, &mut state.population, mv.step, &prm.moa(), lb, ub) {
             let all: Vec<usize> = (0..n).collect();
             self.evaluate_members(problem, &mut state, &all);
             state.update_best();

@@ -14,7 +14,7 @@
 //! could lower `χ²` by less than [`LmOptions::chi2_tol`] (the residuals' own variance as
 //! the unit), or on the relative-cost and step tolerances.
 
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DMatrix, DVector, Dyn, SymmetricEigen};
 
 /// Gauss-Newton normal equations of a residual vector: `r`, `JᵀJ` and `Jᵀr`.
 ///
@@ -205,15 +205,9 @@ fn half_sq(r: &[f64]) -> f64 {
     0.5 * r.iter().map(|v| v * v).sum::<f64>()
 }
 
-/// Minimise `½ |r(x)|²` from `x0` (see the module docs for the step).
-pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
-    problem: &P,
-    x0: &[f64],
-    opts: &LmOptions,
-) -> LmResult {
-    let p = problem.n_params();
-    assert_eq!(x0.len(), p, "x0 has the problem's dimension");
-    let prior_cost = |x: &[f64]| match &opts.regularisation {
+/// The prior's cost `½ w² |x - center|²` at `x` (0 without a prior).
+fn prior_cost(reg: &Regularisation, x: &[f64]) -> f64 {
+    match reg {
         Regularisation::Prior { weight, center } => {
             0.5 * weight
                 * weight
@@ -223,19 +217,30 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
                     .sum::<f64>()
         }
         _ => 0.0,
-    };
-    let mut x = x0.to_vec();
-    let mut normal = problem.normal_equations(&x);
-    let mut evals = 1u64;
-    let mut cost = half_sq(&normal.r) + prior_cost(&x);
-    let mut mu = -1.0;
-    let mut history = Vec::new();
-    let mut converged = false;
-    let mut iters = 0;
-    while iters < opts.max_iters {
-        iters += 1;
+    }
+}
+
+/// The cost LM minimises at `x`: the data's `½ |r|²` plus the prior's.
+fn total_cost<P: LeastSquares + ?Sized>(problem: &P, reg: &Regularisation, x: &[f64]) -> f64 {
+    half_sq(&problem.residuals(x)) + prior_cost(reg, x)
+}
+
+/// One iteration's eigenbasis of the (regularised) Gauss-Newton matrix: its
+/// decomposition, largest eigenvalue, the directions stepped in and the gradient's
+/// projections on them.
+struct StepBasis {
+    eig: SymmetricEigen<f64, Dyn>,
+    lmax: f64,
+    keep: Vec<usize>,
+    proj: Vec<f64>,
+}
+
+impl StepBasis {
+    /// The basis of the normal equations `normal` at `x` (the prior's terms added).
+    fn new(normal: &Normal, x: &[f64], reg: &Regularisation) -> Self {
+        let p = x.len();
         let (mut a, mut g) = (normal.jtj.clone(), normal.jtr.clone());
-        if let Regularisation::Prior { weight, center } = &opts.regularisation {
+        if let Regularisation::Prior { weight, center } = reg {
             for k in 0..p {
                 a[(k, k)] += weight * weight;
                 g[k] += weight * weight * (x[k] - center[k]);
@@ -243,89 +248,170 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         }
         let eig = SymmetricEigen::new(a);
         let lmax = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
-        let floor = subspace_floor(&opts.regularisation, lmax);
+        let floor = subspace_floor(reg, lmax);
         let keep: Vec<usize> = (0..p).filter(|&i| eig.eigenvalues[i] > floor).collect();
-        if mu < 0.0 {
-            mu = 1e-3 * lmax.max(1e-300);
-        }
         let proj: Vec<f64> = keep
             .iter()
             .map(|&i| eig.eigenvectors.column(i).dot(&g))
             .collect();
-        // the statistical stop: what the undamped step could still gain, in χ²
-        let gn_gain: f64 = keep
+        StepBasis {
+            eig,
+            lmax,
+            keep,
+            proj,
+        }
+    }
+
+    /// What the undamped step could still gain: `Σ ½ (v_iᵀ g)² / λ_i` over the kept
+    /// directions.
+    fn gn_gain(&self) -> f64 {
+        self.keep
             .iter()
-            .zip(&proj)
-            .map(|(&i, pj)| 0.5 * pj * pj / eig.eigenvalues[i])
-            .sum();
-        let sigma2 = 2.0 * cost / normal.r.len().saturating_sub(p).max(1) as f64;
+            .zip(&self.proj)
+            .map(|(&i, pj)| 0.5 * pj * pj / self.eig.eigenvalues[i])
+            .sum()
+    }
+
+    /// The step damped by `mu`, and the decrease the linear model predicts for it.
+    fn damped_step(&self, mu: f64) -> (DVector<f64>, f64) {
+        let mut step = DVector::zeros(self.eig.eigenvalues.len());
+        let mut predicted = 0.0;
+        for (j, &i) in self.keep.iter().enumerate() {
+            let (l, pj) = (self.eig.eigenvalues[i], self.proj[j]);
+            step -= self.eig.eigenvectors.column(i) * (pj / (l + mu));
+            predicted += pj * pj * (l + 2.0 * mu) / (2.0 * (l + mu) * (l + mu));
+        }
+        (step, predicted)
+    }
+}
+
+/// Where LM stands: the estimate, its cost, the damping (negative: not set yet) and the
+/// residual evaluations so far.
+struct Iterate {
+    x: Vec<f64>,
+    cost: f64,
+    mu: f64,
+    evals: u64,
+}
+
+/// Further along an accepted `step` from `x` (to `k = 2, 4, 8` times it) while that keeps
+/// lowering the cost below `cn`, the cost at `xn = x + step`; the point and cost kept.
+fn extend_step<P: LeastSquares + ?Sized>(
+    problem: &P,
+    reg: &Regularisation,
+    it: &mut Iterate,
+    step: &DVector<f64>,
+    (mut xn, mut cn): (Vec<f64>, f64),
+) -> (Vec<f64>, f64) {
+    let mut k = 2.0;
+    while k <= 8.0 {
+        let xk: Vec<f64> =
+            it.x.iter()
+                .zip(step.iter())
+                .map(|(a, b)| a + k * b)
+                .collect();
+        let ck = total_cost(problem, reg, &xk);
+        it.evals += 1;
+        if !(ck.is_finite() && ck < cn) {
+            break;
+        }
+        (xn, cn) = (xk, ck);
+        k *= 2.0;
+    }
+    (xn, cn)
+}
+
+/// Up to 30 damped steps from `it`, the damping rising by 4 on each rejected one, until
+/// one lowers the cost; that one is taken (see the module docs). `None`: none did, else
+/// whether the taken step met the relative-cost or step tolerance.
+fn take_step<P: LeastSquares + ?Sized>(
+    problem: &P,
+    opts: &LmOptions,
+    basis: &StepBasis,
+    it: &mut Iterate,
+) -> Option<bool> {
+    let reg = &opts.regularisation;
+    for _ in 0..30 {
+        let (step, predicted) = basis.damped_step(it.mu);
+        let xn: Vec<f64> = it.x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
+        let rn = problem.residuals(&xn);
+        it.evals += 1;
+        let cn = half_sq(&rn) + prior_cost(reg, &xn);
+        if cn.is_finite() && cn <= it.cost {
+            let rel = (it.cost - cn) / it.cost.max(1e-300);
+            let small_step = step.norm() < opts.xtol;
+            // the gain ratio ρ: where the linear model held (ρ > 3/4) the damping
+            // falls by 10, else by 3 (it rose by 4 on a rejected step)
+            let rho = (it.cost - cn) / predicted.max(1e-300);
+            // the data gained more than the model predicted (large residuals, where
+            // JᵀJ overstates the curvature): further along the same step while that
+            // keeps lowering the cost (one residual evaluation each, up to 8 times)
+            let (xn, cn) = if rho > 1.25 {
+                extend_step(problem, reg, it, &step, (xn, cn))
+            } else {
+                (xn, cn)
+            };
+            it.x = xn;
+            it.cost = cn;
+            let shrink = if rho > 0.75 { 10.0 } else { 3.0 };
+            it.mu = (it.mu / shrink).max(1e-15 * basis.lmax);
+            return Some(rel < opts.ftol || small_step);
+        }
+        it.mu *= 4.0;
+    }
+    None
+}
+
+/// Minimise `½ |r(x)|²` from `x0` (see the module docs for the step).
+pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
+    problem: &P,
+    x0: &[f64],
+    opts: &LmOptions,
+) -> LmResult {
+    let p = problem.n_params();
+    assert_eq!(x0.len(), p, "x0 has the problem's dimension");
+    let x = x0.to_vec();
+    let mut normal = problem.normal_equations(&x);
+    let cost = half_sq(&normal.r) + prior_cost(&opts.regularisation, &x);
+    let mut it = Iterate {
+        x,
+        cost,
+        mu: -1.0,
+        evals: 1,
+    };
+    let mut history = Vec::new();
+    let mut converged = false;
+    let mut iters = 0;
+    while iters < opts.max_iters {
+        iters += 1;
+        let basis = StepBasis::new(&normal, &it.x, &opts.regularisation);
+        if it.mu < 0.0 {
+            it.mu = 1e-3 * basis.lmax.max(1e-300);
+        }
+        // the statistical stop: what the undamped step could still gain, in χ²
+        let gn_gain = basis.gn_gain();
+        let sigma2 = 2.0 * it.cost / normal.r.len().saturating_sub(p).max(1) as f64;
         if sigma2 > 0.0 && 2.0 * gn_gain / sigma2 < opts.chi2_tol {
             converged = true;
-            history.push(cost);
+            history.push(it.cost);
             break;
         }
-        let mut accepted = false;
-        for _ in 0..30 {
-            let mut step = DVector::zeros(p);
-            // the decrease the linear model predicts for this step
-            let mut predicted = 0.0;
-            for (j, &i) in keep.iter().enumerate() {
-                let (l, pj) = (eig.eigenvalues[i], proj[j]);
-                step -= eig.eigenvectors.column(i) * (pj / (l + mu));
-                predicted += pj * pj * (l + 2.0 * mu) / (2.0 * (l + mu) * (l + mu));
-            }
-            let xn: Vec<f64> = x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-            let rn = problem.residuals(&xn);
-            evals += 1;
-            let cn = half_sq(&rn) + prior_cost(&xn);
-            if cn.is_finite() && cn <= cost {
-                let rel = (cost - cn) / cost.max(1e-300);
-                let small_step = step.norm() < opts.xtol;
-                // the gain ratio ρ: where the linear model held (ρ > 3/4) the damping
-                // falls by 10, else by 3 (it rose by 4 on a rejected step)
-                let rho = (cost - cn) / predicted.max(1e-300);
-                let (mut xn, mut cn) = (xn, cn);
-                // the data gained more than the model predicted (large residuals, where
-                // JᵀJ overstates the curvature): further along the same step while that
-                // keeps lowering the cost (one residual evaluation each, up to 8 times)
-                let mut k = 2.0;
-                while rho > 1.25 && k <= 8.0 {
-                    let xk: Vec<f64> = x.iter().zip(step.iter()).map(|(a, b)| a + k * b).collect();
-                    let ck = half_sq(&problem.residuals(&xk)) + prior_cost(&xk);
-                    evals += 1;
-                    if !(ck.is_finite() && ck < cn) {
-                        break;
-                    }
-                    (xn, cn) = (xk, ck);
-                    k *= 2.0;
-                }
-                x = xn;
-                cost = cn;
-                let shrink = if rho > 0.75 { 10.0 } else { 3.0 };
-                mu = (mu / shrink).max(1e-15 * lmax);
-                accepted = true;
-                if rel < opts.ftol || small_step {
-                    converged = true;
-                }
-                break;
-            }
-            mu *= 4.0;
-        }
-        history.push(cost);
-        if !accepted || converged {
+        let outcome = take_step(problem, opts, &basis, &mut it);
+        history.push(it.cost);
+        if outcome != Some(false) {
             converged = true;
             break;
         }
-        normal = problem.normal_equations(&x);
-        evals += 1;
+        normal = problem.normal_equations(&it.x);
+        it.evals += 1;
     }
-    let data_cost = half_sq(&problem.residuals(&x));
-    evals += 1;
+    let data_cost = half_sq(&problem.residuals(&it.x));
+    it.evals += 1;
     LmResult {
         cost: data_cost,
-        x,
+        x: it.x,
         iterations: iters,
-        evaluations: evals,
+        evaluations: it.evals,
         history,
         converged,
     }

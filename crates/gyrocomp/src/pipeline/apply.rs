@@ -47,13 +47,17 @@ pub struct Applied {
     pub warnings: Vec<String>,
 }
 
-/// The `accel` block of a params file (`None` when absent or null).
+/// The `accel` block of a params file (`None` when absent or null; [`accel_block`]).
 pub fn load_accel(path: &Path) -> Result<Option<AccelModel>> {
-    let doc = read_json(path)?;
-    // a params.json holds the block under "accel"; calibrate-accel writes the model alone
+    accel_block(&read_json(path)?, &path.display().to_string())
+}
+
+/// The `accel` block of a document named `name` (`None` when absent or null); a document
+/// that is an accelerometer model itself (what `calibrate-accel` writes) is its own block.
+pub fn accel_block(doc: &serde_json::Value, name: &str) -> Result<Option<AccelModel>> {
     let block = match doc.get("accel") {
         Some(b) => b.clone(),
-        None if doc.get("form").is_some() => doc,
+        None if doc.get("form").is_some() => doc.clone(),
         None => return Ok(None),
     };
     if block.is_null() {
@@ -61,8 +65,7 @@ pub fn load_accel(path: &Path) -> Result<Option<AccelModel>> {
     }
     let m: AccelModel = serde_json::from_value(block).map_err(|e| {
         Error::bad_input(format!(
-            "{}: the accel block is not an accelerometer model: {e}",
-            path.display()
+            "{name}: the accel block is not an accelerometer model: {e}"
         ))
     })?;
     Ok(Some(m))

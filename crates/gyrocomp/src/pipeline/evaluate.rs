@@ -65,9 +65,9 @@ pub fn evaluate_objective(
         ObjectiveChoice::Poses => true,
         ObjectiveChoice::Gravity => false,
         // the objective the params file records
-        ObjectiveChoice::Auto => {
-            params.is_some_and(|p| p.doc["objective"]["kind"].as_str() == Some("poses"))
-        }
+        ObjectiveChoice::Auto => params.is_some_and(|p| {
+            p.file.objective.as_ref().map(|o| o.kind) == Some(super::options::ObjectiveKind::Poses)
+        }),
     };
     if poses {
         return pose_objective(raw, params, &model, s, warn);
@@ -85,7 +85,7 @@ pub fn evaluate_objective(
                 ..ApplyOptions::default()
             };
             let applied = apply_calibration(raw, &model, accel.as_ref(), &apply)?;
-            (applied.log, nuisance_of(&p.doc))
+            (applied.log, nuisance_of(&p.file))
         }
         // no params: the clock decision `calibrate` would make (a jittery host clock
         // fitted), nothing else
@@ -172,19 +172,25 @@ fn finite(v: ObjectiveValue) -> Result<ObjectiveValue> {
     }
 }
 
-/// LM's nuisance values stored in a params file (zeros when absent): the initial
-/// attitude offset about body x and y (deg) and the reference offset (mg).
-fn nuisance_of(doc: &serde_json::Value) -> [f64; NNUIS] {
-    let num = |v: &serde_json::Value| v.as_f64().filter(|x| x.is_finite() && x.abs() < 1e3);
+/// LM's nuisance values stored in a params file (zeros when absent or implausible): the
+/// initial attitude offset about body x and y (deg) and the reference offset (mg).
+fn nuisance_of(file: &super::params::ParamsFile) -> [f64; NNUIS] {
+    let num = |v: f64| {
+        if v.is_finite() && v.abs() < 1e3 {
+            v
+        } else {
+            0.0
+        }
+    };
     let mut n = [0.0; NNUIS];
-    if let Some(a) = doc["initial_attitude_offset_deg"].as_array() {
-        for (k, v) in a.iter().take(2).enumerate() {
-            n[k] = num(v).unwrap_or(0.0).to_radians();
+    if let Some(a) = file.initial_attitude_offset_deg {
+        for (k, v) in a.iter().enumerate() {
+            n[k] = num(*v).to_radians();
         }
     }
-    if let Some(a) = doc["reference_offset_mg"].as_array() {
-        for (k, v) in a.iter().take(3).enumerate() {
-            n[2 + k] = num(v).unwrap_or(0.0) * 1e-3;
+    if let Some(a) = file.reference_offset_mg {
+        for (k, v) in a.iter().enumerate() {
+            n[2 + k] = num(*v) * 1e-3;
         }
     }
     n

@@ -20,10 +20,12 @@
 use super::options::{GlobalSearch, PipelineOptions};
 use super::prep::PreparedLog;
 use super::timing::{fit_lag, LagFit, TimingReport};
-use crate::calibrate::{calibrate, lm_refine, CalibOptions, Calibration, LmSettings, Method};
+use crate::calibrate::{
+    calibrate, lm_refine, Bounds, CalibOptions, Calibration, LmSettings, Method,
+};
 use crate::error::Result;
 use crate::imu::{median_step, retime_gyro, GyroLag, ImuLog};
-use crate::model::ErrorModel;
+use crate::model::{ErrorModel, NQ};
 use crate::objective::Objective;
 use crate::optim::State;
 use serde::Serialize;
@@ -397,6 +399,107 @@ pub fn declared_timing(opts: &PipelineOptions, period: f64, reason: String) -> T
     }
 }
 
+/// Why the lag is not fitted on `log` (`None`: it is): the delay was given, the log does
+/// not turn, is too long, or too short to hold a part out after `cut`.
+fn lag_not_fitted(log: &ImuLog, cut: usize, turned: f64, opts: &PipelineOptions) -> Option<String> {
+    if opts.timing.delay_s.is_some() {
+        return Some("as given (--gyro-timing, --gyro-delay-ms)".into());
+    }
+    if turned < NO_ROTATION_DEG {
+        return Some("the log does not turn: a lag changes nothing it can see".into());
+    }
+    if log.len() > LAG_FIT_MAX_SAMPLES {
+        return Some(format!(
+            "the lag is not fitted on a log of {} samples (at most {LAG_FIT_MAX_SAMPLES}): \
+             give --gyro-delay-ms",
+            log.len()
+        ));
+    }
+    let t1 = log.t[log.len() - 1];
+    if cut < 2 || log.len() - cut < 2 || t1 - log.t[cut] < MIN_CHECK_S {
+        return Some(
+            "the log is too short to hold a part out for the lag: the declared timing is kept"
+                .into(),
+        );
+    }
+    None
+}
+
+/// What the lag's fit and its held-out score share: the log and its cut, the declared
+/// timing's period, the fits' box and LM's settings.
+struct LagCheck<'a> {
+    log: &'a ImuLog,
+    cut: usize,
+    opts: &'a PipelineOptions,
+    period: f64,
+    bounds: Bounds,
+    lm: LmSettings,
+}
+
+impl LagCheck<'_> {
+    /// The declared timing, for `reason`.
+    fn declared(&self, reason: String) -> TimingReport {
+        declared_timing(self.opts, self.period, reason)
+    }
+
+    /// Eq. 5 on `l` with its gyro retimed by `lag` (`None`: it cannot be built).
+    fn retimed(&self, l: &ImuLog, lag: f64) -> Option<Objective> {
+        let mut l = l.clone();
+        retime_gyro(&mut l, lag);
+        Objective::new_owned(l, &self.opts.gravity).ok()
+    }
+
+    /// The fit of the timing `lag` on the first part from `start`, scored on the rest:
+    /// the rest's epoch angles (its propagation restarts at its first epoch's reference).
+    fn score(&self, lag: f64, start: &[f64; NQ]) -> Option<Vec<f64>> {
+        self.retimed(self.log, lag)?
+            .with_parts(self.cut, |head, tail| {
+                tail.angles(&lm_refine(head, start, &self.bounds, &self.lm).q)
+            })
+    }
+
+    /// The timing the paired test `(m1, m0, se)` of the fitted lag `fit` (mean squared
+    /// held-out angles) against the declared one chooses, with its reason.
+    fn verdict(&self, fit: &LagFit, (m1, m0, se): (f64, f64, f64)) -> TimingReport {
+        let (opts, period) = (self.opts, self.period);
+        let split = self.log.t[self.cut] - self.log.t[0];
+        let (rms1, rms0) = (m1.sqrt().to_degrees(), m0.sqrt().to_degrees());
+        if m1 + se < m0 {
+            let applied = GyroLag {
+                convention: opts.timing.convention,
+                delay_s: fit.lag_s - opts.timing.convention.lag_steps() * period,
+            };
+            TimingReport {
+                applied,
+                lag_s: fit.lag_s,
+                period_s: period,
+                fit: Some(fit.summary()),
+                reason: format!(
+                    "{}; fitted on the first {split:.0} s, it carries gravity over the rest at \
+                     {rms1:.3} deg RMS against {rms0:.3} deg at the declared timing: applied",
+                    fit.reading()
+                ),
+            }
+        } else {
+            with_fit(
+                self.declared(format!(
+                    "{}; fitted on the first {split:.0} s, it carries gravity over the rest at \
+                     {rms1:.3} deg RMS against {rms0:.3} deg at the declared timing, not better \
+                     by more than the comparison's noise: the declared timing is kept",
+                    fit.reading()
+                )),
+                fit,
+            )
+        }
+    }
+}
+
+/// `r` with the lag's fit `fit` reported.
+fn with_fit(mut r: TimingReport, fit: &LagFit) -> TimingReport {
+    r.fit = Some(fit.summary());
+    r
+}
+
 /// The gyro's timing for eq. 5 on `log` (raw rates, the prepared clock): the declared
 /// one, or (`--gyro-delay-ms` not given, the log turning) the lag fitted on its first
 /// part `..cut` ([`fit_lag`]) when that differs from the declared by more than three
@@ -411,51 +514,30 @@ fn choose_lag(
     opts: &PipelineOptions,
 ) -> TimingReport {
     let period = median_step(&log.t);
-    let declared = |reason: String| declared_timing(opts, period, reason);
-    if opts.timing.delay_s.is_some() {
-        return declared("as given (--gyro-timing, --gyro-delay-ms)".into());
+    if let Some(reason) = lag_not_fitted(log, cut, turned, opts) {
+        return declared_timing(opts, period, reason);
     }
-    if turned < NO_ROTATION_DEG {
-        return declared("the log does not turn: a lag changes nothing it can see".into());
-    }
-    if log.len() > LAG_FIT_MAX_SAMPLES {
-        return declared(format!(
-            "the lag is not fitted on a log of {} samples (at most {LAG_FIT_MAX_SAMPLES}): \
-             give --gyro-delay-ms",
-            log.len()
-        ));
-    }
-    let (t0, t1) = (log.t[0], log.t[log.len() - 1]);
-    if cut < 2 || log.len() - cut < 2 || t1 - log.t[cut] < MIN_CHECK_S {
-        return declared(
-            "the log is too short to hold a part out for the lag: the declared timing is kept"
-                .into(),
-        );
-    }
-    let base = declared(String::new()).lag_s;
+    let base = declared_timing(opts, period, String::new()).lag_s;
     let centre = bias.map_or_else(ErrorModel::nominal, bias_model).to_q();
-    let bounds = opts.calib.bounds.around(centre);
-    let lm = lm_of(&opts.calib.method);
+    let ck = LagCheck {
+        log,
+        cut,
+        opts,
+        period,
+        bounds: opts.calib.bounds.around(centre),
+        lm: lm_of(&opts.calib.method),
+    };
     let head = log.slice(0..cut);
-    let retimed = |l: &ImuLog, lag: f64| {
-        let mut l = l.clone();
-        retime_gyro(&mut l, lag);
-        Objective::new_owned(l, &opts.gravity).ok()
+    let Some(obj0) = ck.retimed(&head, base) else {
+        return ck.declared("eq. 5 cannot be built on the log's first part".into());
     };
-    let Some(obj0) = retimed(&head, base) else {
-        return declared("eq. 5 cannot be built on the log's first part".into());
-    };
-    let f0 = lm_refine(&obj0, &centre, &bounds, &lm);
-    let Some(fit) = fit_lag(&head, &f0.q, &f0.att, &opts.gravity, &bounds, &lm) else {
-        return declared("the lag's profile has no minimum: the declared timing is kept".into());
-    };
-    let with_fit = |mut r: TimingReport, fit: &LagFit| {
-        r.fit = Some(fit.summary());
-        r
+    let f0 = lm_refine(&obj0, &centre, &ck.bounds, &ck.lm);
+    let Some(fit) = fit_lag(&head, &f0.q, &f0.att, &opts.gravity, &ck.bounds, &ck.lm) else {
+        return ck.declared("the lag's profile has no minimum: the declared timing is kept".into());
     };
     if (fit.lag_s - base).abs() < 3.0 * fit.se_s {
         return with_fit(
-            declared(format!(
+            ck.declared(format!(
                 "{}: within 3 standard errors of the declared {:.2} ms, which is kept",
                 fit.reading(),
                 base * 1e3
@@ -464,48 +546,20 @@ fn choose_lag(
         );
     }
     // each timing's fit on the first part, scored on the rest (as the calibration's
-    // check: the rest's propagation restarts at its first epoch's reference)
-    let score = |lag: f64, start: &[f64; 12]| {
-        retimed(log, lag)?.with_parts(cut, |head, tail| {
-            tail.angles(&lm_refine(head, start, &bounds, &lm).q)
-        })
-    };
-    let scored = (|| Some(paired(&score(fit.lag_s, &f0.q)?, &score(base, &centre)?)))();
-    let Some((m1, m0, se)) = scored else {
+    // check)
+    let scored = (|| {
+        Some(paired(
+            &ck.score(fit.lag_s, &f0.q)?,
+            &ck.score(base, &centre)?,
+        ))
+    })();
+    let Some(scored) = scored else {
         return with_fit(
-            declared("eq. 5 cannot be built on the log's last part".into()),
+            ck.declared("eq. 5 cannot be built on the log's last part".into()),
             &fit,
         );
     };
-    let split = log.t[cut] - t0;
-    let (rms1, rms0) = (m1.sqrt().to_degrees(), m0.sqrt().to_degrees());
-    if m1 + se < m0 {
-        let applied = GyroLag {
-            convention: opts.timing.convention,
-            delay_s: fit.lag_s - opts.timing.convention.lag_steps() * period,
-        };
-        TimingReport {
-            applied,
-            lag_s: fit.lag_s,
-            period_s: period,
-            fit: Some(fit.summary()),
-            reason: format!(
-                "{}; fitted on the first {split:.0} s, it carries gravity over the rest at \
-                 {rms1:.3} deg RMS against {rms0:.3} deg at the declared timing: applied",
-                fit.reading()
-            ),
-        }
-    } else {
-        with_fit(
-            declared(format!(
-                "{}; fitted on the first {split:.0} s, it carries gravity over the rest at \
-                 {rms1:.3} deg RMS against {rms0:.3} deg at the declared timing, not better \
-                 by more than the comparison's noise: the declared timing is kept",
-                fit.reading()
-            )),
-            &fit,
-        )
-    }
+    ck.verdict(&fit, scored)
 }
 
 /// The paper's objective on the prepared log, with the held-out check (module docs):

@@ -7,12 +7,13 @@
 //! and G for every log, a bias per log, a global search when the start is far off, a
 //! self-check that picks the model family the held-out data support), else the paper's
 //! eq. 5 with the chosen method ([`crate::calibrate::calibrate`]). Everything that
-//! happened is in the [`RealCalibration`], and its `to_json` is params.json.
+//! happened is in the [`RealCalibration`] ([`outcome`]), and [`ParamsFile::of_real`] of it
+//! is params.json ([`params`]).
 //!
 //! The parts, each importing only those listed before it: [`options`], [`limits`] (every
-//! numeric option's range), [`units`], [`apply`],
+//! numeric option's range), [`params`] (params.json, typed), [`units`], [`apply`],
 //! [`prep`], [`check`], [`pose_path`], [`stream`] (logs of any length), [`source`] (JSON
-//! inputs from files or text), [`settings`] (what a user asks `calibrate` for, with the
+//! inputs from files or text), [`truth`] (a survey against a known inclination), [`settings`] (what a user asks `calibrate` for, with the
 //! command line's defaults), [`evaluate`] (`objective` and `allan`'s computations).
 //! [`calibrate_with_settings`] is what `gyrocomp calibrate` and the Python package's
 //! `calibrate` run.
@@ -23,16 +24,21 @@ pub mod evaluate;
 pub mod gravity;
 pub mod limits;
 pub mod options;
+pub mod outcome;
+pub mod params;
 pub mod pose_path;
 pub mod prep;
 pub mod settings;
 pub mod source;
 pub mod stream;
 pub mod timing;
+pub mod truth;
 pub mod units;
 
 pub use gravity::{GravityCheck, PLAUSIBLE_P_GAIN};
 pub use options::{GlobalSearch, ObjectiveChoice, ObjectiveKind, PipelineOptions};
+pub use outcome::{LogReport, PoseCheck, RealCalibration};
+pub use params::ParamsFile;
 pub use settings::{CalibrateSettings, GravitySettings, OptimSettings, ReadSettings};
 pub use source::{Params, Source};
 
@@ -43,70 +49,9 @@ use crate::imu::ImuLog;
 use crate::model::ErrorModel;
 use crate::objective::{Objective, PoseObjective, NG};
 use crate::optim::{HistoryPoint, State};
-use crate::session::AccelModel;
 use pose_path::PoseRun;
-use prep::{choose_objective, prepare_log_owned, PreparedLog, StaticSummary};
-use serde::Serialize;
+use prep::{choose_objective, prepare_log_owned, PreparedLog};
 use std::time::Instant;
-
-/// How a model checks against one log's own poses.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct PoseCheck {
-    /// Pose-to-pose RMS angle over the transitions, deg.
-    pub pose_rms_deg: f64,
-    /// Largest |mean compensated rate| over the poses, deg/s.
-    pub max_static_deg_s: f64,
-    /// Each known turn: integrated rate about its axis, deg.
-    pub turn_integrals_deg: Vec<f64>,
-    /// Worst |(|∫| - angle)| / angle over the known turns, %.
-    pub worst_turn_error_pct: Option<f64>,
-}
-
-/// One log of a calibration.
-#[derive(Clone, Debug, Serialize)]
-pub struct LogReport {
-    /// The log.
-    pub log: String,
-    /// Its bias, rad/s.
-    pub bias_rad_s: [f64; 3],
-    /// The clock: uniform or fitted, rate, jitter, gaps.
-    pub clock: serde_json::Value,
-    /// The static intervals found.
-    pub statics: Vec<StaticSummary>,
-    /// The accelerometer fit (or the model given).
-    pub accel: serde_json::Value,
-    /// The raw gyro against the log's own poses (pose objective only).
-    pub raw: Option<PoseCheck>,
-    /// The calibrated gyro against them.
-    pub calibrated: Option<PoseCheck>,
-    /// The preparation's warnings.
-    pub warnings: Vec<String>,
-}
-
-/// Everything a calibration of real logs produced (`to_json` is params.json).
-#[derive(Clone, Debug, Serialize)]
-pub struct RealCalibration {
-    /// The objective it ran on.
-    pub objective: ObjectiveKind,
-    /// Why, in words.
-    pub objective_reason: String,
-    /// The calibration of the first log (method, model, J, identifiability, history).
-    pub calibration: Calibration,
-    /// The accelerometer model of the first log, if any.
-    pub accel: Option<AccelModel>,
-    /// Every log.
-    pub logs: Vec<LogReport>,
-    /// The pose-to-pose stages, the self-check and the family.
-    pub poses: Option<PoseRun>,
-    /// The eq. 5 path's held-out check and what it wrote.
-    pub gravity_check: Option<GravityCheck>,
-    /// The gyro timing applied to the first log (params.json's `gyro_timing`).
-    pub timing: Option<timing::TimingReport>,
-    /// Every warning, one line each.
-    pub warnings: Vec<String>,
-    /// Wall time, s.
-    pub elapsed_s: f64,
-}
 
 /// Calibrate `logs` of one sensor (see the module docs).
 pub fn calibrate_logs(logs: &[ImuLog], opts: &PipelineOptions) -> Result<RealCalibration> {
@@ -181,7 +126,7 @@ pub fn calibrate_with_settings(
     logs: &[ImuLog],
     settings: &CalibrateSettings,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
-) -> Result<(RealCalibration, serde_json::Value)> {
+) -> Result<(RealCalibration, ParamsFile)> {
     calibrate_with_settings_owned(logs.to_vec(), settings, observer)
 }
 
@@ -191,7 +136,7 @@ pub fn calibrate_with_settings_owned(
     logs: Vec<ImuLog>,
     settings: &CalibrateSettings,
     observer: Option<&mut (dyn FnMut(&State) + Send)>,
-) -> Result<(RealCalibration, serde_json::Value)> {
+) -> Result<(RealCalibration, ParamsFile)> {
     settings.check()?;
     let opts = settings.pipeline_options(&logs)?;
     opts.calib.check()?;
@@ -219,9 +164,11 @@ pub fn calibrate_with_settings_owned(
              is the best found by then"
         ));
     }
-    let mut doc = r.to_json();
-    doc["log"] = serde_json::json!(first);
-    doc["objective_options"] = settings.gravity_objective.to_json();
+    let doc = ParamsFile {
+        log: Some(first),
+        objective_options: Some(settings.gravity_objective.to_json()),
+        ..ParamsFile::of_real(&r)
+    };
     Ok((r, doc))
 }
 
@@ -250,9 +197,9 @@ fn refuse_when_nothing_is_determined(r: &RealCalibration, first: &str, seconds: 
     )))
 }
 
-/// params.json's text: the document, pretty-printed.
-pub fn params_text(doc: &serde_json::Value) -> Result<Vec<u8>> {
-    serde_json::to_vec_pretty(doc).map_err(|e| Error::Internal(format!("params.json: {e}")))
+/// params.json's text: the document, pretty-printed ([`ParamsFile::to_text`]).
+pub fn params_text(doc: &ParamsFile) -> Result<Vec<u8>> {
+    doc.to_text()
 }
 
 /// The paper's objective on the prepared log, with its held-out check
@@ -543,51 +490,5 @@ fn log_report(
         raw,
         calibrated,
         warnings: log.prepared.warnings.clone(),
-    }
-}
-
-impl RealCalibration {
-    /// params.json: the calibration's fields (method, P, bias, q, G, J, identifiability,
-    /// history) and what the pipeline found (objective, accelerometer, logs, stages,
-    /// self-check, warnings).
-    pub fn to_json(&self) -> serde_json::Value {
-        let mut doc = self.calibration.to_json();
-        doc["objective"] = serde_json::json!({
-            "kind": self.objective,
-            "reason": self.objective_reason,
-        });
-        doc["accel"] = serde_json::to_value(&self.accel).unwrap_or_default();
-        doc["logs"] = serde_json::to_value(&self.logs).unwrap_or_default();
-        if let Some(p) = &self.poses {
-            doc["model_family"] = serde_json::json!({
-                "family": p.family,
-                "name": p.family.name(),
-                "reason": p.family_reason,
-            });
-            doc["self_check"] = serde_json::to_value(&p.check).unwrap_or_default();
-            doc["stages"] = serde_json::json!({
-                "start_transition_chi": p.start_chi,
-                "lm_from_start_chi": p.from_start.chi,
-                "global": p.global.as_ref().map(|g| serde_json::json!({
-                    "method": g.calibration.method.name(),
-                    "objective_deg": g.calibration.objective.to_degrees(),
-                    "evaluations": g.calibration.evaluations,
-                    "kept": g.kept,
-                    "p_half_width": g.bounds.p_half,
-                    "bias_half_width_deg_s": g.bounds.bias_half_rad_s.to_degrees(),
-                })),
-                "final_chi": p.fit.chi,
-                "final_transition_chi": p.transition_chi,
-            });
-            doc["biases_rad_s"] = serde_json::to_value(&p.fit.model.biases).unwrap_or_default();
-        }
-        if let Some(c) = &self.gravity_check {
-            doc["held_out"] = serde_json::to_value(c).unwrap_or_default();
-        }
-        if let Some(t) = &self.timing {
-            doc["gyro_timing"] = serde_json::to_value(t).unwrap_or_default();
-        }
-        doc["warnings"] = serde_json::to_value(&self.warnings).unwrap_or_default();
-        doc
     }
 }

@@ -56,7 +56,7 @@ pub struct TimingChoice {
 }
 
 /// The objective a calibration ran on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ObjectiveKind {
     /// The paper's eq. 5.

@@ -8,9 +8,10 @@
 //! Messages name the command-line options (`--max-time-s`); the Python keywords are the
 //! same names with underscores.
 
+use super::apply::accel_block;
 use super::limits::{self, within};
 use super::options::{GlobalSearch, ObjectiveChoice, PipelineOptions, TimingChoice};
-use super::source::{accel_block, Source};
+use super::source::Source;
 use crate::attitude::AlignOptions;
 use crate::calibrate::{
     Bounds, CalibOptions, ImoaReference, LmMode, MethodKind, MethodSet, IDENT_SE_LIMIT,

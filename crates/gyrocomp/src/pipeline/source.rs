@@ -3,14 +3,14 @@
 //! (as their JSON text), and both parse them here the same way.
 //!
 //! A params document given as text is read exactly as the same text in a file would be
-//! (the model from [`ErrorModel::from_json_str`], the accelerometer block as
-//! [`super::apply::load_accel`] reads it), so a calibration handed on in memory gives
-//! the bits a params.json on disk gives.
+//! ([`ParamsFile::parse`]), so a calibration handed on in memory gives the bits a
+//! params.json on disk gives.
 
-use super::apply::{apply_calibration_owned, load_accel, read_json, Applied, ApplyOptions};
+use super::apply::{apply_calibration_owned, Applied, ApplyOptions};
+use super::params::ParamsFile;
 use crate::error::{Error, Result};
 use crate::imu::{GyroLag, ImuLog};
-use crate::model::{ErrorModel, ModelError};
+use crate::model::ErrorModel;
 use crate::session::{parse_sections, read_sections, AccelModel, Section};
 use std::path::PathBuf;
 
@@ -47,60 +47,55 @@ impl Source {
 }
 
 /// A params document (params.json, truth.json, or any JSON with `P` and `bias_rad_s`,
-/// or `q`): the gyro model it holds and the document itself.
+/// or `q`) read as a [`ParamsFile`]: the gyro model it holds and the file.
 #[derive(Clone, Debug)]
 pub struct Params {
     /// Where it came from.
     pub source: Source,
     /// The gyro model.
     pub model: ErrorModel,
-    /// The whole document.
-    pub doc: serde_json::Value,
+    /// The file.
+    pub file: ParamsFile,
 }
 
 impl Params {
-    /// Read the model and the document.
+    /// Read the file and its model ([`ParamsFile::parse`]).
     pub fn read(source: &Source) -> Result<Self> {
-        let (model, doc) = match source {
-            Source::File(p) => (ErrorModel::load(p)?, read_json(p)?),
-            Source::Text { name, text } => {
-                let model = ErrorModel::from_json_str(text).map_err(|e| match e {
-                    e @ ModelError::Io { .. } => e,
-                    e => ModelError::InFile {
-                        path: name.clone(),
-                        inner: Box::new(e),
-                    },
-                })?;
-                let doc = serde_json::from_str(text)
-                    .map_err(|e| Error::bad_input(format!("{name}: not JSON: {e}")))?;
-                (model, doc)
+        let name = source.name();
+        let file = match source {
+            Source::File(p) => {
+                let text =
+                    std::fs::read_to_string(p).map_err(|e| Error::io(p, "cannot read", e))?;
+                ParamsFile::parse(&text, &name)?
             }
+            Source::Text { text, .. } => ParamsFile::parse(text, &name)?,
         };
+        let model = file.model().map_err(|e| crate::model::ModelError::InFile {
+            path: name,
+            inner: Box::new(e),
+        })?;
         Ok(Self {
             source: source.clone(),
             model,
-            doc,
+            file,
         })
     }
 
     /// The gyro timing of its `gyro_timing` block (gyrocomp's own when absent: a file
     /// written before the block existed, or by hand).
     pub fn timing(&self) -> Result<GyroLag> {
-        timing_block(&self.doc, &self.source.name())
+        timing_block(self.file.gyro_timing.as_ref(), &self.source.name())
     }
 
     /// The accelerometer model of its `accel` block (`None` when absent or null).
     pub fn accel(&self) -> Result<Option<AccelModel>> {
-        match &self.source {
-            Source::File(p) => load_accel(p),
-            Source::Text { name, .. } => accel_block(&self.doc, name),
-        }
+        Ok(self.file.accel.clone())
     }
 }
 
-/// The `gyro_timing` block of a document named `name` ([`Params::timing`]).
-pub fn timing_block(doc: &serde_json::Value, name: &str) -> Result<GyroLag> {
-    let Some(block) = doc.get("gyro_timing").filter(|b| !b.is_null()) else {
+/// A `gyro_timing` block of a document named `name` ([`Params::timing`]).
+pub fn timing_block(block: Option<&serde_json::Value>, name: &str) -> Result<GyroLag> {
+    let Some(block) = block.filter(|b| !b.is_null()) else {
         return Ok(GyroLag::NONE);
     };
     let t: GyroLag = serde_json::from_value(block.clone()).map_err(|e| {
@@ -118,25 +113,6 @@ pub fn timing_block(doc: &serde_json::Value, name: &str) -> Result<GyroLag> {
         )));
     }
     Ok(t)
-}
-
-/// The `accel` block of a document named `name` (as [`load_accel`] reads a file's).
-pub fn accel_block(doc: &serde_json::Value, name: &str) -> Result<Option<AccelModel>> {
-    // a params.json holds the block under "accel"; calibrate-accel writes the model alone
-    let block = match doc.get("accel") {
-        Some(b) => b.clone(),
-        None if doc.get("form").is_some() => doc.clone(),
-        None => return Ok(None),
-    };
-    if block.is_null() {
-        return Ok(None);
-    }
-    let m: AccelModel = serde_json::from_value(block).map_err(|e| {
-        Error::bad_input(format!(
-            "{name}: the accel block is not an accelerometer model: {e}"
-        ))
-    })?;
-    Ok(Some(m))
 }
 
 /// The model and accelerometer block of applying `params` (none: the nominal gyro and no
@@ -192,16 +168,15 @@ mod tests {
         })
         .unwrap();
         assert_eq!(f.model, t.model);
-        assert_eq!(f.doc, t.doc);
+        assert_eq!(f.file, t.file);
         assert_eq!(f.accel().unwrap(), Some(accel));
         assert_eq!(t.accel().unwrap(), f.accel().unwrap());
+        // a broken accel block is refused when the file is read, before anything is applied
         let broken = text.replace("bias_m_s2", "bias");
         let e = Params::read(&Source::Text {
             name: "<params>".into(),
             text: broken,
         })
-        .unwrap()
-        .accel()
         .unwrap_err();
         assert!(
             e.to_string().starts_with("<params>: the accel block"),

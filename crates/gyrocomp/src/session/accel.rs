@@ -726,6 +726,63 @@ fn fit_size(
     vector: bool,
     p: usize,
 ) -> Result<Result<AccelFit, String>, SessionError> {
+    let g = opts.gravity_m_s2;
+    let (problem, se) = fit_problem(poses, opts, vector, p);
+    let res = levenberg_marquardt(&problem, &vec![0.0; p], &lm_options(opts));
+    let (r, j) = problem.residuals_jacobian(&res.x);
+    let sigma = fit_sigma(&se, &problem.w, &r, p);
+    let ses = scaled_std_errors(&j, sigma);
+    let range = problem.range;
+    if let Some(reason) = undetermined(&ses, &range, p, opts) {
+        return Ok(Err(reason));
+    }
+    let full = problem.full(&res.x);
+    // a fit out of any accelerometer's range is not a calibration (the poses are not
+    // what the model assumes): fewer parameters are tried instead
+    let model = match AccelModel::new(
+        [full[6], full[7], full[8]],
+        [full[3], full[4], full[5]],
+        [full[0], full[1], full[2]],
+    ) {
+        Ok(m) => m,
+        Err(e) => return Ok(Err(format!("implausible fit ({e})"))),
+    };
+    let se_of = |k: usize| if k < p { Some(ses[k] * range[k]) } else { None };
+    let mut warnings = Vec::new();
+    if !res.converged {
+        warnings.push(format!(
+            "accelerometer fit: LM stopped at its limit of {} iterations",
+            opts.max_iters
+        ));
+    }
+    let (norm_before, norm_after, vector_after) = pose_residuals(poses, &model, g, vector);
+    Ok(Ok(AccelFit {
+        std_errors: AccelStdErrors {
+            bias_m_s2: [0, 1, 2].map(se_of),
+            scale: [3, 4, 5].map(se_of),
+            misalignment_rad: [6, 7, 8].map(se_of),
+        },
+        parameters: p,
+        uses_directions: vector,
+        norm_before,
+        norm_after,
+        vector_after,
+        model,
+        sigma,
+        poses: poses.len(),
+        iterations: res.iterations,
+        warnings,
+    }))
+}
+
+/// The least-squares problem of a `p`-parameter fit and each residual's predicted
+/// standard error, m/s².
+fn fit_problem<'a>(
+    poses: &'a [Pose],
+    opts: &AccelFitOptions,
+    vector: bool,
+    p: usize,
+) -> (Fit<'a>, Vec<f64>) {
     let pr = &opts.prior_range;
     let range = [
         pr.bias_m_s2,
@@ -752,31 +809,38 @@ fn fit_size(
         w,
         range,
     };
-    let lm = LmOptions {
+    (problem, se)
+}
+
+/// The LM options of the accelerometer fit.
+fn lm_options(opts: &AccelFitOptions) -> LmOptions {
+    LmOptions {
         max_iters: opts.max_iters,
         regularisation: Regularisation::Subspace {
             rel_threshold: 1e-6,
             se_limit: None,
         },
         ..Default::default()
-    };
-    let res = levenberg_marquardt(&problem, &vec![0.0; p], &lm);
-    let (r, j) = problem.residuals_jacobian(&res.x);
+    }
+}
+
+/// The residuals' scale: the RMS of `r` over its degrees of freedom, at least the
+/// predicted one from the standard errors `se` and weights `w`.
+fn fit_sigma(se: &[f64], w: &[f64], r: &[f64], p: usize) -> f64 {
     let dof = r.len().saturating_sub(p);
-    let predicted = se
-        .iter()
-        .zip(&problem.w)
-        .map(|(s, w)| (s / w).powi(2))
-        .sum::<f64>()
-        / se.len() as f64;
+    let predicted = se.iter().zip(w).map(|(s, w)| (s / w).powi(2)).sum::<f64>() / se.len() as f64;
     let chi2: f64 = r.iter().map(|v| v * v).sum();
-    let sigma = if dof > 0 {
+    if dof > 0 {
         (chi2 / dof as f64).max(predicted)
     } else {
         predicted
     }
-    .sqrt();
-    let ses = scaled_std_errors(&j, sigma);
+    .sqrt()
+}
+
+/// The reason when some of the `p` parameters' scaled standard errors `ses` exceed the
+/// determined fraction, else `None`.
+fn undetermined(ses: &[f64], range: &[f64; 9], p: usize, opts: &AccelFitOptions) -> Option<String> {
     let bad: Vec<String> = (0..p)
         .filter(|&k| ses[k].is_nan() || ses[k] > opts.determined_fraction)
         .map(|k| {
@@ -789,51 +853,32 @@ fn fit_size(
             )
         })
         .collect();
-    if !bad.is_empty() {
-        return Ok(Err(format!("not determined: {}", bad.join(", "))));
+    if bad.is_empty() {
+        None
+    } else {
+        Some(format!("not determined: {}", bad.join(", ")))
     }
-    let full = problem.full(&res.x);
-    // a fit out of any accelerometer's range is not a calibration (the poses are not
-    // what the model assumes): fewer parameters are tried instead
-    let model = match AccelModel::new(
-        [full[6], full[7], full[8]],
-        [full[3], full[4], full[5]],
-        [full[0], full[1], full[2]],
-    ) {
-        Ok(m) => m,
-        Err(e) => return Ok(Err(format!("implausible fit ({e})"))),
-    };
-    let se_of = |k: usize| if k < p { Some(ses[k] * range[k]) } else { None };
+}
+
+/// The poses' norm residuals before and after `model`, and with `vector` their vector
+/// residuals against `g u` after it.
+fn pose_residuals(
+    poses: &[Pose],
+    model: &AccelModel,
+    g: f64,
+    vector: bool,
+) -> (ResidualStats, ResidualStats, Option<ResidualStats>) {
     let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    let mut warnings = Vec::new();
-    if !res.converged {
-        warnings.push(format!(
-            "accelerometer fit: LM stopped at its limit of {} iterations",
-            opts.max_iters
-        ));
-    }
-    Ok(Ok(AccelFit {
-        std_errors: AccelStdErrors {
-            bias_m_s2: [0, 1, 2].map(se_of),
-            scale: [3, 4, 5].map(se_of),
-            misalignment_rad: [6, 7, 8].map(se_of),
-        },
-        parameters: p,
-        uses_directions: vector,
-        norm_before: ResidualStats::of(poses.iter().map(|q| norm(q.mean_accel) - g)),
-        norm_after: ResidualStats::of(poses.iter().map(|q| norm(model.apply(q.mean_accel)) - g)),
-        vector_after: vector.then(|| {
+    (
+        ResidualStats::of(poses.iter().map(|q| norm(q.mean_accel) - g)),
+        ResidualStats::of(poses.iter().map(|q| norm(model.apply(q.mean_accel)) - g)),
+        vector.then(|| {
             ResidualStats::of(poses.iter().map(|q| {
                 let (a, u) = (model.apply(q.mean_accel), q.up.unwrap_or([0.0; 3]));
                 norm([a[0] - g * u[0], a[1] - g * u[1], a[2] - g * u[2]])
             }))
         }),
-        model,
-        sigma,
-        poses: poses.len(),
-        iterations: res.iterations,
-        warnings,
-    }))
+    )
 }
 
 #[cfg(test)]

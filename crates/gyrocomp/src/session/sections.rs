@@ -240,17 +240,52 @@ pub fn parse_sections(
     Ok(out)
 }
 
+/// A section's file and name, for messages.
+#[derive(Clone, Copy)]
+struct Place<'a> {
+    file: &'a str,
+    name: &'a str,
+}
+
+impl Place<'_> {
+    /// The error for a field of this section that is not what was expected.
+    fn field_err(&self, field: &str, expected: &str, found: String) -> SessionError {
+        SessionError::SectionField {
+            file: self.file.into(),
+            section: self.name.into(),
+            field: field.into(),
+            expected: expected.into(),
+            found,
+        }
+    }
+}
+
+/// The optional fields of the extended form, each checked on its own.
+struct Extended {
+    kind: Option<SectionKind>,
+    axis: Option<Axis>,
+    angle: Option<f64>,
+}
+
 /// One section's fields.
 fn parse_one(file: &str, name: &str, body: &Value, len: usize) -> Result<Section, SessionError> {
-    let field_err = |field: &str, expected: &str, found: String| SessionError::SectionField {
-        file: file.into(),
-        section: name.into(),
-        field: field.into(),
-        expected: expected.into(),
-        found,
-    };
+    let at = Place { file, name };
+    let obj = section_object(at, body)?;
+    let (start, end) = section_range(at, obj, len)?;
+    let ext = extended_fields(at, obj)?;
+    if let Some(s) = Section::known(name, start, end) {
+        return known_section(at, obj, s, ext);
+    }
+    custom_section(at, obj, (start, end), ext)
+}
+
+/// The section's body as an object of known fields only.
+fn section_object<'v>(
+    at: Place<'_>,
+    body: &'v Value,
+) -> Result<&'v Map<String, Value>, SessionError> {
     let obj: &Map<String, Value> = body.as_object().ok_or_else(|| {
-        field_err(
+        at.field_err(
             "<section>",
             "an object {\"start\": i, \"end\": j, ...}",
             shown(body),
@@ -258,49 +293,63 @@ fn parse_one(file: &str, name: &str, body: &Value, len: usize) -> Result<Section
     })?;
     const FIELDS: [&str; 5] = ["start", "end", "kind", "axis", "angle_deg"];
     if let Some(k) = obj.keys().find(|k| !FIELDS.contains(&k.as_str())) {
-        return Err(field_err(
+        return Err(at.field_err(
             k,
             "one of start, end, kind, axis, angle_deg",
             shown(&obj[k]),
         ));
     }
+    Ok(obj)
+}
+
+/// The section's `start` and `end`, non-empty and inside a log of `len` samples.
+fn section_range(
+    at: Place<'_>,
+    obj: &Map<String, Value>,
+    len: usize,
+) -> Result<(usize, usize), SessionError> {
     let index = |k: &str| -> Result<usize, SessionError> {
         let v = obj
             .get(k)
-            .ok_or_else(|| field_err(k, "a sample index (integer >= 0)", "nothing".into()))?;
+            .ok_or_else(|| at.field_err(k, "a sample index (integer >= 0)", "nothing".into()))?;
         v.as_u64()
             .and_then(|u| usize::try_from(u).ok())
-            .ok_or_else(|| field_err(k, "a sample index (integer >= 0)", shown(v)))
+            .ok_or_else(|| at.field_err(k, "a sample index (integer >= 0)", shown(v)))
     };
     let (start, end) = (index("start")?, index("end")?);
     if start >= end {
         return Err(SessionError::SectionEmpty {
-            file: file.into(),
-            section: name.into(),
+            file: at.file.into(),
+            section: at.name.into(),
             start,
             end,
         });
     }
     if end > len {
         return Err(SessionError::SectionOutOfRange {
-            file: file.into(),
-            section: name.into(),
+            file: at.file.into(),
+            section: at.name.into(),
             end,
             len,
         });
     }
+    Ok((start, end))
+}
+
+/// The section's `kind`, `axis` and `angle_deg`, if given.
+fn extended_fields(at: Place<'_>, obj: &Map<String, Value>) -> Result<Extended, SessionError> {
     let kind = match obj.get("kind") {
         None => None,
         Some(Value::String(s)) if s == "static" => Some(SectionKind::Static),
         Some(Value::String(s)) if s == "rotation" => Some(SectionKind::Rotation),
-        Some(v) => return Err(field_err("kind", "\"static\" or \"rotation\"", shown(v))),
+        Some(v) => return Err(at.field_err("kind", "\"static\" or \"rotation\"", shown(v))),
     };
     let axis = match obj.get("axis") {
         None => None,
         Some(v) => Some(
             v.as_str()
                 .and_then(Axis::parse)
-                .ok_or_else(|| field_err("axis", "\"x\", \"y\" or \"z\"", shown(v)))?,
+                .ok_or_else(|| at.field_err("axis", "\"x\", \"y\" or \"z\"", shown(v)))?,
         ),
     };
     let angle = match obj.get("angle_deg") {
@@ -309,45 +358,61 @@ fn parse_one(file: &str, name: &str, body: &Value, len: usize) -> Result<Section
             v.as_f64()
                 .filter(|a| a.is_finite() && *a != 0.0)
                 .ok_or_else(|| {
-                    field_err("angle_deg", "a finite non-zero angle in deg", shown(v))
+                    at.field_err("angle_deg", "a finite non-zero angle in deg", shown(v))
                 })?,
         ),
     };
-    if let Some(mut s) = Section::known(name, start, end) {
-        if kind.is_some_and(|k| k != s.kind) {
-            let exp = format!("{:?} (as the name says)", s.kind).to_lowercase();
-            return Err(field_err("kind", &exp, shown(&obj["kind"])));
-        }
-        if s.kind == SectionKind::Rotation {
-            if axis.is_some_and(|a| Some(a) != s.axis) {
-                return Err(field_err(
-                    "axis",
-                    "the axis the name says",
-                    shown(&obj["axis"]),
-                ));
-            }
-            s.angle_deg = angle.or(s.angle_deg);
-        } else if axis.is_some() || angle.is_some() {
-            let f = if axis.is_some() { "axis" } else { "angle_deg" };
-            return Err(field_err(f, "nothing for a static pose", shown(&obj[f])));
-        }
-        return Ok(s);
+    Ok(Extended { kind, axis, angle })
+}
+
+/// A known name's section, its extended fields checked against the name.
+fn known_section(
+    at: Place<'_>,
+    obj: &Map<String, Value>,
+    mut s: Section,
+    ext: Extended,
+) -> Result<Section, SessionError> {
+    let Extended { kind, axis, angle } = ext;
+    if kind.is_some_and(|k| k != s.kind) {
+        let exp = format!("{:?} (as the name says)", s.kind).to_lowercase();
+        return Err(at.field_err("kind", &exp, shown(&obj["kind"])));
     }
+    if s.kind == SectionKind::Rotation {
+        if axis.is_some_and(|a| Some(a) != s.axis) {
+            return Err(at.field_err("axis", "the axis the name says", shown(&obj["axis"])));
+        }
+        s.angle_deg = angle.or(s.angle_deg);
+    } else if axis.is_some() || angle.is_some() {
+        let f = if axis.is_some() { "axis" } else { "angle_deg" };
+        return Err(at.field_err(f, "nothing for a static pose", shown(&obj[f])));
+    }
+    Ok(s)
+}
+
+/// A custom name's section `[start, end)`, from its extended fields.
+fn custom_section(
+    at: Place<'_>,
+    obj: &Map<String, Value>,
+    (start, end): (usize, usize),
+    ext: Extended,
+) -> Result<Section, SessionError> {
+    let Extended { kind, axis, angle } = ext;
+    let name = at.name;
     match kind {
         None => Err(SessionError::SectionUnknown {
-            file: file.into(),
+            file: at.file.into(),
             section: name.into(),
         }),
         Some(SectionKind::Static) => {
             if axis.is_some() || angle.is_some() {
                 let f = if axis.is_some() { "axis" } else { "angle_deg" };
-                return Err(field_err(f, "nothing for a static section", shown(&obj[f])));
+                return Err(at.field_err(f, "nothing for a static section", shown(&obj[f])));
             }
             Ok(Section::custom_static(name, start, end))
         }
         Some(SectionKind::Rotation) => {
             let axis = axis.ok_or_else(|| SessionError::SectionNoAxis {
-                file: file.into(),
+                file: at.file.into(),
                 section: name.into(),
             })?;
             Ok(Section::custom_rotation(name, start, end, axis, angle))

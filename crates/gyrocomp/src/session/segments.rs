@@ -171,25 +171,63 @@ fn join(segs: &[Segment], n: usize, opts: &ClockOptions) -> ClockReport {
         reasons.extend(s.reasons.iter().cloned());
     }
     let (offsets, gaps, missing) = offsets(segs, &mut reasons);
-    // the least-squares line through the segments' lines
     let total = n as f64;
+    let (a, period) = global_line(segs, &offsets, total);
+    // the segments' periods, their lines against the global one, the jitter
+    rate_reason(segs, opts, &mut reasons);
+    let (sq, max) = jitter(segs, &offsets, (a, period), opts, &mut reasons);
+    if reasons.is_empty() && missing as f64 > opts.max_missing_fraction * total {
+        reasons.push(format!(
+            "{missing} samples would be missing, more than {:.0} % of {n}: not a uniform clock \
+             with drops",
+            100.0 * opts.max_missing_fraction
+        ));
+    }
+    let resolution = segs
+        .iter()
+        .map(|s| s.resolution)
+        .collect::<Option<Vec<f64>>>()
+        .and_then(|v| v.into_iter().reduce(f64::min));
+    ClockReport {
+        samples: n,
+        period_s: period,
+        rate_hz: 1.0 / period,
+        offset_s: a,
+        resolution_s: resolution,
+        jitter_rms_s: (sq.max(0.0) / total).sqrt(),
+        jitter_max_s: max,
+        gaps: global_gaps(gaps, a, period),
+        missing_samples: missing,
+        uniform: reasons.is_empty(),
+        applied: ClockMode::AsIs,
+        warnings: reasons,
+        sample_numbers: Vec::new(),
+    }
+}
+
+/// The least-squares line `(a, T)` through the segments' lines over `total` samples.
+fn global_line(segs: &[Segment], offsets: &[u64], total: f64) -> (f64, f64) {
     let nbar: f64 = segs
         .iter()
-        .zip(&offsets)
+        .zip(offsets)
         .map(|(s, &o)| s.len as f64 * (o as f64 + s.n_mean))
         .sum::<f64>()
         / total;
     let ybar_s = |s: &Segment| s.a + s.period * s.n_mean;
     let ybar: f64 = segs.iter().map(|s| s.len as f64 * ybar_s(s)).sum::<f64>() / total;
     let (mut sxx, mut sxy) = (0.0, 0.0);
-    for (s, &o) in segs.iter().zip(&offsets) {
+    for (s, &o) in segs.iter().zip(offsets) {
         let dn = o as f64 + s.n_mean - nbar;
         sxx += s.n_m2 + s.len as f64 * dn * dn;
         sxy += s.period * s.n_m2 + s.len as f64 * dn * (ybar_s(s) - ybar);
     }
     let period = sxy / sxx;
     let a = ybar - period * nbar;
-    // the segments' periods, their lines against the global one, the jitter
+    (a, period)
+}
+
+/// A reason when the segments' periods differ by more than `rate_change_tol`.
+fn rate_reason(segs: &[Segment], opts: &ClockOptions, reasons: &mut Vec<String>) {
     let lo = segs.iter().map(|s| s.period).fold(f64::INFINITY, f64::min);
     let hi = segs.iter().map(|s| s.period).fold(0.0, f64::max);
     if hi > lo * (1.0 + opts.rate_change_tol) {
@@ -212,8 +250,19 @@ fn join(segs: &[Segment], n: usize, opts: &ClockOptions) -> ClockReport {
             ));
         }
     }
+}
+
+/// The squared residual sum and the bound on |residual| against the global line
+/// `(a, T)`; the first segment drifting off it adds a reason if there is none yet.
+fn jitter(
+    segs: &[Segment],
+    offsets: &[u64],
+    (a, period): (f64, f64),
+    opts: &ClockOptions,
+    reasons: &mut Vec<String>,
+) -> (f64, f64) {
     let (mut sq, mut max) = (0.0, 0.0f64);
-    for (s, &o) in segs.iter().zip(&offsets) {
+    for (s, &o) in segs.iter().zip(offsets) {
         // δ(n) = a_s + T_s n - a - T (o + n) = d_mean + beta (n - n_mean)
         let beta = s.period - period;
         let delta = |nl: f64| s.a + s.period * nl - a - period * (o as f64 + nl);
@@ -235,21 +284,13 @@ fn join(segs: &[Segment], n: usize, opts: &ClockOptions) -> ClockReport {
             ));
         }
     }
-    if reasons.is_empty() && missing as f64 > opts.max_missing_fraction * total {
-        reasons.push(format!(
-            "{missing} samples would be missing, more than {:.0} % of {n}: not a uniform clock \
-             with drops",
-            100.0 * opts.max_missing_fraction
-        ));
-    }
-    let resolution = segs
-        .iter()
-        .map(|s| s.resolution)
-        .collect::<Option<Vec<f64>>>()
-        .and_then(|v| v.into_iter().reduce(f64::min));
+    (sq, max)
+}
+
+/// The drops (log index of the sample before, count) as gaps on the global line `(a, T)`.
+fn global_gaps(gaps: Vec<(usize, u64)>, a: f64, period: f64) -> Vec<Gap> {
     let mut before = 0u64;
-    let gaps = gaps
-        .into_iter()
+    gaps.into_iter()
         .map(|(after, m)| {
             let number = after as u64 + before;
             before += m;
@@ -260,22 +301,7 @@ fn join(segs: &[Segment], n: usize, opts: &ClockOptions) -> ClockReport {
                 duration_s: m as f64 * period,
             }
         })
-        .collect();
-    ClockReport {
-        samples: n,
-        period_s: period,
-        rate_hz: 1.0 / period,
-        offset_s: a,
-        resolution_s: resolution,
-        jitter_rms_s: (sq.max(0.0) / total).sqrt(),
-        jitter_max_s: max,
-        gaps,
-        missing_samples: missing,
-        uniform: reasons.is_empty(),
-        applied: ClockMode::AsIs,
-        warnings: reasons,
-        sample_numbers: Vec::new(),
-    }
+        .collect()
 }
 
 /// Each segment's first global sample number, the drops (log index of the sample before,

@@ -124,11 +124,10 @@ fn pick<T: Copy>(r: &mut ChaCha8Rng, items: &[(T, f64)]) -> T {
     items[items.len() - 1].0
 }
 
-/// Draw the session of `seed` (deterministic: the same seed, the same session).
-pub fn draw(seed: u64) -> SessionDraw {
-    let mut r = rng(seed, STREAM_CLASS);
+/// The session's sensor, pose style and clock, drawn in that order.
+fn draw_classes(r: &mut ChaCha8Rng) -> (SensorClass, PoseStyle, ClockClass) {
     let sensor = pick(
-        &mut r,
+        r,
         &[
             (SensorClass::Factory, 0.2),
             (SensorClass::Industrial, 0.15),
@@ -138,7 +137,7 @@ pub fn draw(seed: u64) -> SessionDraw {
         ],
     );
     let style = pick(
-        &mut r,
+        r,
         &[
             (PoseStyle::Fixture, 0.35),
             (PoseStyle::Hand, 0.4),
@@ -146,7 +145,7 @@ pub fn draw(seed: u64) -> SessionDraw {
         ],
     );
     let clock = pick(
-        &mut r,
+        r,
         &[
             (ClockClass::Exact, 0.25),
             (ClockClass::Millisecond, 0.2),
@@ -154,7 +153,12 @@ pub fn draw(seed: u64) -> SessionDraw {
             (ClockClass::HostTick, 0.25),
         ],
     );
-    let rate_hz = pick(&mut r, &[(100.0, 0.7), (50.0, 0.1), (200.0, 0.2)]);
+    (sensor, style, clock)
+}
+
+/// The motion of a session at `rate_hz` whose poses are held in `style`: the first
+/// rest, the number of poses, their durations, the tremor and the moves' angles.
+fn draw_poses(r: &mut ChaCha8Rng, style: PoseStyle, rate_hz: f64) -> HandheldParams {
     let mut p = HandheldParams {
         rate_hz,
         static_start_s: r.gen_range(5.0..40.0),
@@ -179,6 +183,11 @@ pub fn draw(seed: u64) -> SessionDraw {
         }
     }
     p.move_angle_deg = [30.0, r.gen_range(90.0..179.0)];
+    p
+}
+
+/// The tool of a `sensor`: its seed, grade, turn-on bias and scale error.
+fn draw_sensor(r: &mut ChaCha8Rng, sensor: SensorClass) -> ToolParams {
     let mut tool = ToolParams {
         tool_seed: r.gen_range(1..1_000_000),
         ..Default::default()
@@ -204,6 +213,11 @@ pub fn draw(seed: u64) -> SessionDraw {
             tool.gyro_scale_error = r.gen_range(0.15..0.35);
         }
     }
+    tool
+}
+
+/// The host clock of `clock` at `rate_hz` on `tool`: jitter, tick and dropped runs.
+fn draw_clock(r: &mut ChaCha8Rng, tool: &mut ToolParams, clock: ClockClass, rate_hz: f64) {
     let period_ms = 1e3 / rate_hz;
     match clock {
         ClockClass::Exact => {
@@ -222,8 +236,13 @@ pub fn draw(seed: u64) -> SessionDraw {
         }
     }
     tool.dropouts = Some(r.gen_range(0..=3));
+}
+
+/// The gyro's timing on `tool`: its convention, group delay and (sometimes) a warm-up
+/// drift of the bias.
+fn draw_timing(r: &mut ChaCha8Rng, tool: &mut ToolParams) {
     tool.gyro_timing = pick(
-        &mut r,
+        r,
         &[
             (GyroTiming::Leading, 1.0),
             (GyroTiming::Trailing, 1.0),
@@ -235,6 +254,17 @@ pub fn draw(seed: u64) -> SessionDraw {
         tool.temp_warmup_c = r.gen_range(3.0..15.0);
         tool.temp_warmup_tau_s = r.gen_range(60.0..300.0);
     }
+}
+
+/// Draw the session of `seed` (deterministic: the same seed, the same session).
+pub fn draw(seed: u64) -> SessionDraw {
+    let mut r = rng(seed, STREAM_CLASS);
+    let (sensor, style, clock) = draw_classes(&mut r);
+    let rate_hz = pick(&mut r, &[(100.0, 0.7), (50.0, 0.1), (200.0, 0.2)]);
+    let mut p = draw_poses(&mut r, style, rate_hz);
+    let mut tool = draw_sensor(&mut r, sensor);
+    draw_clock(&mut r, &mut tool, clock, rate_hz);
+    draw_timing(&mut r, &mut tool);
     p.tool = tool;
     SessionDraw {
         seed,

@@ -16,6 +16,7 @@ use crate::fsio::write_atomic;
 use crate::imu::{write_csv, ImuLog, G0};
 use crate::model::ErrorModel;
 use nalgebra::{UnitQuaternion, Vector3};
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -348,37 +349,25 @@ fn truth_of(p: &Parts<'_>, sensor: &Sensor, n: usize) -> Truth {
     }
 }
 
-/// The host clock: drop runs of samples and make the time stamps late by a uniform
-/// 0..jitter (never before the previous stamp), from `seed`'s clock stream. Returns the
-/// log, the true attitudes and times of the samples kept, and the clock's truth (`None`
-/// when the clock is exact).
-fn host_clock(
-    mut log: ImuLog,
-    q: Vec<UnitQuaternion<f64>>,
-    faults: &LogFaults,
-    rate_hz: f64,
-    seed: u64,
-) -> (
-    ImuLog,
-    Vec<UnitQuaternion<f64>>,
-    Vec<f64>,
-    Option<ClockTruth>,
-) {
-    let n = log.len();
-    let true_t = log.t.clone();
-    if faults.clock_jitter_ms <= 0.0 && faults.dropouts == 0 && faults.host_tick_ms <= 0.0 {
-        return (log, q, true_t, None);
-    }
+/// Which of `n` samples the host keeps: `dropouts` runs of 1-5 samples dropped at random
+/// places in the middle of the log, drawn from `r`.
+fn drop_mask(r: &mut ChaCha8Rng, n: usize, dropouts: usize) -> Vec<bool> {
     use rand::Rng;
-    let mut r = rng(seed, STREAM_CLOCK);
     let mut keep = vec![true; n];
-    for _ in 0..faults.dropouts {
+    for _ in 0..dropouts {
         let at = r.gen_range((n / 10).max(1)..(n * 19 / 20).max(2));
         let len = r.gen_range(1..=5usize);
         for k in keep.iter_mut().skip(at).take(len) {
             *k = false;
         }
     }
+    keep
+}
+
+/// The runs of samples `keep` drops (their true times `true_t`), and how many samples it
+/// keeps.
+fn dropped_runs(keep: &[bool], true_t: &[f64]) -> (Vec<DroppedRun>, usize) {
+    let n = keep.len();
     let mut dropped = Vec::new();
     let mut kept = 0usize;
     let mut k = 0;
@@ -398,6 +387,20 @@ fn host_clock(
             t_s: true_t[start],
         });
     }
+    (dropped, kept)
+}
+
+/// The host's time stamps of the `kept` samples `keep` keeps: each true time late by a
+/// uniform 0 to the jitter of `faults` (drawn from `r` for every sample, kept or not),
+/// quantised up to the host's tick if any, and never before the previous stamp.
+fn host_stamps(
+    r: &mut ChaCha8Rng,
+    true_t: &[f64],
+    keep: &[bool],
+    kept: usize,
+    faults: &LogFaults,
+) -> Vec<f64> {
+    use rand::Rng;
     let jitter = faults.clock_jitter_ms * 1e-3;
     let tick = faults.host_tick_ms * 1e-3;
     let mut stamps = Vec::with_capacity(kept);
@@ -422,45 +425,61 @@ fn host_clock(
             prev = s;
         }
     }
-    let pick = |v: &[[f64; 3]]| -> Vec<[f64; 3]> {
-        v.iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(x, _)| *x)
-            .collect()
-    };
-    log.gyro = pick(&log.gyro);
-    log.accel = pick(&log.accel);
-    log.mag = log.mag.as_deref().map(pick);
-    let pick1 = |v: Vec<f64>| -> Vec<f64> {
-        v.into_iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(x, _)| x)
-            .collect()
-    };
-    log.temp_c = log.temp_c.map(pick1);
-    log.md = log.md.map(pick1);
+    stamps
+}
+
+/// The entries of `v` that `keep` keeps.
+fn keep_only<T>(v: Vec<T>, keep: &[bool]) -> Vec<T> {
+    v.into_iter()
+        .zip(keep)
+        .filter(|(_, k)| **k)
+        .map(|(x, _)| x)
+        .collect()
+}
+
+/// The host clock: drop runs of samples and make the time stamps late by a uniform
+/// 0..jitter (never before the previous stamp), from `seed`'s clock stream. Returns the
+/// log, the true attitudes and times of the samples kept, and the clock's truth (`None`
+/// when the clock is exact).
+fn host_clock(
+    mut log: ImuLog,
+    q: Vec<UnitQuaternion<f64>>,
+    faults: &LogFaults,
+    rate_hz: f64,
+    seed: u64,
+) -> (
+    ImuLog,
+    Vec<UnitQuaternion<f64>>,
+    Vec<f64>,
+    Option<ClockTruth>,
+) {
+    let n = log.len();
+    let true_t = log.t.clone();
+    if faults.clock_jitter_ms <= 0.0 && faults.dropouts == 0 && faults.host_tick_ms <= 0.0 {
+        return (log, q, true_t, None);
+    }
+    let mut r = rng(seed, STREAM_CLOCK);
+    let keep = drop_mask(&mut r, n, faults.dropouts);
+    let (dropped, kept_n) = dropped_runs(&keep, &true_t);
+    let stamps = host_stamps(&mut r, &true_t, &keep, kept_n, faults);
+    log.gyro = keep_only(std::mem::take(&mut log.gyro), &keep);
+    log.accel = keep_only(std::mem::take(&mut log.accel), &keep);
+    log.mag = log.mag.map(|v| keep_only(v, &keep));
+    log.temp_c = log.temp_c.map(|v| keep_only(v, &keep));
+    log.md = log.md.map(|v| keep_only(v, &keep));
     log.t = stamps;
-    let q = q
-        .into_iter()
-        .zip(&keep)
-        .filter(|(_, k)| **k)
-        .map(|(x, _)| x)
-        .collect();
-    let true_t = true_t
-        .into_iter()
-        .zip(&keep)
-        .filter(|(_, k)| **k)
-        .map(|(x, _)| x)
-        .collect();
     let clock = ClockTruth {
         period_s: 1.0 / rate_hz,
         jitter_ms: faults.clock_jitter_ms,
         host_tick_ms: faults.host_tick_ms,
         dropped,
     };
-    (log, q, true_t, Some(clock))
+    (
+        log,
+        keep_only(q, &keep),
+        keep_only(true_t, &keep),
+        Some(clock),
+    )
 }
 
 /// Inclination of a tool-frame gravity `G`, deg: `atan2(sqrt(Gx^2 + Gy^2), Gz)`.

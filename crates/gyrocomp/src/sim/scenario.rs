@@ -10,9 +10,10 @@ use super::error::SimError;
 use super::handheld::{self, HandheldParams};
 use super::multiaxis::{self, MultiaxisParams};
 use super::output::SimOutput;
-use super::tool::ToolParams;
+use super::tool::{MagParams, ToolParams};
 use super::turntable::{self, TurntableParams};
-use serde_json::{Map, Value};
+use serde::Deserialize;
+use serde_json::Value;
 
 /// A scenario with its parameters (`gyrocomp simulate turntable|multiaxis|drilling`).
 #[derive(Clone, Debug, PartialEq)]
@@ -107,38 +108,91 @@ pub fn default_scenario(name: &str) -> Result<Scenario, OptionError> {
 /// `"tool"` or `"mag"`), the field, and the index of a `[min, max]` pair.
 type Slot = (Option<&'static str>, String, Option<usize>);
 
+/// The field names of a struct that derives `Deserialize`, every one of them (also
+/// those its `Serialize` skips at their default), read from what it asks a deserializer
+/// for.
+fn field_names<'de, T: Deserialize<'de>>() -> &'static [&'static str] {
+    struct Probe<'a>(&'a mut &'static [&'static str]);
+    #[derive(Debug)]
+    struct Stop;
+    impl std::fmt::Display for Stop {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("field names read")
+        }
+    }
+    impl std::error::Error for Stop {}
+    impl serde::de::Error for Stop {
+        fn custom<M: std::fmt::Display>(_: M) -> Self {
+            Stop
+        }
+    }
+    impl<'de> serde::Deserializer<'de> for Probe<'_> {
+        type Error = Stop;
+        fn deserialize_any<V: serde::de::Visitor<'de>>(self, _: V) -> Result<V::Value, Stop> {
+            Err(Stop)
+        }
+        fn deserialize_struct<V: serde::de::Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> Result<V::Value, Stop> {
+            *self.0 = fields;
+            Err(Stop)
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
+            byte_buf option unit unit_struct newtype_struct seq tuple tuple_struct map enum
+            identifier ignored_any
+        }
+    }
+    let mut fields: &'static [&'static str] = &[];
+    let _ = T::deserialize(Probe(&mut fields));
+    fields
+}
+
 /// The scenario's parameters as JSON, and its flat options with where each lives.
 fn slots(s: &Scenario) -> (Value, Vec<(String, Slot)>) {
-    let v = match s {
-        Scenario::Turntable(p) => serde_json::to_value(p),
-        Scenario::Multiaxis(p) => serde_json::to_value(p),
-        Scenario::Drilling(p) => serde_json::to_value(p),
-        Scenario::Handheld(p) => serde_json::to_value(p),
-    }
-    .unwrap_or(Value::Null);
+    let (v, top) = match s {
+        Scenario::Turntable(p) => (serde_json::to_value(p), field_names::<TurntableParams>()),
+        Scenario::Multiaxis(p) => (serde_json::to_value(p), field_names::<MultiaxisParams>()),
+        Scenario::Drilling(p) => (serde_json::to_value(p), field_names::<DrillingParams>()),
+        Scenario::Handheld(p) => (serde_json::to_value(p), field_names::<HandheldParams>()),
+    };
+    let v = v.unwrap_or(Value::Null);
     let mut out = Vec::new();
-    let mut add = |nest: Option<&'static str>, obj: &Map<String, Value>| {
-        for (k, x) in obj {
+    let nests: [(Option<&'static str>, &[&str]); 3] = [
+        (None, top),
+        (Some("mag"), field_names::<MagParams>()),
+        (Some("tool"), field_names::<ToolParams>()),
+    ];
+    // a scenario without a magnetometer (multiaxis) has no `mag` block
+    for (nest, fields) in nests
+        .into_iter()
+        .filter(|(n, _)| n.is_none_or(|n| top.contains(&n)))
+    {
+        for &k in fields {
+            // `sensor` is set from a truth file, not as an option; the nests are flattened
+            if (nest == Some("tool") && k == "sensor")
+                || (nest.is_none() && (k == "tool" || k == "mag"))
+            {
+                continue;
+            }
+            let obj = match nest {
+                Some(n) => v.get(n),
+                None => Some(&v),
+            };
+            // a field its Serialize skips (at its default) reads as null: its default
+            let x = obj.and_then(|o| o.get(k)).cloned().unwrap_or(Value::Null);
             match x {
-                // `sensor` is set from a truth file, not as an option
-                _ if nest == Some("tool") && k == "sensor" => {}
-                Value::Object(_) if nest.is_none() && (k == "tool" || k == "mag") => {}
                 Value::Array(a) if a.len() == 2 && k != "mag_field" => {
-                    let (stem, unit) = k.rsplit_once('_').unwrap_or((k.as_str(), ""));
+                    let (stem, unit) = k.rsplit_once('_').unwrap_or((k, ""));
                     for (i, end) in ["min", "max"].iter().enumerate() {
                         let name = format!("{stem}_{end}_{unit}");
-                        out.push((name, (nest, k.clone(), Some(i))));
+                        out.push((name, (nest, k.to_string(), Some(i))));
                     }
                 }
-                _ => out.push((k.clone(), (nest, k.clone(), None))),
-            }
-        }
-    };
-    if let Some(top) = v.as_object() {
-        add(None, top);
-        for nest in ["mag", "tool"] {
-            if let Some(Value::Object(o)) = top.get(nest) {
-                add(Some(nest), o);
+                _ => out.push((k.to_string(), (nest, k.to_string(), None))),
             }
         }
     }
@@ -176,7 +230,11 @@ fn get_mut<'a>(v: &'a mut Value, (nest, field, i): &Slot) -> Option<&'a mut Valu
         Some(n) => v.get_mut(*n)?,
         None => v,
     };
-    let x = obj.get_mut(field)?;
+    // a field its Serialize skipped at its default is added when it is set
+    let x = obj
+        .as_object_mut()?
+        .entry(field.clone())
+        .or_insert(Value::Null);
     match i {
         Some(i) => x.get_mut(*i),
         None => Some(x),
@@ -210,7 +268,7 @@ pub fn scenario_with(name: &str, options: &[(String, Value)]) -> Result<Scenario
         from_value(scenario, v.clone()).map_err(|e| OptionError::InvalidValue {
             name: key.clone(),
             value: x.to_string(),
-            reason: e.to_string(),
+            reason: in_words(&e.to_string()),
         })?;
     }
     from_value(scenario, v).map_err(|e| OptionError::InvalidValue {
@@ -218,6 +276,14 @@ pub fn scenario_with(name: &str, options: &[(String, Value)]) -> Result<Scenario
         value: String::new(),
         reason: e.to_string(),
     })
+}
+
+/// serde's message with the Rust types in words (`expected f64` -> `expected a number`).
+fn in_words(msg: &str) -> String {
+    msg.replace("expected f64", "expected a number")
+        .replace("expected u64", "expected a whole number")
+        .replace("expected usize", "expected a whole number")
+        .replace("expected a boolean", "expected true or false")
 }
 
 fn from_value(scenario: &str, v: Value) -> serde_json::Result<Scenario> {
@@ -255,6 +321,8 @@ mod tests {
                 ("mag".into(), json!(true)),
                 ("gyro_timing".into(), json!("trailing")),
                 ("mag_field".into(), json!([0.1, 0.0, 0.4])),
+                ("grade".into(), json!("hobby")),
+                ("gyro_delay_ms".into(), json!(2.5)),
             ],
         )
         .unwrap();
@@ -266,6 +334,8 @@ mod tests {
         assert!(p.mag.mag);
         assert_eq!(p.mag.mag_field, vec![0.1, 0.0, 0.4]);
         assert_eq!(p.tool.gyro_timing, crate::imu::GyroTiming::Trailing);
+        assert_eq!(p.tool.grade, Some(crate::sim::Grade::Hobby));
+        assert_eq!(p.tool.gyro_delay_ms, 2.5);
     }
 
     #[test]
@@ -278,6 +348,7 @@ mod tests {
             matches!(&e, OptionError::InvalidValue { name, .. } if name == "rpm"),
             "{e}"
         );
+        assert!(e.to_string().contains("expected a number"), "{e}");
         assert!(default_scenario("flight").is_err());
     }
 

@@ -262,7 +262,7 @@ fn summary(o: &Outcome, meta: &Meta) -> serde_json::Value {
                     "seed": c.seed, "objective_deg": c.objective.to_degrees(),
                     "evaluations": c.evaluations, "elapsed_s": c.elapsed_s,
                 })).collect::<Vec<_>>(),
-                "params": c.to_json(),
+                "params": gyrocomp::pipeline::ParamsFile::of_calibration(c).to_value(),
             }));
         }
     }
@@ -275,7 +275,7 @@ fn summary(o: &Outcome, meta: &Meta) -> serde_json::Value {
         "sections": o.sections,
         "accel_fit": o.accel,
         "prepare_warnings": o.prepare_warnings,
-        "pipeline": o.pipeline.to_json(),
+        "pipeline": gyrocomp::pipeline::ParamsFile::of_real(&o.pipeline).to_value(),
         "settings": o.config.settings.to_json(),
         "objectives": o.variants.iter().map(|v| serde_json::json!({
             "variant": v.name, "epochs": v.epochs, "objective_raw_deg": v.objective_raw_deg})).collect::<Vec<_>>(),

@@ -305,8 +305,6 @@ pub fn in_short(o: &Outcome) -> String {
 
 /// `report.md`.
 fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
-    let cfg = &o.config;
-    let p = &cfg.params;
     let mut md = report::header(
         "Experiment 1: turntable (paper section 3.1)",
         &in_short(o),
@@ -314,6 +312,17 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
         &meta.machine,
         &meta.date,
     );
+    write_setup(&mut md, o);
+    write_identifiability(&mut md, o);
+    write_results(&mut md, o, table);
+    write_figures(&mut md, o);
+    md
+}
+
+/// The report's setup section.
+fn write_setup(md: &mut String, o: &Outcome) {
+    let cfg = &o.config;
+    let p = &cfg.params;
     let _ = write!(
         md,
         "## Setup\n\n\
@@ -331,6 +340,10 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
         o.epochs,
         cfg.settings.describe(),
     );
+}
+
+/// The report's identifiability section.
+fn write_identifiability(md: &mut String, o: &Outcome) {
     let (identifiable, ident_text) = common::identifiability_text(&o.methods);
     let _ = write!(
         md,
@@ -362,6 +375,12 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
             .map(|d| format!("- {d}\n"))
             .collect::<String>(),
     );
+}
+
+/// The report's results section with the table.
+fn write_results(md: &mut String, o: &Outcome, table: &Table) {
+    let cfg = &o.config;
+    let p = &cfg.params;
     let _ = write!(
         md,
         "## Results\n\n{}\n\
@@ -379,6 +398,11 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
         common::rank_sum_method(cfg.settings.runs),
         o.threads,
     );
+}
+
+/// The report's figures section.
+fn write_figures(md: &mut String, o: &Outcome) {
+    let cfg = &o.config;
     md.push_str("## Figures\n\n");
     md.push_str(&common::embed("Figure 1: convergence", "fig1_convergence"));
     md.push_str(&common::embed(
@@ -404,7 +428,6 @@ fn markdown(o: &Outcome, table: &Table, meta: &Meta) -> String {
         z_errors.join(", "),
         o.raw.rate_rms_deg_s[2],
     );
-    md
 }
 
 /// Figure 2: each gyro axis over the first seconds: raw, compensated by IMOA's best run
