@@ -5,16 +5,15 @@ use super::common::{check_out, load_log, load_model, with_threads};
 use super::progress::Bar;
 use gyrocomp::error::{Error, Result};
 use gyrocomp::fsio::write_atomic;
-use gyrocomp::imu::{read_csv_bounded, write_csv, Bounded, ImuLog};
+use gyrocomp::imu::ImuLog;
 use gyrocomp::model::ErrorModel;
-use gyrocomp::pipeline::apply::{apply_calibration_owned, load_accel, Applied, ApplyOptions};
+use gyrocomp::pipeline::apply::{load_accel, ApplyOptions};
 use gyrocomp::pipeline::evaluate::{evaluate_objective, log_span, ObjectiveSettings};
-use gyrocomp::pipeline::stream::{compensate_long, survey_long, WHOLE_LIMIT};
+use gyrocomp::pipeline::files::{compensate_file, survey_file, Compensated, FileRequest};
 use gyrocomp::pipeline::truth::TrueInclination;
 use gyrocomp::pipeline::{Params, ParamsFile, Source};
-use gyrocomp::session::AccelModel;
 use gyrocomp::sim::{Scenario, Sensor};
-use gyrocomp::survey::{survey, SurveyOptions};
+use gyrocomp::survey::SurveyOptions;
 use gyrocomp_report::experiment::common::Meta;
 use gyrocomp_report::experiment::runs::Tracker;
 use gyrocomp_report::experiment::{bench, demo, drilling, real, turntable};
@@ -89,43 +88,15 @@ fn objective(a: ObjectiveCmd) -> Result<()> {
     Ok(())
 }
 
-/// The model, the accelerometer block and the apply options of a params file.
-fn apply_setup(
-    params: Option<&Path>,
-    apply: &ApplyArgs,
-    latitude: Option<f64>,
-) -> Result<(ErrorModel, Option<AccelModel>, ApplyOptions)> {
-    if let Some(v) = latitude {
-        gyrocomp::pipeline::limits::within("--latitude", v, (-90.0, 90.0), " deg")?;
-    }
-    let mut opts = ApplyOptions {
+/// How to apply a params file, from the arguments.
+fn apply_options(apply: &ApplyArgs, latitude: Option<f64>) -> ApplyOptions {
+    ApplyOptions {
         clock: apply.clock.options(),
         rebias: apply.rebias,
         no_accel: apply.no_accel,
         latitude_deg: latitude,
         ..ApplyOptions::default()
-    };
-    let params = params
-        .map(|p| Params::read(&Source::File(p.to_path_buf())))
-        .transpose()?;
-    if let Some(p) = &params {
-        opts.timing = p.timing()?;
     }
-    let (model, accel) = gyrocomp::pipeline::source::apply_setup(params.as_ref(), &opts)?;
-    Ok((model, accel, opts))
-}
-
-/// The log read and the params file applied to it (clock, accel block, rebias).
-fn applied_to(
-    raw: ImuLog,
-    params: Option<&Path>,
-    apply: &ApplyArgs,
-    latitude: Option<f64>,
-) -> Result<Applied> {
-    let (model, accel, opts) = apply_setup(params, apply, latitude)?;
-    let a = apply_calibration_owned(raw, &model, accel.as_ref(), &opts)?;
-    print_lines(&a.notes, &a.warnings);
-    Ok(a)
 }
 
 fn print_lines(notes: &[String], warnings: &[String]) {
@@ -137,47 +108,23 @@ fn print_lines(notes: &[String], warnings: &[String]) {
     }
 }
 
-/// The log whole when it is short (or needs the whole: `--rebias`, imu_tk's pair), else
-/// its chunks ([`gyrocomp::pipeline::stream`]).
-fn read_bounded(log: &LogArgs, whole: bool) -> Result<Bounded> {
-    log.read.settings().check()?;
-    if whole || log.read.accel_file.is_some() {
-        return Ok(Bounded::Whole(load_log(log)?));
-    }
-    Ok(read_csv_bounded(
-        &log.log,
-        &log.read_options(),
-        WHOLE_LIMIT,
-    )?)
-}
-
 fn compensate(a: CompensateCmd) -> Result<()> {
     check_out(&a.out)?;
-    let (samples, model, notes, warnings) = match read_bounded(&a.log, a.apply.rebias)? {
-        Bounded::Whole(raw) => {
-            let ap = applied_to(raw, Some(&a.params), &a.apply, a.latitude)?;
-            let mut log = ap.log;
-            let ImuLog { gyro, accel, .. } = &mut log;
-            ap.model.compensate_all(gyro, accel);
-            write_csv(&a.out, &log)?;
-            (log.len(), ap.model, ap.notes, ap.warnings)
-        }
-        Bounded::Long(chunks) => {
-            let (model, accel, opts) = apply_setup(Some(&a.params), &a.apply, a.latitude)?;
-            let read = a.log.read_options();
-            let (n, notes, warnings) = compensate_long(
-                &a.log.log,
-                &read,
-                chunks,
-                &model,
-                accel.as_ref(),
-                &opts,
-                &a.out,
-            )?;
-            print_lines(&notes, &warnings);
-            (n, model, notes, warnings)
-        }
+    let params = Source::File(a.params.clone());
+    let apply = apply_options(&a.apply, a.latitude);
+    let req = FileRequest {
+        log: &a.log.log,
+        read: &a.log.read.settings(),
+        params: Some(&params),
+        apply: &apply,
     };
+    let Compensated {
+        samples,
+        model,
+        notes,
+        warnings,
+    } = compensate_file(&req, &a.out)?;
+    print_lines(&notes, &warnings);
     eprintln!("compensated {samples} samples -> {}", a.out.display());
     if a.json {
         let doc = serde_json::json!({
@@ -201,31 +148,22 @@ fn survey_cmd(a: SurveyCmd) -> Result<()> {
     )?;
     check_out(&a.out)?;
     let truth = a.truth.as_deref().map(TrueInclination::read).transpose()?;
-    let whole = a.apply.rebias || a.every_m.is_some();
-    let (st, t0) = match read_bounded(&a.log, whole)? {
-        Bounded::Whole(raw) => {
-            let ap = applied_to(raw, a.params.as_deref(), &a.apply, a.latitude)?;
-            if let Some(m) = a.every_m {
-                return depth_survey(&a, &ap.log, &ap.model, &opts, m);
-            }
-            (survey(&ap.log, &ap.model, &opts), ap.log.t[0])
-        }
-        Bounded::Long(chunks) => {
-            let (model, accel, apply) = apply_setup(a.params.as_deref(), &a.apply, a.latitude)?;
-            let read = a.log.read_options();
-            let r = survey_long(
-                &a.log.log,
-                &read,
-                chunks,
-                &model,
-                accel.as_ref(),
-                &apply,
-                &opts,
-            )?;
-            print_lines(&r.notes, &r.warnings);
-            (r.stations, r.t0)
-        }
+    let params = a.params.clone().map(Source::File);
+    let apply = apply_options(&a.apply, a.latitude);
+    let req = FileRequest {
+        log: &a.log.log,
+        read: &a.log.read.settings(),
+        params: params.as_ref(),
+        apply: &apply,
     };
+    if let Some(m) = a.every_m {
+        let ap = req.applied()?;
+        print_lines(&ap.notes, &ap.warnings);
+        return depth_survey(&a, &ap.log, &ap.model, &opts, m);
+    }
+    let r = survey_file(&req, &opts)?;
+    print_lines(&r.notes, &r.warnings);
+    let (st, t0) = (r.stations, r.t0);
     write_atomic(&a.out, gyrocomp::survey::to_csv(&st).as_bytes())
         .map_err(|e| Error::io(&a.out, "cannot write", e))?;
     let cmp = gyrocomp::survey::compare_at_rest(&st);

@@ -13,7 +13,8 @@
 //! The parts, each importing only those listed before it: [`options`], [`limits`] (every
 //! numeric option's range), [`params`] (params.json, typed), [`units`], [`apply`],
 //! [`prep`], [`check`], [`pose_path`], [`stream`] (logs of any length), [`source`] (JSON
-//! inputs from files or text), [`truth`] (a survey against a known inclination), [`settings`] (what a user asks `calibrate` for, with the
+//! inputs from files or text), [`truth`] (a survey against a known inclination), [`files`] (a log file compensated or
+//! surveyed, read whole or streamed as it needs), [`settings`] (what a user asks `calibrate` for, with the
 //! command line's defaults), [`evaluate`] (`objective` and `allan`'s computations).
 //! [`calibrate_with_settings`] is what `gyrocomp calibrate` and the Python package's
 //! `calibrate` run.
@@ -21,6 +22,7 @@
 pub mod apply;
 pub mod check;
 pub mod evaluate;
+pub mod files;
 pub mod gravity;
 pub mod limits;
 pub mod options;
