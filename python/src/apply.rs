@@ -283,8 +283,8 @@ pub fn survey<'py>(
             doc["gyro_vs_accel_at_rest"] = serde_json::json!(compare_at_rest(&st));
             if let Some(p) = &truth {
                 let tr = gyrocomp::pipeline::truth::TrueInclination::read(p)?;
-                doc["truth"] = serde_json::to_value(tr.compare(&st, ap.log.t[0])?)
-                    .unwrap_or_default();
+                doc["truth"] =
+                    serde_json::to_value(tr.compare(&st, ap.log.t[0])?).unwrap_or_default();
             }
             Ok((doc, to_csv(&st)))
         })

@@ -149,8 +149,7 @@ pub fn simulate(
 /// simulate SCENARIO --help`` describes each).
 #[pyfunction]
 pub fn simulate_options(scenario: &str) -> PyResult<String> {
-    let options =
-        options_of(scenario).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let options = options_of(scenario).map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok(options
         .iter()
         .map(|(name, default)| match default {

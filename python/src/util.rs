@@ -2,8 +2,8 @@
 //! the library's choices parsed by their names (the library's own tables, which the
 //! command line reads too).
 
-use gyrocomp::Choice;
 use gyrocomp::pipeline::{CalibrateSettings, Params, Source};
+use gyrocomp::Choice;
 use gyrocomp::{Error, Kind};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -167,14 +167,22 @@ pub fn to_object<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<
     py.import("json")?.call_method1("loads", (text,))
 }
 
+/// The class name of `gyrocomp.Calibration` (`calib.rs`), whose `to_json()` is its
+/// params.json text; recognised by name so that this module, which `calib.rs` uses, does
+/// not depend on it in turn.
+const CALIBRATION: &str = "Calibration";
+
 /// A JSON input from Python: a path (`str` or `os.PathLike`), a dict (JSON-like, written
-/// with `json.dumps`), or a [`crate::calib::Calibration`] (its params.json text);
-/// `name` names a dict in messages.
+/// with `json.dumps`), or a `gyrocomp.Calibration` (its params.json text); `name` names a
+/// dict in messages.
 pub fn source(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Source> {
-    if let Ok(c) = obj.cast::<crate::calib::Calibration>() {
+    let ty = obj.get_type();
+    if ty.name()?.extract::<String>()? == CALIBRATION
+        && ty.module()?.extract::<String>()? == "gyrocomp"
+    {
         return Ok(Source::Text {
             name: "<calibration>".into(),
-            text: c.get().text.clone(),
+            text: obj.call_method0("to_json")?.extract()?,
         });
     }
     if obj.is_instance_of::<PyDict>() {
