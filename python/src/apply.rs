@@ -255,7 +255,7 @@ pub fn survey<'py>(
     let logs = one_log(log, &mut kw)?;
     kw.finish()?;
     // the command line's checks and messages
-    let sopts = gyrocomp::pipeline::settings::survey_options(
+    let sopts = gyrocomp::pipeline::stations::survey_options(
         every,
         accel_window,
         align_window,
@@ -271,7 +271,7 @@ pub fn survey<'py>(
                 "notes": ap.notes, "warnings": ap.warnings,
             });
             if let Some(m) = every_m {
-                let st = gyrocomp::pipeline::settings::depth_survey(&ap.log, &ap.model, &sopts, m)?;
+                let st = gyrocomp::pipeline::stations::depth_survey(&ap.log, &ap.model, &sopts, m)?;
                 let l = &st[st.len() - 1];
                 doc["every_m"] = serde_json::json!(m);
                 doc["last"] = serde_json::json!({ "md_m": l.md_m, "raw": l.raw_pos,
@@ -325,7 +325,7 @@ pub fn allan<'py>(
             } else {
                 log
             };
-            gyrocomp::pipeline::settings::with_threads(threads, || gyrocomp::noise::analyse(log))
+            gyrocomp::pipeline::threads::with_threads(threads, || gyrocomp::noise::analyse(log))
         })
         .py()?;
     let doc = serde_json::to_value(&report)

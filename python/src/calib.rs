@@ -259,7 +259,7 @@ pub fn calibrate(
     let slice = logs.slice();
     let (real, file) = py
         .detach(|| {
-            gyrocomp::pipeline::settings::with_threads(settings.optim.threads, || {
+            gyrocomp::pipeline::threads::with_threads(settings.optim.threads, || {
                 calibrate_with_settings(slice, &settings, None)
             })
             .and_then(|r| r)

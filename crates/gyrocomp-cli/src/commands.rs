@@ -140,7 +140,7 @@ fn compensate(a: CompensateCmd) -> Result<()> {
 }
 
 fn survey_cmd(a: SurveyCmd) -> Result<()> {
-    let opts = gyrocomp::pipeline::settings::survey_options(
+    let opts = gyrocomp::pipeline::stations::survey_options(
         a.every,
         a.accel_window,
         a.align_window,
@@ -215,7 +215,7 @@ fn depth_survey(
     opts: &SurveyOptions,
     every_m: f64,
 ) -> Result<()> {
-    let st = gyrocomp::pipeline::settings::depth_survey(log, model, opts, every_m)?;
+    let st = gyrocomp::pipeline::stations::depth_survey(log, model, opts, every_m)?;
     write_atomic(&a.out, gyrocomp::survey::depth_csv(&st).as_bytes())
         .map_err(|e| Error::io(&a.out, "cannot write", e))?;
     let (f, l) = (&st[0], &st[st.len() - 1]);

@@ -14,7 +14,8 @@
 //! numeric option's range), [`params`] (params.json, typed), [`units`], [`apply`],
 //! [`prep`], [`check`], [`pose_path`], [`stream`] (logs of any length), [`source`] (JSON
 //! inputs from files or text), [`truth`] (a survey against a known inclination), [`files`] (a log file compensated or
-//! surveyed, read whole or streamed as it needs), [`settings`] (what a user asks `calibrate` for, with the
+//! surveyed, read whole or streamed as it needs), [`stations`] (a survey's options, stations
+//! by depth), [`threads`] (the worker pool), [`settings`] (what a user asks `calibrate` for, with the
 //! command line's defaults), [`evaluate`] (`objective` and `allan`'s computations).
 //! [`calibrate_with_settings`] is what `gyrocomp calibrate` and the Python package's
 //! `calibrate` run.
@@ -32,7 +33,9 @@ pub mod pose_path;
 pub mod prep;
 pub mod settings;
 pub mod source;
+pub mod stations;
 pub mod stream;
+pub mod threads;
 pub mod timing;
 pub mod truth;
 pub mod units;
