@@ -10,9 +10,10 @@ use super::refine::{active_nuisance, lm_refine, LmOutcome, LmSettings};
 use super::scaled::{Bounds, GyroProblem};
 use crate::model::NQ;
 use crate::objective::{Objective, NG, NNUIS};
+use crate::optim::Observer;
 use crate::optim::{
     self, HistoryPoint, Imoa, ImoaParams, Moa, MoaParams, OptimResult, ParamError, Pso, PsoParams,
-    Solver, State, Termination,
+    Solver, Termination,
 };
 use serde::Serialize;
 
@@ -233,7 +234,7 @@ pub struct RunContext<'a, 'o> {
     /// Evaluate batches on a team of the pool's size.
     pub team: bool,
     /// Sees every metaheuristic iteration.
-    pub observer: Option<&'o mut dyn FnMut(&State)>,
+    pub observer: Option<&'o mut dyn Observer>,
 }
 
 impl Method {

@@ -23,7 +23,8 @@ pub use scaled::{Bounds, GyroProblem};
 
 use crate::model::{ErrorModel, NQ};
 use crate::objective::{Objective, ObjectiveError, NNUIS};
-use crate::optim::{HistoryPoint, ParamError, State, Termination};
+use crate::optim::Observer;
+use crate::optim::{HistoryPoint, ParamError, Termination};
 use std::time::Instant;
 
 /// Errors of a calibration.
@@ -134,7 +135,7 @@ pub struct Calibration {
 pub fn calibrate(
     obj: &Objective,
     opts: &CalibOptions,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<Calibration, CalibError> {
     opts.check()?;
     let run = move || {
@@ -146,7 +147,7 @@ pub fn calibrate(
             budget: opts.budget,
             seed: opts.seed,
             team: opts.team,
-            observer: observer.map(|o| o as &mut dyn FnMut(&State)),
+            observer: observer.map(|o| o as &mut dyn Observer),
         };
         let stage = opts.method.run(&mut cx)?;
         Ok(finish(obj, opts, stage, j0, start.elapsed().as_secs_f64()))

@@ -379,6 +379,21 @@ pub struct OptimResult {
     pub stop_reason: StopReason,
 }
 
+/// What watches a run (a progress bar, a convergence log, a checkpoint): called with the
+/// state after initialisation and after every iteration, with `evals` and `history` up
+/// to date. It sees the state and cannot change it, so an observer never changes a run's
+/// result. Every `FnMut(&State)` is one.
+pub trait Observer {
+    /// Called with the state after each step.
+    fn observe(&mut self, state: &State);
+}
+
+impl<F: FnMut(&State)> Observer for F {
+    fn observe(&mut self, state: &State) {
+        self(state)
+    }
+}
+
 /// Run `solver` on `problem` until `termination`, from `ChaCha8Rng::seed_from_u64(seed)`.
 ///
 /// The observer, if any, sees the state after initialisation and after every iteration
@@ -388,7 +403,7 @@ pub fn run<S: Solver, P: Problem + ?Sized>(
     problem: &P,
     termination: Termination,
     seed: u64,
-    mut observer: Option<&mut dyn FnMut(&State)>,
+    mut observer: Option<&mut dyn Observer>,
 ) -> OptimResult {
     let start = Instant::now();
     let counted = Counted::new(problem);
@@ -404,7 +419,7 @@ pub fn run<S: Solver, P: Problem + ?Sized>(
             best_f: state.best_f,
         });
         if let Some(obs) = observer.as_mut() {
-            obs(&state);
+            obs.observe(&state);
         }
         if let Some(reason) = termination.check(&state, start.elapsed()) {
             break reason;

@@ -22,7 +22,8 @@ pub mod testfns;
 mod validation;
 
 pub use self::core::{
-    run, Counted, HistoryPoint, OptimResult, ParamError, Solver, State, StopReason, Termination,
+    run, Counted, HistoryPoint, Observer, OptimResult, ParamError, Solver, State, StopReason,
+    Termination,
 };
 pub use imoa::{Eq6Form, Imoa, ImoaParams, ValidImoaParams};
 pub use moa::{Moa, MoaParams, ValidMoaParams};

@@ -18,6 +18,7 @@
 //!
 //! Regenerate the table of docs/optimisers.md with
 //! `cargo test --lib optim::validation::measure_table -- --ignored --nocapture`.
+use super::core::Observer;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
@@ -43,7 +44,7 @@ fn optimise(
     pop: usize,
     termination: Termination,
     seed: u64,
-    observer: Option<&mut dyn FnMut(&State)>,
+    observer: Option<&mut dyn Observer>,
 ) -> Result<OptimResult, ParamError> {
     Ok(match method {
         Method::Pso => {

@@ -27,7 +27,7 @@ use crate::error::Result;
 use crate::imu::{median_step, retime_gyro, GyroLag, ImuLog};
 use crate::model::{ErrorModel, NQ};
 use crate::objective::Objective;
-use crate::optim::State;
+use crate::optim::Observer;
 use serde::Serialize;
 
 /// The gains P may give a rotation (its singular values) in a calibration that is
@@ -245,7 +245,7 @@ fn fit(
     obj: &Objective,
     opts: &PipelineOptions,
     start: Option<[f64; 3]>,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<Calibration> {
     let centre = start.map_or_else(ErrorModel::nominal, bias_model).to_q();
     let calib = CalibOptions {
@@ -568,7 +568,7 @@ fn choose_lag(
 pub fn gravity_calibration(
     log: &mut PreparedLog,
     opts: &PipelineOptions,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<(Calibration, GravityCheck, Vec<String>, TimingReport)> {
     let bias = static_bias(log);
     let mut owned = std::mem::take(&mut log.prepared.log);

@@ -53,7 +53,8 @@ use crate::error::{Error, Result};
 use crate::imu::ImuLog;
 use crate::model::ErrorModel;
 use crate::objective::{Objective, PoseObjective, NG};
-use crate::optim::{HistoryPoint, State};
+use crate::optim::HistoryPoint;
+use crate::optim::Observer;
 use pose_path::PoseRun;
 use prep::{choose_objective, prepare_log_owned, PreparedLog};
 use std::time::Instant;
@@ -68,7 +69,7 @@ pub fn calibrate_logs(logs: &[ImuLog], opts: &PipelineOptions) -> Result<RealCal
 pub fn calibrate_logs_observed(
     logs: &[ImuLog],
     opts: &PipelineOptions,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<RealCalibration> {
     calibrate_owned(logs.to_vec(), opts, observer)
 }
@@ -79,7 +80,7 @@ pub fn calibrate_logs_observed(
 pub fn calibrate_owned(
     logs: Vec<ImuLog>,
     opts: &PipelineOptions,
-    mut observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    mut observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<RealCalibration> {
     let start = Instant::now();
     opts.calib.check()?;
@@ -130,7 +131,7 @@ pub fn calibrate_owned(
 pub fn calibrate_with_settings(
     logs: &[ImuLog],
     settings: &CalibrateSettings,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<(RealCalibration, ParamsFile)> {
     calibrate_with_settings_owned(logs.to_vec(), settings, observer)
 }
@@ -140,7 +141,7 @@ pub fn calibrate_with_settings(
 pub fn calibrate_with_settings_owned(
     logs: Vec<ImuLog>,
     settings: &CalibrateSettings,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<(RealCalibration, ParamsFile)> {
     settings.check()?;
     let opts = settings.pipeline_options(&logs)?;
@@ -213,7 +214,7 @@ fn gravity(
     log: &mut PreparedLog,
     opts: &PipelineOptions,
     reason: String,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<RealCalibration> {
     let (calibration, check, extra, timing) = gravity::gravity_calibration(log, opts, observer)?;
     let mut report = log_report(
@@ -281,7 +282,7 @@ fn poses(
     logs: &mut [PreparedLog],
     opts: &PipelineOptions,
     reason: String,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<RealCalibration> {
     let mut objs: Vec<Objective> = Vec::with_capacity(logs.len());
     let mut timing = None;

@@ -21,7 +21,7 @@ use crate::calibrate::pose_fit::{fit_family, Family, FamilyFit, SessionModels};
 use crate::calibrate::{calibrate, Bounds, CalibOptions, Calibration, LmMode};
 use crate::error::Result;
 use crate::objective::{Objective, PoseObjective};
-use crate::optim::State;
+use crate::optim::Observer;
 use serde::Serialize;
 
 /// Normalised RMS of the transitions beyond which a model leaves the poses "far apart":
@@ -102,7 +102,7 @@ pub fn run(
     objs: &[Objective],
     calib: &CalibOptions,
     search: GlobalSearch,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<PoseRun> {
     let pos: Vec<&PoseObjective> = objs.iter().filter_map(|o| o.poses()).collect();
     let bounds = calib.bounds;
@@ -176,7 +176,7 @@ fn global_stage(
     objs: &[Objective],
     start: &SessionModels,
     calib: &CalibOptions,
-    observer: Option<&mut (dyn FnMut(&State) + Send)>,
+    observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<GlobalStage> {
     let b0 = start.biases[0];
     let bias_half = b0
