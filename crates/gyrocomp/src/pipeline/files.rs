@@ -59,25 +59,21 @@ pub struct Surveyed {
 }
 
 impl FileRequest<'_> {
-    /// The model, the accelerometer block and the apply options with the params' timing.
+    /// The params read and checked, with the latitude checked first (as every command
+    /// checks it): the model, the accelerometer block and the options with their timing.
     fn setup(&self) -> Result<(ErrorModel, Option<AccelModel>, ApplyOptions)> {
         if let Some(v) = self.apply.latitude_deg {
             within("--latitude", v, (-90.0, 90.0), " deg")?;
         }
-        let mut opts = self.apply.clone();
         let params = self.params.map(Params::read).transpose()?;
-        if let Some(p) = &params {
-            opts.timing = p.timing()?;
-        }
-        let (model, accel) = apply_setup(params.as_ref(), &opts)?;
-        Ok((model, accel, opts))
+        apply_setup(params.as_ref(), self.apply)
     }
 
-    /// The log whole when it is short or must be whole (`whole`, a rebias, imu_tk's pair),
-    /// else its chunks.
-    fn read(&self, whole: bool) -> Result<Bounded> {
+    /// The log whole when it is short or must be whole (a rebias, imu_tk's pair), else its
+    /// chunks.
+    fn read(&self) -> Result<Bounded> {
         self.read.check()?;
-        if whole || self.apply.rebias || self.read.accel_file.is_some() {
+        if self.apply.rebias || self.read.accel_file.is_some() {
             return Ok(Bounded::Whole(self.read.read(self.log)?));
         }
         Ok(read_csv_bounded(
@@ -102,7 +98,7 @@ impl FileRequest<'_> {
 
 /// Compensate the log of `req` into the CSV `out` (written whole or not at all).
 pub fn compensate_file(req: &FileRequest<'_>, out: &Path) -> Result<Compensated> {
-    match req.read(false)? {
+    match req.read()? {
         Bounded::Whole(raw) => {
             let ap = req.apply_to(raw)?;
             let mut log = ap.log;
@@ -133,7 +129,7 @@ pub fn compensate_file(req: &FileRequest<'_>, out: &Path) -> Result<Compensated>
 
 /// Survey the log of `req` with `opts` (stations by time).
 pub fn survey_file(req: &FileRequest<'_>, opts: &SurveyOptions) -> Result<Surveyed> {
-    match req.read(false)? {
+    match req.read()? {
         Bounded::Whole(raw) => {
             let ap = req.apply_to(raw)?;
             Ok(Surveyed {

@@ -115,13 +115,14 @@ pub fn timing_block(block: Option<&serde_json::Value>, name: &str) -> Result<Gyr
     Ok(t)
 }
 
-/// The model and accelerometer block of applying `params` (none: the nominal gyro and no
-/// accelerometer block) with `opts`, checked as every front end checks them (`rebias`
-/// keeps P and G from the params, so it needs them).
+/// The model, the accelerometer block and the options of applying `params` (none: the
+/// nominal gyro, no accelerometer block, gyrocomp's own timing) with `opts`, the params'
+/// gyro timing in the options; checked as every front end checks them (`rebias` keeps P
+/// and G from the params, so it needs them).
 pub fn apply_setup(
     params: Option<&Params>,
     opts: &ApplyOptions,
-) -> Result<(ErrorModel, Option<AccelModel>)> {
+) -> Result<(ErrorModel, Option<AccelModel>, ApplyOptions)> {
     if opts.rebias && params.is_none() {
         return Err(Error::bad_input(
             "--rebias needs --params (it keeps P and G from them)",
@@ -129,18 +130,18 @@ pub fn apply_setup(
     }
     let model = params.map_or_else(ErrorModel::nominal, |p| p.model);
     let accel = params.map(Params::accel).transpose()?.flatten();
-    Ok((model, accel))
+    let opts = ApplyOptions {
+        timing: params.map(Params::timing).transpose()?.unwrap_or_default(),
+        ..opts.clone()
+    };
+    Ok((model, accel, opts))
 }
 
 /// `raw` with `params` applied ([`apply_setup`], then
 /// [`super::apply::apply_calibration_owned`]): what `gyrocomp compensate` and `survey`
 /// and the Python package's `compensate` and `survey` use.
 pub fn apply_params(raw: ImuLog, params: Option<&Params>, opts: &ApplyOptions) -> Result<Applied> {
-    let (model, accel) = apply_setup(params, opts)?;
-    let opts = ApplyOptions {
-        timing: params.map(Params::timing).transpose()?.unwrap_or_default(),
-        ..opts.clone()
-    };
+    let (model, accel, opts) = apply_setup(params, opts)?;
     apply_calibration_owned(raw, &model, accel.as_ref(), &opts)
 }
 

@@ -246,7 +246,7 @@ fn get_mut<'a>(v: &'a mut Value, (nest, field, i): &Slot) -> Option<&'a mut Valu
 /// `mag_field`, a choice's name for `grade` and `gyro_timing`); its range is checked
 /// when the scenario is simulated.
 pub fn scenario_with(name: &str, options: &[(String, Value)]) -> Result<Scenario, OptionError> {
-    let s = default_scenario(name)?;
+    let mut s = default_scenario(name)?;
     let scenario = s.name();
     let (mut v, slots) = slots(&s);
     for (key, x) in options {
@@ -265,17 +265,13 @@ pub fn scenario_with(name: &str, options: &[(String, Value)]) -> Result<Scenario
             *cell = x.clone();
         }
         // each value is tried at once, so the error names the option that broke it
-        from_value(scenario, v.clone()).map_err(|e| OptionError::InvalidValue {
+        s = from_value(scenario, v.clone()).map_err(|e| OptionError::InvalidValue {
             name: key.clone(),
             value: x.to_string(),
             reason: in_words(&e.to_string()),
         })?;
     }
-    from_value(scenario, v).map_err(|e| OptionError::InvalidValue {
-        name: String::new(),
-        value: String::new(),
-        reason: e.to_string(),
-    })
+    Ok(s)
 }
 
 /// serde's message with the Rust types in words (`expected f64` -> `expected a number`).
