@@ -386,7 +386,7 @@ fn meta_stage(res: OptimResult, cx: &RunContext<'_, '_>) -> Stage {
 
 /// Run a metaheuristic on the gyro problem, its batches on a team when the calibration
 /// has the pool to itself.
-fn run_meta<S: Solver>(
+fn run_meta<S: for<'p> Solver<GyroProblem<'p>>>(
     cx: &mut RunContext<'_, '_>,
     solver: S,
     reference: Option<Vec<f64>>,

@@ -15,7 +15,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::problem::Problem;
+use nalgebra::DMatrix;
+
+use super::problem::{LeastSquares, Normal, Problem};
 
 /// An invalid optimiser parameter, found by a `check()` call.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -77,16 +79,20 @@ pub(crate) fn check_pop(pop: usize, min: usize) -> Result<(), ParamError> {
     }
 }
 
-/// A [`Problem`] wrapper that counts every objective evaluation made through it.
+/// A problem wrapper that counts every evaluation made through it: each candidate of a
+/// [`Problem`]'s batch, and each call of a [`LeastSquares`] problem (residuals, or
+/// residuals with their Jacobian or normal equations).
 ///
-/// It also sanitises values: a NaN objective value is replaced by `+inf`, so that every
-/// comparison the solvers make is a total order (a NaN candidate is never preferred).
-pub struct Counted<'a, P: Problem + ?Sized> {
+/// It also sanitises a [`Problem`]'s values: a NaN objective value is replaced by `+inf`,
+/// so that every comparison the solvers make is a total order (a NaN candidate is never
+/// preferred). A least-squares problem's residuals are passed on as they are (LM refuses
+/// a non-finite cost itself).
+pub struct Counted<'a, P: ?Sized> {
     problem: &'a P,
     evals: AtomicU64,
 }
 
-impl<'a, P: Problem + ?Sized> Counted<'a, P> {
+impl<'a, P: ?Sized> Counted<'a, P> {
     /// Wrap `problem` with an evaluation count of zero.
     pub fn new(problem: &'a P) -> Self {
         Self {
@@ -100,6 +106,35 @@ impl<'a, P: Problem + ?Sized> Counted<'a, P> {
         self.problem
     }
 
+    /// Number of evaluations made so far.
+    pub fn evals(&self) -> u64 {
+        self.evals.load(Ordering::Relaxed)
+    }
+
+    fn count(&self, n: u64) {
+        self.evals.fetch_add(n, Ordering::Relaxed);
+    }
+}
+
+impl<P: LeastSquares + ?Sized> LeastSquares for Counted<'_, P> {
+    fn n_params(&self) -> usize {
+        self.problem.n_params()
+    }
+    fn residuals(&self, x: &[f64]) -> Vec<f64> {
+        self.count(1);
+        self.problem.residuals(x)
+    }
+    fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+        self.count(1);
+        self.problem.residuals_jacobian(x)
+    }
+    fn normal_equations(&self, x: &[f64]) -> Normal {
+        self.count(1);
+        self.problem.normal_equations(x)
+    }
+}
+
+impl<P: Problem + ?Sized> Counted<'_, P> {
     /// Dimension D of the problem.
     pub fn dim(&self) -> usize {
         self.problem.dim()
@@ -120,11 +155,6 @@ impl<'a, P: Problem + ?Sized> Counted<'a, P> {
         self.problem.reference()
     }
 
-    /// Number of objective evaluations made so far.
-    pub fn evals(&self) -> u64 {
-        self.evals.load(Ordering::Relaxed)
-    }
-
     /// Evaluate a batch (counted as `xs.len()` evaluations); returns whether `quality`
     /// was filled. An empty batch does not call the problem and returns `false`.
     pub fn eval_batch(
@@ -140,7 +170,7 @@ impl<'a, P: Problem + ?Sized> Counted<'a, P> {
         if let Some(q) = quality.as_deref() {
             assert_eq!(q.len(), xs.len(), "one quality slot per candidate");
         }
-        self.evals.fetch_add(xs.len() as u64, Ordering::Relaxed);
+        self.count(xs.len() as u64);
         let filled = self.problem.eval_batch(xs, values, quality);
         for v in values.iter_mut() {
             if v.is_nan() {
@@ -254,24 +284,20 @@ pub(crate) fn argmin(values: &[f64]) -> Option<usize> {
     best
 }
 
-/// A population-based optimiser, driven by [`run`].
-pub trait Solver {
-    /// Short lower-case name ("pso", "moa", "imoa").
+/// An optimiser of problems `P`, driven by [`run`]: the population methods (PSO, MOA,
+/// IMOA) of any [`Problem`], Levenberg-Marquardt of any [`LeastSquares`] problem.
+pub trait Solver<P: ?Sized> {
+    /// Short lower-case name ("pso", "moa", "imoa", "lm").
     fn name(&self) -> &'static str;
     /// Create and evaluate the initial population; `max_iters` is the horizon T.
-    fn init<P: Problem + ?Sized>(
-        &mut self,
-        problem: &Counted<P>,
-        max_iters: u64,
-        rng: &mut ChaCha8Rng,
-    ) -> State;
+    fn init(&mut self, problem: &Counted<P>, max_iters: u64, rng: &mut ChaCha8Rng) -> State;
     /// Perform iteration `state.iter` (t = 1..=T, set by the caller) and return the new state.
-    fn next_iter<P: Problem + ?Sized>(
-        &mut self,
-        problem: &Counted<P>,
-        state: State,
-        rng: &mut ChaCha8Rng,
-    ) -> State;
+    fn next_iter(&mut self, problem: &Counted<P>, state: State, rng: &mut ChaCha8Rng) -> State;
+    /// Whether the solver has met its own convergence test (checked by [`run`] before the
+    /// [`Termination`]); a population method never has, and runs to its budget.
+    fn converged(&self) -> bool {
+        false
+    }
 }
 
 /// When to stop. Checked after initialisation and after every iteration (never inside
@@ -350,6 +376,8 @@ pub const DEFAULT_MAX_TIME: Duration = Duration::from_secs(3600);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
+    /// The solver met its own convergence test ([`Solver::converged`]).
+    Converged,
     /// The iteration budget was used up.
     MaxIters,
     /// The evaluation budget was reached.
@@ -394,11 +422,12 @@ impl<F: FnMut(&State)> Observer for F {
     }
 }
 
-/// Run `solver` on `problem` until `termination`, from `ChaCha8Rng::seed_from_u64(seed)`.
+/// Run `solver` on `problem` until it converges or `termination` says stop, from
+/// `ChaCha8Rng::seed_from_u64(seed)`.
 ///
 /// The observer, if any, sees the state after initialisation and after every iteration
 /// (with `evals` and `history` up to date).
-pub fn run<S: Solver, P: Problem + ?Sized>(
+pub fn run<P: ?Sized, S: Solver<P>>(
     mut solver: S,
     problem: &P,
     termination: Termination,
@@ -420,6 +449,9 @@ pub fn run<S: Solver, P: Problem + ?Sized>(
         });
         if let Some(obs) = observer.as_mut() {
             obs.observe(&state);
+        }
+        if solver.converged() {
+            break StopReason::Converged;
         }
         if let Some(reason) = termination.check(&state, start.elapsed()) {
             break reason;

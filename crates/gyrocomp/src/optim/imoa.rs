@@ -428,19 +428,14 @@ impl Imoa {
     }
 }
 
-impl Solver for Imoa {
+impl<P: Problem + ?Sized> Solver<P> for Imoa {
     fn name(&self) -> &'static str {
         "imoa"
     }
 
     /// MOA Eq1 initialisation (one batch, with qualities); fixes Q_ref = the problem's
     /// reference estimate (paper eq. 8) clamped to the box, if it has one.
-    fn init<P: Problem + ?Sized>(
-        &mut self,
-        problem: &Counted<P>,
-        max_iters: u64,
-        rng: &mut ChaCha8Rng,
-    ) -> State {
+    fn init(&mut self, problem: &Counted<P>, max_iters: u64, rng: &mut ChaCha8Rng) -> State {
         let (lb, ub) = (problem.lower(), problem.upper());
         self.reference = problem.reference().map(|q| {
             assert_eq!(q.len(), problem.dim(), "reference of the wrong dimension");
@@ -479,12 +474,7 @@ impl Solver for Imoa {
     ///   `div = sqrt(sum_k (X_ik - X_gb,k)^2)` (Euclidean distance to the best so far)
     ///   and t/T the iteration fraction (sin of radians);
     /// - MOA Eq10 Levy move with probability P; MOA Eq11 rebirth before evaluation.
-    fn next_iter<P: Problem + ?Sized>(
-        &mut self,
-        problem: &Counted<P>,
-        mut state: State,
-        rng: &mut ChaCha8Rng,
-    ) -> State {
+    fn next_iter(&mut self, problem: &Counted<P>, mut state: State, rng: &mut ChaCha8Rng) -> State {
         let prm = self.params;
         let (lb, ub) = (problem.lower(), problem.upper());
         let n = state.population.len();

@@ -15,45 +15,10 @@
 //! the unit), or on the relative-cost and step tolerances.
 
 use nalgebra::{DMatrix, DVector, Dyn, SymmetricEigen};
+use rand_chacha::ChaCha8Rng;
 
-/// Gauss-Newton normal equations of a residual vector: `r`, `JᵀJ` and `Jᵀr`.
-///
-/// Invariant: `jtj` is square and symmetric with as many columns as `jtr` has rows.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Normal {
-    /// The residuals.
-    pub r: Vec<f64>,
-    /// `JᵀJ`.
-    pub jtj: DMatrix<f64>,
-    /// `Jᵀr`.
-    pub jtr: DVector<f64>,
-}
-
-impl Normal {
-    /// The normal equations of a held Jacobian `j` of the residuals `r`.
-    pub fn of_jacobian(r: Vec<f64>, j: &DMatrix<f64>) -> Self {
-        let jt = j.transpose();
-        let jtr = &jt * DVector::from_column_slice(&r);
-        Normal {
-            jtj: &jt * j,
-            jtr,
-            r,
-        }
-    }
-
-    /// The normal equations in the coordinates `y` with `x[cols[i]] = y[i] / scale[i]`:
-    /// the columns `cols` of J, column `i` scaled by `scale[i]`.
-    pub fn select_scaled(self, cols: &[usize], scale: &[f64]) -> Self {
-        let n = cols.len();
-        Normal {
-            r: self.r,
-            jtj: DMatrix::from_fn(n, n, |a, b| {
-                self.jtj[(cols[a], cols[b])] * scale[a] * scale[b]
-            }),
-            jtr: DVector::from_fn(n, |a, _| self.jtr[cols[a]] * scale[a]),
-        }
-    }
-}
+use super::core::{run, Counted, Solver, State, StopReason, Termination};
+pub use super::problem::{LeastSquares, Normal};
 
 /// The triangular factor `R` of a Jacobian's QR decomposition (`J = Q R`), built row by
 /// row with Givens rotations, so that a Jacobian of many rows is never held: `RᵀR = JᵀJ`
@@ -93,23 +58,6 @@ impl RowQr {
                 *y = c * *y - s * x;
             }
         }
-    }
-}
-
-/// A least-squares problem with an exact Jacobian.
-pub trait LeastSquares {
-    /// Number of unknowns.
-    fn n_params(&self) -> usize;
-    /// The residual vector r(x).
-    fn residuals(&self, x: &[f64]) -> Vec<f64>;
-    /// r(x) and its Jacobian ∂r/∂x (rows: residuals, columns: unknowns).
-    fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>);
-    /// r(x) and the normal equations `JᵀJ`, `Jᵀr` (what LM steps from; by default from
-    /// [`LeastSquares::residuals_jacobian`], a problem with many residuals accumulates
-    /// them without holding J).
-    fn normal_equations(&self, x: &[f64]) -> Normal {
-        let (r, j) = self.residuals_jacobian(x);
-        Normal::of_jacobian(r, &j)
     }
 }
 
@@ -285,13 +233,11 @@ impl StepBasis {
     }
 }
 
-/// Where LM stands: the estimate, its cost, the damping (negative: not set yet) and the
-/// residual evaluations so far.
+/// Where LM stands: the estimate, its cost and the damping (negative: not set yet).
 struct Iterate {
     x: Vec<f64>,
     cost: f64,
     mu: f64,
-    evals: u64,
 }
 
 /// Further along an accepted `step` from `x` (to `k = 2, 4, 8` times it) while that keeps
@@ -311,7 +257,6 @@ fn extend_step<P: LeastSquares + ?Sized>(
                 .map(|(a, b)| a + k * b)
                 .collect();
         let ck = total_cost(problem, reg, &xk);
-        it.evals += 1;
         if !(ck.is_finite() && ck < cn) {
             break;
         }
@@ -335,7 +280,6 @@ fn take_step<P: LeastSquares + ?Sized>(
         let (step, predicted) = basis.damped_step(it.mu);
         let xn: Vec<f64> = it.x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
         let rn = problem.residuals(&xn);
-        it.evals += 1;
         let cn = half_sq(&rn) + prior_cost(reg, &xn);
         if cn.is_finite() && cn <= it.cost {
             let rel = (it.cost - cn) / it.cost.max(1e-300);
@@ -362,58 +306,113 @@ fn take_step<P: LeastSquares + ?Sized>(
     None
 }
 
-/// Minimise `½ |r(x)|²` from `x0` (see the module docs for the step).
-pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
-    problem: &P,
-    x0: &[f64],
-    opts: &LmOptions,
-) -> LmResult {
-    let p = problem.n_params();
-    assert_eq!(x0.len(), p, "x0 has the problem's dimension");
-    let x = x0.to_vec();
-    let mut normal = problem.normal_equations(&x);
-    let cost = half_sq(&normal.r) + prior_cost(&opts.regularisation, &x);
-    let mut it = Iterate {
-        x,
-        cost,
-        mu: -1.0,
-        evals: 1,
-    };
-    let mut history = Vec::new();
-    let mut converged = false;
-    let mut iters = 0;
-    while iters < opts.max_iters {
-        iters += 1;
-        let basis = StepBasis::new(&normal, &it.x, &opts.regularisation);
+/// Levenberg-Marquardt as a [`Solver`] of [`LeastSquares`] problems under [`run`]: a
+/// population of one, the estimate, whose value is the cost LM minimises (the data's
+/// `½ |r|²` plus the prior's). Each iteration is one Gauss-Newton basis, the statistical
+/// stop, and one accepted step (see the module docs); the normal equations for the next
+/// iteration are evaluated at its end. It converges when the statistical stop or a
+/// tolerance is met ([`Solver::converged`]); the iteration budget is the driver's.
+///
+/// It draws no random numbers: the seed [`run`] is given does not matter.
+pub struct Lm {
+    opts: LmOptions,
+    x0: Vec<f64>,
+    it: Option<Iterate>,
+    normal: Option<Normal>,
+    converged: bool,
+}
+
+impl Lm {
+    /// LM from `x0` with `opts` (under [`run`] the [`Termination`] bounds the iterations,
+    /// not `opts.max_iters`, which is [`levenberg_marquardt`]'s budget).
+    pub fn new(x0: &[f64], opts: &LmOptions) -> Self {
+        Lm {
+            opts: opts.clone(),
+            x0: x0.to_vec(),
+            it: None,
+            normal: None,
+            converged: false,
+        }
+    }
+
+    /// `state` with the estimate of `it` as its one member and its best.
+    fn state(it: &Iterate, mut state: State) -> State {
+        state.population[0].clone_from(&it.x);
+        state.fitness[0] = it.cost;
+        state.best_x.clone_from(&it.x);
+        state.best_f = it.cost;
+        state
+    }
+}
+
+impl<P: LeastSquares + ?Sized> Solver<P> for Lm {
+    fn name(&self) -> &'static str {
+        "lm"
+    }
+
+    fn init(&mut self, problem: &Counted<P>, max_iters: u64, _rng: &mut ChaCha8Rng) -> State {
+        assert_eq!(
+            self.x0.len(),
+            problem.n_params(),
+            "x0 has the problem's dimension"
+        );
+        let x = self.x0.clone();
+        let normal = problem.normal_equations(&x);
+        let cost = half_sq(&normal.r) + prior_cost(&self.opts.regularisation, &x);
+        self.normal = Some(normal);
+        self.converged = false;
+        let state = State::new(vec![x.clone()], vec![cost], max_iters);
+        self.it = Some(Iterate { x, cost, mu: -1.0 });
+        state
+    }
+
+    fn next_iter(&mut self, problem: &Counted<P>, state: State, _rng: &mut ChaCha8Rng) -> State {
+        let (Some(it), Some(normal)) = (self.it.as_mut(), self.normal.as_ref()) else {
+            panic!("Lm::next_iter before Lm::init");
+        };
+        let p = it.x.len();
+        let basis = StepBasis::new(normal, &it.x, &self.opts.regularisation);
         if it.mu < 0.0 {
             it.mu = 1e-3 * basis.lmax.max(1e-300);
         }
         // the statistical stop: what the undamped step could still gain, in χ²
         let gn_gain = basis.gn_gain();
         let sigma2 = 2.0 * it.cost / normal.r.len().saturating_sub(p).max(1) as f64;
-        if sigma2 > 0.0 && 2.0 * gn_gain / sigma2 < opts.chi2_tol {
-            converged = true;
-            history.push(it.cost);
-            break;
+        if sigma2 > 0.0 && 2.0 * gn_gain / sigma2 < self.opts.chi2_tol {
+            self.converged = true;
+            return Self::state(it, state);
         }
-        let outcome = take_step(problem, opts, &basis, &mut it);
-        history.push(it.cost);
-        if outcome != Some(false) {
-            converged = true;
-            break;
+        if take_step(problem, &self.opts, &basis, it) != Some(false) {
+            // no step lowered the cost, or the one taken met a tolerance
+            self.converged = true;
+        } else {
+            self.normal = Some(problem.normal_equations(&it.x));
         }
-        normal = problem.normal_equations(&it.x);
-        it.evals += 1;
+        Self::state(it, state)
     }
-    let data_cost = half_sq(&problem.residuals(&it.x));
-    it.evals += 1;
+
+    fn converged(&self) -> bool {
+        self.converged
+    }
+}
+
+/// Minimise `½ |r(x)|²` from `x0` (see the module docs for the step): [`Lm`] under
+/// [`run`] for at most `opts.max_iters` iterations, and the data's cost at the end.
+pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
+    problem: &P,
+    x0: &[f64],
+    opts: &LmOptions,
+) -> LmResult {
+    let budget = Termination::iters(opts.max_iters as u64);
+    let res = run(Lm::new(x0, opts), problem, budget, 0, None);
+    let data_cost = half_sq(&problem.residuals(&res.best_x));
     LmResult {
         cost: data_cost,
-        x: it.x,
-        iterations: iters,
-        evaluations: it.evals,
-        history,
-        converged,
+        x: res.best_x,
+        iterations: res.iterations as usize,
+        evaluations: res.evaluations + 1,
+        history: res.history.iter().skip(1).map(|h| h.best_f).collect(),
+        converged: res.stop_reason == StopReason::Converged,
     }
 }
 
@@ -477,5 +476,48 @@ mod tests {
             res.x[3].abs() < 0.42,
             "prior pulls the unseen direction home"
         );
+    }
+
+    #[test]
+    fn lm_under_the_driver_is_observed_and_bounded() {
+        let t: Vec<f64> = (0..50).map(|k| k as f64 * 0.1).collect();
+        let y = t.iter().map(|t| 2.0 * (-0.7 * t).exp() + 0.3).collect();
+        let p = ExpFit { t, y };
+        let x0 = [1.0, -0.1, 0.0, 0.42];
+        let opts = LmOptions::default();
+        let mut seen = Vec::new();
+        let mut watch = |s: &State| seen.push((s.iter, s.evals, s.best_f));
+        let res = run(
+            Lm::new(&x0, &opts),
+            &p,
+            Termination::iters(50),
+            7,
+            Some(&mut watch),
+        );
+        assert_eq!(res.stop_reason, StopReason::Converged);
+        let direct = levenberg_marquardt(&p, &x0, &opts);
+        assert_eq!(res.best_x, direct.x, "the wrapper is the driver");
+        assert_eq!(res.evaluations + 1, direct.evaluations);
+        assert_eq!(
+            seen.len() as u64,
+            res.iterations + 1,
+            "init and every iteration"
+        );
+        assert!(seen.windows(2).all(|w| w[1].2 <= w[0].2 && w[1].1 > w[0].1));
+        // an iteration budget and a time limit stop it, unconverged
+        let one = run(Lm::new(&x0, &opts), &p, Termination::iters(1), 0, None);
+        assert_eq!((one.stop_reason, one.iterations), (StopReason::MaxIters, 1));
+        let short = LmOptions {
+            max_iters: 1,
+            ..opts.clone()
+        };
+        assert!(!levenberg_marquardt(&p, &x0, &short).converged);
+        let now = Termination::iters(50).with_max_time(std::time::Duration::ZERO);
+        let none = run(Lm::new(&x0, &opts), &p, now, 0, None);
+        assert_eq!(
+            (none.stop_reason, none.iterations),
+            (StopReason::MaxTime, 0)
+        );
+        assert_eq!(none.best_x, x0.to_vec());
     }
 }

@@ -209,18 +209,13 @@ impl Moa {
     }
 }
 
-impl Solver for Moa {
+impl<P: Problem + ?Sized> Solver<P> for Moa {
     fn name(&self) -> &'static str {
         "moa"
     }
 
     /// Eq1: X_i = lb + (ub - lb) * N(0.5, 0.3) per dimension; evaluate; X_gb = best.
-    fn init<P: Problem + ?Sized>(
-        &mut self,
-        problem: &Counted<P>,
-        max_iters: u64,
-        rng: &mut ChaCha8Rng,
-    ) -> State {
+    fn init(&mut self, problem: &Counted<P>, max_iters: u64, rng: &mut ChaCha8Rng) -> State {
         let xs = eq1_population(rng, self.params.pop, problem.lower(), problem.upper());
         let f = problem.eval_values(&xs);
         State::new(xs, f, max_iters)
@@ -237,12 +232,7 @@ impl Solver for Moa {
     ///   `X_i = div * X_i - (2 rand X_gb - X_i)` (flee), X_gb the start-of-iteration best;
     /// - Eq10 Levy move of the whole population with probability P (one draw);
     /// - Eq11 rebirth of every candidate before its evaluation.
-    fn next_iter<P: Problem + ?Sized>(
-        &mut self,
-        problem: &Counted<P>,
-        mut state: State,
-        rng: &mut ChaCha8Rng,
-    ) -> State {
+    fn next_iter(&mut self, problem: &Counted<P>, mut state: State, rng: &mut ChaCha8Rng) -> State {
         let prm = self.params;
         let (lb, ub) = (problem.lower(), problem.upper());
         let n = state.population.len();

@@ -1,8 +1,11 @@
-//! Box-bounded optimisers behind one interface (docs/algorithms.md).
+//! Optimisers behind one interface: box-bounded metaheuristics and least squares (docs/algorithms.md).
 //!
+//! - [`problem`]: what is minimised ([`Problem`], a box-bounded objective;
+//!   [`LeastSquares`], residuals with an exact Jacobian);
 //! - [`core`]: the framework ([`Counted`], [`State`], [`Solver`], [`Termination`], [`run`]);
-//! - [`pso`], [`moa`], [`imoa`]: the three metaheuristics;
-//! - [`lm`]: Levenberg-Marquardt for least-squares problems with an exact Jacobian;
+//! - [`pso`], [`moa`], [`imoa`]: the three metaheuristics, solvers of any [`Problem`];
+//! - [`lm`]: Levenberg-Marquardt, a solver of any [`LeastSquares`] problem under the same
+//!   driver;
 //! - [`testfns`]: test functions with known optima.
 //!
 //! Which method a calibration runs, with which parameters, is
@@ -26,7 +29,8 @@ pub use self::core::{
     Termination,
 };
 pub use imoa::{Eq6Form, Imoa, ImoaParams, ValidImoaParams};
+pub use lm::Lm;
 pub use moa::{Moa, MoaParams, ValidMoaParams};
-pub use problem::Problem;
+pub use problem::{LeastSquares, Problem};
 pub use pso::{Pso, PsoParams, ValidPsoParams};
 pub use testfns::{TestFnKind, TestFunction};

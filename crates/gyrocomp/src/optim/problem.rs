@@ -1,4 +1,8 @@
-//! The problem interface every optimiser minimises.
+//! The problem interfaces the optimisers minimise: a box-bounded objective
+//! ([`Problem`], for PSO, MOA and IMOA) and a least-squares problem with an exact
+//! Jacobian ([`LeastSquares`], for LM).
+
+use nalgebra::{DMatrix, DVector};
 
 /// A box-bounded minimisation problem f: R^D -> R.
 ///
@@ -22,5 +26,61 @@ pub trait Problem: Sync {
     /// A reference estimate (IMOA eq. 8: the least-squares estimate), if one exists.
     fn reference(&self) -> Option<Vec<f64>> {
         None
+    }
+}
+
+/// Gauss-Newton normal equations of a residual vector: `r`, `JᵀJ` and `Jᵀr`.
+///
+/// Invariant: `jtj` is square and symmetric with as many columns as `jtr` has rows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Normal {
+    /// The residuals.
+    pub r: Vec<f64>,
+    /// `JᵀJ`.
+    pub jtj: DMatrix<f64>,
+    /// `Jᵀr`.
+    pub jtr: DVector<f64>,
+}
+
+impl Normal {
+    /// The normal equations of a held Jacobian `j` of the residuals `r`.
+    pub fn of_jacobian(r: Vec<f64>, j: &DMatrix<f64>) -> Self {
+        let jt = j.transpose();
+        let jtr = &jt * DVector::from_column_slice(&r);
+        Normal {
+            jtj: &jt * j,
+            jtr,
+            r,
+        }
+    }
+
+    /// The normal equations in the coordinates `y` with `x[cols[i]] = y[i] / scale[i]`:
+    /// the columns `cols` of J, column `i` scaled by `scale[i]`.
+    pub fn select_scaled(self, cols: &[usize], scale: &[f64]) -> Self {
+        let n = cols.len();
+        Normal {
+            r: self.r,
+            jtj: DMatrix::from_fn(n, n, |a, b| {
+                self.jtj[(cols[a], cols[b])] * scale[a] * scale[b]
+            }),
+            jtr: DVector::from_fn(n, |a, _| self.jtr[cols[a]] * scale[a]),
+        }
+    }
+}
+
+/// A least-squares problem with an exact Jacobian.
+pub trait LeastSquares {
+    /// Number of unknowns.
+    fn n_params(&self) -> usize;
+    /// The residual vector r(x).
+    fn residuals(&self, x: &[f64]) -> Vec<f64>;
+    /// r(x) and its Jacobian ∂r/∂x (rows: residuals, columns: unknowns).
+    fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>);
+    /// r(x) and the normal equations `JᵀJ`, `Jᵀr` (what LM steps from; by default from
+    /// [`LeastSquares::residuals_jacobian`], a problem with many residuals accumulates
+    /// them without holding J).
+    fn normal_equations(&self, x: &[f64]) -> Normal {
+        let (r, j) = self.residuals_jacobian(x);
+        Normal::of_jacobian(r, &j)
     }
 }

@@ -116,19 +116,14 @@ impl Pso {
     }
 }
 
-impl Solver for Pso {
+impl<P: Problem + ?Sized> Solver<P> for Pso {
     fn name(&self) -> &'static str {
         "pso"
     }
 
     /// Positions uniform in the box, velocities uniform in [-vmax, vmax] (per particle,
     /// per dimension: position then velocity), one batch evaluation.
-    fn init<P: Problem + ?Sized>(
-        &mut self,
-        problem: &Counted<P>,
-        max_iters: u64,
-        rng: &mut ChaCha8Rng,
-    ) -> State {
+    fn init(&mut self, problem: &Counted<P>, max_iters: u64, rng: &mut ChaCha8Rng) -> State {
         let (lb, ub) = (problem.lower(), problem.upper());
         let d = problem.dim();
         self.vmax = (0..d)
@@ -155,12 +150,7 @@ impl Solver for Pso {
     /// v = w v + c1 r1 (p_best - x) + c2 r2 (g_best - x), r1, r2 drawn per dimension (r1
     /// then r2); v clamped to +-vmax; x = x + v clamped to the box (v_k = 0 where clamped);
     /// one batch evaluation; then personal bests (strict improvement) and the global best.
-    fn next_iter<P: Problem + ?Sized>(
-        &mut self,
-        problem: &Counted<P>,
-        mut state: State,
-        rng: &mut ChaCha8Rng,
-    ) -> State {
+    fn next_iter(&mut self, problem: &Counted<P>, mut state: State, rng: &mut ChaCha8Rng) -> State {
         let (lb, ub) = (problem.lower(), problem.upper());
         let w = self.inertia(state.iter, state.max_iters);
         let (c1, c2) = (self.params.c1, self.params.c2);
