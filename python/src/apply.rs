@@ -148,13 +148,13 @@ impl Compensated {
     /// What was done, one line each (the accelerometer, the rebias).
     #[getter]
     fn notes(&self) -> Vec<String> {
-        self.notes.clone()
+        self.notes.iter().map(|n| crate::util::spelled(n)).collect()
     }
 
     /// The clock step's lines and what may be wrong, one line each.
     #[getter]
     fn warnings(&self) -> Vec<String> {
-        self.warnings.clone()
+        self.warnings.iter().map(|w| crate::util::spelled(w)).collect()
     }
 
     /// Write the compensated log as ``gyrocomp compensate --out`` does.

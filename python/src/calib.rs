@@ -182,7 +182,7 @@ impl Calibration {
     /// Every warning, one line each.
     #[getter]
     fn warnings(&self) -> Vec<String> {
-        self.real.warnings.clone()
+        self.real.warnings.iter().map(|w| crate::util::spelled(w)).collect()
     }
 
     /// params.json's text (the command line's bytes for the same log and options, but for

@@ -10,11 +10,17 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use std::path::PathBuf;
 
-/// The library's error as a Python exception with the same message the command line
-/// prints: bad input is `ValueError`, a file that cannot be read or written `OSError`, an
-/// internal failure `RuntimeError`.
+/// A library message in Python's spelling: options by their keyword, a suggested value
+/// as a literal (``option `gyro_unit="deg/s"` ``); see `gyrocomp::spelling`.
+pub fn spelled(msg: &str) -> String {
+    gyrocomp::spelling::respell(msg, gyrocomp::spelling::keyword)
+}
+
+/// The library's error as a Python exception with the command line's message, options
+/// named by their keywords: bad input is `ValueError`, a file that cannot be read or
+/// written `OSError`, an internal failure `RuntimeError`.
 pub fn to_py(e: Error) -> PyErr {
-    let msg = e.to_string();
+    let msg = spelled(&e.to_string());
     match e.kind() {
         Kind::BadInput => PyValueError::new_err(msg),
         Kind::Io => PyOSError::new_err(msg),

@@ -4,6 +4,7 @@ this checkout (the comparisons need the CLI of the same source as the module).""
 import json
 import os
 import pathlib
+import re
 import shutil
 import subprocess
 
@@ -49,6 +50,15 @@ def run(cli, *args, ok=True):
     if ok and p.returncode != 0:
         raise AssertionError(f"gyrocomp {' '.join(map(str, args))}: exit {p.returncode}\n{p.stderr}")
     return p
+
+
+def as_flags(msg):
+    """A Python message in the command line's spelling: each ``option `name` `` as
+    `--name`, ``option `name="v"` `` as `--name v` (gyrocomp::spelling, the other way)."""
+    def flag(m):
+        value = f" {m[2]}" if m[2] is not None else ""
+        return "--" + m[1].replace("_", "-") + value
+    return re.sub(r'option `([a-z][a-z0-9_]*)(?:="?([^`"]*)"?)?`', flag, msg)
 
 
 def cli_error(cli, *args):

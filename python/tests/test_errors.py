@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import gyrocomp
-from conftest import REAL, REAL_ARGS, SECTIONS, SESSION, cli_error
+from conftest import REAL, REAL_ARGS, SECTIONS, SESSION, as_flags, cli_error
 
 
 def arrays(n=200, rate=100.0):
@@ -84,7 +84,7 @@ def test_time_must_increase_with_a_plausible_step():
     with pytest.raises(ValueError, match=r"line 50: column `t`: time step .* is outside"):
         gyrocomp.Log(t, g, a)
     t, g, a = arrays()
-    with pytest.raises(ValueError, match="give the sample rate with --rate-hz"):
+    with pytest.raises(ValueError, match="give the sample rate with option `rate_hz`"):
         gyrocomp.Log(gyro=g, accel=a)
     assert len(gyrocomp.Log(gyro=g, accel=a, rate_hz=100.0)) == 200
 
@@ -94,10 +94,10 @@ def test_the_readers_whole_log_checks():
     with pytest.raises(ValueError, match="<arrays>: only 5 samples; at least 10 are needed"):
         gyrocomp.Log(t, g, a)
     t, g, a = arrays()
-    with pytest.raises(ValueError, match="the values look like g: try `--accel-unit g`"):
+    with pytest.raises(ValueError, match='the values look like g: try option `accel_unit="g"`'):
         gyrocomp.Log(t, g, a / 9.81)
     assert len(gyrocomp.Log(t, g, a / 9.81, accel_unit="g")) == 200
-    with pytest.raises(ValueError, match="try `--gyro-unit deg/s`"):
+    with pytest.raises(ValueError, match='try option `gyro_unit="deg/s"`'):
         gyrocomp.Log(t, g + [0, 0, 100.0], a, name="x")
     with pytest.raises(ValueError, match="accelerometer value .* is beyond"):
         gyrocomp.Log(t, g, a * 60)
@@ -130,11 +130,11 @@ def test_a_files_error_is_the_command_lines(cli, tmp_path, at_root):
     msg = cli_error(cli, "calibrate", SESSION, *REAL_ARGS, "--max-time-s=-1", "--out", tmp_path / "p.json")
     with pytest.raises(ValueError) as e:
         gyrocomp.calibrate(SESSION, max_time_s=-1, **REAL)
-    assert str(e.value) == msg
+    assert "option `max_time_s`" in str(e.value) and as_flags(str(e.value)) == msg
     msg = cli_error(cli, "calibrate", SESSION, *REAL_ARGS, "--threads", "0", "--out", tmp_path / "p.json")
     with pytest.raises(ValueError) as e:
         gyrocomp.calibrate(SESSION, threads=0, **REAL)
-    assert str(e.value) == msg
+    assert "option `threads`" in str(e.value) and as_flags(str(e.value)) == msg
 
 
 def test_bad_options():
@@ -150,15 +150,15 @@ def test_bad_options():
         gyrocomp.calibrate(log, pop=-3)
     with pytest.raises(ValueError, match="reading options apply to logs given as paths"):
         gyrocomp.calibrate(log, gyro_unit="deg/s")
-    with pytest.raises(ValueError, match="2 --sections files for 1 logs"):
+    with pytest.raises(ValueError, match="option `sections` gives 2 files for 1 logs"):
         gyrocomp.calibrate(log, sections=[{}, {}])
     with pytest.raises(ValueError, match="<params>: "):
         gyrocomp.compensate(log, {"q": [1.0, 2.0]})
     with pytest.raises(TypeError, match="expected a path, a dict or a Calibration"):
         gyrocomp.compensate(log, 3.5)
-    with pytest.raises(ValueError, match="--rebias needs --params"):
+    with pytest.raises(ValueError, match="option `rebias` needs option `params`"):
         gyrocomp.survey(log, rebias=True)
-    with pytest.raises(ValueError, match=r"--every must be a number within \[0.001, 1e7\] s"):
+    with pytest.raises(ValueError, match=r"option `every` must be a number within \[0.001, 1e7\] s"):
         gyrocomp.survey(log, every=0)
     with pytest.raises(TypeError, match="drilling has no option 'rpmm'; its options are rate_hz"):
         gyrocomp.simulate("drilling", rpmm=3)

@@ -3,7 +3,7 @@
 //! `gyrocomp_report::summary`).
 
 use super::args::{CalibrateAccelCmd, CalibrateCmd};
-use super::common::{check_out, with_threads};
+use super::common::{check_out, spelled, warn, with_threads};
 use super::progress::Progress;
 use gyrocomp::error::{Error, Result};
 use gyrocomp::fsio::write_atomic;
@@ -48,7 +48,7 @@ pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
         println!("{}", String::from_utf8_lossy(&text));
     }
     for line in gyrocomp_report::summary::real_lines(&r, &first_name) {
-        eprintln!("{line}");
+        eprintln!("{}", spelled(line));
     }
     eprintln!("wrote {}", a.out.display());
     if let Some(dir) = &a.plot {
@@ -241,7 +241,7 @@ fn summarise_accel(
         fit.norm_before.rms_m_s2, fit.norm_after.rms_m_s2, fit.norm_after.max_m_s2
     );
     for w in warnings {
-        eprintln!("warning: {w}");
+        warn(w);
     }
     eprintln!("wrote {}", out.display());
 }

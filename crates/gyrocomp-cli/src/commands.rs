@@ -1,7 +1,7 @@
 //! What each command does.
 
 use super::args::*;
-use super::common::{check_out, load_log, load_model, with_threads};
+use super::common::{check_out, load_log, load_model, spelled, warn, with_threads};
 use super::progress::Bar;
 use gyrocomp::error::{Error, Result};
 use gyrocomp::fsio::write_atomic;
@@ -75,9 +75,7 @@ fn objective(a: ObjectiveCmd) -> Result<()> {
         gravity: a.objective.settings(),
         sections: a.sections.clone().map(Source::File),
     };
-    let v = evaluate_objective(&raw, params.as_ref(), &s, &mut |w| {
-        eprintln!("warning: {w}")
-    })?;
+    let v = evaluate_objective(&raw, params.as_ref(), &s, &mut |w| warn(w))?;
     if a.json {
         println!("{}", v.to_json());
     }
@@ -101,10 +99,10 @@ fn apply_options(apply: &ApplyArgs, latitude: Option<f64>) -> ApplyOptions {
 
 fn print_lines(notes: &[String], warnings: &[String]) {
     for n in notes {
-        eprintln!("{n}");
+        eprintln!("{}", spelled(n));
     }
     for w in warnings {
-        eprintln!("warning: {w}");
+        warn(w);
     }
 }
 
@@ -288,7 +286,7 @@ fn export_cmd(a: ExportCmd) -> Result<()> {
             check_out(&gyro_path)?;
             let (g, acc, warnings) = export_imu_tk(&bundle)?;
             for w in warnings {
-                eprintln!("warning: {w}");
+                warn(w);
             }
             write(&gyro_path, &g)?;
             if let Some(t) = acc {
@@ -328,7 +326,7 @@ fn import_cmd(a: ImportCmd) -> Result<()> {
         }
     };
     for w in &warnings {
-        eprintln!("warning: {w}");
+        warn(w);
     }
     let m = &bundle.gyro;
     m.check_plausible().map_err(|e| {
@@ -360,7 +358,7 @@ fn allan_cmd(a: AllanCmd) -> Result<()> {
     let r = with_threads(a.threads, || gyrocomp::noise::analyse(&log))?;
     let elapsed = start.elapsed().as_secs_f64();
     for w in &r.warnings {
-        eprintln!("warning: {w}");
+        warn(w);
     }
     eprint!("{}", r.to_text());
     eprintln!("{elapsed:.3} s (Allan deviation of 6 axes)");

@@ -1,5 +1,6 @@
 //! What several commands share: reading a log or a model as the user asked, the worker
-//! pool, the check that an output can be written.
+//! pool, the check that an output can be written, the library's messages in the command
+//! line's spelling.
 
 use super::args::LogArgs;
 use gyrocomp::error::{Error, Result};
@@ -29,4 +30,16 @@ pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Sen
 /// Fail now, before any work, if `out` cannot be written.
 pub fn check_out(out: &Path) -> Result<()> {
     gyrocomp::fsio::check_writable(out).map_err(|e| Error::io(out, "cannot write", e))
+}
+
+/// A library message as the command line says it: every option the library names
+/// (``option `ident_se` ``, ``option `gyro_unit=deg/s` ``) as its flag (`--ident-se`,
+/// `--gyro-unit deg/s`); see [`gyrocomp::spelling`].
+pub fn spelled(msg: impl AsRef<str>) -> String {
+    gyrocomp::spelling::respell(msg.as_ref(), gyrocomp::spelling::flag)
+}
+
+/// Print a library warning on stderr, in the command line's spelling.
+pub fn warn(w: impl AsRef<str>) {
+    eprintln!("warning: {}", spelled(w));
 }

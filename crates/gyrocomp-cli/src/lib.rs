@@ -36,7 +36,7 @@ pub fn main() -> i32 {
     match commands::run(cli.command) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", common::spelled(e.to_string()));
             e.kind().exit_code()
         }
     }

@@ -12,6 +12,9 @@
 //!   `super::` path outside tests (a folder's children never import their `mod.rs` back
 //!   when `mod.rs` uses them);
 //! - only the command line names clap or anyhow;
+//! - the library names options in its own spelling (``option `rate_hz` ``, through
+//!   `gyrocomp::spelling::opt`), never as a command-line flag, and every option it names
+//!   is one of the command line's flags;
 //! - no function outside tests is longer than 100 lines.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -20,6 +23,7 @@ use std::path::{Path, PathBuf};
 /// The library's modules in order: each may import only those before it (or itself).
 const CORE_ORDER: &[&str] = &[
     "choice",
+    "spelling",
     "dual",
     "stats",
     "fsio",
@@ -589,6 +593,96 @@ fn only_the_command_line_names_clap_or_anyhow() {
     assert!(
         bad.is_empty(),
         "clap or anyhow outside the command line: {bad:?}"
+    );
+}
+
+/// Every `--flag` of a source text (after a character that is no part of a word).
+fn flags_in(code: &str) -> Vec<String> {
+    let b = code.as_bytes();
+    let mut out = Vec::new();
+    for i in 0..b.len().saturating_sub(2) {
+        let before_ok = i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'-');
+        if before_ok && b[i] == b'-' && b[i + 1] == b'-' && b[i + 2].is_ascii_lowercase() {
+            let end = (i + 2..b.len())
+                .find(|&j| !(b[j].is_ascii_alphanumeric() || b[j] == b'-'))
+                .unwrap_or(b.len());
+            out.push(code[i..end].to_string());
+        }
+    }
+    out
+}
+
+/// Every name given to `opt("...")` in a source text.
+fn options_named(code: &str) -> Vec<String> {
+    code.match_indices("opt(\"")
+        .filter(|(i, _)| *i == 0 || !code.as_bytes()[i - 1].is_ascii_alphanumeric())
+        .filter_map(|(i, m)| {
+            let rest = &code[i + m.len()..];
+            rest.find('"').map(|e| rest[..e].to_string())
+        })
+        .collect()
+}
+
+/// Every long flag of the command line, of every command and subcommand, as the
+/// library names it (`rate_hz`).
+fn command_line_options() -> BTreeSet<String> {
+    fn walk(c: &clap::Command, out: &mut BTreeSet<String>) {
+        for a in c.get_arguments() {
+            if let Some(l) = a.get_long() {
+                out.insert(l.replace('-', "_"));
+            }
+        }
+        for s in c.get_subcommands() {
+            walk(s, out);
+        }
+    }
+    let mut out = BTreeSet::new();
+    walk(
+        &<gyrocomp_cli::args::Cli as clap::CommandFactory>::command(),
+        &mut out,
+    );
+    out
+}
+
+#[test]
+fn the_library_names_options_in_its_spelling_and_only_the_command_lines() {
+    // `gyrocomp import FILE --format imu_tk ...`: a command to run, quoted whole
+    let commands = ["--format", "--accel", "--out"];
+    let mut flags = Vec::new();
+    let mut unknown = Vec::new();
+    let known = command_line_options();
+    let mut named = 0;
+    for s in sources("gyrocomp") {
+        for f in flags_in(&s.code) {
+            let quoted_command = s.file == Path::new("model.rs") && commands.contains(&f.as_str());
+            if !quoted_command {
+                flags.push(format!("{}: {f}", s.file.display()));
+            }
+        }
+        for name in options_named(&s.code) {
+            named += 1;
+            if !known.contains(&name) {
+                unknown.push(format!("{}: {name}", s.file.display()));
+            }
+        }
+    }
+    assert!(
+        flags.is_empty(),
+        "command-line flags in the library's messages (write opt(\"name\")): {flags:?}"
+    );
+    assert!(
+        unknown.is_empty(),
+        "options the library names that the command line does not have: {unknown:?}"
+    );
+    assert!(named > 50, "the scan saw {named} options named");
+    assert!(known.contains("rate_hz") && known.contains("pose_min_s"));
+    assert_eq!(
+        flags_in("a --rate-hz b, x--y, `--gyro-unit deg/s`"),
+        ["--rate-hz", "--gyro-unit"]
+    );
+    assert_eq!(
+        options_named("opt(\"a_b\") ;nopt(\"c\") within(opt(\"d\"),"),
+        ["a_b", "d"]
     );
 }
 

@@ -25,8 +25,9 @@ const VALUES: [&str; 7] = [
 const LIMIT: Duration = Duration::from_secs(120);
 
 /// Options that name files or folders (a number there is a file name, not a value).
-const PATHS: [&str; 8] = [
+const PATHS: [&str; 9] = [
     "out",
+    "accel-params",
     "params",
     "sections",
     "accel-file",
@@ -35,6 +36,16 @@ const PATHS: [&str; 8] = [
     "plot",
     "truth",
 ];
+
+/// Options whose every value is legal but whose absurd values make a log nothing can be
+/// done with, so the refusal is of the log, not the option (a zero offset of 1e308 leaves
+/// no static pose to fit an accelerometer to).
+const CONSEQUENCES: [(&str, &str); 1] = [("calibrate-accel", "--zero-offset")];
+
+/// (command, flag) of a case.
+fn what_of<'a>(args: &'a [String], flag: &'a str) -> (&'a str, &'a str) {
+    (args[0].as_str(), flag)
+}
 
 /// The base arguments of `cmd` (`LOG` and `DIR` filled in), and options that keep its
 /// run short, each dropped when it is the option under test.
@@ -174,10 +185,17 @@ fn absurd_option_values_give_exit_2_or_a_result_never_a_crash() {
                 };
                 let (code, err) = run(args, dir);
                 // a message speaks in the user's options and units, never in the code's
-                // names (`StaticOptions::window_s`)
+                // names (`StaticOptions::window_s`) nor in the library's spelling of an
+                // option (``option `rate_hz` ``, which the command line respells); a
+                // refusal names the option refused
+                let flag = what.split(' ').next().unwrap_or("");
                 let fine = matches!(code, Some(0) | Some(2))
                     && !err.contains("panicked")
-                    && !err.contains("::");
+                    && !err.contains("::")
+                    && !err.contains("option `")
+                    && (code != Some(2)
+                        || err.contains(flag)
+                        || CONSEQUENCES.contains(&what_of(args, flag)));
                 if code == Some(0) {
                     accepted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     if std::env::var_os("SHOW_ACCEPTED").is_some() {

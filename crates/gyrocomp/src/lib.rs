@@ -16,7 +16,7 @@
 //! it, `gyrocomp-report` draws the tables and figures and runs the paper's experiments,
 //! and `gyrocomp-cli` is the command line (docs/architecture.md). Its modules are
 //! ordered; each imports only modules listed before it:
-//! `choice`, `dual`, `stats`, `fsio`, `optim` (no gyro knowledge) / `imu` / `model` /
+//! `choice`, `spelling`, `dual`, `stats`, `fsio`, `optim` (no gyro knowledge) / `imu` / `model` /
 //! `attitude` / `session` / `objective` / `calibrate` / `wellpath` / `survey` /
 //! `noise` / `interop` / `sim` / `error` (the one error type, on top of the core
 //! because it gathers every module's error) / `pipeline`.
@@ -64,6 +64,7 @@ pub mod optim;
 pub mod pipeline;
 pub mod session;
 pub mod sim;
+pub mod spelling;
 pub mod stats;
 pub mod survey;
 pub mod wellpath;

@@ -18,6 +18,7 @@
 //! rest in less than 90 % of its samples is warned about).
 
 use crate::imu::{ImuLog, G0};
+use crate::spelling::opt;
 use crate::stats::allan::{noise_terms, overlapping_adev, AllanPoint, NoiseTerm, NoiseTerms};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -151,9 +152,11 @@ fn rest_warning(log: &ImuLog) -> Option<String> {
     (rep.static_fraction < 0.9).then(|| {
         format!(
             "the static detector finds the tool at rest in only {:.0} % of the log: the \
-             Allan deviation of motion is not the sensor's noise (use --start-s/--end-s on a \
-             static stretch)",
-            100.0 * rep.static_fraction
+             Allan deviation of motion is not the sensor's noise (use {}/{} on a static \
+             stretch)",
+            100.0 * rep.static_fraction,
+            opt("start_s"),
+            opt("end_s")
         )
     })
 }
@@ -174,9 +177,12 @@ fn unit_warning(log: &ImuLog) -> Option<String> {
     (norm > REST_RATE_LIMIT_DEG_S).then(|| {
         format!(
             "the gyro reads {norm:.1} deg/s on average, more than a gyro at rest reads \
-             (its bias and the Earth rate): if the columns are in deg/s, give --gyro-unit \
-             deg/s (read as rad/s, every noise term is 57 times too large); if the tool \
-             turns, take a static stretch (--start-s/--end-s)"
+             (its bias and the Earth rate): if the columns are in deg/s, give {} (read as \
+             rad/s, every noise term is 57 times too large); if the tool turns, take a static \
+             stretch ({}/{})",
+            opt("gyro_unit").is("deg/s"),
+            opt("start_s"),
+            opt("end_s")
         )
     })
 }
@@ -279,9 +285,12 @@ mod tests {
     fn a_rest_reading_tens_of_deg_s_is_named_as_a_unit_error() {
         // a hobby board's 1.5 deg/s bias per axis written in deg/s and read as rad/s
         let w = analyse(&still(1.5)).warnings;
-        assert!(w.iter().any(|w| w.contains("--gyro-unit deg/s")), "{w:?}");
+        assert!(
+            w.iter().any(|w| w.contains("option `gyro_unit=deg/s`")),
+            "{w:?}"
+        );
         // the same bias read right (0.026 rad/s) is a rest
         let w = analyse(&still(1.5f64.to_radians())).warnings;
-        assert!(!w.iter().any(|w| w.contains("--gyro-unit")), "{w:?}");
+        assert!(!w.iter().any(|w| w.contains("option `gyro_unit`")), "{w:?}");
     }
 }

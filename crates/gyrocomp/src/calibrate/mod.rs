@@ -25,6 +25,7 @@ use crate::model::{ErrorModel, NQ};
 use crate::objective::{Objective, ObjectiveError, NNUIS};
 use crate::optim::Observer;
 use crate::optim::{HistoryPoint, ParamError, Termination};
+use crate::spelling::opt;
 use std::time::Instant;
 
 /// Errors of a calibration.
@@ -82,13 +83,17 @@ impl CalibOptions {
         self.method.check()?;
         if !(self.ident_threshold > 0.0 && self.ident_threshold.is_finite()) {
             return Err(CalibError::Option(format!(
-                "--ident-se must be a standard error > 0 (a fraction of the box half-width), got {}",
+                "{} must be a standard error > 0 (a fraction of the box half-width), got {}",
+                opt("ident_se"),
                 self.ident_threshold
             )));
         }
         if let Some(t) = self.budget.target {
             if t.is_nan() {
-                return Err(CalibError::Option("--target-deg must be a number".into()));
+                return Err(CalibError::Option(format!(
+                    "{} must be a number",
+                    opt("target_deg")
+                )));
             }
         }
         Ok(())

@@ -9,6 +9,7 @@
 use crate::model::{ErrorModel, NQ};
 use crate::objective::{Objective, Team};
 use crate::optim::Problem;
+use crate::spelling::opt;
 use serde::Serialize;
 
 /// A box: half-widths around a centre (the nominal model by default).
@@ -38,15 +39,19 @@ impl Default for Bounds {
 impl Bounds {
     /// Reject non-positive or non-finite half-widths (the message names the option).
     pub fn check(&self) -> Result<(), String> {
-        for (name, v) in [
-            ("--p-half-width", self.p_half),
+        for (name, unit, v) in [
+            ("p_half_width", "", self.p_half),
             (
-                "--bias-half-width (deg/s)",
+                "bias_half_width",
+                " (deg/s)",
                 self.bias_half_rad_s.to_degrees(),
             ),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be a finite number > 0, got {v}"));
+                return Err(format!(
+                    "{}{unit} must be a finite number > 0, got {v}",
+                    opt(name)
+                ));
             }
         }
         if !self.center.iter().all(|v| v.is_finite()) {

@@ -221,7 +221,7 @@ mod tests {
             r[6] /= 9.80665;
         }
         let e = from_rows(&rows, &ReadOptions::default()).unwrap_err();
-        assert!(e.to_string().contains("--accel-unit g"), "{e}");
+        assert!(e.to_string().contains("option `accel_unit=g`"), "{e}");
     }
 
     #[test]

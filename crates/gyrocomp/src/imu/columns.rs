@@ -23,6 +23,7 @@
 use super::error::ImuError;
 use super::log::G0;
 use super::options::{AccelUnit, GyroUnit, ReadOptions};
+use crate::spelling::opt;
 use std::fmt::Write as _;
 
 /// What a column holds.
@@ -401,12 +402,7 @@ fn unit_flag(role: Role, opts: &ReadOptions) -> Option<(f64, &'static str, bool,
     match role {
         Role::Gyro(_) => {
             let (f, name) = unit_factor_gyro(opts.gyro_unit);
-            Some((
-                f,
-                name,
-                opts.gyro_unit != GyroUnit::default(),
-                "--gyro-unit",
-            ))
+            Some((f, name, opts.gyro_unit != GyroUnit::default(), "gyro_unit"))
         }
         Role::Accel(_) => {
             let (f, name) = unit_factor_accel(opts.accel_unit);
@@ -414,7 +410,7 @@ fn unit_flag(role: Role, opts: &ReadOptions) -> Option<(f64, &'static str, bool,
                 f,
                 name,
                 opts.accel_unit != AccelUnit::default(),
-                "--accel-unit",
+                "accel_unit",
             ))
         }
         _ => None,
@@ -441,7 +437,7 @@ fn header_col(
                     file: file.into(),
                     column: header.to_owned(),
                     header_unit: u.into(),
-                    flag: format!("{option} {flag_unit}"),
+                    flag: opt(option).is(flag_unit).to_string(),
                 });
             }
             Some(_) => {}

@@ -1,5 +1,6 @@
 //! Errors reading and writing IMU logs.
 
+use crate::spelling::opt;
 use std::path::PathBuf;
 
 /// An error reading or writing an IMU log. Every variant names the file; parse errors
@@ -75,7 +76,7 @@ pub enum ImuError {
         column: String,
         /// The unit the name declares, e.g. `rad/s`.
         header_unit: String,
-        /// The option given, e.g. `--gyro-unit deg/s`.
+        /// The option given, as [`opt`] writes it (``option `gyro_unit=deg/s` ``).
         flag: String,
     },
 
@@ -167,7 +168,7 @@ pub enum ImuError {
     },
 
     /// The file has no time column in seconds and no sample rate was given.
-    #[error("{file}: {reason}; give the sample rate with --rate-hz")]
+    #[error("{file}: {reason}; give the sample rate with {}", opt("rate_hz"))]
     RateRequired {
         /// The file.
         file: String,
@@ -177,8 +178,9 @@ pub enum ImuError {
 
     /// A declared rate together with a time column in seconds: one of the two is wrong.
     #[error(
-        "{file}: the file has a time column in seconds (`{column}`) and --rate-hz was given: \
-         give --rate-hz only for files without one (or with a sample index)"
+        "{file}: the file has a time column in seconds (`{column}`) and {rate} was given: \
+         give {rate} only for files without one (or with a sample index)",
+        rate = opt("rate_hz")
     )]
     RateConflict {
         /// The file.
@@ -190,8 +192,10 @@ pub enum ImuError {
     /// A time step outside the physical range.
     #[error(
         "{file}: line {line}: column `{column}`: time step {step:e} s is outside \
-         [{min:e}, {max:e}] s (--min-step-s, --max-step-s): a clock in another unit, a \
-         corrupt cell, or a hole that makes this two logs"
+         [{min:e}, {max:e}] s ({}, {}): a clock in another unit, a corrupt cell, or a hole \
+         that makes this two logs",
+        opt("min_step_s"),
+        opt("max_step_s")
     )]
     ImplausibleStep {
         /// The file.
@@ -211,8 +215,11 @@ pub enum ImuError {
     /// An accelerometer value beyond any sensor's range.
     #[error(
         "{file}: line {line}: column `{column}`: accelerometer value {value:e} m/s^2 is beyond \
-         {limit} m/s^2 ({:.0} g, --max-accel-g): check the unit (--accel-unit m/s2|g), the \
-         scale, or the cell", .limit / super::log::G0
+         {limit} m/s^2 ({:.0} g, {}): check the unit ({}: m/s2 or g), the scale, or the \
+         cell",
+        .limit / super::log::G0,
+        opt("max_accel_g"),
+        opt("accel_unit")
     )]
     ImplausibleAccel {
         /// The file.
@@ -228,7 +235,10 @@ pub enum ImuError {
     },
 
     /// The declared sample rate is not a finite number > 0.
-    #[error("{file}: invalid sample rate {rate} Hz (--rate-hz): it must be a finite number > 0")]
+    #[error(
+        "{file}: invalid sample rate {rate} Hz ({}): it must be a finite number > 0",
+        opt("rate_hz")
+    )]
     InvalidRate {
         /// The file.
         file: String,
@@ -237,11 +247,11 @@ pub enum ImuError {
     },
 
     /// A reading option out of its range (raw-count scale or offset).
-    #[error("{file}: invalid {option} {value}: it must be {expected}")]
+    #[error("{file}: invalid {} {value}: it must be {expected}", opt(option))]
     InvalidOption {
         /// The file.
         file: String,
-        /// The option, as on the command line.
+        /// The option's name (`zero_offset`).
         option: &'static str,
         /// The value given.
         value: f64,

@@ -371,8 +371,8 @@ pub(super) fn check_options(file: &str, opts: &ReadOptions) -> Result<(), ImuErr
         })
     };
     for (option, v) in [
-        ("--gyro-scale", opts.gyro_scale),
-        ("--accel-scale", opts.accel_scale),
+        ("gyro_scale", opts.gyro_scale),
+        ("accel_scale", opts.accel_scale),
     ] {
         if let Some(v) = v {
             if !(v.is_finite() && v != 0.0) {
@@ -381,7 +381,7 @@ pub(super) fn check_options(file: &str, opts: &ReadOptions) -> Result<(), ImuErr
         }
     }
     if !opts.zero_offset.is_finite() {
-        return bad("--zero-offset", opts.zero_offset, "a finite number");
+        return bad("zero_offset", opts.zero_offset, "a finite number");
     }
     match opts.rate_hz {
         Some(rate) if !(rate.is_finite() && rate > 0.0) => Err(ImuError::InvalidRate {

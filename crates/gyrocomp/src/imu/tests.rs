@@ -193,7 +193,7 @@ fn real_session_without_flags_fails_clearly() {
     let e = read_csv(Path::new(SESSION), &o).unwrap_err();
     assert!(matches!(e, ImuError::GyroOutOfRange { .. }), "{e}");
     let msg = e.to_string();
-    assert!(msg.contains("--gyro-unit deg/s"), "{msg}");
+    assert!(msg.contains("option `gyro_unit=deg/s`"), "{msg}");
     assert!(msg.contains("session.csv"), "{msg}");
     assert!(msg.contains("line "), "{msg}");
 }
@@ -308,7 +308,7 @@ fn unit_suffixes_in_names() {
     assert!(matches!(e, ImuError::UnitConflict { .. }), "{e}");
     let msg = e.to_string();
     assert!(
-        msg.contains("gyr_z_rad_s") && msg.contains("--gyro-unit deg/s"),
+        msg.contains("gyr_z_rad_s") && msg.contains("option `gyro_unit=deg/s`"),
         "{msg}"
     );
 }
@@ -336,7 +336,7 @@ fn time_sources() {
     assert_eq!(log.t[3], 3.0 / 50.0);
     let e = read_csv_str(&s2, "r.csv", &opts()).unwrap_err();
     assert!(matches!(e, ImuError::RateRequired { .. }), "{e}");
-    assert!(e.to_string().contains("r.csv") && e.to_string().contains("--rate-hz"));
+    assert!(e.to_string().contains("r.csv") && e.to_string().contains("option `rate_hz`"));
     // A seconds column with a rate: one of the two is wrong.
     let e = read_csv_str(&good_text(20), "s.csv", &o).unwrap_err();
     assert!(matches!(e, ImuError::RateConflict { .. }), "{e}");
@@ -517,7 +517,7 @@ fn wrong_units_are_caught() {
     assert!(matches!(e, ImuError::AccelNotGravity { .. }), "{e}");
     let msg = e.to_string();
     assert!(
-        msg.contains("test.csv") && msg.contains("--accel-unit g"),
+        msg.contains("test.csv") && msg.contains("option `accel_unit=g`"),
         "{msg}"
     );
     assert!(msg.contains("median"), "{msg}");
@@ -527,7 +527,7 @@ fn wrong_units_are_caught() {
         ..opts()
     };
     let e = read_csv_str(&good_text(20), "test.csv", &o).unwrap_err();
-    assert!(e.to_string().contains("--accel-unit m/s2"), "{e}");
+    assert!(e.to_string().contains("option `accel_unit=m/s2`"), "{e}");
     // ... and nonsense, within the accelerometer's physical range.
     let e = read(&good_text(20).replace("-9.80665", "-300")).unwrap_err();
     assert!(matches!(e, ImuError::AccelNotGravity { .. }), "{e}");
@@ -560,7 +560,7 @@ fn wrong_units_are_caught() {
     let e = read(&with_line(12, "0.1,0,-180,0,0,0,-9.8")).unwrap_err();
     assert!(matches!(&e, ImuError::GyroOutOfRange { line: 12, max, .. } if *max == -180.0));
     assert_cell_err(&e, 12, "gy");
-    assert!(e.to_string().contains("--gyro-unit deg/s"), "{e}");
+    assert!(e.to_string().contains("option `gyro_unit=deg/s`"), "{e}");
     // Beyond range even as deg/s: no deg/s suggestion.
     let o = ReadOptions {
         gyro_unit: GyroUnit::DegPerS,
@@ -569,7 +569,10 @@ fn wrong_units_are_caught() {
     let text = with_line(12, "0.1,0,32768,0,0,0,-9.8");
     let e = read_csv_str(&text, "test.csv", &o).unwrap_err();
     assert!(matches!(e, ImuError::GyroOutOfRange { .. }), "{e}");
-    assert!(!e.to_string().contains("try `--gyro-unit deg/s`"), "{e}");
+    assert!(
+        !e.to_string().contains("try option `gyro_unit=deg/s`"),
+        "{e}"
+    );
     // The limit itself is accepted.
     assert!(read(&with_line(12, "0.1,0,-50,0,0,0,-9.8")).is_ok());
 }
@@ -707,7 +710,7 @@ fn raw_counts_take_a_scale_and_a_zero_offset() {
         ..o
     };
     let e = read_csv_str(&s, "c.csv", &bad).unwrap_err().to_string();
-    assert!(e.contains("--gyro-scale"), "{e}");
+    assert!(e.contains("option `gyro_scale`"), "{e}");
 }
 
 #[test]

@@ -7,6 +7,7 @@ use super::columns::{classify, Layout, DEG};
 use super::error::ImuError;
 use super::log::{ImuLog, G0, MIN_SAMPLES};
 use super::options::{AccelUnit, ReadOptions};
+use crate::spelling::opt;
 
 /// Largest |gyro rate| accepted, rad/s (about 2865 deg/s; beyond any MEMS gyro).
 pub(super) const GYRO_LIMIT_RAD_S: f64 = 50.0;
@@ -94,12 +95,17 @@ fn accel_median_verdict(
     let hint = if named_unit {
         "check the unit in the accelerometer column names, the scale and the columns".to_string()
     } else if med < lo && (lo..=hi).contains(&(med * G0)) {
-        "the values look like g: try `--accel-unit g`".to_string()
+        format!("the values look like g: try {}", opt("accel_unit").is("g"))
     } else if med > hi && opts.accel_unit == AccelUnit::G && (lo..=hi).contains(&(med / G0)) {
-        "the values look like m/s^2: try `--accel-unit m/s2`".to_string()
+        format!(
+            "the values look like m/s^2: try {}",
+            opt("accel_unit").is("m/s2")
+        )
     } else {
-        "check the accelerometer unit (--accel-unit m/s2|g), scale (raw counts?) and columns"
-            .to_string()
+        format!(
+            "check the accelerometer unit ({}: m/s2 or g), scale (raw counts?) and columns",
+            opt("accel_unit")
+        )
     };
     Err(ImuError::AccelNotGravity {
         file: file.into(),
@@ -212,10 +218,16 @@ fn check_gyro_range(peak: Option<GyroPeak>, layout: &Layout, file: &str) -> Resu
         if named_unit {
             "the values look like deg/s: check the unit in the column name".to_string()
         } else {
-            "the values look like deg/s: try `--gyro-unit deg/s`".to_string()
+            format!(
+                "the values look like deg/s: try {}",
+                opt("gyro_unit").is("deg/s")
+            )
         }
     } else {
-        "check the gyro unit (--gyro-unit rad/s|deg/s), scale (raw counts?) and columns".to_string()
+        format!(
+            "check the gyro unit ({}: rad/s or deg/s), scale (raw counts?) and columns",
+            opt("gyro_unit")
+        )
     };
     Err(ImuError::GyroOutOfRange {
         file: file.into(),

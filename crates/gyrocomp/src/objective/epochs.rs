@@ -10,6 +10,7 @@
 use super::options::{Aggregate, ObjectiveError, ObjectiveOptions};
 use crate::attitude::{earth_rate_ned, initial_alignment};
 use crate::imu::ImuLog;
+use crate::spelling::opt;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// One reference epoch: window `[lo, hi]` (inclusive sample indices) around `sample`,
@@ -176,10 +177,11 @@ impl Track {
                 .collect()
         } else {
             if !restarts.is_empty() {
-                warnings.push(
-                    "with --latitude the propagated gravity is not restarted after a fault: the epochs after it still carry it"
-                        .into(),
-                );
+                warnings.push(format!(
+                    "with {} the propagated gravity is not restarted after a fault: the epochs \
+                     after it still carry it",
+                    opt("latitude")
+                ));
             }
             Vec::new()
         };
@@ -419,11 +421,15 @@ fn reference_epochs(log: &ImuLog, opts: &ObjectiveOptions) -> Result<Vec<Epoch>,
     }
     if epochs.is_empty() {
         let why = if opts.static_only {
-            "no quasi-static epoch found (accelerometer norm near g with low variance); drop --static-only"
+            format!(
+                "no quasi-static epoch found (accelerometer norm near g with low variance); \
+                 drop {}",
+                opt("static_only")
+            )
         } else {
-            "the accelerometer is zero throughout"
+            "the accelerometer is zero throughout".into()
         };
-        return Err(ObjectiveError::NoEpochs(log.name(), why.into()));
+        return Err(ObjectiveError::NoEpochs(log.name(), why));
     }
     Ok(epochs)
 }

@@ -33,6 +33,7 @@
 //! [`super::Reset`]), so that the rest of the log still counts.
 
 use crate::imu::{ImuLog, CHANNEL_NAMES, G0};
+use crate::spelling::opt;
 
 /// Consecutive samples at an axis' extreme value that make a saturated run: two (a
 /// smooth peak holds its extreme for two samples only where the quantisation is coarse
@@ -147,8 +148,9 @@ pub fn detect(log: &ImuLog) -> Faults {
     if far * 2 > n {
         f.warnings.push(format!(
             "the accelerometer norm is more than 10 % from g in {:.0} % of the samples: the \
-             reference is mostly motion, not gravity (try --static-only, or a log with rests)",
-            100.0 * far as f64 / n as f64
+             reference is mostly motion, not gravity (try {}, or a log with rests)",
+            100.0 * far as f64 / n as f64,
+            opt("static_only")
         ));
     }
     f

@@ -3,6 +3,7 @@
 //! weighting of the residual form. Checked once by [`ObjectiveOptions::check`].
 
 use crate::attitude::AlignOptions;
+use crate::spelling::opt;
 
 /// How per-epoch angles are aggregated into J.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
@@ -64,33 +65,38 @@ impl ObjectiveOptions {
     /// Reject options out of range (each message names the command-line option).
     pub fn check(&self) -> Result<(), ObjectiveError> {
         if let Some(0) = self.epoch_every {
-            return Err(ObjectiveError::Option(
-                "--epoch-every must be at least 1".into(),
-            ));
+            return Err(ObjectiveError::Option(format!(
+                "{} must be at least 1",
+                opt("epoch_every")
+            )));
         }
         if !(self.accel_window_s >= 0.0 && self.accel_window_s.is_finite()) {
             return Err(ObjectiveError::Option(format!(
-                "--accel-window must be a finite number of seconds >= 0, got {}",
+                "{} must be a finite number of seconds >= 0, got {}",
+                opt("accel_window"),
                 self.accel_window_s
             )));
         }
         if !(self.align.window_s > 0.0 && self.align.window_s.is_finite()) {
             return Err(ObjectiveError::Option(format!(
-                "the alignment window must be > 0 s, got {}",
+                "{} (the alignment window) must be > 0 s, got {}",
+                opt("align_window"),
                 self.align.window_s
             )));
         }
         if let Some(lat) = self.latitude_deg {
             if !(-90.0..=90.0).contains(&lat) {
                 return Err(ObjectiveError::Option(format!(
-                    "--latitude must be within [-90, 90] deg, got {lat}"
+                    "{} must be within [-90, 90] deg, got {lat}",
+                    opt("latitude")
                 )));
             }
         }
         if let Some(f) = self.residual_floor_rad {
             if !(f > 0.0 && f.is_finite()) {
                 return Err(ObjectiveError::Option(format!(
-                    "--residual-floor must be a finite number of degrees >= 0, got {}",
+                    "{} must be a finite number of degrees >= 0, got {}",
+                    opt("residual_floor"),
                     f.to_degrees()
                 )));
             }

@@ -14,6 +14,7 @@ use crate::imu::{median_step, retime_gyro, GyroLag, ImuLog};
 use crate::model::ErrorModel;
 use crate::objective::{pose_stats, rebias, PoseSpan};
 use crate::session::{prepare_owned, AccelModel, ClockOptions, PrepareOptions, StaticOptions};
+use crate::spelling::opt;
 use std::path::Path;
 
 /// How a calibration is applied.
@@ -150,8 +151,9 @@ pub fn apply_calibration_owned(
         let g = model.g_vec();
         let Some(b) = rebias(&poses, &p, &g) else {
             return Err(Error::bad_input(format!(
-                "{}: --rebias needs static intervals in the log, and none was found",
-                name
+                "{}: {} needs static intervals in the log, and none was found",
+                name,
+                opt("rebias")
             )));
         };
         let old = [q[9], q[10], q[11]];
@@ -191,7 +193,10 @@ pub fn accel_choice<'a>(
             Some(a),
             vec!["accel: the params file's accelerometer calibration is applied".into()],
         ),
-        (Some(_), true) => (None, vec!["accel: left uncalibrated (--no-accel)".into()]),
+        (Some(_), true) => (
+            None,
+            vec![format!("accel: left uncalibrated ({})", opt("no_accel"))],
+        ),
         (None, _) => (None, Vec::new()),
     }
 }

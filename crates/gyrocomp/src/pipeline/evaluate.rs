@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::imu::{ImuLog, MIN_SAMPLES};
 use crate::model::ErrorModel;
 use crate::objective::{Objective, NNUIS};
+use crate::spelling::opt;
 
 /// What to evaluate: which objective, eq. 5's options, the pose objective's sections.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -73,9 +74,11 @@ pub fn evaluate_objective(
         return pose_objective(raw, params, &model, s, warn);
     }
     if s.sections.is_some() {
-        return Err(Error::bad_input(
-            "--sections belongs to the pose objective: add --objective poses (or drop it)",
-        ));
+        return Err(Error::bad_input(format!(
+            "{} belongs to the pose objective: add {} (or drop it)",
+            opt("sections"),
+            opt("objective").is("poses")
+        )));
     }
     let (mut log, nuisance) = match params {
         Some(p) => {
@@ -144,9 +147,11 @@ fn pose_objective(
     if po.transitions.is_empty() {
         return Err(Error::bad_input(format!(
             "{}: no pose-to-pose transition to evaluate ({} static poses found): give \
-             --sections, or use --objective eq5",
+             {}, or use {}",
             raw.name(),
-            pl.poses.len()
+            pl.poses.len(),
+            opt("sections"),
+            opt("objective").is("eq5")
         )));
     }
     let j = po.eval_reference(&model.to_q(), &model.g_vec());
@@ -206,7 +211,9 @@ pub fn log_span(log: ImuLog, start_s: Option<f64>, end_s: Option<f64>) -> Result
     let (s0, s1) = (start_s.unwrap_or(0.0), end_s.unwrap_or(dur));
     if !(s0.is_finite() && s1.is_finite() && 0.0 <= s0 && s0 < s1) {
         return Err(Error::bad_input(format!(
-            "--start-s {s0} / --end-s {s1}: expected 0 <= start < end (the log lasts {dur:.3} s)"
+            "{} / {}: expected 0 <= start < end (the log lasts {dur:.3} s)",
+            opt("start_s").is(&s0.to_string()),
+            opt("end_s").is(&s1.to_string())
         )));
     }
     let lo = log.t.partition_point(|&t| t - t0 < s0);
@@ -243,7 +250,7 @@ mod tests {
             ..ObjectiveSettings::default()
         };
         let e = evaluate_objective(&sim.log, None, &with_sections, &mut |_| {}).unwrap_err();
-        assert!(e.to_string().contains("--objective poses"), "{e}");
+        assert!(e.to_string().contains("option `objective=poses`"), "{e}");
         let n = sim.log.len();
         let part = log_span(sim.log.clone(), Some(1.0), Some(3.0)).unwrap();
         assert!(part.len() < n && part.len() >= MIN_SAMPLES);

@@ -14,6 +14,7 @@ use crate::error::Result;
 use crate::imu::{read_csv_bounded, write_csv, Bounded, ImuLog};
 use crate::model::ErrorModel;
 use crate::session::AccelModel;
+use crate::spelling::opt;
 use crate::survey::{survey, Station, SurveyOptions};
 use std::path::Path;
 
@@ -63,7 +64,7 @@ impl FileRequest<'_> {
     /// checks it): the model, the accelerometer block and the options with their timing.
     fn setup(&self) -> Result<(ErrorModel, Option<AccelModel>, ApplyOptions)> {
         if let Some(v) = self.apply.latitude_deg {
-            within("--latitude", v, (-90.0, 90.0), " deg")?;
+            within(opt("latitude"), v, (-90.0, 90.0), " deg")?;
         }
         let params = self.params.map(Params::read).transpose()?;
         apply_setup(params.as_ref(), self.apply)

@@ -28,6 +28,7 @@ use crate::imu::{median_step, retime_gyro, GyroLag, ImuLog};
 use crate::model::{ErrorModel, NQ};
 use crate::objective::Objective;
 use crate::optim::Observer;
+use crate::spelling::opt;
 use serde::Serialize;
 
 /// The gains P may give a rotation (its singular values) in a calibration that is
@@ -403,7 +404,11 @@ pub fn declared_timing(opts: &PipelineOptions, period: f64, reason: String) -> T
 /// not turn, is too long, or too short to hold a part out after `cut`.
 fn lag_not_fitted(log: &ImuLog, cut: usize, turned: f64, opts: &PipelineOptions) -> Option<String> {
     if opts.timing.delay_s.is_some() {
-        return Some("as given (--gyro-timing, --gyro-delay-ms)".into());
+        return Some(format!(
+            "as given ({}, {})",
+            opt("gyro_timing"),
+            opt("gyro_delay_ms")
+        ));
     }
     if turned < NO_ROTATION_DEG {
         return Some("the log does not turn: a lag changes nothing it can see".into());
@@ -411,8 +416,9 @@ fn lag_not_fitted(log: &ImuLog, cut: usize, turned: f64, opts: &PipelineOptions)
     if log.len() > LAG_FIT_MAX_SAMPLES {
         return Some(format!(
             "the lag is not fitted on a log of {} samples (at most {LAG_FIT_MAX_SAMPLES}): \
-             give --gyro-delay-ms",
-            log.len()
+             give {}",
+            log.len(),
+            opt("gyro_delay_ms")
         ));
     }
     let t1 = log.t[log.len() - 1];

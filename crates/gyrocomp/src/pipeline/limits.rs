@@ -52,8 +52,13 @@ pub const GRAVITY_M_S2: (f64, f64) = (9.7, 9.9);
 pub const DELAY_MS: (f64, f64) = (0.0, 1000.0);
 
 /// `value` is a number within `range` (inclusive), else a bad-input error naming the
-/// command-line `option`, its unit and its range.
-pub fn within(option: &str, value: f64, range: (f64, f64), unit: &str) -> Result<()> {
+/// `option` (as [`crate::spelling::opt`] writes it), its unit and its range.
+pub fn within(
+    option: impl std::fmt::Display,
+    value: f64,
+    range: (f64, f64),
+    unit: &str,
+) -> Result<()> {
     if value.is_finite() && value >= range.0 && value <= range.1 {
         Ok(())
     } else {

@@ -55,6 +55,7 @@ use crate::model::ErrorModel;
 use crate::objective::{Objective, PoseObjective, NG};
 use crate::optim::HistoryPoint;
 use crate::optim::Observer;
+use crate::spelling::opt;
 use pose_path::PoseRun;
 use prep::{choose_objective, prepare_log_owned, PreparedLog};
 use std::time::Instant;
@@ -158,7 +159,8 @@ pub fn calibrate_with_settings_owned(
     if let Err(e) = r.calibration.model.check_plausible() {
         return Err(Error::bad_input(format!(
             "{first}: the calibration is not a gyro's ({e}); nothing written: check the \
-             gyro's unit (--gyro-unit) and that the log rests between its moves"
+             gyro's unit ({}) and that the log rests between its moves",
+            opt("gyro_unit")
         )));
     }
     refuse_when_nothing_is_determined(&r, &first, seconds)?;
@@ -166,8 +168,9 @@ pub fn calibrate_with_settings_owned(
     let limit = settings.optim.time_limit_s();
     if r.elapsed_s >= limit {
         r.warnings.push(format!(
-            "the calibration stopped at its time limit of {limit} s (--max-time-s): the result \
-             is the best found by then"
+            "the calibration stopped at its time limit of {limit} s ({}): the result is the \
+             best found by then",
+            opt("max_time_s")
         ));
     }
     let doc = ParamsFile {
@@ -271,8 +274,10 @@ fn at_the_box_edge(c: &Calibration) -> Option<String> {
     (!edge.is_empty()).then(|| {
         format!(
             "box: {} on the edge of the search box: the box, not the log, may have set it; \
-             widen it (--p-half-width, --bias-half-width) and compare",
-            edge.join(", ")
+             widen it ({}, {}) and compare",
+            edge.join(", "),
+            opt("p_half_width"),
+            opt("bias_half_width")
         )
     })
 }
@@ -293,9 +298,12 @@ fn poses(
         let t = gravity::declared_timing(
             opts,
             period,
-            "as declared (--gyro-timing, --gyro-delay-ms): the pose-to-pose objective \
-             integrates from rest to rest, which no lag changes, so it cannot fit one"
-                .into(),
+            format!(
+                "as declared ({}, {}): the pose-to-pose objective integrates from rest to \
+                 rest, which no lag changes, so it cannot fit one",
+                opt("gyro_timing"),
+                opt("gyro_delay_ms")
+            ),
         );
         crate::imu::retime_gyro(&mut l.prepared.log, t.lag_s);
         timing.get_or_insert(t);

@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::imu::ImuLog;
 use crate::objective::{KnownTurn, Objective, PoseOptions, PoseSpan};
 use crate::session::{prepare_owned, AccelModel, Prepared, Section, SectionKind};
+use crate::spelling::opt;
 use serde::Serialize;
 
 /// The fewest pose-to-pose transitions for the pose objective (with fewer, a log is left
@@ -269,8 +270,9 @@ pub fn choose_objective(
         .join("; ");
     match (opts.objective, enough) {
         (ObjectiveChoice::Poses, false) => Err(Error::bad_input(format!(
-            "--objective poses needs at least {MIN_TRANSITIONS} pose-to-pose transitions or \
-             known turns in every log; found {describe}"
+            "{} needs at least {MIN_TRANSITIONS} pose-to-pose transitions or \
+             known turns in every log; found {describe}",
+            opt("objective").is("poses")
         ))),
         (ObjectiveChoice::Poses, true) => Ok((
             ObjectiveKind::Poses,

@@ -21,6 +21,7 @@ use crate::imu::{AccelUnit, GyroTiming, GyroUnit, ImuLog, Plausibility, ReadOpti
 use crate::objective::{Aggregate, ObjectiveOptions, PoseOptions, DEFAULT_RESIDUAL_FLOOR_DEG};
 use crate::optim::{Eq6Form, Termination};
 use crate::session::{normal_gravity, AccelModel, ClockMode, ClockOptions, PrepareOptions};
+use crate::spelling::opt;
 use std::path::{Path, PathBuf};
 
 /// How to read a log file (`--gyro-unit`, `--rate-hz`, ... of every command that reads
@@ -88,14 +89,19 @@ impl ReadSettings {
     /// Reject options out of their [`limits`].
     pub fn check(&self) -> Result<()> {
         if let Some(v) = self.rate_hz {
-            within("--rate-hz", v, limits::RATE_HZ, " Hz")?;
+            within(opt("rate_hz"), v, limits::RATE_HZ, " Hz")?;
         }
-        within("--max-accel-g", self.max_accel_g, limits::MAX_ACCEL_G, " g")?;
-        within("--min-step-s", self.min_step_s, limits::STEP_S, " s")?;
-        within("--max-step-s", self.max_step_s, limits::STEP_S, " s")?;
+        within(
+            opt("max_accel_g"),
+            self.max_accel_g,
+            limits::MAX_ACCEL_G,
+            " g",
+        )?;
+        within(opt("min_step_s"), self.min_step_s, limits::STEP_S, " s")?;
+        within(opt("max_step_s"), self.max_step_s, limits::STEP_S, " s")?;
         if let Some(v) = self.gyro_scale {
             within(
-                "--gyro-scale (in magnitude)",
+                format_args!("{} (in magnitude)", opt("gyro_scale")),
                 v.abs(),
                 limits::COUNT_SCALE,
                 "",
@@ -103,14 +109,14 @@ impl ReadSettings {
         }
         if let Some(v) = self.accel_scale {
             within(
-                "--accel-scale (in magnitude)",
+                format_args!("{} (in magnitude)", opt("accel_scale")),
                 v.abs(),
                 limits::COUNT_SCALE,
                 "",
             )?;
         }
         within(
-            "--zero-offset (in magnitude)",
+            format_args!("{} (in magnitude)", opt("zero_offset")),
             self.zero_offset.abs(),
             limits::ZERO_OFFSET,
             "",
@@ -186,25 +192,30 @@ impl GravitySettings {
     /// Reject options out of their [`limits`].
     pub fn check(&self) -> Result<()> {
         if let Some(v) = self.epoch_every {
-            within("--epoch-every", v as f64, limits::EPOCH_EVERY, " samples")?;
+            within(
+                opt("epoch_every"),
+                v as f64,
+                limits::EPOCH_EVERY,
+                " samples",
+            )?;
         }
         within(
-            "--accel-window",
+            opt("accel_window"),
             self.accel_window_s,
             limits::WINDOW_S,
             " s",
         )?;
         within(
-            "--align-window",
+            opt("align_window"),
             self.align_window_s,
             limits::ALIGN_WINDOW_S,
             " s",
         )?;
         if let Some(v) = self.latitude_deg {
-            within("--latitude", v, (-90.0, 90.0), " deg")?;
+            within(opt("latitude"), v, (-90.0, 90.0), " deg")?;
         }
         within(
-            "--residual-floor",
+            opt("residual_floor"),
             self.residual_floor_deg,
             limits::RESIDUAL_FLOOR_DEG,
             " deg",
@@ -345,30 +356,30 @@ impl OptimSettings {
     /// Reject options the calibration cannot start with (before any log is read): each
     /// within its [`limits`].
     pub fn check(&self) -> Result<()> {
-        within("--pop", self.pop as f64, limits::POP, "")?;
+        within(opt("pop"), self.pop as f64, limits::POP, "")?;
         if let Some(v) = self.iters {
-            within("--iters", v as f64, limits::ITERS, "")?;
+            within(opt("iters"), v as f64, limits::ITERS, "")?;
         }
         if let Some(v) = self.max_evals {
-            within("--max-evals", v as f64, limits::EVALS, "")?;
+            within(opt("max_evals"), v as f64, limits::EVALS, "")?;
         }
         if let Some(v) = self.target_deg {
-            within("--target-deg", v, limits::TARGET_DEG, " deg")?;
+            within(opt("target_deg"), v, limits::TARGET_DEG, " deg")?;
         }
         if let Some(v) = self.max_time_s {
-            within("--max-time-s", v, limits::TIME_S, " s")?;
+            within(opt("max_time_s"), v, limits::TIME_S, " s")?;
         }
         if let Some(v) = self.threads {
-            within("--threads", v as f64, limits::THREADS, "")?;
+            within(opt("threads"), v as f64, limits::THREADS, "")?;
         }
-        within("--p-half-width", self.p_half_width, limits::P_HALF, "")?;
+        within(opt("p_half_width"), self.p_half_width, limits::P_HALF, "")?;
         within(
-            "--bias-half-width",
+            opt("bias_half_width"),
             self.bias_half_width_deg_s,
             limits::BIAS_HALF_DEG_S,
             " deg/s",
         )?;
-        within("--ident-threshold", self.ident_threshold, limits::IDENT, "")?;
+        within(opt("ident_se"), self.ident_threshold, limits::IDENT, "")?;
         Ok(())
     }
 }
@@ -429,7 +440,7 @@ impl Default for CalibrateSettings {
 pub fn local_gravity(gravity: Option<f64>, latitude: Option<f64>) -> Result<f64> {
     match (gravity, latitude) {
         (Some(g), _) => {
-            within("--gravity", g, limits::GRAVITY_M_S2, " m/s^2")?;
+            within(opt("gravity"), g, limits::GRAVITY_M_S2, " m/s^2")?;
             Ok(g)
         }
         (None, Some(lat)) => Ok(normal_gravity(lat)?),
@@ -443,11 +454,11 @@ impl CalibrateSettings {
         self.optim.check()?;
         self.gravity_objective.check()?;
         if let Some(g) = self.gravity_m_s2 {
-            within("--gravity", g, limits::GRAVITY_M_S2, " m/s^2")?;
+            within(opt("gravity"), g, limits::GRAVITY_M_S2, " m/s^2")?;
         }
         if let Some(d) = self.gyro_delay_ms {
             within(
-                "--gyro-delay-ms (in magnitude)",
+                format_args!("{} (in magnitude)", opt("gyro_delay_ms")),
                 d.abs(),
                 limits::DELAY_MS,
                 " ms",
@@ -470,7 +481,8 @@ impl CalibrateSettings {
         prepare.accel.gravity_m_s2 = local_gravity(self.gravity_m_s2, latitude)?;
         if !self.sections.is_empty() && self.sections.len() != logs.len() {
             return Err(Error::bad_input(format!(
-                "{} --sections files for {} logs: give one per log, in the logs' order",
+                "{} gives {} files for {} logs: give one per log, in the logs' order",
+                opt("sections"),
                 self.sections.len(),
                 logs.len()
             )));
@@ -556,6 +568,6 @@ mod tests {
             .check()
             .unwrap_err()
             .to_string()
-            .contains("--max-time-s"));
+            .contains("option `max_time_s`"));
     }
 }

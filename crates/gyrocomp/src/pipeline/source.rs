@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::imu::{GyroLag, ImuLog};
 use crate::model::ErrorModel;
 use crate::session::{parse_sections, read_sections, AccelModel, Section};
+use crate::spelling::opt;
 use std::path::PathBuf;
 
 /// A JSON input: a file, or text with the name messages give it.
@@ -124,9 +125,11 @@ pub fn apply_setup(
     opts: &ApplyOptions,
 ) -> Result<(ErrorModel, Option<AccelModel>, ApplyOptions)> {
     if opts.rebias && params.is_none() {
-        return Err(Error::bad_input(
-            "--rebias needs --params (it keeps P and G from them)",
-        ));
+        return Err(Error::bad_input(format!(
+            "{} needs {} (it keeps P and G from them)",
+            opt("rebias"),
+            opt("params")
+        )));
     }
     let model = params.map_or_else(ErrorModel::nominal, |p| p.model);
     let accel = params.map(Params::accel).transpose()?.flatten();

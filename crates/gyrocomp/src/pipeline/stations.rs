@@ -5,6 +5,7 @@ use super::limits::{self, within};
 use crate::attitude::AlignOptions;
 use crate::error::{Error, Result};
 use crate::imu::ImuLog;
+use crate::spelling::opt;
 
 /// The survey's options from what a user gives (`every_s` > 0, `accel_window_s` >= 0,
 /// both finite), with the command line's messages.
@@ -14,16 +15,16 @@ pub fn survey_options(
     align_window_s: f64,
     latitude_deg: Option<f64>,
 ) -> Result<crate::survey::SurveyOptions> {
-    within("--every", every_s, limits::EVERY_S, " s")?;
-    within("--accel-window", accel_window_s, limits::WINDOW_S, " s")?;
+    within(opt("every"), every_s, limits::EVERY_S, " s")?;
+    within(opt("accel_window"), accel_window_s, limits::WINDOW_S, " s")?;
     within(
-        "--align-window",
+        opt("align_window"),
         align_window_s,
         limits::ALIGN_WINDOW_S,
         " s",
     )?;
     if let Some(v) = latitude_deg {
-        within("--latitude", v, (-90.0, 90.0), " deg")?;
+        within(opt("latitude"), v, (-90.0, 90.0), " deg")?;
     }
     Ok(crate::survey::SurveyOptions {
         every_s,
@@ -44,11 +45,12 @@ pub fn depth_survey(
     opts: &crate::survey::SurveyOptions,
     every_m: f64,
 ) -> Result<Vec<crate::survey::DepthStation>> {
-    within("--every-m", every_m, limits::EVERY_M, " m")?;
+    within(opt("every_m"), every_m, limits::EVERY_M, " m")?;
     if log.md.is_none() {
         return Err(Error::bad_input(format!(
-            "{}: --every-m needs a measured-depth column (md, md_m, md_ft, depth, ...)",
-            log.name()
+            "{}: {} needs a measured-depth column (md, md_m, md_ft, depth, ...)",
+            log.name(),
+            opt("every_m")
         )));
     }
     crate::survey::survey_by_depth(log, model, opts, every_m).ok_or_else(|| {

@@ -3,6 +3,7 @@
 
 use super::limits::{self, within};
 use crate::error::{Error, Result};
+use crate::spelling::opt;
 
 /// Run `f` on a worker of a rayon pool of `threads` workers (default: one per core).
 ///
@@ -11,7 +12,7 @@ use crate::error::{Error, Result};
 /// 2-core machine it cut PSO 50 x 500 from 0.16-0.23 s to 0.15 s.
 pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
     if let Some(t) = threads {
-        within("--threads", t as f64, limits::THREADS, "")?;
+        within(opt("threads"), t as f64, limits::THREADS, "")?;
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))

@@ -8,6 +8,7 @@
 
 use crate::attitude::Quat;
 use crate::imu::ImuLog;
+use crate::spelling::opt;
 
 /// Rests are found in blocks of this length, s (and at least [`MIN_BLOCK`] samples).
 pub const BLOCK_S: f64 = 0.5;
@@ -54,8 +55,12 @@ impl UnitFinding {
             "{log}: the gyro's unit contradicts gravity: over {} moves between rests the rates \
              as read carry the first rest's gravity {:.1} deg (median) away from the next \
              rest's, and the same rates times {:.4} carry it to within {:.2} deg: the log is in \
-             {is} read as {was}; give --gyro-unit {is} (nothing written)",
-            self.transitions, self.as_read_deg, self.factor, self.rescaled_deg
+             {is} read as {was}; give {} (nothing written)",
+            self.transitions,
+            self.as_read_deg,
+            self.factor,
+            self.rescaled_deg,
+            opt("gyro_unit").is(is)
         )
     }
 }

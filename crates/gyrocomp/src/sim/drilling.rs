@@ -23,6 +23,7 @@ use super::sensor::SensorNoise;
 use super::tool::{MagParams, ToolDefaults, ToolParams};
 use super::trajectory::{smoothstep, tilted_spin, SlowNoise};
 use crate::imu::G0;
+use crate::spelling::opt;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -122,41 +123,44 @@ pub fn default_noise() -> SensorNoise {
 impl DrillingParams {
     /// Check the parameters are in range and the time line fits in the duration.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_range("rate-hz", self.rate_hz, 10.0, 100_000.0)?;
-        check_range("duration-s", self.duration_s, 1.0, 86_400.0)?;
-        check_range("static-start-s", self.static_start_s, 0.0, self.duration_s)?;
+        check_range("rate_hz", self.rate_hz, 10.0, 100_000.0)?;
+        check_range("duration_s", self.duration_s, 1.0, 86_400.0)?;
+        check_range("static_start_s", self.static_start_s, 0.0, self.duration_s)?;
         check_range("rpm", self.rpm, 0.0, 600.0)?;
-        check_range("stick-slip", self.stick_slip, 0.0, 3.0)?;
-        check_range("stick-slip-period-s", self.stick_slip_period_s, 0.1, 600.0)?;
-        check_range("ramp-s", self.ramp_s, 0.0, 600.0)?;
+        check_range("stick_slip", self.stick_slip, 0.0, 3.0)?;
+        check_range("stick_slip_period_s", self.stick_slip_period_s, 0.1, 600.0)?;
+        check_range("ramp_s", self.ramp_s, 0.0, 600.0)?;
         check_range(
-            "connection-at-s",
+            "connection_at_s",
             self.connection_at_s,
             0.0,
             self.duration_s,
         )?;
-        check_range("connection-s", self.connection_s, 0.0, self.duration_s)?;
-        check_range("inclination-deg", self.inclination_deg, 0.0, 20.0)?;
-        check_range("wobble-deg", self.wobble_deg, 0.0, 10.0)?;
+        check_range("connection_s", self.connection_s, 0.0, self.duration_s)?;
+        check_range("inclination_deg", self.inclination_deg, 0.0, 20.0)?;
+        check_range("wobble_deg", self.wobble_deg, 0.0, 10.0)?;
         check_range(
-            "azimuth-drift-deg-min",
+            "azimuth_drift_deg_min",
             self.azimuth_drift_deg_min,
             -3600.0,
             3600.0,
         )?;
-        check_range("vib-lateral-g", self.vib_lateral_g, 0.0, 20.0)?;
-        check_range("vib-axial-g", self.vib_axial_g, 0.0, 20.0)?;
-        check_range("shocks-per-min", self.shocks_per_min, 0.0, 600.0)?;
-        check_range("shock-g", self.shock_g, 0.0, 500.0)?;
-        check_range("rop-m-h", self.rop_m_h, 0.0, 1000.0)?;
-        check_range("start-md-m", self.start_md_m, 0.0, 20_000.0)?;
+        check_range("vib_lateral_g", self.vib_lateral_g, 0.0, 20.0)?;
+        check_range("vib_axial_g", self.vib_axial_g, 0.0, 20.0)?;
+        check_range("shocks_per_min", self.shocks_per_min, 0.0, 600.0)?;
+        check_range("shock_g", self.shock_g, 0.0, 500.0)?;
+        check_range("rop_m_h", self.rop_m_h, 0.0, 1000.0)?;
+        check_range("start_md_m", self.start_md_m, 0.0, 20_000.0)?;
         // peak rate (1 + 1.2 * stick_slip) * mean must stay below 90 deg per sample
         let peak_deg_per_sample = self.rpm * 6.0 * (1.0 + 1.2 * self.stick_slip) / self.rate_hz;
         if peak_deg_per_sample >= 90.0 {
             return Err(SimError::invalid(
                 "rpm",
                 self.rpm,
-                "peak stick-slip rate turns 90 deg or more per sample (raise --rate-hz)",
+                &format!(
+                    "peak stick-slip rate turns 90 deg or more per sample (raise {})",
+                    opt("rate_hz")
+                ),
             ));
         }
         if self.connection_s > 0.0 {
@@ -164,9 +168,12 @@ impl DrillingParams {
             let hi = self.duration_s - 1.2 * self.connection_s - 2.0 * self.ramp_s;
             if hi < lo {
                 return Err(SimError::invalid(
-                    "connection-s",
+                    "connection_s",
                     self.connection_s,
-                    "the static start, connection and ramps do not fit in --duration-s",
+                    &format!(
+                        "the static start, connection and ramps do not fit in {}",
+                        opt("duration_s")
+                    ),
                 ));
             }
         }

@@ -6,9 +6,9 @@ use crate::imu::ImuError;
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     /// A scenario or sensor parameter is out of range.
-    #[error("invalid option --{name} = {value}: {reason}")]
+    #[error("invalid {} = {value}: {reason}", crate::spelling::opt(name))]
     InvalidParam {
-        /// Option name (kebab-case, as on the command line).
+        /// The option's name (snake_case, as [`crate::spelling::opt`] writes it).
         name: &'static str,
         /// The value given.
         value: String,
@@ -34,6 +34,7 @@ pub enum SimError {
 impl SimError {
     /// An [`SimError::InvalidParam`] for option `name` with value `value`.
     pub fn invalid(name: &'static str, value: impl std::fmt::Display, reason: &str) -> Self {
+        debug_assert!(!name.contains('-'), "option names are snake_case: {name}");
         SimError::InvalidParam {
             name,
             value: value.to_string(),

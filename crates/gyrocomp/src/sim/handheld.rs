@@ -88,8 +88,8 @@ pub fn default_tool() -> ToolDefaults {
 impl HandheldParams {
     /// Check the parameters are in range.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_range("rate-hz", self.rate_hz, 10.0, 10_000.0)?;
-        check_range("static-start-s", self.static_start_s, 0.0, 3600.0)?;
+        check_range("rate_hz", self.rate_hz, 10.0, 10_000.0)?;
+        check_range("static_start_s", self.static_start_s, 0.0, 3600.0)?;
         if self.poses == 0 || self.poses > 1000 {
             return Err(SimError::invalid(
                 "poses",
@@ -97,19 +97,23 @@ impl HandheldParams {
                 "must be in 1..=1000",
             ));
         }
-        for (name, r) in [("pose-s", self.pose_s), ("move-s", self.move_s)] {
-            check_range(name, r[0], 0.1, 600.0)?;
-            check_range(name, r[1], r[0], 600.0)?;
+        // a `[min, max]` pair is two options, `pose_min_s` and `pose_max_s`
+        // (sim::scenario), each named on its own
+        let pairs = [
+            (("pose_min_s", "pose_max_s"), self.pose_s, (0.1, 600.0)),
+            (("move_min_s", "move_max_s"), self.move_s, (0.1, 600.0)),
+            (
+                ("move_angle_min_deg", "move_angle_max_deg"),
+                self.move_angle_deg,
+                (1.0, 179.0),
+            ),
+        ];
+        for ((lo_name, hi_name), r, (lo, hi)) in pairs {
+            check_range(lo_name, r[0], lo, hi)?;
+            check_range(hi_name, r[1], r[0], hi)?;
         }
-        check_range("move-angle-deg", self.move_angle_deg[0], 1.0, 179.0)?;
-        check_range(
-            "move-angle-deg",
-            self.move_angle_deg[1],
-            self.move_angle_deg[0],
-            179.0,
-        )?;
-        check_range("hand-accel-m-s2", self.hand_accel_m_s2, 0.0, 50.0)?;
-        check_range("tremor-deg", self.tremor_deg, 0.0, 10.0)?;
+        check_range("hand_accel_m_s2", self.hand_accel_m_s2, 0.0, 50.0)?;
+        check_range("tremor_deg", self.tremor_deg, 0.0, 10.0)?;
         self.mag.validate()
     }
 }

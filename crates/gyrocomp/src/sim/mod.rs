@@ -75,7 +75,7 @@ mod tests {
             .resolve(&ToolDefaults::mwd(turntable::default_noise()))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("arw-deg-rt-h"), "{e}");
+        assert!(e.contains("arw_deg_rt_h"), "{e}");
     }
 
     #[test]

@@ -14,6 +14,7 @@ use super::rng::{rng, STREAM_MOTION};
 use super::sensor::SensorNoise;
 use super::tool::{ToolDefaults, ToolParams};
 use super::trajectory;
+use crate::spelling::opt;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -126,16 +127,19 @@ fn swept(tau: f64, total: f64, dur: f64, omega: f64, r: f64) -> f64 {
 impl MultiaxisParams {
     /// Check the parameters are in range.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_range("rate-hz", self.rate_hz, 10.0, 100_000.0)?;
-        check_range("static-start-s", self.static_start_s, 0.0, 3600.0)?;
-        check_range("pause-s", self.pause_s, 0.0, 3600.0)?;
-        check_range("rot-rate-deg-s", self.rot_rate_deg_s, 1.0, 2000.0)?;
-        check_range("ramp-s", self.ramp_s, 0.0, 60.0)?;
+        check_range("rate_hz", self.rate_hz, 10.0, 100_000.0)?;
+        check_range("static_start_s", self.static_start_s, 0.0, 3600.0)?;
+        check_range("pause_s", self.pause_s, 0.0, 3600.0)?;
+        check_range("rot_rate_deg_s", self.rot_rate_deg_s, 1.0, 2000.0)?;
+        check_range("ramp_s", self.ramp_s, 0.0, 60.0)?;
         if self.rot_rate_deg_s / self.rate_hz >= 90.0 {
             return Err(SimError::invalid(
-                "rot-rate-deg-s",
+                "rot_rate_deg_s",
                 self.rot_rate_deg_s,
-                "must turn less than 90 deg per sample (raise --rate-hz)",
+                &format!(
+                    "must turn less than 90 deg per sample (raise {})",
+                    opt("rate_hz")
+                ),
             ));
         }
         parse_sequence(&self.sequence).map(|_| ())

@@ -127,11 +127,11 @@ impl SensorNoise {
     /// Check every field is finite and non-negative (tau positive).
     pub fn validate(&self) -> Result<(), SimError> {
         let fields = [
-            ("arw-deg-rt-h", self.arw_deg_rt_h),
-            ("bias-instability-deg-h", self.bias_instability_deg_h),
-            ("gyro-quant-rad-s", self.gyro_quant_rad_s),
-            ("accel-noise-m-s2", self.accel_noise_m_s2),
-            ("mag-noise", self.mag_noise),
+            ("arw_deg_rt_h", self.arw_deg_rt_h),
+            ("bias_instability_deg_h", self.bias_instability_deg_h),
+            ("gyro_quant_rad_s", self.gyro_quant_rad_s),
+            ("accel_noise_m_s2", self.accel_noise_m_s2),
+            ("mag_noise", self.mag_noise),
         ];
         for (name, v) in fields {
             if !v.is_finite() || v < 0.0 {
@@ -140,7 +140,7 @@ impl SensorNoise {
         }
         if !self.bias_tau_s.is_finite() || self.bias_tau_s <= 0.0 {
             return Err(SimError::invalid(
-                "bias-tau-s",
+                "bias_tau_s",
                 self.bias_tau_s,
                 "must be finite and > 0",
             ));

@@ -212,8 +212,8 @@ impl ToolParams {
     /// error given here applied on top; validated.
     pub fn resolve(&self, defaults: &ToolDefaults) -> Result<Sensor, SimError> {
         let g_sens = self.g_sensitivity_deg_s_per_g.unwrap_or(0.05);
-        check_range("g-sensitivity-deg-s-per-g", g_sens, 0.0, 10.0)?;
-        check_range("gyro-scale-error", self.gyro_scale_error, -0.9, 10.0)?;
+        check_range("g_sensitivity_deg_s_per_g", g_sens, 0.0, 10.0)?;
+        check_range("gyro_scale_error", self.gyro_scale_error, -0.9, 10.0)?;
         let mut s = match (&self.sensor, self.grade.unwrap_or(defaults.grade)) {
             (Some(s), _) => s.clone(),
             (None, Grade::Mwd) => Sensor::from_tool_seed(self.tool_seed, defaults.noise),
@@ -236,7 +236,7 @@ impl ToolParams {
             }
         }
         if let Some(r) = self.gyro_range_deg_s {
-            check_range("gyro-range-deg-s", r, 1.0, 1e5)?;
+            check_range("gyro_range_deg_s", r, 1.0, 1e5)?;
             s.gyro_range_rad_s = Some(r * DEG);
         }
         let n = &mut s.noise;
@@ -252,22 +252,22 @@ impl ToolParams {
         set(&mut n.accel_noise_m_s2, self.accel_noise_m_s2);
         set(&mut n.mag_noise, self.mag_noise);
         // noise levels far beyond any sensor's (a log of them is not finite)
-        check_range("arw-deg-rt-h", n.arw_deg_rt_h, 0.0, 1e5)?;
-        check_range("bias-instability-deg-h", n.bias_instability_deg_h, 0.0, 1e6)?;
-        check_range("bias-tau-s", n.bias_tau_s, 1e-3, 1e7)?;
-        check_range("gyro-quant-rad-s", n.gyro_quant_rad_s, 0.0, 1.0)?;
-        check_range("accel-noise-m-s2", n.accel_noise_m_s2, 0.0, 100.0)?;
-        check_range("mag-noise", n.mag_noise, 0.0, 1e3)?;
-        check_range("temp-ramp-c", self.temp_ramp_c, -100.0, 100.0)?;
-        check_range("temp-warmup-c", self.temp_warmup_c, -100.0, 100.0)?;
-        check_range("temp-warmup-tau-s", self.temp_warmup_tau_s, 1.0, 1e5)?;
-        check_range("gyro-delay-ms", self.gyro_delay_ms, -100.0, 100.0)?;
-        check_range("accel-delay-ms", self.accel_delay_ms, -100.0, 100.0)?;
+        check_range("arw_deg_rt_h", n.arw_deg_rt_h, 0.0, 1e5)?;
+        check_range("bias_instability_deg_h", n.bias_instability_deg_h, 0.0, 1e6)?;
+        check_range("bias_tau_s", n.bias_tau_s, 1e-3, 1e7)?;
+        check_range("gyro_quant_rad_s", n.gyro_quant_rad_s, 0.0, 1.0)?;
+        check_range("accel_noise_m_s2", n.accel_noise_m_s2, 0.0, 100.0)?;
+        check_range("mag_noise", n.mag_noise, 0.0, 1e3)?;
+        check_range("temp_ramp_c", self.temp_ramp_c, -100.0, 100.0)?;
+        check_range("temp_warmup_c", self.temp_warmup_c, -100.0, 100.0)?;
+        check_range("temp_warmup_tau_s", self.temp_warmup_tau_s, 1.0, 1e5)?;
+        check_range("gyro_delay_ms", self.gyro_delay_ms, -100.0, 100.0)?;
+        check_range("accel_delay_ms", self.accel_delay_ms, -100.0, 100.0)?;
         if let Some(t) = self.host_tick_ms {
-            check_range("host-tick-ms", t, 0.001, 1000.0)?;
+            check_range("host_tick_ms", t, 0.001, 1000.0)?;
         }
         if let Some(lat) = self.latitude_deg {
-            check_range("latitude-deg", lat, -90.0, 90.0)?;
+            check_range("latitude_deg", lat, -90.0, 90.0)?;
         }
         s.validate()?;
         Ok(s)
@@ -288,9 +288,9 @@ impl ToolParams {
         let bias = self
             .turn_on_bias_deg_s
             .unwrap_or(defaults.turn_on_bias_deg_s);
-        check_range("turn-on-bias-deg-s", bias, 0.0, 100.0)?;
+        check_range("turn_on_bias_deg_s", bias, 0.0, 100.0)?;
         let jitter = self.clock_jitter_ms.unwrap_or(defaults.clock_jitter_ms);
-        check_range("clock-jitter-ms", jitter, 0.0, 1000.0)?;
+        check_range("clock_jitter_ms", jitter, 0.0, 1000.0)?;
         let dropouts = self.dropouts.unwrap_or(defaults.dropouts);
         if dropouts > 10_000 {
             return Err(SimError::invalid(
@@ -359,7 +359,7 @@ impl MagParams {
     pub fn validate(&self) -> Result<(), SimError> {
         if self.mag_field.len() != 3 || !self.mag_field.iter().all(|v| v.is_finite()) {
             return Err(SimError::invalid(
-                "mag-field",
+                "mag_field",
                 format!("{:?}", self.mag_field),
                 "must be three finite numbers north,east,down",
             ));

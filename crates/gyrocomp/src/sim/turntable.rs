@@ -11,6 +11,7 @@ use super::sensor::SensorNoise;
 use super::tool::{MagParams, ToolDefaults, ToolParams};
 use super::trajectory;
 use crate::imu::MIN_SAMPLES;
+use crate::spelling::opt;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -54,7 +55,7 @@ pub fn default_noise() -> SensorNoise {
 impl TurntableParams {
     /// Check the parameters are in range.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_range("rate-hz", self.rate_hz, 1.0, 100_000.0)?;
+        check_range("rate_hz", self.rate_hz, 1.0, 100_000.0)?;
         if self.samples < MIN_SAMPLES || self.samples > 100_000_000 {
             return Err(SimError::invalid(
                 "samples",
@@ -62,15 +63,18 @@ impl TurntableParams {
                 &format!("must be in [{MIN_SAMPLES}, 100000000]"),
             ));
         }
-        check_range("table-rate-deg-s", self.table_rate_deg_s, -3600.0, 3600.0)?;
+        check_range("table_rate_deg_s", self.table_rate_deg_s, -3600.0, 3600.0)?;
         if (self.table_rate_deg_s / self.rate_hz).abs() >= 170.0 {
             return Err(SimError::invalid(
-                "table-rate-deg-s",
+                "table_rate_deg_s",
                 self.table_rate_deg_s,
-                "must turn less than 170 deg per sample (raise --rate-hz)",
+                &format!(
+                    "must turn less than 170 deg per sample (raise {})",
+                    opt("rate_hz")
+                ),
             ));
         }
-        check_range("tilt-deg", self.tilt_deg, 0.0, 90.0)?;
+        check_range("tilt_deg", self.tilt_deg, 0.0, 90.0)?;
         self.mag.validate()
     }
 }
@@ -204,7 +208,7 @@ mod tests {
         assert!(simulate(&p, 1)
             .unwrap_err()
             .to_string()
-            .contains("--rate-hz"));
+            .contains("option `rate_hz`"));
         let p = TurntableParams {
             table_rate_deg_s: 6000.0,
             ..Default::default()
@@ -215,6 +219,6 @@ mod tests {
         assert!(simulate(&p, 1)
             .unwrap_err()
             .to_string()
-            .contains("mag-field"));
+            .contains("mag_field"));
     }
 }
