@@ -253,7 +253,7 @@ pub fn calibrate(
         1
     };
     let settings = calibrate_settings(&mut kw, n)?;
-    settings.check().py()?;
+    let settings = settings.check().py()?;
     let logs = crate::log::logs(logs, &mut kw)?;
     kw.finish()?;
     let slice = logs.slice();

@@ -18,8 +18,7 @@ use std::path::Path;
 /// `gyrocomp calibrate`: the library's [`gyrocomp::pipeline::CalibrateSettings`] from the
 /// arguments, run by [`calibrate_with_settings`] (as the Python package runs them).
 pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
-    let settings = a.settings();
-    settings.check()?;
+    let settings = a.settings().check()?;
     check_out(&a.out)?;
     let logs: Vec<ImuLog> = a
         .logs

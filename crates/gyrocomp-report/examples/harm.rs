@@ -12,7 +12,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         args.first().copied().unwrap_or(1),
         args.get(1).copied().unwrap_or(20),
     );
-    let settings = CalibrateSettings::default();
+    let settings = CalibrateSettings::default().check()?;
     if std::env::var("SHOW").is_ok() {
         for seed in first..first + count {
             let d = gyrocomp::sim::classes::draw(seed);

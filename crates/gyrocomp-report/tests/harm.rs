@@ -19,7 +19,9 @@ use gyrocomp_report::experiment::harm::{evaluate_seed, HarmRow};
 
 #[test]
 fn the_defaults_never_harm_a_session_of_the_class() {
-    let settings = CalibrateSettings::default();
+    let settings = CalibrateSettings::default()
+        .check()
+        .expect("the defaults are valid");
     let rows: Vec<HarmRow> = (1..=100)
         .map(|seed| evaluate_seed(seed, &settings).unwrap_or_else(|e| panic!("seed {seed}: {e}")))
         .collect();

@@ -18,7 +18,9 @@ const SESSIONS: u64 = 6;
 
 #[test]
 fn no_fault_harms_silently() {
-    let settings = CalibrateSettings::default();
+    let settings = CalibrateSettings::default()
+        .check()
+        .expect("the defaults are valid");
     let mut silent = Vec::new();
     let mut refused = 0;
     let mut named = 0;

@@ -78,7 +78,9 @@ fn calibration_peak(seconds: f64) -> (usize, usize) {
         ..Default::default()
     };
     PEAK.store(LIVE.load(Ordering::Relaxed), Ordering::Relaxed);
-    let (r, _) = calibrate_with_settings_owned(vec![log], &settings, None).expect("calibration");
+    let (r, _) =
+        calibrate_with_settings_owned(vec![log], &settings.check().expect("checked"), None)
+            .expect("calibration");
     assert!(r.calibration.objective.is_finite());
     (n, PEAK.load(Ordering::Relaxed).saturating_sub(before))
 }

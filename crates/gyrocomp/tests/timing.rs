@@ -60,7 +60,8 @@ fn the_lag_of_every_convention_and_delay_is_found_and_applied() {
         let sim = session(seed, rate, timing, delay_ms);
         let truth = timing.lag_steps() / rate + delay_ms * 1e-3;
         let (fitted, _) =
-            calibrate_with_settings_owned(vec![sim.log.clone()], &eq5_lm(), None).unwrap();
+            calibrate_with_settings_owned(vec![sim.log.clone()], &eq5_lm().check().unwrap(), None)
+                .unwrap();
         let t = fitted.timing.as_ref().expect("eq. 5 reports its timing");
         let fit = t.fit.as_ref().expect("a moving log's lag is fitted");
         let err = (fit.lag_s - truth).abs();
@@ -87,7 +88,9 @@ fn the_lag_of_every_convention_and_delay_is_found_and_applied() {
             gyro_delay_ms: Some(delay_ms),
             ..eq5_lm()
         };
-        let (known, _) = calibrate_with_settings_owned(vec![sim.log.clone()], &told, None).unwrap();
+        let (known, _) =
+            calibrate_with_settings_owned(vec![sim.log.clone()], &told.check().unwrap(), None)
+                .unwrap();
         let (a, b) = (max_dq(&fitted, &sim), max_dq(&known, &sim));
         eprintln!(
             "seed {seed} ({rate} Hz, {}, {delay_ms} ms): lag {:.3} ± {:.3} ms (truth {:.3}); \
@@ -109,7 +112,8 @@ fn the_lag_of_every_convention_and_delay_is_found_and_applied() {
                 ..eq5_lm()
             };
             let (w, _) =
-                calibrate_with_settings_owned(vec![sim.log.clone()], &wrong, None).unwrap();
+                calibrate_with_settings_owned(vec![sim.log.clone()], &wrong.check().unwrap(), None)
+                    .unwrap();
             assert!(
                 w.calibration.objective > 3.0 * fitted.calibration.objective,
                 "seed {seed}: J {:.4} deg with the wrong timing, {:.4} fitted",
@@ -123,8 +127,12 @@ fn the_lag_of_every_convention_and_delay_is_found_and_applied() {
 #[test]
 fn the_pose_objective_keeps_the_declared_timing_and_says_why() {
     let sim = session(37, 100.0, GyroTiming::Trailing, 0.0);
-    let (r, doc) =
-        calibrate_with_settings_owned(vec![sim.log], &CalibrateSettings::default(), None).unwrap();
+    let (r, doc) = calibrate_with_settings_owned(
+        vec![sim.log],
+        &CalibrateSettings::default().check().unwrap(),
+        None,
+    )
+    .unwrap();
     let t = r.timing.as_ref().unwrap();
     assert!(t.fit.is_none() && t.lag_s == 0.0);
     assert!(t.reason.contains("cannot fit one"), "{}", t.reason);
@@ -155,7 +163,8 @@ fn eq5_standard_errors_cover_the_truth_on_every_convention() {
         p.tool.arw_deg_rt_h = Some(0.6);
         p.tool.bias_instability_deg_h = Some(0.0);
         let sim = simulate(&p, seed).unwrap();
-        let (r, _) = calibrate_with_settings_owned(vec![sim.log], &eq5_lm(), None).unwrap();
+        let (r, _) =
+            calibrate_with_settings_owned(vec![sim.log], &eq5_lm().check().unwrap(), None).unwrap();
         let id = &r.calibration.identifiability;
         assert_eq!(id.jackknife_blocks, 16);
         let q = r.calibration.model.to_q();
@@ -190,11 +199,13 @@ fn the_defaults_do_as_well_as_eq5_on_integrating_multiaxis_logs() {
         let sim = session(seed, 100.0, timing, 0.0);
         let (d, _) = calibrate_with_settings_owned(
             vec![sim.log.clone()],
-            &CalibrateSettings::default(),
+            &CalibrateSettings::default().check().unwrap(),
             None,
         )
         .unwrap();
-        let (e, _) = calibrate_with_settings_owned(vec![sim.log.clone()], &eq5_lm(), None).unwrap();
+        let (e, _) =
+            calibrate_with_settings_owned(vec![sim.log.clone()], &eq5_lm().check().unwrap(), None)
+                .unwrap();
         let (a, b) = (max_dq(&d, &sim), max_dq(&e, &sim));
         eprintln!(
             "seed {seed} ({}): max|dq| defaults {a:.2e} ({:?}), eq. 5 LM {b:.2e}",

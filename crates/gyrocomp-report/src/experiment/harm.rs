@@ -6,7 +6,7 @@
 
 use gyrocomp::error::Result;
 use gyrocomp::model::ErrorModel;
-use gyrocomp::pipeline::{calibrate_with_settings_owned, CalibrateSettings};
+use gyrocomp::pipeline::{calibrate_with_settings_owned, CheckedSettings};
 use gyrocomp::sim::classes::{draw, SessionDraw};
 use gyrocomp::sim::handheld::simulate;
 use gyrocomp::sim::inject::Fault;
@@ -62,7 +62,7 @@ pub fn allowed(best: f64) -> f64 {
 
 /// Calibrate the session of `draw` from `settings` on its first
 /// [`CALIBRATED_FRACTION`] and score it on the poses after that.
-pub fn evaluate(d: &SessionDraw, settings: &CalibrateSettings) -> Result<HarmRow> {
+pub fn evaluate(d: &SessionDraw, settings: &CheckedSettings) -> Result<HarmRow> {
     Ok(evaluate_with(d, settings, None)?.0)
 }
 
@@ -79,7 +79,7 @@ pub enum Injected {
 /// poses are scored against the truth, as without it).
 pub fn evaluate_injected(
     d: &SessionDraw,
-    settings: &CalibrateSettings,
+    settings: &CheckedSettings,
     fault: Fault,
 ) -> Result<Injected> {
     match evaluate_with(d, settings, Some(fault)) {
@@ -94,7 +94,7 @@ pub fn evaluate_injected(
 /// [`evaluate`] with an optional fault, and the calibration's warnings.
 fn evaluate_with(
     d: &SessionDraw,
-    settings: &CalibrateSettings,
+    settings: &CheckedSettings,
     fault: Option<Fault>,
 ) -> Result<(HarmRow, Vec<String>)> {
     let sim = simulate(&d.params, d.seed)?;
@@ -196,6 +196,6 @@ pub fn head(d: &SessionDraw) -> Result<(gyrocomp::imu::ImuLog, gyrocomp::sim::Si
 }
 
 /// [`evaluate`] on the session of seed `seed`.
-pub fn evaluate_seed(seed: u64, settings: &CalibrateSettings) -> Result<HarmRow> {
+pub fn evaluate_seed(seed: u64, settings: &CheckedSettings) -> Result<HarmRow> {
     evaluate(&draw(seed), settings)
 }

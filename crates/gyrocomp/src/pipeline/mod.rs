@@ -44,7 +44,9 @@ pub use gravity::{GravityCheck, PLAUSIBLE_P_GAIN};
 pub use options::{GlobalSearch, ObjectiveChoice, ObjectiveKind, PipelineOptions};
 pub use outcome::{LogReport, PoseCheck, RealCalibration};
 pub use params::ParamsFile;
-pub use settings::{CalibrateSettings, GravitySettings, OptimSettings, ReadSettings};
+pub use settings::{
+    CalibrateSettings, CheckedSettings, GravitySettings, OptimSettings, ReadSettings,
+};
 pub use source::{Params, Source};
 
 use crate::calibrate::pose_fit::{q_identifiability, Family};
@@ -131,7 +133,7 @@ pub fn calibrate_owned(
 /// options). A calibration that is not a number (a degenerate log) is an error.
 pub fn calibrate_with_settings(
     logs: &[ImuLog],
-    settings: &CalibrateSettings,
+    settings: &CheckedSettings,
     observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<(RealCalibration, ParamsFile)> {
     calibrate_with_settings_owned(logs.to_vec(), settings, observer)
@@ -141,12 +143,10 @@ pub fn calibrate_with_settings(
 /// once, its samples released once its objective is built).
 pub fn calibrate_with_settings_owned(
     logs: Vec<ImuLog>,
-    settings: &CalibrateSettings,
+    settings: &CheckedSettings,
     observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<(RealCalibration, ParamsFile)> {
-    settings.check()?;
     let opts = settings.pipeline_options(&logs)?;
-    opts.calib.check()?;
     let first = logs.first().map(ImuLog::name).unwrap_or_default();
     let seconds: f64 = logs.iter().map(ImuLog::duration).sum();
     let r = calibrate_owned(logs, &opts, observer)?;

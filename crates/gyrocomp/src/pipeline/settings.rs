@@ -449,8 +449,16 @@ pub fn local_gravity(gravity: Option<f64>, latitude: Option<f64>) -> Result<f64>
 }
 
 impl CalibrateSettings {
-    /// Reject options out of range before any log is read.
-    pub fn check(&self) -> Result<()> {
+    /// These settings, checked: the form a calibration takes ([`CheckedSettings`];
+    /// linfa's `Params -> ValidParams`). Every value within its range, before any log is
+    /// read; the error names the first option out of range.
+    pub fn check(self) -> Result<CheckedSettings> {
+        self.check_ref()?;
+        Ok(CheckedSettings(self))
+    }
+
+    /// [`CalibrateSettings::check`] without taking the settings.
+    pub fn check_ref(&self) -> Result<()> {
         self.optim.check()?;
         self.gravity_objective.check()?;
         if let Some(g) = self.gravity_m_s2 {
@@ -525,6 +533,22 @@ impl CalibrateSettings {
         } else {
             self.optim.budget().max_iters
         }
+    }
+}
+
+/// [`CalibrateSettings`] whose every value has been checked: what
+/// [`super::calibrate_with_settings`] takes, so it checks nothing twice.
+///
+/// Invariant: only [`CalibrateSettings::check`] builds one, and the settings cannot be
+/// changed after (read them through `Deref`; to change one, change a
+/// [`CalibrateSettings`] and check it again).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckedSettings(CalibrateSettings);
+
+impl std::ops::Deref for CheckedSettings {
+    type Target = CalibrateSettings;
+    fn deref(&self) -> &CalibrateSettings {
+        &self.0
     }
 }
 
