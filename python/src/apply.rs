@@ -4,10 +4,10 @@
 use crate::log::{Log, Logs};
 use crate::util::{gravity_settings, source, to_object, Kw, OrPy};
 use gyrocomp::imu::ImuLog;
-use gyrocomp::pipeline::apply::{Applied, ApplyOptions};
-use gyrocomp::pipeline::evaluate::{evaluate_objective, log_span, ObjectiveSettings};
-use gyrocomp::pipeline::ObjectiveChoice;
-use gyrocomp::pipeline::Params;
+use gyrocomp::workflow::apply::{Applied, ApplyOptions};
+use gyrocomp::workflow::evaluate::{evaluate_objective, log_span, ObjectiveSettings};
+use gyrocomp::workflow::ObjectiveChoice;
+use gyrocomp::workflow::Params;
 use gyrocomp::session::ClockMode;
 use gyrocomp::session::ClockOptions;
 use gyrocomp::survey::{compare_at_rest, depth_csv, to_csv, SurveyOptions};
@@ -94,13 +94,13 @@ fn apply_options(kw: &mut Kw<'_>) -> PyResult<ApplyOptions> {
 
 /// The log with the params applied (clock, accel block, rebias), as ``gyrocomp
 /// compensate`` and ``survey`` apply a params file (the library's
-/// [`gyrocomp::pipeline::source::apply_params`], the command line's too).
+/// [`gyrocomp::workflow::source::apply_params`], the command line's too).
 fn applied(
     raw: &ImuLog,
     params: Option<&Params>,
     opts: &ApplyOptions,
 ) -> gyrocomp::Result<Applied> {
-    gyrocomp::pipeline::source::apply_params(raw.clone(), params, opts)
+    gyrocomp::workflow::source::apply_params(raw.clone(), params, opts)
 }
 
 /// A compensated log: what ``gyrocomp compensate`` writes, and what it did.
@@ -255,7 +255,7 @@ pub fn survey<'py>(
     let logs = one_log(log, &mut kw)?;
     kw.finish()?;
     // the command line's checks and messages
-    let sopts = gyrocomp::pipeline::stations::survey_options(
+    let sopts = gyrocomp::workflow::stations::survey_options(
         every,
         accel_window,
         align_window,
@@ -271,7 +271,7 @@ pub fn survey<'py>(
                 "notes": ap.notes, "warnings": ap.warnings,
             });
             if let Some(m) = every_m {
-                let st = gyrocomp::pipeline::stations::depth_survey(&ap.log, &ap.model, &sopts, m)?;
+                let st = gyrocomp::workflow::stations::depth_survey(&ap.log, &ap.model, &sopts, m)?;
                 let l = &st[st.len() - 1];
                 doc["every_m"] = serde_json::json!(m);
                 doc["last"] = serde_json::json!({ "md_m": l.md_m, "raw": l.raw_pos,
@@ -282,7 +282,7 @@ pub fn survey<'py>(
             doc["every_s"] = serde_json::json!(every);
             doc["gyro_vs_accel_at_rest"] = serde_json::json!(compare_at_rest(&st));
             if let Some(p) = &truth {
-                let tr = gyrocomp::pipeline::truth::TrueInclination::read(p)?;
+                let tr = gyrocomp::workflow::truth::TrueInclination::read(p)?;
                 doc["truth"] =
                     serde_json::to_value(tr.compare(&st, ap.log.t[0])?).unwrap_or_default();
             }
@@ -325,7 +325,7 @@ pub fn allan<'py>(
             } else {
                 log
             };
-            gyrocomp::pipeline::threads::with_threads(threads, || gyrocomp::noise::analyse(log))
+            gyrocomp::workflow::threads::with_threads(threads, || gyrocomp::noise::analyse(log))
         })
         .py()?;
     let doc = serde_json::to_value(&report)

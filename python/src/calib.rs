@@ -1,7 +1,7 @@
 //! `gyrocomp.calibrate` and its result, `gyrocomp.Calibration`.
 
 use crate::util::{calibrate_settings, to_object, Kw, OrPy};
-use gyrocomp::pipeline::{calibrate_with_settings, params_text, RealCalibration};
+use gyrocomp::workflow::{calibrate_with_settings, params_text, RealCalibration};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -259,7 +259,7 @@ pub fn calibrate(
     let slice = logs.slice();
     let (real, file) = py
         .detach(|| {
-            gyrocomp::pipeline::threads::with_threads(settings.optim.threads, || {
+            gyrocomp::workflow::threads::with_threads(settings.optim.threads, || {
                 calibrate_with_settings(slice, &settings, None)
             })
             .and_then(|r| r)
@@ -275,8 +275,8 @@ pub fn calibrate(
 #[pyfunction]
 pub fn calibrate_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     use crate::util::choice_name;
-    let s = gyrocomp::pipeline::CalibrateSettings::default();
-    let r = gyrocomp::pipeline::ReadSettings::default();
+    let s = gyrocomp::workflow::CalibrateSettings::default();
+    let r = gyrocomp::workflow::ReadSettings::default();
     let (g, o) = (&s.gravity_objective, &s.optim);
     let d = PyDict::new(py);
     let clock = choice_name(&s.clock);

@@ -3,7 +3,7 @@
 //!
 //! Every function takes the command line's options under the same names (underscores
 //! for dashes) and builds them into the library's settings the way the command line does
-//! (`gyrocomp::pipeline::CalibrateSettings`, `ReadSettings`, ...), so a calibration from
+//! (`gyrocomp::workflow::CalibrateSettings`, `ReadSettings`, ...), so a calibration from
 //! Python equals the command line's params.json bit for bit. Errors are the library's,
 //! with its messages: bad input `ValueError`, files `OSError`, internal `RuntimeError`.
 //! The GIL is released while the core works.

@@ -4,7 +4,7 @@
 
 use crate::log::Log;
 use crate::util::{source, to_json, to_object, OrPy};
-use gyrocomp::pipeline::Source;
+use gyrocomp::workflow::Source;
 use gyrocomp::sim::scenario::{options_of, scenario_with, OptionError};
 use gyrocomp::sim::{Sensor, SimOutput};
 use gyrocomp::Error;

@@ -2,7 +2,7 @@
 //! the library's choices parsed by their names (the library's own tables, which the
 //! command line reads too).
 
-use gyrocomp::pipeline::{CalibrateSettings, Params, Source};
+use gyrocomp::workflow::{CalibrateSettings, Params, Source};
 use gyrocomp::Choice;
 use gyrocomp::{Error, Kind};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
@@ -264,9 +264,9 @@ pub fn calibrate_settings(kw: &mut Kw<'_>, n_logs: usize) -> PyResult<CalibrateS
 }
 
 /// Eq. 5's settings from keyword options.
-pub fn gravity_settings(kw: &mut Kw<'_>) -> PyResult<gyrocomp::pipeline::GravitySettings> {
-    let d = gyrocomp::pipeline::GravitySettings::default();
-    Ok(gyrocomp::pipeline::GravitySettings {
+pub fn gravity_settings(kw: &mut Kw<'_>) -> PyResult<gyrocomp::workflow::GravitySettings> {
+    let d = gyrocomp::workflow::GravitySettings::default();
+    Ok(gyrocomp::workflow::GravitySettings {
         epoch_every: kw.get("epoch_every")?.or(d.epoch_every),
         accel_window_s: kw.or("accel_window", d.accel_window_s)?,
         static_only: kw.or("static_only", d.static_only)?,
@@ -279,9 +279,9 @@ pub fn gravity_settings(kw: &mut Kw<'_>) -> PyResult<gyrocomp::pipeline::Gravity
 }
 
 /// The optimisers' settings from keyword options.
-pub fn optim_settings(kw: &mut Kw<'_>) -> PyResult<gyrocomp::pipeline::OptimSettings> {
-    let d = gyrocomp::pipeline::OptimSettings::default();
-    Ok(gyrocomp::pipeline::OptimSettings {
+pub fn optim_settings(kw: &mut Kw<'_>) -> PyResult<gyrocomp::workflow::OptimSettings> {
+    let d = gyrocomp::workflow::OptimSettings::default();
+    Ok(gyrocomp::workflow::OptimSettings {
         pop: kw.or("pop", d.pop)?,
         iters: kw.get("iters")?.or(d.iters),
         max_evals: kw.get("max_evals")?.or(d.max_evals),
@@ -301,9 +301,9 @@ pub fn optim_settings(kw: &mut Kw<'_>) -> PyResult<gyrocomp::pipeline::OptimSett
 }
 
 /// How to read a log file, from keyword options.
-pub fn read_settings(kw: &mut Kw<'_>) -> PyResult<gyrocomp::pipeline::ReadSettings> {
-    let d = gyrocomp::pipeline::ReadSettings::default();
-    Ok(gyrocomp::pipeline::ReadSettings {
+pub fn read_settings(kw: &mut Kw<'_>) -> PyResult<gyrocomp::workflow::ReadSettings> {
+    let d = gyrocomp::workflow::ReadSettings::default();
+    Ok(gyrocomp::workflow::ReadSettings {
         gyro_unit: kw.choice("gyro_unit", d.gyro_unit)?,
         accel_unit: kw.choice("accel_unit", d.accel_unit)?,
         rate_hz: kw.get("rate_hz")?.or(d.rate_hz),

@@ -7,12 +7,12 @@ use gyrocomp::calibrate::{Bounds, CalibOptions, ImoaReference, LmMode, MethodKin
 use gyrocomp::imu::{AccelUnit, GyroTiming, GyroUnit, ReadOptions};
 use gyrocomp::objective::{Aggregate, ObjectiveOptions};
 use gyrocomp::optim::{Eq6Form, Termination};
-use gyrocomp::pipeline::settings::local_gravity;
-use gyrocomp::pipeline::{
+use gyrocomp::session::{ClockMode, ClockOptions};
+use gyrocomp::workflow::settings::local_gravity;
+use gyrocomp::workflow::{
     CalibrateSettings, GlobalSearch, GravitySettings, ObjectiveChoice, OptimSettings, ReadSettings,
     Source,
 };
-use gyrocomp::session::{ClockMode, ClockOptions};
 use gyrocomp_report::experiment::settings::Settings;
 use std::path::PathBuf;
 

@@ -8,14 +8,14 @@ use super::progress::Progress;
 use gyrocomp::error::{Error, Result};
 use gyrocomp::fsio::write_atomic;
 use gyrocomp::imu::ImuLog;
-use gyrocomp::pipeline::prep::prepare_log;
-use gyrocomp::pipeline::{
+use gyrocomp::session::{read_sections, PrepareOptions};
+use gyrocomp::workflow::prep::prepare_log;
+use gyrocomp::workflow::{
     calibrate_with_settings_owned, params_text, ParamsFile, PipelineOptions, RealCalibration,
 };
-use gyrocomp::session::{read_sections, PrepareOptions};
 use std::path::Path;
 
-/// `gyrocomp calibrate`: the library's [`gyrocomp::pipeline::CalibrateSettings`] from the
+/// `gyrocomp calibrate`: the library's [`gyrocomp::workflow::CalibrateSettings`] from the
 /// arguments, run by [`calibrate_with_settings`] (as the Python package runs them).
 pub fn calibrate_cmd(a: CalibrateCmd) -> Result<()> {
     let settings = a.settings().check()?;
@@ -105,7 +105,7 @@ impl NormTrace {
     }
 
     /// The figure: both norms over time with the static poses shaded.
-    fn figure(&self, report: &gyrocomp::pipeline::LogReport) -> gyrocomp_report::figure::Figure {
+    fn figure(&self, report: &gyrocomp::workflow::LogReport) -> gyrocomp_report::figure::Figure {
         use gyrocomp_report::figure::{Figure, Panel, Series};
         let at = |k: usize| self.sample_times.get(k).copied().unwrap_or(f64::NAN);
         let spans: Vec<(f64, f64, String)> = report

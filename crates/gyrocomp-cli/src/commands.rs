@@ -7,13 +7,13 @@ use gyrocomp::error::{Error, Result};
 use gyrocomp::fsio::write_atomic;
 use gyrocomp::imu::ImuLog;
 use gyrocomp::model::ErrorModel;
-use gyrocomp::pipeline::apply::{load_accel, ApplyOptions};
-use gyrocomp::pipeline::evaluate::{evaluate_objective, log_span, ObjectiveSettings};
-use gyrocomp::pipeline::files::{compensate_file, survey_file, Compensated, FileRequest};
-use gyrocomp::pipeline::truth::TrueInclination;
-use gyrocomp::pipeline::{Params, ParamsFile, Source};
 use gyrocomp::sim::{Scenario, Sensor};
 use gyrocomp::survey::SurveyOptions;
+use gyrocomp::workflow::apply::{load_accel, ApplyOptions};
+use gyrocomp::workflow::evaluate::{evaluate_objective, log_span, ObjectiveSettings};
+use gyrocomp::workflow::files::{compensate_file, survey_file, Compensated, FileRequest};
+use gyrocomp::workflow::truth::TrueInclination;
+use gyrocomp::workflow::{Params, ParamsFile, Source};
 use gyrocomp_report::experiment::common::Meta;
 use gyrocomp_report::experiment::runs::Tracker;
 use gyrocomp_report::experiment::{bench, demo, drilling, real, turntable};
@@ -138,7 +138,7 @@ fn compensate(a: CompensateCmd) -> Result<()> {
 }
 
 fn survey_cmd(a: SurveyCmd) -> Result<()> {
-    let opts = gyrocomp::pipeline::stations::survey_options(
+    let opts = gyrocomp::workflow::stations::survey_options(
         a.every,
         a.accel_window,
         a.align_window,
@@ -213,7 +213,7 @@ fn depth_survey(
     opts: &SurveyOptions,
     every_m: f64,
 ) -> Result<()> {
-    let st = gyrocomp::pipeline::stations::depth_survey(log, model, opts, every_m)?;
+    let st = gyrocomp::workflow::stations::depth_survey(log, model, opts, every_m)?;
     write_atomic(&a.out, gyrocomp::survey::depth_csv(&st).as_bytes())
         .map_err(|e| Error::io(&a.out, "cannot write", e))?;
     let (f, l) = (&st[0], &st[st.len() - 1]);
@@ -463,7 +463,7 @@ fn demo_cmd(a: DemoCmd) -> Result<()> {
 
 /// `gyrocomp bench`.
 fn bench_cmd(a: BenchCmd) -> Result<()> {
-    use gyrocomp::pipeline::limits::{self, within};
+    use gyrocomp::workflow::limits::{self, within};
     within("--pop", a.pop as f64, limits::POP, "")?;
     within("--iters", a.iters as f64, limits::ITERS, "")?;
     if let Some(t) = a.threads {

@@ -22,9 +22,9 @@ pub fn load_model(p: Option<&Path>) -> Result<ErrorModel> {
 }
 
 /// Run `f` on a worker of a rayon pool of `threads` workers (default: one per core); see
-/// [`gyrocomp::pipeline::threads::with_threads`].
+/// [`gyrocomp::workflow::threads::with_threads`].
 pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
-    gyrocomp::pipeline::threads::with_threads(threads, f)
+    gyrocomp::workflow::threads::with_threads(threads, f)
 }
 
 /// Fail now, before any work, if `out` cannot be written.

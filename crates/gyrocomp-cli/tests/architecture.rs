@@ -40,7 +40,7 @@ const CORE_ORDER: &[&str] = &[
     "interop",
     "sim",
     "error",
-    "pipeline",
+    "workflow",
 ];
 
 /// The crates of the workspace, bottom first.

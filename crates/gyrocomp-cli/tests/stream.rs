@@ -1,15 +1,15 @@
 //! Logs of any length: `compensate` and `survey` stream a log longer than
-//! `pipeline::stream::WHOLE_LIMIT` samples in two passes. What a user relies on: the
+//! `workflow::stream::WHOLE_LIMIT` samples in two passes. What a user relies on: the
 //! streamed result is the whole-log result (the same compensated samples to the bit, the
 //! same stations, times on the fitted clock to a fraction of the jitter), and bad rows
 //! far into the file are still errors with their line and column, with nothing written.
 
 use gyrocomp::imu::{read_csv, ImuLog, ReadOptions};
 use gyrocomp::model::ErrorModel;
-use gyrocomp::pipeline::apply::{apply_calibration, Applied, ApplyOptions};
-use gyrocomp::pipeline::stream::WHOLE_LIMIT;
 use gyrocomp::session::AccelModel;
 use gyrocomp::survey::{survey, SurveyOptions};
+use gyrocomp::workflow::apply::{apply_calibration, Applied, ApplyOptions};
+use gyrocomp::workflow::stream::WHOLE_LIMIT;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;

@@ -1,7 +1,7 @@
 //! Do no harm over drawn sessions: `cargo run --release --example harm -- FIRST COUNT`.
 use gyrocomp_report::experiment::harm::evaluate_seed;
 
-use gyrocomp::pipeline::CalibrateSettings;
+use gyrocomp::workflow::CalibrateSettings;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<u64> = std::env::args()
@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let d = gyrocomp::sim::classes::draw(seed);
             let (head, _) = gyrocomp_report::experiment::harm::head(&d)?;
             let (r, _) =
-                gyrocomp::pipeline::calibrate_with_settings_owned(vec![head], &settings, None)?;
+                gyrocomp::workflow::calibrate_with_settings_owned(vec![head], &settings, None)?;
             for line in gyrocomp_report::summary::real_lines(&r, "head") {
                 eprintln!("{line}");
             }

@@ -4,9 +4,9 @@
 
 use gyrocomp::calibrate::pose_fit::Family;
 use gyrocomp::calibrate::Calibration;
-use gyrocomp::pipeline::gravity::Written;
-use gyrocomp::pipeline::pose_path::PoseRun;
-use gyrocomp::pipeline::{LogReport, ObjectiveKind, RealCalibration};
+use gyrocomp::workflow::gravity::Written;
+use gyrocomp::workflow::pose_path::PoseRun;
+use gyrocomp::workflow::{LogReport, ObjectiveKind, RealCalibration};
 
 /// A calibration's summary, a line each, with the identifiability warning (a line that
 /// begins `warning:`).
@@ -229,7 +229,7 @@ fn log_lines(out: &mut Vec<String>, l: &LogReport) {
         ));
     }
     if let (Some(raw), Some(cal)) = (&l.raw, &l.calibrated) {
-        let turns = |p: &gyrocomp::pipeline::PoseCheck| {
+        let turns = |p: &gyrocomp::workflow::PoseCheck| {
             p.worst_turn_error_pct
                 .map(|v| format!(", worst known turn {v:.3} % off"))
                 .unwrap_or_default()

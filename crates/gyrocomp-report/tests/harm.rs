@@ -14,7 +14,7 @@
 //! calibration's later-pose RMS is on geometric average below a third of the better
 //! baseline's (measured while building this: about a tenth).
 
-use gyrocomp::pipeline::CalibrateSettings;
+use gyrocomp::workflow::CalibrateSettings;
 use gyrocomp_report::experiment::harm::{evaluate_seed, HarmRow};
 
 #[test]

@@ -8,9 +8,9 @@
 //! bias-only correction (beyond the harness' tolerance and noise) unless a warning names
 //! the fault; a refusal names it too; and nothing panics.
 
-use gyrocomp::pipeline::CalibrateSettings;
 use gyrocomp::sim::classes::draw;
 use gyrocomp::sim::inject::Fault;
+use gyrocomp::workflow::CalibrateSettings;
 use gyrocomp_report::experiment::harm::{evaluate_injected, Injected};
 
 /// Sessions per fault (seeds 201..: not the harm test's 1..=100).

@@ -78,9 +78,9 @@ mod tests {
         use crate::imu::{AccelUnit, GyroTiming, GyroUnit};
         use crate::objective::Aggregate;
         use crate::optim::Eq6Form;
-        use crate::pipeline::{GlobalSearch, ObjectiveChoice};
         use crate::session::ClockMode;
         use crate::sim::Grade;
+        use crate::workflow::{GlobalSearch, ObjectiveChoice};
         round::<GyroUnit>();
         round::<AccelUnit>();
         round::<GyroTiming>();

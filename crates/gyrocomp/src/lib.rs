@@ -19,7 +19,7 @@
 //! `choice`, `spelling`, `dual`, `stats`, `fsio`, `optim` (no gyro knowledge) / `imu` / `model` /
 //! `attitude` / `session` / `objective` / `calibrate` / `wellpath` / `survey` /
 //! `noise` / `interop` / `sim` / `error` (the one error type, on top of the core
-//! because it gathers every module's error) / `pipeline`.
+//! because it gathers every module's error) / `workflow`.
 //!
 //! Inside a folder module, `mod.rs` is the top: its children import each other in the
 //! order its docs list them and never import `mod.rs`. `crates/gyrocomp-cli/tests/architecture.rs` reads
@@ -61,13 +61,13 @@ pub mod model;
 pub mod noise;
 pub mod objective;
 pub mod optim;
-pub mod pipeline;
 pub mod session;
 pub mod sim;
 pub mod spelling;
 pub mod stats;
 pub mod survey;
 pub mod wellpath;
+pub mod workflow;
 
 pub use choice::Choice;
 pub use error::{Error, Kind, Result};

@@ -12,8 +12,8 @@ use gyrocomp::error::Kind;
 use gyrocomp::imu::{read_csv_str, ImuLog, ReadOptions};
 use gyrocomp::model::ErrorModel;
 use gyrocomp::objective::{Objective, ObjectiveOptions};
-use gyrocomp::pipeline::{calibrate_logs, PipelineOptions};
 use gyrocomp::survey::{survey, SurveyOptions};
+use gyrocomp::workflow::{calibrate_logs, PipelineOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

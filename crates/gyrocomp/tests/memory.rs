@@ -9,8 +9,8 @@
 //! evaluations and the identifiability's normal equations (what LM steps from).
 
 use gyrocomp::calibrate::MethodKind;
-use gyrocomp::pipeline::{calibrate_with_settings_owned, CalibrateSettings, ObjectiveChoice};
 use gyrocomp::sim::drilling::{simulate, DrillingParams};
+use gyrocomp::workflow::{calibrate_with_settings_owned, CalibrateSettings, ObjectiveChoice};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -69,7 +69,7 @@ fn calibration_peak(seconds: f64) -> (usize, usize) {
     let settings = CalibrateSettings {
         objective: ObjectiveChoice::Gravity,
         method: MethodKind::Pso,
-        optim: gyrocomp::pipeline::OptimSettings {
+        optim: gyrocomp::workflow::OptimSettings {
             iters: Some(2),
             pop: 8,
             threads: Some(1),

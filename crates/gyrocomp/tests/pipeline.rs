@@ -15,12 +15,12 @@ use gyrocomp::calibrate::pose_fit::Family;
 use gyrocomp::imu::{read_csv, GyroUnit, ImuLog, ReadOptions};
 use gyrocomp::model::ErrorModel;
 use gyrocomp::objective::{Objective, PoseOptions};
-use gyrocomp::pipeline::apply::{apply_calibration, ApplyOptions};
-use gyrocomp::pipeline::prep::prepare_log;
-use gyrocomp::pipeline::{calibrate_logs, pose_check, ObjectiveKind, PipelineOptions};
 use gyrocomp::session::read_sections;
 use gyrocomp::sim::handheld::{simulate, HandheldParams};
 use gyrocomp::sim::SimOutput;
+use gyrocomp::workflow::apply::{apply_calibration, ApplyOptions};
+use gyrocomp::workflow::prep::prepare_log;
+use gyrocomp::workflow::{calibrate_logs, pose_check, ObjectiveKind, PipelineOptions};
 use std::path::Path;
 
 fn ferraris() -> (ImuLog, PipelineOptions) {

@@ -12,11 +12,11 @@
 
 use gyrocomp::calibrate::MethodKind;
 use gyrocomp::imu::GyroTiming;
-use gyrocomp::pipeline::{
-    calibrate_with_settings_owned, CalibrateSettings, ObjectiveChoice, RealCalibration,
-};
 use gyrocomp::sim::multiaxis::{simulate, MultiaxisParams};
 use gyrocomp::sim::output::SimOutput;
+use gyrocomp::workflow::{
+    calibrate_with_settings_owned, CalibrateSettings, ObjectiveChoice, RealCalibration,
+};
 
 fn eq5_lm() -> CalibrateSettings {
     CalibrateSettings {

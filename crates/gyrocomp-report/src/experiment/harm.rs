@@ -6,11 +6,11 @@
 
 use gyrocomp::error::Result;
 use gyrocomp::model::ErrorModel;
-use gyrocomp::pipeline::{calibrate_with_settings_owned, CheckedSettings};
 use gyrocomp::sim::classes::{draw, SessionDraw};
 use gyrocomp::sim::handheld::simulate;
 use gyrocomp::sim::inject::Fault;
 use gyrocomp::sim::score::{score, static_bias, PoseScore};
+use gyrocomp::workflow::{calibrate_with_settings_owned, CheckedSettings};
 use serde::Serialize;
 
 /// The fraction of a session (of its duration) the calibration sees.

@@ -5,7 +5,7 @@
 //! Everything the log needs before a gyro fit comes from the library: its sections are
 //! read by [`gyrocomp::session::read_sections`], its accelerometer is calibrated from the
 //! six static poses by [`gyrocomp::session::prepare`], and the headline row is what
-//! `gyrocomp calibrate` does with its defaults ([`gyrocomp::pipeline::calibrate_logs`]).
+//! `gyrocomp calibrate` does with its defaults ([`gyrocomp::workflow::calibrate_logs`]).
 //! The paper's eq. 5 with LM and IMOA, on the raw and on the calibrated accelerometer,
 //! is the comparison.
 //!
@@ -27,9 +27,9 @@ use gyrocomp::error::{Error, Result, ResultExt};
 use gyrocomp::imu::{read_csv, AccelUnit, GyroUnit, ImuLog, ReadOptions};
 use gyrocomp::model::ErrorModel;
 use gyrocomp::objective::{Objective, ObjectiveOptions};
-use gyrocomp::pipeline::{calibrate_logs, PipelineOptions, RealCalibration};
 use gyrocomp::session::{prepare, read_sections, AccelFit, PrepareOptions, Prepared, Section};
 use gyrocomp::stats::{summary, Summary};
+use gyrocomp::workflow::{calibrate_logs, PipelineOptions, RealCalibration};
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -140,7 +140,7 @@ pub struct Variant {
 pub enum RowSource {
     /// The raw gyro (no compensation).
     Raw,
-    /// `gyrocomp calibrate` with its defaults ([`gyrocomp::pipeline::calibrate_logs`]).
+    /// `gyrocomp calibrate` with its defaults ([`gyrocomp::workflow::calibrate_logs`]).
     Pipeline,
     /// A method's best run on an eq. 5 variant.
     Variant {

@@ -12,7 +12,7 @@ use crate::{self as report, Figure, Table};
 use gyrocomp::calibrate::MethodKind;
 use gyrocomp::error::Result;
 use gyrocomp::model::ErrorModel;
-use gyrocomp::pipeline::check::SelfCheck;
+use gyrocomp::workflow::check::SelfCheck;
 use std::fmt::Write;
 use std::path::Path;
 
@@ -262,7 +262,7 @@ fn summary(o: &Outcome, meta: &Meta) -> serde_json::Value {
                     "seed": c.seed, "objective_deg": c.objective.to_degrees(),
                     "evaluations": c.evaluations, "elapsed_s": c.elapsed_s,
                 })).collect::<Vec<_>>(),
-                "params": gyrocomp::pipeline::ParamsFile::of_calibration(c).to_value(),
+                "params": gyrocomp::workflow::ParamsFile::of_calibration(c).to_value(),
             }));
         }
     }
@@ -275,7 +275,7 @@ fn summary(o: &Outcome, meta: &Meta) -> serde_json::Value {
         "sections": o.sections,
         "accel_fit": o.accel,
         "prepare_warnings": o.prepare_warnings,
-        "pipeline": gyrocomp::pipeline::ParamsFile::of_real(&o.pipeline).to_value(),
+        "pipeline": gyrocomp::workflow::ParamsFile::of_real(&o.pipeline).to_value(),
         "settings": o.config.settings.to_json(),
         "objectives": o.variants.iter().map(|v| serde_json::json!({
             "variant": v.name, "epochs": v.epochs, "objective_raw_deg": v.objective_raw_deg})).collect::<Vec<_>>(),
@@ -354,7 +354,7 @@ fn pipeline_section(o: &Outcome) -> String {
     let mut s = format!(
         "### `gyrocomp calibrate` with its defaults\n\n\
          What `gyrocomp calibrate --sections sections.json` does on this log with every other \
-         option at its default (`pipeline::calibrate_logs`, `PipelineOptions::default()` with \
+         option at its default (`workflow::calibrate_logs`, `PipelineOptions::default()` with \
          the sections): the session step (clock, statics, the accelerometer fit described \
          below), then the objective the log supports.\n\n\
          - Objective: {}.\n",

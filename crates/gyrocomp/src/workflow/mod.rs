@@ -1,6 +1,12 @@
-//! Calibrating real logs from their defaults: what `gyrocomp calibrate` runs.
+//! The library's front door: the work a user asks for, from settings to results and
+//! files, which the command line and the Python package both call and only print or
+//! wrap. Calibrate logs from their defaults ([`calibrate_with_settings`], what
+//! `gyrocomp calibrate` runs), evaluate J ([`evaluate`]), apply a params.json to a log
+//! file, read whole or streamed as it needs ([`files`]), survey it, also against a known
+//! inclination ([`truth`]), with the settings checked once ([`settings`]) and
+//! params.json typed ([`params`]).
 //!
-//! Each log is prepared ([`crate::session`]: the clock fitted when its time stamps
+//! Calibrating: each log is prepared ([`crate::session`]: the clock fitted when its time stamps
 //! jitter, the static poses found, the accelerometer calibrated from them), then the
 //! logs get the objective they can support ([`prep::choose_objective`]): the
 //! pose-to-pose objective when they rest in enough static poses ([`pose_path`]: one P
