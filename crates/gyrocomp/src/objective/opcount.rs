@@ -1,7 +1,7 @@
 //! The kernel's arithmetic, counted: a one-lane [`Lanes`] type that tallies every
 //! operation it performs, run through the same generic kernel as the registers. What
 //! `gyrocomp bench` divides by a machine's floating-point throughput to state the
-//! kernel's limit there ([`crate::experiment::machine`]).
+//! kernel's limit there (`gyrocomp_report::experiment::machine`).
 
 use super::epochs::Track;
 use super::simd::Lanes;

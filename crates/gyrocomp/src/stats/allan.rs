@@ -139,7 +139,7 @@ impl NoiseTerms {
     }
 
     /// Term `j`'s share of `σ²(τ)` (0 quantisation, 1 white, 2 flicker, 3 random walk;
-    /// 0 when not determined): its coefficient squared times [`basis`] `j`.
+    /// 0 when not determined): its coefficient squared times `basis` `j`.
     pub fn component(&self, j: usize, tau: f64) -> f64 {
         let terms = [
             self.quantisation,

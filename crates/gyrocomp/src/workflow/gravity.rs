@@ -570,7 +570,7 @@ fn choose_lag(
 
 /// The paper's objective on the prepared log, with the held-out check (module docs):
 /// the calibration, the check, the warnings it leaves, and the gyro timing applied
-/// ([`choose_lag`]).
+/// (`choose_lag`).
 pub fn gravity_calibration(
     log: &mut PreparedLog,
     opts: &PipelineOptions,

@@ -44,7 +44,7 @@ crate::choice::choices!(GlobalSearch {
     Always => "always", "the method as asked, without LM from the start first";
 });
 
-/// What a calibration takes the gyro's timing to be ([`crate::imu::timing`]).
+/// What a calibration takes the gyro's timing to be ([`crate::imu::GyroLag`]).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct TimingChoice {
     /// The sample's interval convention (`--gyro-timing`).

@@ -8,11 +8,11 @@
 //!    as the whole-log reader checks it, then the whole-log checks at the end) and
 //!    analyses its clock in segments ([`crate::session::segments`]); `survey` also
 //!    measures the rest test's noise floor from the chunks' blocks
-//!    ([`crate::session::statics::FloorTally`]).
+//!    ([`crate::session::rest::RestTally`]).
 //! 2. **Pass 2** reads it again and, chunk by chunk, puts the samples on the decided
 //!    clock ([`crate::session::Numbering`]), applies the accelerometer block, re-times the
 //!    gyro by the params file's timing (each chunk held until the next arrives, so that
-//!    its last samples see the next one's first: [`Retimer`]), then compensates and
+//!    its last samples see the next one's first: `Retimer`), then compensates and
 //!    writes the rows (`compensate`) or propagates the attitude and takes the stations
 //!    (`survey`, [`crate::survey::StreamSurvey`]).
 //!
