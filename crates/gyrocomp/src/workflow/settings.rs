@@ -1,12 +1,14 @@
 //! What a user asks `gyrocomp calibrate` for, as plain structs whose `Default` is the
 //! command line's defaults: the command line fills them from its arguments, the Python
-//! package from its keywords, and both turn them into the pipeline's options here, so
+//! package from its keywords, and both turn them into the workflow's options here, so
 //! that the same request gives the same options and the same params.json bit for bit.
 //!
 //! [`ReadSettings`] (how a log file is read), [`GravitySettings`] (eq. 5's options),
 //! [`OptimSettings`] (the optimisers'), [`CalibrateSettings`] (all of `calibrate`'s).
-//! Messages name the command-line options (`--max-time-s`); the Python keywords are the
-//! same names with underscores.
+//! Messages name an option in the library's spelling ([`crate::spelling::opt`]:
+//! option `max_time_s`), which is its Python keyword; the command line respells it as its
+//! flag (`--max-time-s`). A field whose name carries a unit the option leaves out
+//! (`accel_window_s` for `accel_window`) says so in its doc.
 
 use super::apply::accel_block;
 use super::limits::{self, within};
@@ -139,19 +141,19 @@ impl ReadSettings {
 pub struct GravitySettings {
     /// A reference epoch every N samples (`None`: 10 Hz).
     pub epoch_every: Option<usize>,
-    /// Moving-average window of the accelerometer, s; 0 = off.
+    /// Moving-average window of the accelerometer, s; 0 = off (option `accel_window`).
     pub accel_window_s: f64,
     /// Only quasi-static epochs.
     pub static_only: bool,
     /// Mean or RMS of the epoch angles.
     pub aggregate: Aggregate,
-    /// Initial alignment window, s.
+    /// Initial alignment window, s (option `align_window`).
     pub align_window_s: f64,
     /// Ignore the magnetometer for the initial heading.
     pub no_mag: bool,
-    /// Latitude for the Earth rate, deg (`None`: off).
+    /// Latitude for the Earth rate, deg (`None`: off; option `latitude`).
     pub latitude_deg: Option<f64>,
-    /// LM's residual floor, deg; 0 = equal weights.
+    /// LM's residual floor, deg; 0 = equal weights (option `residual_floor`).
     pub residual_floor_deg: f64,
 }
 
@@ -258,7 +260,7 @@ pub struct OptimSettings {
     pub threads: Option<usize>,
     /// Half-width of the box on each P entry.
     pub p_half_width: f64,
-    /// Half-width of the box on each bias, deg/s.
+    /// Half-width of the box on each bias, deg/s (option `bias_half_width`).
     pub bias_half_width_deg_s: f64,
     /// How LM avoids unidentifiable directions.
     pub lm_mode: LmMode,
@@ -270,7 +272,8 @@ pub struct OptimSettings {
     pub imoa_reference: ImoaReference,
     /// IMOA's eq. 6.
     pub eq6: Eq6Form,
-    /// The identifiability's standard-error limit (a fraction of the box half-width).
+    /// The identifiability's standard-error limit (a fraction of the box half-width;
+    /// option `ident_se`).
     pub ident_threshold: f64,
     /// Hand batches to rayon instead of a team of threads.
     pub no_team: bool,
