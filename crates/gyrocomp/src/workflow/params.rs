@@ -13,7 +13,8 @@
 //! files had when they were built as JSON maps), so a file's bytes did not change when it
 //! became typed. The blocks written for people and other tools (the identifiability, the
 //! history, the self-check, the logs' reports) are JSON values: gyrocomp writes them and
-//! never reads them back.
+//! never reads them back. Those it reads back are typed: the model, `accel`,
+//! `gyro_timing` ([`super::timing::TimingReport`]) and `objective`.
 //!
 //! Adding a field: declare it here (with `default` and `skip_serializing_if` when a
 //! document may lack it) and fill it where a calibration is turned into a file, here too
@@ -88,8 +89,12 @@ pub struct ParamsFile {
     pub format_version: u32,
     /// The gyro's timing: the convention and the delay the calibration applied and found
     /// (`compensate` and `survey` apply its `convention` and `delay_s`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub gyro_timing: Option<Value>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "sorted"
+    )]
+    pub gyro_timing: Option<super::timing::TimingReport>,
     /// Eq. 5's held-out check and what it wrote.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub held_out: Option<Value>,
@@ -284,7 +289,7 @@ impl ParamsFile {
             }),
             biases_rad_s: poses.map(|p| p.fit.model.biases.clone()),
             held_out: r.gravity_check.as_ref().map(block),
-            gyro_timing: r.timing.as_ref().map(block),
+            gyro_timing: r.timing.clone(),
             warnings: r.warnings.clone(),
             ..ParamsFile::of_calibration(&r.calibration)
         }
@@ -363,7 +368,7 @@ impl ParamsFile {
         let at = |v: &[f64], k: usize| v.get(k).copied().unwrap_or(f64::NAN);
         Ok(ParamsFile {
             accel: accel_block(doc, name)?,
-            gyro_timing: doc.get("gyro_timing").filter(|b| !b.is_null()).cloned(),
+            gyro_timing: timing_block(doc.get("gyro_timing"), name)?,
             initial_attitude_offset_deg: (!pair.is_empty()).then(|| [at(&pair, 0), at(&pair, 1)]),
             reference_offset_mg: (!triple.is_empty())
                 .then(|| [at(&triple, 0), at(&triple, 1), at(&triple, 2)]),
@@ -372,6 +377,24 @@ impl ParamsFile {
                 .and_then(|o| serde_json::from_value(o.clone()).ok()),
             ..ParamsFile::of_model(&model)
         })
+    }
+
+    /// The gyro timing it declares (gyrocomp's own when absent: a file written before the
+    /// block existed, or by hand), its delay checked to be a gyro's.
+    pub fn timing(&self, name: &str) -> Result<crate::imu::GyroLag> {
+        let Some(t) = &self.gyro_timing else {
+            return Ok(crate::imu::GyroLag::NONE);
+        };
+        let d = t.applied.delay_s;
+        let (lo, hi) = super::limits::DELAY_MS;
+        if !(d.is_finite() && (lo..=hi).contains(&(d.abs() * 1e3))) {
+            return Err(Error::bad_input(format!(
+                "{name}: gyro_timing.delay_s = {d} is no gyro's delay (at most {} s in \
+                 magnitude)",
+                hi * 1e-3
+            )));
+        }
+        Ok(t.applied)
     }
 
     /// The gyro model it holds (checked: `P`/`bias_rad_s` and `q` agree).
@@ -385,6 +408,21 @@ impl ParamsFile {
         }
         .model()
     }
+}
+
+/// The `gyro_timing` block of a lenient document named `name` (absent or null: none).
+fn timing_block(block: Option<&Value>, name: &str) -> Result<Option<super::timing::TimingReport>> {
+    let Some(block) = block.filter(|b| !b.is_null()) else {
+        return Ok(None);
+    };
+    serde_json::from_value(block.clone())
+        .map(Some)
+        .map_err(|e| {
+            Error::bad_input(format!(
+                "{name}: gyro_timing is not a timing (`convention`: leading, trailing or \
+             centred; `delay_s`: a number): {e}"
+            ))
+        })
 }
 
 #[cfg(test)]
@@ -420,6 +458,56 @@ mod tests {
             "{e}"
         );
         assert!(e.contains("line ") && e.contains("column "), "{e}");
+    }
+
+    /// The timing block is typed both ways: what calibrate writes reads back as itself, a
+    /// hand-written block of its two applied fields reads, and a bad one is refused with
+    /// what a timing is (strict files: with its line and column).
+    #[test]
+    fn the_timing_block_is_read_by_the_type_that_writes_it() {
+        use crate::imu::{GyroLag, GyroTiming};
+        let lag = GyroLag {
+            convention: GyroTiming::Trailing,
+            delay_s: 2e-3,
+        };
+        let f = ParamsFile {
+            gyro_timing: Some(super::super::timing::TimingReport {
+                applied: lag,
+                lag_s: 0.012,
+                period_s: 0.01,
+                fit: None,
+                reason: "as declared".into(),
+            }),
+            ..file()
+        };
+        let text = String::from_utf8(f.to_text().unwrap()).unwrap();
+        let back = ParamsFile::parse(&text, "p.json").unwrap();
+        assert_eq!(back, f);
+        assert_eq!(back.timing("p.json").unwrap(), lag);
+
+        let hand = r#"{"q": [1,0,0,0,1,0,0,0,1,0,0,0],
+            "gyro_timing": {"convention": "trailing", "delay_s": 0.002}}"#;
+        assert_eq!(
+            ParamsFile::parse(hand, "h.json")
+                .unwrap()
+                .timing("h.json")
+                .unwrap(),
+            lag
+        );
+        let bad = hand.replace("trailing", "late");
+        let e = ParamsFile::parse(&bad, "h.json").unwrap_err().to_string();
+        assert!(e.contains("h.json: gyro_timing is not a timing"), "{e}");
+        let far = hand.replace("0.002", "5.0");
+        let e = ParamsFile::parse(&far, "h.json")
+            .unwrap()
+            .timing("h.json")
+            .unwrap_err();
+        assert!(e.to_string().contains("no gyro's delay"), "{e}");
+        let strict = text.replace("\"trailing\"", "\"late\"");
+        let e = ParamsFile::parse(&strict, "p.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("p.json: line") && e.contains("column"), "{e}");
     }
 
     #[test]

@@ -82,38 +82,15 @@ impl Params {
         })
     }
 
-    /// The gyro timing of its `gyro_timing` block (gyrocomp's own when absent: a file
-    /// written before the block existed, or by hand).
+    /// The gyro timing of its `gyro_timing` block ([`ParamsFile::timing`]).
     pub fn timing(&self) -> Result<GyroLag> {
-        timing_block(self.file.gyro_timing.as_ref(), &self.source.name())
+        self.file.timing(&self.source.name())
     }
 
     /// The accelerometer model of its `accel` block (`None` when absent or null).
     pub fn accel(&self) -> Result<Option<AccelModel>> {
         Ok(self.file.accel.clone())
     }
-}
-
-/// A `gyro_timing` block of a document named `name` ([`Params::timing`]).
-pub fn timing_block(block: Option<&serde_json::Value>, name: &str) -> Result<GyroLag> {
-    let Some(block) = block.filter(|b| !b.is_null()) else {
-        return Ok(GyroLag::NONE);
-    };
-    let t: GyroLag = serde_json::from_value(block.clone()).map_err(|e| {
-        Error::bad_input(format!(
-            "{name}: gyro_timing is not a timing (`convention`: leading, trailing or \
-             centred; `delay_s`: a number): {e}"
-        ))
-    })?;
-    let (lo, hi) = super::limits::DELAY_MS;
-    if !(t.delay_s.is_finite() && (lo..=hi).contains(&(t.delay_s.abs() * 1e3))) {
-        return Err(Error::bad_input(format!(
-            "{name}: gyro_timing.delay_s = {} is no gyro's delay (at most {} s in magnitude)",
-            t.delay_s,
-            hi * 1e-3
-        )));
-    }
-    Ok(t)
 }
 
 /// The model, the accelerometer block and the options of applying `params` (none: the

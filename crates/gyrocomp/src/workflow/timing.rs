@@ -25,30 +25,35 @@ use crate::calibrate::{lm_refine, Bounds, LmSettings};
 use crate::imu::{median_step, retime_gyro, GyroLag, GyroTiming, ImuLog};
 use crate::model::NQ;
 use crate::objective::{Objective, ObjectiveOptions, NNUIS};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Coarse grid points of the profile.
 pub const GRID: usize = 11;
 
-/// The timing a calibration applied, and why (params.json's `gyro_timing`, which
-/// `compensate` and `survey` apply).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// The timing a calibration applied, and why (params.json's `gyro_timing`, written and
+/// read by this type: `compensate` and `survey` apply its `convention` and `delay_s`; a
+/// hand-written block may hold those two alone).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TimingReport {
     /// The convention and delay applied: the gyro was re-timed by their lag.
     #[serde(flatten)]
     pub applied: GyroLag,
-    /// The lag applied, s, on the log's clock of step `period_s`.
+    /// The lag applied, s, on the log's clock of step `period_s` (informative).
+    #[serde(default)]
     pub lag_s: f64,
-    /// The clock's step, s.
+    /// The clock's step, s (informative).
+    #[serde(default)]
     pub period_s: f64,
-    /// The fit of the lag, when one ran.
+    /// The fit of the lag, when one ran (informative).
+    #[serde(default)]
     pub fit: Option<LagFitSummary>,
-    /// Why this timing, in one line.
+    /// Why this timing, in one line (informative).
+    #[serde(default)]
     pub reason: String,
 }
 
 /// What params.json keeps of a [`LagFit`].
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LagFitSummary {
     /// The estimate, s.
     pub lag_s: f64,
