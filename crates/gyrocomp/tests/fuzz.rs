@@ -378,3 +378,67 @@ fn the_streaming_reader_and_the_csv_crate_agree() {
     }
     assert!(same_ok > 1000 && same_err > 1000, "{same_ok} {same_err}");
 }
+
+/// The parallel reader (pieces of each block read beside each other, [`gyrocomp::imu`]'s
+/// streaming path) gives the log or the error of the serial one (a pool of one thread)
+/// and of the `csv` crate, on logs long enough to be shared out (1-2.6 MB: 2-20 pieces
+/// of a block), each mutated up to three times anywhere (or not at all) (a bad cell, time running
+/// back, a field more or less, a quote, line ends), read on pools of 2, 3 and 8 threads
+/// in blocks of 300 KiB and 1 MiB.
+#[test]
+fn the_parallel_reader_reads_what_the_serial_one_reads() {
+    use gyrocomp::imu::{read_csv_str_by_csv_crate, read_csv_str_in_blocks};
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("pool")
+    };
+    let (one, pools) = (pool(1), [pool(2), pool(3), pool(8)]);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let opts = ReadOptions::default();
+    let (mut same_ok, mut same_err) = (0, 0);
+    for case in 0..120 {
+        let n = rng.gen_range(16_000..40_000);
+        let mut text = base_log(n, &mut rng);
+        for _ in 0..[0, 0, 1, 2, 3][rng.gen_range(0..5)] {
+            text = mutate(&text, &mut rng);
+        }
+        if rng.gen_bool(0.2) {
+            text = line_ends(&text, &mut rng);
+        }
+        let block = [300 << 10, 1 << 20][rng.gen_range(0..2)];
+        let serial = one.install(|| read_csv_str_in_blocks(&text, "f.csv", &opts, block));
+        let parallel =
+            pools[case % 3].install(|| read_csv_str_in_blocks(&text, "f.csv", &opts, block));
+        let show = |r: &Result<ImuLog, gyrocomp::imu::ImuError>| match r {
+            Ok(l) => format!("{} samples", l.len()),
+            Err(e) => e.to_string(),
+        };
+        match (&parallel, &serial) {
+            (Ok(a), Ok(b)) => {
+                assert!(a == b, "case {case}: the logs differ");
+                same_ok += 1;
+            }
+            (Err(a), Err(b)) => {
+                assert_eq!(a.to_string(), b.to_string(), "case {case}");
+                same_err += 1;
+            }
+            _ => panic!(
+                "case {case}: parallel {} vs serial {}",
+                show(&parallel),
+                show(&serial)
+            ),
+        }
+        let first = text.lines().find(|l| !l.trim().is_empty());
+        if first.is_some_and(|l| l.contains(',')) {
+            let csv = read_csv_str_by_csv_crate(&text, "f.csv", &opts);
+            assert_eq!(
+                show(&parallel),
+                show(&csv),
+                "case {case}: against the csv crate"
+            );
+        }
+    }
+    assert!(same_ok > 30 && same_err > 30, "{same_ok} {same_err}");
+}

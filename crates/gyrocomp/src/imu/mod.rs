@@ -3,7 +3,8 @@
 //! The parts, each importing only those listed before it: `log` ([`ImuLog`]), `options`
 //! ([`ReadOptions`]), `error` ([`ImuError`]), `columns` (header names, aliases and unit
 //! suffixes), `validate` (whole-log checks: enough samples, gravity, gyro range), `parse`
-//! (the header, the time source and the rows, each cell checked), `write` (the canonical
+//! (the header, the time source and the rows, each cell checked), `shortest` (a value's
+//! shortest round-trip text, as `{:?}` writes it, at ryu's speed), `write` (the canonical
 //! CSV, written atomically), `arrays` (a log from numbers in memory, through `parse`'s row
 //! checks).
 //!
@@ -16,6 +17,7 @@ mod error;
 mod log;
 mod options;
 mod parse;
+mod shortest;
 mod timing;
 mod validate;
 mod write;
@@ -27,6 +29,7 @@ pub use options::{AccelUnit, GyroTiming, GyroUnit, Plausibility, ReadOptions};
 pub use parse::{read_csv, read_csv_bounded, read_csv_str, read_imu_tk_pair, Bounded, LogChunks};
 #[doc(hidden)]
 pub use parse::{read_csv_str_by_csv_crate, read_csv_str_in_blocks};
+pub use shortest::push_shortest;
 pub use timing::{context_samples, median_step, retime_gyro, retimed, GyroLag};
 pub use write::{header_of, write_chunk, write_csv};
 

@@ -326,6 +326,7 @@ pub fn read_csv_str_by_csv_crate(
 const ROW_NUMBER: &str = "<row number>";
 
 /// How sample times are obtained.
+#[derive(Clone)]
 enum TimeSource {
     /// A column in seconds (after the column's own conversion).
     Seconds(Col),
@@ -336,6 +337,7 @@ enum TimeSource {
 }
 
 /// The columns a row is read from.
+#[derive(Clone)]
 pub(super) struct RowColumns {
     time: TimeSource,
     gyro: Vec<Col>,
@@ -489,6 +491,9 @@ struct Stream<R> {
     /// ([`is_preamble`]).
     first_err: Option<ImuError>,
     state: Option<(Layout, Rows)>,
+    /// Buffer offset up to which lines are read one by one (a stretch the parallel path
+    /// handed back: [`Stream::bulk`]).
+    serial_to: usize,
 }
 
 impl<R: Read> Stream<R> {
@@ -507,6 +512,7 @@ impl<R: Read> Stream<R> {
             ws: false,
             first_err: None,
             state: None,
+            serial_to: 0,
         }
     }
 
@@ -545,6 +551,7 @@ impl<R: Read> Stream<R> {
             msg: format!("cannot read: {e}"),
         };
         self.buf.drain(..self.pos);
+        self.serial_to = self.serial_to.saturating_sub(self.pos);
         self.pos = 0;
         let have = self.buf.len();
         self.buf.resize(have + self.block, 0);
@@ -572,8 +579,33 @@ impl<R: Read> Stream<R> {
 
     /// Every complete line of the buffer (and the last, unterminated, at the end of the
     /// file) until the rows hold `target` samples: `Some(true)` then, `Some(false)` when
-    /// the buffer needs another block, `None` when the file needs the `csv` crate.
+    /// the buffer needs another block, `None` when the file needs the `csv` crate. Under a
+    /// header, the buffer's complete lines are read in parallel where they are many
+    /// ([`Stream::bulk`]), the rest one by one ([`Stream::serial_lines`]).
     fn lines(&mut self, target: usize) -> Result<Option<bool>, ImuError> {
+        loop {
+            if self.held() >= target {
+                return Ok(Some(true));
+            }
+            if self.state.is_some() && self.pos >= self.serial_to {
+                match self.bulk(target)? {
+                    Bulk::Read => continue,
+                    Bulk::NeedsCsv => return Ok(None),
+                    Bulk::Serial => self.serial_to = self.buf.len(),
+                }
+            }
+            match self.serial_lines(target)? {
+                Some(Some(done)) => return Ok(Some(done)),
+                Some(None) => {}
+                None => return Ok(None),
+            }
+        }
+    }
+
+    /// The lines of the buffer one by one, as [`Stream::lines`] says, until the rows hold
+    /// `target` samples, the buffer ends, or (under a header) the stretch to read one by
+    /// one ends: `Some(None)` then.
+    fn serial_lines(&mut self, target: usize) -> Result<Option<Option<bool>>, ImuError> {
         let data: &[u8] = &self.buf;
         let mut cells: Vec<&[u8]> = Vec::with_capacity(16);
         loop {
@@ -582,7 +614,11 @@ impl<R: Read> Stream<R> {
                 .as_ref()
                 .is_some_and(|(_, r)| r.log.len() >= target)
             {
-                return Ok(Some(true));
+                return Ok(Some(Some(true)));
+            }
+            // (past the stretch, with lines left: the parallel path may take them)
+            if self.state.is_some() && self.pos >= self.serial_to && self.pos < data.len() {
+                return Ok(Some(None));
             }
             let rest = &data[self.pos..];
             let (end, next, unterminated) = match memchr::memchr(b'\n', rest) {
@@ -591,7 +627,7 @@ impl<R: Read> Stream<R> {
                 None if self.eof && !rest.is_empty() => {
                     (rest.len(), rest.len(), !rest.ends_with(b"\r"))
                 }
-                None => return Ok(Some(false)),
+                None => return Ok(Some(Some(false))),
             };
             let text = &rest[..end];
             let text = text.strip_suffix(b"\r").unwrap_or(text);
@@ -600,21 +636,10 @@ impl<R: Read> Stream<R> {
             }
             self.pos += next;
             self.line += 1;
-            if self.ws {
-                // whitespace-separated: `#` lines are comments, runs of blanks separate
-                let t = text.trim_ascii_start();
-                if t.is_empty() || t.starts_with(b"#") {
-                    continue;
-                }
-                split_words(text, &mut cells);
-            } else {
-                split_cells(text, &mut cells);
-                if cells.iter().all(|c| c.is_empty()) {
-                    continue;
-                }
-                if memchr::memchr(b'"', text).is_some() {
-                    return Ok(None);
-                }
+            match row_cells(text, self.ws, &mut cells) {
+                Line::Skip => continue,
+                Line::NeedsCsv => return Ok(None),
+                Line::Cells => {}
             }
             match self.state.as_mut() {
                 Some((_, r)) => {
@@ -660,6 +685,156 @@ impl<R: Read> Stream<R> {
                 }
             }
         }
+    }
+}
+
+/// What a line (without its line end) is under a header.
+enum Line {
+    /// Blank, or a comment of a whitespace-separated file: no row.
+    Skip,
+    /// A row, its cells split.
+    Cells,
+    /// A quote: the file needs the `csv` crate.
+    NeedsCsv,
+}
+
+/// Split a line under a header into `cells` (blanks separate in a whitespace-separated
+/// file, whose `#` lines are comments; else commas).
+fn row_cells<'a>(text: &'a [u8], ws: bool, cells: &mut Vec<&'a [u8]>) -> Line {
+    if ws {
+        let t = text.trim_ascii_start();
+        if t.is_empty() || t.starts_with(b"#") {
+            return Line::Skip;
+        }
+        split_words(text, cells);
+    } else {
+        split_cells(text, cells);
+        if cells.iter().all(|c| c.is_empty()) {
+            return Line::Skip;
+        }
+        if memchr::memchr(b'"', text).is_some() {
+            return Line::NeedsCsv;
+        }
+    }
+    Line::Cells
+}
+
+/// What [`Stream::bulk`] did.
+enum Bulk {
+    /// It read the buffer's complete lines (or the first pieces of them, the rest left to
+    /// be read one by one).
+    Read,
+    /// Too few lines to share out (or rows numbered by their index): read them one by one.
+    Serial,
+    /// A piece needs the `csv` crate (its pieces before were read).
+    NeedsCsv,
+}
+
+/// The smallest piece of a buffer a thread is given, bytes.
+const PIECE_MIN: usize = 128 << 10;
+
+/// The rows of the complete lines `text` (each ending in `\n`), the first on file line
+/// `first_line`, into `rows`: `Ok(false)` when a line needs the `csv` crate (a quote, a
+/// lone CR); the lines before it are read.
+fn read_piece(text: &[u8], first_line: u64, ws: bool, rows: &mut Rows) -> Result<bool, ImuError> {
+    let mut cells: Vec<&[u8]> = Vec::with_capacity(16);
+    for (line, raw) in (first_line..).zip(text.split_inclusive(|&b| b == b'\n')) {
+        let raw = &raw[..raw.len() - 1];
+        let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
+        if !ws && memchr::memchr(b'\r', raw).is_some() {
+            return Ok(false);
+        }
+        match row_cells(raw, ws, &mut cells) {
+            Line::Skip => {}
+            Line::NeedsCsv => return Ok(false),
+            Line::Cells => rows.push(&cells, line)?,
+        }
+    }
+    Ok(true)
+}
+
+impl<R: Read> Stream<R> {
+    /// The buffer's complete lines under a header, shared out among the worker threads
+    /// in pieces split at line ends, each piece read into rows of its own and appended in
+    /// file order. Every row is checked as one by one; where a piece ends in an error (or
+    /// its first row does not follow the piece before in time), the pieces before it are
+    /// kept and it is read again one by one, so the error is the one the serial reader
+    /// gives, at the same line. Same rows, same errors, any number of threads.
+    fn bulk(&mut self, target: usize) -> Result<Bulk, ImuError> {
+        let Some((_, rows)) = self.state.as_mut() else {
+            return Ok(Bulk::Serial);
+        };
+        let data = &self.buf[self.pos..];
+        let Some(last) = memchr::memrchr(b'\n', data) else {
+            return Ok(Bulk::Serial);
+        };
+        let region = &data[..=last];
+        let threads = rayon::current_num_threads();
+        let pieces = (region.len() / PIECE_MIN).min(threads);
+        let numbered = matches!(rows.cols.time, TimeSource::Row(_));
+        // (a target below the region's lines: the serial reader stops exactly there)
+        if pieces < 2 || numbered || target - rows.log.len() < region.len() / 2 {
+            return Ok(Bulk::Serial);
+        }
+        let lines = memchr::memchr_iter(b'\n', region).count();
+        if target - rows.log.len() < lines {
+            return Ok(Bulk::Serial);
+        }
+        // pieces split at the line end after each equal share, with their first lines
+        let mut bounds = vec![0usize];
+        for k in 1..pieces {
+            let at = (region.len() * k / pieces).max(*bounds.last().unwrap_or(&0));
+            match memchr::memchr(b'\n', &region[at..]) {
+                Some(j) if at + j + 1 < region.len() => bounds.push(at + j + 1),
+                _ => break,
+            }
+        }
+        bounds.push(region.len());
+        bounds.dedup();
+        let mut first_lines = vec![self.line + 1];
+        for w in bounds.windows(2).take(bounds.len().saturating_sub(2)) {
+            let n = memchr::memchr_iter(b'\n', &region[w[0]..w[1]]).count() as u64;
+            first_lines.push(first_lines.last().copied().unwrap_or(0) + n);
+        }
+        let ws = self.ws;
+        let per = region.len() / pieces.max(1);
+        let mut rest: Vec<(Rows, Result<bool, ImuError>)> = (1..bounds.len() - 1)
+            .map(|_| (rows.fresh(per / 48 + 16), Ok(true)))
+            .collect();
+        let (head, _) = rayon::join(
+            || read_piece(&region[..bounds[1]], first_lines[0], ws, rows),
+            || {
+                use rayon::prelude::*;
+                rest.par_iter_mut().enumerate().for_each(|(i, (r, out))| {
+                    *out = read_piece(
+                        &region[bounds[i + 1]..bounds[i + 2]],
+                        first_lines[i + 1],
+                        ws,
+                        r,
+                    );
+                });
+            },
+        );
+        let counted =
+            |from: usize, to: usize| memchr::memchr_iter(b'\n', &region[from..to]).count() as u64;
+        // the first piece is the serial reader's own
+        if !head? {
+            return Ok(Bulk::NeedsCsv);
+        }
+        let mut done = bounds[1];
+        for (i, (piece, out)) in rest.into_iter().enumerate() {
+            if !matches!(out, Ok(true)) || !rows.follows(&piece) {
+                self.pos += done;
+                self.line += counted(0, done);
+                self.serial_to = self.pos + (region.len() - done);
+                return Ok(Bulk::Read);
+            }
+            rows.append(piece);
+            done = bounds[i + 2];
+        }
+        self.pos += region.len();
+        self.line += lines as u64;
+        Ok(Bulk::Read)
     }
 }
 
@@ -756,6 +931,62 @@ impl Rows {
             peak: None,
             tail_decimals: TailDecimals::Unseen,
         }
+    }
+
+    /// Empty rows under the same columns and checks, for a piece of the file read beside
+    /// these ([`Stream::bulk`]; not for rows numbered by their index).
+    fn fresh(&self, capacity: usize) -> Rows {
+        Rows::new(
+            self.cols.clone(),
+            &self.file,
+            self.expected,
+            self.limits,
+            capacity,
+        )
+    }
+
+    /// Whether the first row of `next` (the next piece of the file) follows these rows'
+    /// last as its own row would have: a later time, by a plausible step.
+    fn follows(&self, next: &Rows) -> bool {
+        match (self.prev_t, next.log.t.first()) {
+            (Some(t0), Some(&t1)) => {
+                t1 > t0 && (self.limits.min_step_s..=self.limits.max_step_s).contains(&(t1 - t0))
+            }
+            _ => true,
+        }
+    }
+
+    /// Append the rows of the next piece of the file (which [`Rows::follows`] these): as if
+    /// they had been pushed here one by one.
+    fn append(&mut self, next: Rows) {
+        if next.log.is_empty() {
+            return;
+        }
+        let log = &mut self.log;
+        log.t.extend_from_slice(&next.log.t);
+        log.gyro.extend_from_slice(&next.log.gyro);
+        log.accel.extend_from_slice(&next.log.accel);
+        if let (Some(a), Some(b)) = (log.mag.as_mut(), next.log.mag.as_ref()) {
+            a.extend_from_slice(b);
+        }
+        if let (Some(a), Some(b)) = (log.temp_c.as_mut(), next.log.temp_c.as_ref()) {
+            a.extend_from_slice(b);
+        }
+        if let (Some(a), Some(b)) = (log.md.as_mut(), next.log.md.as_ref()) {
+            a.extend_from_slice(b);
+        }
+        self.prev_raw = next.prev_raw;
+        self.prev_t = next.prev_t;
+        if let Some(p) = next.peak {
+            if self.peak.is_none_or(|q| p.value.abs() > q.value.abs()) {
+                self.peak = Some(p);
+            }
+        }
+        self.tail_decimals = match (self.tail_decimals, next.tail_decimals) {
+            (TailDecimals::Unseen, d) | (d, TailDecimals::Unseen) => d,
+            (TailDecimals::Fixed(a), TailDecimals::Fixed(b)) if a == b => TailDecimals::Fixed(a),
+            _ => TailDecimals::Varying,
+        };
     }
 
     /// One sample row of `cells` at file line `line`.

@@ -6,7 +6,6 @@
 use super::error::ImuError;
 use super::log::ImuLog;
 use crate::fsio::write_atomic_with;
-use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
 
@@ -126,8 +125,8 @@ fn write_body(w: &mut dyn Write, log: &ImuLog, width: usize) -> std::io::Result<
             if j > 0 {
                 line.push(',');
             }
-            // `{:?}` is the shortest text that parses back to the same f64.
-            let _ = write!(line, "{v:?}");
+            // the shortest text that parses back to the same f64, as `{:?}` writes it
+            super::shortest::push_shortest(&mut line, *v);
         }
         line.push('\n');
         w.write_all(line.as_bytes())?;
