@@ -219,37 +219,60 @@ impl Track {
         }
     }
 
-    fn rows_with<const N: usize>(
+    /// The rows of [`Track::for_each_row_in`] with `N` directions: the epoch sums and
+    /// their derivatives by the tangent-linear propagation ([`super::tangent`]), then
+    /// each epoch's residual `w (G + δ) × ĝ` with its derivatives as dual numbers.
+    pub(crate) fn rows_with<const N: usize>(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
+        mut visit: impl FnMut(f64, &[f64; ND]),
+    ) {
+        let nd = nuisance_duals::<N>(n);
+        self.for_each_epoch_tangent::<N>(q, [n[0], n[1]], |i, s, ds| {
+            let g: [Dual<N>; 3] = core::array::from_fn(|c| Dual { v: s[c], d: ds[c] });
+            self.epoch_rows(i, &nd, &g, &mut visit);
+        });
+    }
+
+    /// [`Track::rows_with`] by dual numbers through every sample (the reference the
+    /// tangent-linear path is tested against).
+    #[cfg(test)]
+    pub(crate) fn rows_with_duals<const N: usize>(
         &self,
         q: &[f64; NQ],
         n: &[f64; NNUIS],
         mut visit: impl FnMut(f64, &[f64; ND]),
     ) {
         let qd: [Dual<N>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
-        let nd: [Dual<N>; NNUIS] = core::array::from_fn(|k| {
-            if NQ + k < N {
-                Dual::var(n[k], NQ + k)
-            } else {
-                Dual::cst(n[k])
-            }
-        });
+        let nd = nuisance_duals::<N>(n);
         let q0 = self.perturbed_q0([nd[0], nd[1]]);
-        self.for_each_epoch_sum(&qd, q0, |i, g| {
-            let ep = &self.epochs[i];
-            let gr = [
-                nd[2] + ep.g_ref[0],
-                nd[3] + ep.g_ref[1],
-                nd[4] + ep.g_ref[2],
-            ];
-            let w = self.weights[i];
-            for v in cross_unit_ref(&gr, &g) {
-                let mut row = [0.0; ND];
-                for (r, d) in row.iter_mut().zip(v.d) {
-                    *r = d * w;
-                }
-                visit(v.v * w, &row);
+        self.for_each_epoch_sum(&qd, q0, |i, g| self.epoch_rows(i, &nd, &g, &mut visit));
+    }
+
+    /// The three weighted residuals of epoch `i` from its window sum `g` (and the
+    /// nuisance unknowns `nd`), with their derivatives: `visit(r, ∂r)` each.
+    fn epoch_rows<const N: usize>(
+        &self,
+        i: usize,
+        nd: &[Dual<N>; NNUIS],
+        g: &[Dual<N>; 3],
+        visit: &mut impl FnMut(f64, &[f64; ND]),
+    ) {
+        let ep = &self.epochs[i];
+        let gr = [
+            nd[2] + ep.g_ref[0],
+            nd[3] + ep.g_ref[1],
+            nd[4] + ep.g_ref[2],
+        ];
+        let w = self.weights[i];
+        for v in cross_unit_ref(&gr, g) {
+            let mut row = [0.0; ND];
+            for (r, d) in row.iter_mut().zip(v.d) {
+                *r = d * w;
             }
-        });
+            visit(v.v * w, &row);
+        }
     }
 
     /// The normal equations of `blocks` contiguous blocks of epochs on the columns
@@ -331,6 +354,18 @@ impl Track {
         let q0 = Quat::<T>::from_unit(&self.q0);
         q0.mul(&Quat::exp_rotvec([a[0], a[1], T::cst(0.0)]))
     }
+}
+
+/// The nuisance unknowns as dual numbers: variables along directions 12.. where those are
+/// among the `N` carried, constants beyond.
+fn nuisance_duals<const N: usize>(n: &[f64; NNUIS]) -> [Dual<N>; NNUIS] {
+    core::array::from_fn(|k| {
+        if NQ + k < N {
+            Dual::var(n[k], NQ + k)
+        } else {
+            Dual::cst(n[k])
+        }
+    })
 }
 
 /// The derivative directions (the first so many of the 17 unknowns) that columns `cols`

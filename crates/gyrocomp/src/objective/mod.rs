@@ -34,6 +34,7 @@ pub mod opcount;
 pub mod options;
 pub mod poses;
 pub mod simd;
+pub mod tangent;
 pub mod team;
 #[cfg(test)]
 pub(crate) mod tests_support;

@@ -238,6 +238,8 @@ struct Iterate {
     x: Vec<f64>,
     cost: f64,
     mu: f64,
+    /// The last iteration's first step was taken.
+    first_taken: bool,
 }
 
 /// Further along an accepted `step` from `x` (to `k = 2, 4, 8` times it) while that keeps
@@ -268,20 +270,32 @@ fn extend_step<P: LeastSquares + ?Sized>(
 
 /// Up to 30 damped steps from `it`, the damping rising by 4 on each rejected one, until
 /// one lowers the cost; that one is taken (see the module docs). `None`: none did, else
-/// whether the taken step met the relative-cost or step tolerance.
+/// whether the taken step met the relative-cost or step tolerance, and the normal
+/// equations at the new estimate when they were evaluated on the way.
+///
+/// Where the last iteration's first step was taken (as nearly every step is near the
+/// minimum), the first step is tried with its normal equations, whose residuals are the
+/// ones the test needs: taken, they are the next iteration's, and the residuals are not
+/// evaluated twice; same steps, same estimate.
 fn take_step<P: LeastSquares + ?Sized>(
     problem: &P,
     opts: &LmOptions,
     basis: &StepBasis,
     it: &mut Iterate,
-) -> Option<bool> {
+) -> Option<(bool, Option<Normal>)> {
     let reg = &opts.regularisation;
-    for _ in 0..30 {
+    for attempt in 0..30 {
         let (step, predicted) = basis.damped_step(it.mu);
         let xn: Vec<f64> = it.x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-        let rn = problem.residuals(&xn);
-        let cn = half_sq(&rn) + prior_cost(reg, &xn);
+        let (data, normal) = if attempt == 0 && it.first_taken {
+            let n = problem.normal_equations(&xn);
+            (half_sq(&n.r), Some(n))
+        } else {
+            (half_sq(&problem.residuals(&xn)), None)
+        };
+        let cn = data + prior_cost(reg, &xn);
         if cn.is_finite() && cn <= it.cost {
+            it.first_taken = attempt == 0;
             let rel = (it.cost - cn) / it.cost.max(1e-300);
             let small_step = step.norm() < opts.xtol;
             // the gain ratio ρ: where the linear model held (ρ > 3/4) the damping
@@ -290,19 +304,22 @@ fn take_step<P: LeastSquares + ?Sized>(
             // the data gained more than the model predicted (large residuals, where
             // JᵀJ overstates the curvature): further along the same step while that
             // keeps lowering the cost (one residual evaluation each, up to 8 times)
-            let (xn, cn) = if rho > 1.25 {
-                extend_step(problem, reg, it, &step, (xn, cn))
+            let (xk, ck) = if rho > 1.25 {
+                extend_step(problem, reg, it, &step, (xn.clone(), cn))
             } else {
-                (xn, cn)
+                (xn.clone(), cn)
             };
-            it.x = xn;
-            it.cost = cn;
+            // the normal equations evaluated hold at xn only
+            let normal = normal.filter(|_| xk == xn);
+            it.x = xk;
+            it.cost = ck;
             let shrink = if rho > 0.75 { 10.0 } else { 3.0 };
             it.mu = (it.mu / shrink).max(1e-15 * basis.lmax);
-            return Some(rel < opts.ftol || small_step);
+            return Some((rel < opts.ftol || small_step, normal));
         }
         it.mu *= 4.0;
     }
+    it.first_taken = false;
     None
 }
 
@@ -362,7 +379,12 @@ impl<P: LeastSquares + ?Sized> Solver<P> for Lm {
         self.normal = Some(normal);
         self.converged = false;
         let state = State::new(vec![x.clone()], vec![cost], max_iters);
-        self.it = Some(Iterate { x, cost, mu: -1.0 });
+        self.it = Some(Iterate {
+            x,
+            cost,
+            mu: -1.0,
+            first_taken: false,
+        });
         state
     }
 
@@ -382,11 +404,11 @@ impl<P: LeastSquares + ?Sized> Solver<P> for Lm {
             self.converged = true;
             return Self::state(it, state);
         }
-        if take_step(problem, &self.opts, &basis, it) != Some(false) {
+        match take_step(problem, &self.opts, &basis, it) {
             // no step lowered the cost, or the one taken met a tolerance
-            self.converged = true;
-        } else {
-            self.normal = Some(problem.normal_equations(&it.x));
+            None | Some((true, _)) => self.converged = true,
+            Some((false, Some(normal))) => self.normal = Some(normal),
+            Some((false, None)) => self.normal = Some(problem.normal_equations(&it.x)),
         }
         Self::state(it, state)
     }
