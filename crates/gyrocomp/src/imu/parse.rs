@@ -772,15 +772,10 @@ impl<R: Read> Stream<R> {
         let threads = rayon::current_num_threads();
         let pieces = (region.len() / PIECE_MIN).min(threads);
         let numbered = matches!(rows.cols.time, TimeSource::Row(_));
-        // (a target below the region's lines: the serial reader stops exactly there)
-        if pieces < 2 || numbered || target - rows.log.len() < region.len() / 2 {
+        if pieces < 2 || numbered {
             return Ok(Bulk::Serial);
         }
-        let lines = memchr::memchr_iter(b'\n', region).count();
-        if target - rows.log.len() < lines {
-            return Ok(Bulk::Serial);
-        }
-        // pieces split at the line end after each equal share, with their first lines
+        // pieces split at the line end after each equal share
         let mut bounds = vec![0usize];
         for k in 1..pieces {
             let at = (region.len() * k / pieces).max(*bounds.last().unwrap_or(&0));
@@ -791,10 +786,16 @@ impl<R: Read> Stream<R> {
         }
         bounds.push(region.len());
         bounds.dedup();
+        // each piece's first file line, and past the last the line after the region
         let mut first_lines = vec![self.line + 1];
-        for w in bounds.windows(2).take(bounds.len().saturating_sub(2)) {
+        for w in bounds.windows(2) {
             let n = memchr::memchr_iter(b'\n', &region[w[0]..w[1]]).count() as u64;
             first_lines.push(first_lines.last().copied().unwrap_or(0) + n);
+        }
+        let lines = first_lines[first_lines.len() - 1] - first_lines[0];
+        // (a target below the region's lines: the serial reader stops exactly there)
+        if ((target - rows.log.len()) as u64) < lines {
+            return Ok(Bulk::Serial);
         }
         let ws = self.ws;
         let per = region.len() / pieces.max(1);
@@ -815,8 +816,6 @@ impl<R: Read> Stream<R> {
                 });
             },
         );
-        let counted =
-            |from: usize, to: usize| memchr::memchr_iter(b'\n', &region[from..to]).count() as u64;
         // the first piece is the serial reader's own
         if !head? {
             return Ok(Bulk::NeedsCsv);
@@ -825,7 +824,7 @@ impl<R: Read> Stream<R> {
         for (i, (piece, out)) in rest.into_iter().enumerate() {
             if !matches!(out, Ok(true)) || !rows.follows(&piece) {
                 self.pos += done;
-                self.line += counted(0, done);
+                self.line += first_lines[i + 1] - first_lines[0];
                 self.serial_to = self.pos + (region.len() - done);
                 return Ok(Bulk::Read);
             }
@@ -833,7 +832,7 @@ impl<R: Read> Stream<R> {
             done = bounds[i + 2];
         }
         self.pos += region.len();
-        self.line += lines as u64;
+        self.line += lines;
         Ok(Bulk::Read)
     }
 }

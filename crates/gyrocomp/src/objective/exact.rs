@@ -3,7 +3,7 @@
 //! components of `G_m × ĝ_m` per epoch, whose norm is `sin θ_m`), its exact Jacobian
 //! (dual numbers) and the reference the fast path ([`super::kernel`]) is tested against.
 
-use super::epochs::Track;
+use super::epochs::{Epoch, Track};
 use super::options::Aggregate;
 use crate::attitude::{gravity_attitude, Quat};
 use crate::dual::{Dual, Real};
@@ -42,12 +42,7 @@ impl Track {
         mut visit: impl FnMut(usize, [T; 3]),
     ) {
         let zero = T::cst(0.0);
-        let width = self
-            .epochs
-            .iter()
-            .map(|e| e.hi + 1 - e.lo)
-            .max()
-            .unwrap_or(1);
+        let width = self.window_width();
         let mut ring: Vec<[T; 3]> = vec![[zero; 3]; width];
         let mut done = 0usize;
         let mut next = self.epochs.iter().peekable();
@@ -64,26 +59,10 @@ impl Track {
             ring[k % width] = d;
             // the windows that close at this sample (hi non-decreasing)
             while let Some(ep) = next.next_if(|ep| ep.hi == k) {
-                let mut acc = [zero; 3];
-                for j in ep.lo..=ep.hi {
-                    let v = &ring[j % width];
-                    acc[0] += v[0];
-                    acc[1] += v[1];
-                    acc[2] += v[2];
-                }
-                visit(done, acc);
+                visit(done, window_sum(&ring, ep));
                 done += 1;
             }
-            // θ = P (ω_raw dt - b dt)
-            let (rx, ry, rz) = (s[0], s[1], s[2]);
-            let ux = q[9] * (-dt) + rx;
-            let uy = q[10] * (-dt) + ry;
-            let uz = q[11] * (-dt) + rz;
-            let th = [
-                q[0] * ux + q[1] * uy + q[2] * uz,
-                q[3] * ux + q[4] * uy + q[5] * uz,
-                q[6] * ux + q[7] * uy + q[8] * uz,
-            ];
+            let (_, th) = step_rotation(q, s, dt);
             att = att.mul(&Quat::exp_rotvec(th));
         }
         // a window past the last sample (not built so, but never silently dropped)
@@ -91,6 +70,15 @@ impl Track {
             visit(done, [zero; 3]);
             done += 1;
         }
+    }
+
+    /// The widest epoch window, samples (the ring of directions a window sum needs).
+    pub(crate) fn window_width(&self) -> usize {
+        self.epochs
+            .iter()
+            .map(|e| e.hi + 1 - e.lo)
+            .max()
+            .unwrap_or(1)
     }
 
     /// Per-epoch angles θ_m (rad) of one candidate Q, on the straightforward path.
@@ -354,6 +342,36 @@ impl Track {
         let q0 = Quat::<T>::from_unit(&self.q0);
         q0.mul(&Quat::exp_rotvec([a[0], a[1], T::cst(0.0)]))
     }
+}
+
+/// The window sum of epoch `ep` from a ring of per-sample directions (sample `j` at
+/// `j % ring.len()`, the ring at least as wide as the window), in sample order.
+pub(crate) fn window_sum<T: Real>(ring: &[[T; 3]], ep: &Epoch) -> [T; 3] {
+    let mut acc = [T::cst(0.0); 3];
+    for j in ep.lo..=ep.hi {
+        let v = &ring[j % ring.len()];
+        acc[0] += v[0];
+        acc[1] += v[1];
+        acc[2] += v[2];
+    }
+    acc
+}
+
+/// One sample's compensated rotation (paper eq. 2): `u = ω_raw dt - b dt` (`s` the raw
+/// rotation ω_raw dt) and `θ = P u`, with Q = (P row-major, b).
+#[inline(always)]
+pub(crate) fn step_rotation<T: Real>(q: &[T; NQ], s: &[f64; 3], dt: f64) -> ([T; 3], [T; 3]) {
+    let u = [
+        q[9] * (-dt) + s[0],
+        q[10] * (-dt) + s[1],
+        q[11] * (-dt) + s[2],
+    ];
+    let th = [
+        q[0] * u[0] + q[1] * u[1] + q[2] * u[2],
+        q[3] * u[0] + q[4] * u[1] + q[5] * u[2],
+        q[6] * u[0] + q[7] * u[1] + q[8] * u[2],
+    ];
+    (u, th)
 }
 
 /// The nuisance unknowns as dual numbers: variables along directions 12.. where those are

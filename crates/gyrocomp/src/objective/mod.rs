@@ -318,7 +318,7 @@ impl Objective {
 
 #[cfg(test)]
 mod tests {
-    use super::tests_support::wobble_log;
+    use super::tests_support::{windows_and_points, wobble_log};
     use super::*;
     use crate::attitude::from_euler;
     use nalgebra::Vector3;
@@ -517,15 +517,7 @@ mod tests {
         for (k, t) in log.t.iter_mut().enumerate() {
             *t += 1e-4 * ((k * 7919) % 13) as f64 / 13.0 + if k > 1500 { 0.5 } else { 0.0 };
         }
-        for opts in [
-            ObjectiveOptions::default(),
-            ObjectiveOptions {
-                epoch_every: Some(1),
-                accel_window_s: 0.0,
-                latitude_deg: Some(40.0),
-                ..Default::default()
-            },
-        ] {
+        for opts in windows_and_points() {
             let a = Track::build(&log, &opts).unwrap();
             let b = Track::build_owned(log.clone(), &opts).unwrap();
             assert_eq!(format!("{a:?}"), format!("{b:?}"));

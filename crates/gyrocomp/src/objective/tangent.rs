@@ -22,14 +22,9 @@
 //! dual numbers of [`super::exact`], which remain the reference this is tested against.
 
 use super::epochs::Track;
+use super::exact::{step_rotation, window_sum};
 use crate::attitude::{gravity_attitude, Quat};
 use crate::model::NQ;
-
-/// Rows 0..3 of `R(q)` (body to navigation), `|q|` taken as 1.
-#[inline(always)]
-fn rotation(q: &Quat<f64>) -> [[f64; 3]; 3] {
-    q.matrix()
-}
 
 /// `a × b`.
 #[inline(always)]
@@ -127,12 +122,7 @@ impl Track {
         a: [f64; 2],
         mut visit: impl FnMut(usize, [f64; 3], &[[f64; N]; 3]),
     ) {
-        let width = self
-            .epochs
-            .iter()
-            .map(|e| e.hi + 1 - e.lo)
-            .max()
-            .unwrap_or(1);
+        let width = self.window_width();
         let mut ring = vec![[0.0f64; 3]; width];
         let zero = [[0.0f64; N]; 3];
         // ψ's sensitivity (3 × N) and the running sum of δg since the start
@@ -142,7 +132,7 @@ impl Track {
         let mut opened: std::collections::VecDeque<[[f64; N]; 3]> = Default::default();
         let (mut next_open, mut done) = (0usize, 0usize);
         let mut att = self.perturbed_q0([a[0], a[1]]);
-        let mut c = rotation(&att);
+        let mut c = att.matrix();
         if N > NQ {
             let a3 = [a[0], a[1], 0.0];
             let cj = times_right_jacobian(&c, &a3, &Quat::exp_rotvec(a3));
@@ -157,7 +147,7 @@ impl Track {
         for (k, (s, &dt)) in self.rot.iter().zip(&self.dt).enumerate() {
             if let Some(r) = resets.next_if(|r| r.sample == k) {
                 att = Quat::from_unit(&gravity_attitude(&r.g));
-                c = rotation(&att);
+                c = att.matrix();
                 psi = zero;
             }
             // the value, as the straightforward path computes it
@@ -173,13 +163,7 @@ impl Track {
             }
             add_gravity_change(&mut cum, &c, &dn, &psi);
             while let Some(ep) = self.epochs.get(done).filter(|e| e.hi == k) {
-                let mut sum = [0.0; 3];
-                for j in ep.lo..=ep.hi {
-                    let v = &ring[j % width];
-                    sum[0] += v[0];
-                    sum[1] += v[1];
-                    sum[2] += v[2];
-                }
+                let sum = window_sum(&ring, ep);
                 let start = opened.pop_front().unwrap_or(zero);
                 let deriv: [[f64; N]; 3] = core::array::from_fn(|i| {
                     core::array::from_fn(|col| cum[i][col] - start[i][col])
@@ -187,20 +171,10 @@ impl Track {
                 visit(done, sum, &deriv);
                 done += 1;
             }
-            // the step: θ = P u, u = ω_raw dt - b dt
-            let u = [
-                q[9] * (-dt) + s[0],
-                q[10] * (-dt) + s[1],
-                q[11] * (-dt) + s[2],
-            ];
-            let th = [
-                q[0] * u[0] + q[1] * u[1] + q[2] * u[2],
-                q[3] * u[0] + q[4] * u[1] + q[5] * u[2],
-                q[6] * u[0] + q[7] * u[1] + q[8] * u[2],
-            ];
+            let (u, th) = step_rotation(q, s, dt);
             let e = Quat::exp_rotvec(th);
             att = att.mul(&e);
-            c = rotation(&att);
+            c = att.matrix();
             step_sensitivity(&mut psi, &times_right_jacobian(&c, &th, &e), &u, &p, dt);
         }
         // a window past the last sample (not built so, but never silently dropped)
@@ -214,8 +188,7 @@ impl Track {
 #[cfg(test)]
 mod tests {
     use super::super::exact::NNUIS;
-    use super::super::tests_support::wobble_log;
-    use super::super::ObjectiveOptions;
+    use super::super::tests_support::{windows_and_points, wobble_log};
     use super::*;
 
     type Rows = (Vec<f64>, Vec<[f64; NQ + NNUIS]>);
@@ -254,20 +227,11 @@ mod tests {
         for (k, t) in log.t.iter_mut().enumerate() {
             *t += if k > 1500 { 0.5 } else { 0.0 };
         }
-        let mut q = [
-            1.0, 0.01, -0.02, 0.005, 1.02, 0.0, 0.01, -0.03, 0.97, 1e-3, 2e-3, -5e-4,
+        let q = [
+            1.0, 0.01, -0.02, 0.005, 1.02, 0.004, 0.01, -0.03, 0.97, 1e-3, 2e-3, -5e-4,
         ];
-        q[5] = 0.004;
         let n = [1e-3, -2e-3, 3e-4, -1e-4, 2e-4];
-        for opts in [
-            ObjectiveOptions::default(),
-            ObjectiveOptions {
-                epoch_every: Some(1),
-                accel_window_s: 0.0,
-                latitude_deg: Some(40.0),
-                ..Default::default()
-            },
-        ] {
+        for opts in windows_and_points() {
             let t = Track::build(&log, &opts).expect("track");
             assert!(!t.resets.is_empty() || opts.latitude_deg.is_some());
             let cases = [

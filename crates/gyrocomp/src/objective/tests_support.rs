@@ -1,5 +1,6 @@
 //! Test logs shared by the objective's tests.
 
+use super::ObjectiveOptions;
 use crate::attitude::from_euler;
 use crate::imu::ImuLog;
 use nalgebra::Vector3;
@@ -25,4 +26,18 @@ pub fn wobble_log(n: usize, rate: f64) -> ImuLog {
         accel,
         ..Default::default()
     }
+}
+
+/// The two track forms a test runs through: the default (1 s windows every 0.1 s) and
+/// an epoch at every sample without windows, with the Earth rate.
+pub fn windows_and_points() -> [ObjectiveOptions; 2] {
+    [
+        ObjectiveOptions::default(),
+        ObjectiveOptions {
+            epoch_every: Some(1),
+            accel_window_s: 0.0,
+            latitude_deg: Some(40.0),
+            ..Default::default()
+        },
+    ]
 }

@@ -305,12 +305,13 @@ fn take_step<P: LeastSquares + ?Sized>(
             // JᵀJ overstates the curvature): further along the same step while that
             // keeps lowering the cost (one residual evaluation each, up to 8 times)
             let (xk, ck) = if rho > 1.25 {
-                extend_step(problem, reg, it, &step, (xn.clone(), cn))
+                extend_step(problem, reg, it, &step, (xn, cn))
             } else {
-                (xn.clone(), cn)
+                (xn, cn)
             };
-            // the normal equations evaluated hold at xn only
-            let normal = normal.filter(|_| xk == xn);
+            // the normal equations evaluated hold at xn only: where the step was not
+            // extended (an extension is kept only at a strictly lower cost)
+            let normal = normal.filter(|_| ck == cn);
             it.x = xk;
             it.cost = ck;
             let shrink = if rho > 0.75 { 10.0 } else { 3.0 };

@@ -12,7 +12,7 @@ use super::options::PipelineOptions;
 use crate::error::{Error, Result};
 use crate::imu::{median_step, retime_gyro, GyroLag, ImuLog};
 use crate::model::ErrorModel;
-use crate::objective::{pose_stats, rebias, PoseSpan};
+use crate::objective::{pose_stats, rebias};
 use crate::session::{prepare_owned, AccelModel, ClockOptions, PrepareOptions, StaticOptions};
 use crate::spelling::opt;
 use std::path::Path;
@@ -128,19 +128,7 @@ pub fn apply_calibration_owned(
     notes.extend(accel_notes);
     let mut model = *model;
     if opts.rebias {
-        let spans: Vec<PoseSpan> = prepared
-            .statics
-            .as_ref()
-            .map(|s| {
-                s.intervals
-                    .iter()
-                    .map(|iv| PoseSpan {
-                        start: iv.start,
-                        end: iv.end,
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
+        let spans = super::prep::static_spans(&prepared);
         let poses: Vec<_> = spans
             .iter()
             .filter(|s| s.end >= s.start + 2)

@@ -67,19 +67,7 @@ pub fn prepare_log_owned(mut log: ImuLog, opts: &PipelineOptions) -> Result<Prep
         }
         None => prepared.accel.as_ref().map(|f| f.model.clone()),
     };
-    let detected: Vec<PoseSpan> = prepared
-        .statics
-        .as_ref()
-        .map(|r| {
-            r.intervals
-                .iter()
-                .map(|iv| PoseSpan {
-                    start: iv.start,
-                    end: iv.end,
-                })
-                .collect()
-        })
-        .unwrap_or_default();
+    let detected = static_spans(&prepared);
     let (poses, turns) = match &opts.prepare.sections {
         Some(sections) => merge_sections(sections, &detected),
         None => (detected, Vec::new()),
@@ -352,4 +340,21 @@ impl PreparedLog {
             })
             .unwrap_or_default()
     }
+}
+
+/// The static intervals the preparation found, as sample spans (none when it found none).
+pub(super) fn static_spans(prepared: &Prepared) -> Vec<PoseSpan> {
+    prepared
+        .statics
+        .as_ref()
+        .map(|r| {
+            r.intervals
+                .iter()
+                .map(|iv| PoseSpan {
+                    start: iv.start,
+                    end: iv.end,
+                })
+                .collect()
+        })
+        .unwrap_or_default()
 }
