@@ -738,13 +738,18 @@ const PIECE_MIN: usize = 128 << 10;
 /// lone CR); the lines before it are read.
 fn read_piece(text: &[u8], first_line: u64, ws: bool, rows: &mut Rows) -> Result<bool, ImuError> {
     let mut cells: Vec<&[u8]> = Vec::with_capacity(16);
-    for (line, raw) in (first_line..).zip(text.split_inclusive(|&b| b == b'\n')) {
-        let raw = &raw[..raw.len() - 1];
+    let mut start = 0;
+    for (line, end) in (first_line..).zip(memchr::memchr_iter(b'\n', text)) {
+        let raw = &text[start..end];
+        start = end + 1;
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
-        if !ws && memchr::memchr(b'\r', raw).is_some() {
-            return Ok(false);
-        }
-        match row_cells(raw, ws, &mut cells) {
+        let kind = if ws {
+            row_cells(raw, ws, &mut cells)
+        } else {
+            // one scan for the commas, a quote and a lone CR
+            comma_cells(raw, &mut cells)
+        };
+        match kind {
             Line::Skip => {}
             Line::NeedsCsv => return Ok(false),
             Line::Cells => rows.push(&cells, line)?,
@@ -844,6 +849,25 @@ fn split_words<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) {
         text.split(u8::is_ascii_whitespace)
             .filter(|w| !w.is_empty()),
     );
+}
+
+/// [`row_cells`] of a comma-separated line in one scan, a lone CR inside it sent to
+/// the `csv` crate with a quote ([`Line::NeedsCsv`]).
+fn comma_cells<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) -> Line {
+    cells.clear();
+    let mut start = 0;
+    for at in memchr::memchr3_iter(b',', b'"', b'\r', text) {
+        if text[at] != b',' {
+            return Line::NeedsCsv;
+        }
+        cells.push(text[start..at].trim_ascii());
+        start = at + 1;
+    }
+    cells.push(text[start..].trim_ascii());
+    if cells.iter().all(|c| c.is_empty()) {
+        return Line::Skip;
+    }
+    Line::Cells
 }
 
 /// Split a line at `,` into trimmed cells.
@@ -998,7 +1022,11 @@ impl Rows {
                 found: cells.len(),
             });
         }
-        if let Some(last) = cells.last() {
+        // (varying once is varying for good: the cell is not looked at again)
+        if let Some(last) = cells
+            .last()
+            .filter(|_| self.tail_decimals != TailDecimals::Varying)
+        {
             self.tail_decimals = match (self.tail_decimals, decimals(last)) {
                 (TailDecimals::Unseen, Some(d)) => TailDecimals::Fixed(d),
                 (TailDecimals::Fixed(e), Some(d)) if d == e => TailDecimals::Fixed(e),
@@ -1326,7 +1354,23 @@ impl<C: RawValues + ?Sized> Row<'_, C> {
     }
 }
 
+#[inline]
 fn parse_cell(bytes: &[u8], file: &str, line: u64, column: &str) -> Result<f64, ImuError> {
+    // a plain number, as nearly every cell is: Eisel-Lemire on the bytes (correctly
+    // rounded, so std's value), no UTF-8 check; anything else (quotes, blanks, errors,
+    // infinities) the way below, which std's parser decides
+    if let Ok(v) = fast_float2::parse::<f64, _>(bytes) {
+        if v.is_finite() {
+            return Ok(v);
+        }
+    }
+    parse_cell_slow(bytes, file, line, column)
+}
+
+/// [`parse_cell`] by std's parser after the UTF-8 check and the quotes stripped: the
+/// value, or the error that names the cell.
+#[cold]
+fn parse_cell_slow(bytes: &[u8], file: &str, line: u64, column: &str) -> Result<f64, ImuError> {
     let shorten = |s: &str| -> String {
         if s.chars().count() > 40 {
             let mut t: String = s.chars().take(40).collect();
@@ -1405,4 +1449,14 @@ impl<'a> LineCounter<'a> {
 #[cfg(test)]
 pub(super) fn decimals_for_tests(cell: &[u8]) -> Option<usize> {
     decimals(cell)
+}
+
+/// [`parse_cell`] and [`parse_cell_slow`] (std's parser alone) of one cell, for the
+/// module's tests.
+#[cfg(test)]
+pub(super) fn parse_cell_both_for_tests(cell: &[u8]) -> [Result<f64, ImuError>; 2] {
+    [
+        parse_cell(cell, "f", 1, "gx"),
+        parse_cell_slow(cell, "f", 1, "gx"),
+    ]
 }

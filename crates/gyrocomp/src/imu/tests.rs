@@ -867,3 +867,107 @@ fn a_semicolon_separated_file_is_named_at_its_header_with_what_to_do() {
         .to_string();
     assert!(!e.contains("separated by"), "{e}");
 }
+
+/// The fast cell parser (Eisel-Lemire on the bytes) is std's parser on every cell: the
+/// same value bit for bit, or the same error. Cells from the shortest round trip of random
+/// doubles over 600 decades, fixed-point text of 1 to 25 digits, and mutations of both
+/// (a byte inserted, dropped or replaced by one of the characters a number or a bad cell
+/// is made of), beside the edge cases by hand.
+#[test]
+fn the_fast_cell_parser_is_std_s() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let alphabet = b"0123456789+-.eE ,\"x_infaINFNa\t";
+    let mut cells: Vec<Vec<u8>> = [
+        "",
+        " ",
+        "1",
+        "-0",
+        "+0",
+        "0.",
+        ".5",
+        "-.5",
+        "+.5",
+        ".",
+        "-",
+        "+",
+        "e5",
+        "1e",
+        "1e+",
+        "1e-",
+        "1.e5",
+        "1E+05",
+        "1e400",
+        "-1e400",
+        "1e-400",
+        "inf",
+        "-inf",
+        "Infinity",
+        "nan",
+        "NaN",
+        "1_0",
+        "0x10",
+        "1,5",
+        " 1.5",
+        "1.5 ",
+        "\"1.5\"",
+        "1.5e3.2",
+        "--1",
+        "+-1",
+        "4.9406564584124654e-324",
+        "2.2250738585072011e-308",
+        "1.7976931348623157e308",
+        "1.7976931348623159e308",
+        "0.1000000000000000055511151231257827",
+        "9007199254740993",
+        "00000000000000000000001.5",
+        "1.00000000000000000000000000000000000000001",
+    ]
+    .iter()
+    .map(|s| s.as_bytes().to_vec())
+    .collect();
+    for _ in 0..20_000 {
+        let v = f64::from_bits(rng.gen::<u64>());
+        let scaled = rng.gen_range(-1.0f64..1.0) * 10f64.powi(rng.gen_range(-300..300));
+        cells.push(format!("{v:?}").into_bytes());
+        cells.push(format!("{scaled:?}").into_bytes());
+        cells.push(format!("{scaled:e}").into_bytes());
+        let digits = rng.gen_range(1..25);
+        cells.push(format!("{:.*}", digits, scaled * 1e-3).into_bytes());
+    }
+    let base = cells.len();
+    for i in 0..base {
+        let mut c = cells[i].clone();
+        for _ in 0..rng.gen_range(1..3) {
+            let ch = alphabet[rng.gen_range(0..alphabet.len())];
+            let at = rng.gen_range(0..=c.len());
+            match rng.gen_range(0..3) {
+                0 => c.insert(at, ch),
+                1 if at < c.len() => {
+                    c.remove(at);
+                }
+                _ if at < c.len() => c[at] = ch,
+                _ => c.push(ch),
+            }
+        }
+        cells.push(c);
+    }
+    let mut numbers = 0;
+    for c in &cells {
+        let [fast, slow] = super::parse::parse_cell_both_for_tests(c);
+        let text = String::from_utf8_lossy(c);
+        match (&fast, &slow) {
+            (Ok(a), Ok(b)) => {
+                assert_eq!(a.to_bits(), b.to_bits(), "`{text}`");
+                numbers += 1;
+            }
+            (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "`{text}`"),
+            _ => panic!("`{text}`: fast {fast:?}, std {slow:?}"),
+        }
+    }
+    // most cells are numbers, and a good share of the mutated ones are not
+    assert!(
+        numbers > base * 9 / 10 && numbers < cells.len() - base / 10,
+        "{numbers}"
+    );
+}

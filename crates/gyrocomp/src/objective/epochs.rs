@@ -39,9 +39,9 @@ pub struct Epoch {
 #[derive(Clone, Debug)]
 pub struct Track {
     /// Per sample: the raw rate times the step, rad.
-    pub rot: Vec<[f64; 3]>,
+    pub rot: Steps<[f64; 3]>,
     /// Per sample: the step to the next sample, s (the last sample repeats the one before).
-    pub dt: Vec<f64>,
+    pub dt: Steps<f64>,
     /// The reference epochs.
     pub epochs: Vec<Epoch>,
     /// Per-sample navigation-frame "down" seen from the Earth-fixed start frame
@@ -68,6 +68,56 @@ pub struct Track {
     pub warnings: Vec<String>,
 }
 
+/// A track's per-sample values: a run of a buffer that the parts of a split share with
+/// the whole track (no copy of a sample), read as a slice.
+///
+/// Invariant: `lo <= hi <= all.len()`.
+#[derive(Clone, Debug, Default)]
+pub struct Steps<T> {
+    all: std::sync::Arc<Vec<T>>,
+    lo: usize,
+    hi: usize,
+}
+
+impl<T> Steps<T> {
+    /// The values `range` of these (indices into this run), sharing the buffer.
+    pub fn part(&self, range: std::ops::Range<usize>) -> Self {
+        assert!(range.start <= range.end && self.lo + range.end <= self.hi);
+        Steps {
+            all: self.all.clone(),
+            lo: self.lo + range.start,
+            hi: self.lo + range.end,
+        }
+    }
+}
+
+impl<T> From<Vec<T>> for Steps<T> {
+    fn from(v: Vec<T>) -> Self {
+        let hi = v.len();
+        Steps {
+            all: std::sync::Arc::new(v),
+            lo: 0,
+            hi,
+        }
+    }
+}
+
+impl<T> std::ops::Deref for Steps<T> {
+    type Target = [T];
+    #[inline(always)]
+    fn deref(&self) -> &[T] {
+        &self.all[self.lo..self.hi]
+    }
+}
+
+impl<'a, T> IntoIterator for &'a Steps<T> {
+    type Item = &'a T;
+    type IntoIter = std::slice::Iter<'a, T>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
 /// A restart of the propagated gravity: at `sample`, before its epoch and its step, the
 /// gravity direction becomes `g` (unit, tool frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -85,13 +135,15 @@ impl Track {
         let (events, max_open) = window_events(&track.epochs, log.len());
         debug_assert_eq!(max_open, track.max_open);
         track.events = events;
-        track.dt = (0..log.len()).map(|k| log.dt(k)).collect();
-        track.rot = log
+        let dt: Vec<f64> = (0..log.len()).map(|k| log.dt(k)).collect();
+        let rot: Vec<[f64; 3]> = log
             .gyro
             .iter()
-            .zip(&track.dt)
+            .zip(&dt)
             .map(|(w, dt)| [w[0] * dt, w[1] * dt, w[2] * dt])
             .collect();
+        track.rot = rot.into();
+        track.dt = dt.into();
         Ok(track)
     }
 
@@ -116,8 +168,8 @@ impl Track {
         for (w, d) in rot.iter_mut().zip(&dt) {
             *w = [w[0] * d, w[1] * d, w[2] * d];
         }
-        track.rot = rot;
-        track.dt = dt;
+        track.rot = rot.into();
+        track.dt = dt.into();
         Ok(track)
     }
 
@@ -188,8 +240,8 @@ impl Track {
         let max_open = most_open(&epochs);
         Ok(Self {
             weights: residual_weights(&epochs, opts.residual_floor_rad),
-            rot: Vec::new(),
-            dt: Vec::new(),
+            rot: Steps::default(),
+            dt: Steps::default(),
             filtered: half_window(log, opts) > 0,
             epochs,
             down_n: opts.latitude_deg.map(|lat| earth_down(log, lat)),
@@ -205,53 +257,57 @@ impl Track {
 
 impl Track {
     /// The tracks of samples `[0, cut)` and `[cut, n)` alone (the parts of the log a check
-    /// fits and holds out), made of this track's own steps, which they take over until
-    /// [`Track::rejoin`] gives them back (no copy of a sample's step is made): each part
-    /// has the epochs whose windows lie inside it and the restarts inside it. The first
-    /// part keeps the initial attitude; the second starts at its first epoch's centre with
-    /// the attitude of that epoch's reference gravity (as a restart does: the heading is
-    /// free without the Earth rate). `None` (and the track as it was) with the Earth rate,
-    /// where the second part's heading would matter, or when a part holds no epoch.
-    pub fn split_parts(&mut self, cut: usize) -> Option<(Track, Track)> {
+    /// fits and holds out), sharing this track's steps (no copy of a sample's step is
+    /// made, and this track stays whole): each part has the epochs whose windows lie
+    /// inside it and the restarts inside it. The first part keeps the initial attitude;
+    /// the second starts at its first epoch's centre with the attitude of that epoch's
+    /// reference gravity (as a restart does: the heading is free without the Earth rate).
+    /// `None` with the Earth rate, where the second part's heading would matter, or when a
+    /// part holds no epoch.
+    pub fn parts(&self, cut: usize) -> Option<(Track, Track)> {
+        let (first_tail, q1) = self.tail_start(cut)?;
+        let n = self.dt.len();
+        let head = self.part_with(
+            self.rot.part(0..first_tail),
+            self.dt.part(0..first_tail),
+            0,
+            cut,
+            self.q0,
+        );
+        let tail = self.part_with(
+            self.rot.part(first_tail..n),
+            self.dt.part(first_tail..n),
+            first_tail,
+            n,
+            q1,
+        );
+        Some((head, tail))
+    }
+
+    /// Where the second part of a split at `cut` starts (its first epoch's centre) and its
+    /// initial attitude (see [`Track::parts`]); `None` where there is no split.
+    fn tail_start(&self, cut: usize) -> Option<(usize, UnitQuaternion<f64>)> {
         let n = self.dt.len();
         if self.down_n.is_some() || cut == 0 || cut >= n {
             return None;
         }
         let inside = |e: &Epoch, a: usize, b: usize| e.lo >= a && e.hi < b;
-        let first_tail = self.epochs.iter().find(|e| inside(e, cut, n))?.sample;
+        let first = self.epochs.iter().find(|e| inside(e, cut, n))?;
         if !self.epochs.iter().any(|e| inside(e, 0, cut)) {
             return None;
         }
-        let mut rot = std::mem::take(&mut self.rot);
-        let mut dt = std::mem::take(&mut self.dt);
-        let (tail_rot, tail_dt) = (rot.split_off(first_tail), dt.split_off(first_tail));
-        let head = self.part_with(rot, dt, 0, cut, self.q0);
-        let q1 = self
-            .epochs
-            .iter()
-            .find(|e| inside(e, cut, n))
-            .map(|e| crate::attitude::gravity_attitude(&e.g_ref))
-            .unwrap_or(self.q0);
-        let tail = self.part_with(tail_rot, tail_dt, first_tail, n, q1);
-        Some((head, tail))
-    }
-
-    /// Give the steps of [`Track::split_parts`]'s parts back.
-    pub fn rejoin(&mut self, head: Track, tail: Track) {
-        let (mut rot, mut dt) = (head.rot, head.dt);
-        // the head's steps keep the whole track's allocation: the tail's fit back into it
-        rot.extend_from_slice(&tail.rot);
-        dt.extend_from_slice(&tail.dt);
-        self.rot = rot;
-        self.dt = dt;
+        Some((
+            first.sample,
+            crate::attitude::gravity_attitude(&first.g_ref),
+        ))
     }
 
     /// A part of samples `[a, b)` holding steps `rot`, `dt` (from sample `a` on; the head
     /// part's may run past `b`), starting at attitude `q0`.
     fn part_with(
         &self,
-        rot: Vec<[f64; 3]>,
-        dt: Vec<f64>,
+        rot: Steps<[f64; 3]>,
+        dt: Steps<f64>,
         a: usize,
         b: usize,
         q0: UnitQuaternion<f64>,

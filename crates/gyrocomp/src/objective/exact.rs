@@ -3,7 +3,7 @@
 //! components of `G_m × ĝ_m` per epoch, whose norm is `sin θ_m`), its exact Jacobian
 //! (dual numbers) and the reference the fast path ([`super::kernel`]) is tested against.
 
-use super::epochs::{Epoch, Track};
+use super::epochs::Track;
 use super::options::Aggregate;
 use crate::attitude::{gravity_attitude, Quat};
 use crate::dual::{Dual, Real};
@@ -42,13 +42,12 @@ impl Track {
         mut visit: impl FnMut(usize, [T; 3]),
     ) {
         let zero = T::cst(0.0);
-        let width = self.window_width();
-        let mut ring: Vec<[T; 3]> = vec![[zero; 3]; width];
-        let mut done = 0usize;
-        let mut next = self.epochs.iter().peekable();
+        let mut sums = OpenWindows::new(self.max_open);
+        let (mut next_open, mut done) = (0usize, 0usize);
         let mut att = q0;
         let mut resets = self.resets.iter().peekable();
-        for (k, (s, &dt)) in self.rot.iter().zip(&self.dt).enumerate() {
+        let mut steps = StepQuats::new();
+        for k in 0..self.rot.len() {
             if let Some(r) = resets.next_if(|r| r.sample == k) {
                 att = Quat::from_unit(&gravity_attitude(&r.g));
             }
@@ -56,29 +55,24 @@ impl Track {
                 None => att.down_in_body(),
                 Some(v) => att.to_body([T::cst(v[k][0]), T::cst(v[k][1]), T::cst(v[k][2])]),
             };
-            ring[k % width] = d;
-            // the windows that close at this sample (hi non-decreasing)
-            while let Some(ep) = next.next_if(|ep| ep.hi == k) {
-                visit(done, window_sum(&ring, ep));
+            // the windows that open at this sample (lo non-decreasing), the direction
+            // into every open one, then the windows that close here (hi non-decreasing)
+            while self.epochs.get(next_open).is_some_and(|e| e.lo == k) {
+                sums.open();
+                next_open += 1;
+            }
+            sums.add(&d);
+            while self.epochs.get(done).is_some_and(|e| e.hi == k) {
+                visit(done, sums.close());
                 done += 1;
             }
-            let (_, th) = step_rotation(q, s, dt);
-            att = att.mul(&Quat::exp_rotvec(th));
+            att = att.mul(steps.at(self, q, k));
         }
         // a window past the last sample (not built so, but never silently dropped)
-        for _ in next {
+        while done < self.epochs.len() {
             visit(done, [zero; 3]);
             done += 1;
         }
-    }
-
-    /// The widest epoch window, samples (the ring of directions a window sum needs).
-    pub(crate) fn window_width(&self) -> usize {
-        self.epochs
-            .iter()
-            .map(|e| e.hi + 1 - e.lo)
-            .max()
-            .unwrap_or(1)
     }
 
     /// Per-epoch angles θ_m (rad) of one candidate Q, on the straightforward path.
@@ -344,17 +338,82 @@ impl Track {
     }
 }
 
-/// The window sum of epoch `ep` from a ring of per-sample directions (sample `j` at
-/// `j % ring.len()`, the ring at least as wide as the window), in sample order.
-pub(crate) fn window_sum<T: Real>(ring: &[[T; 3]], ep: &Epoch) -> [T; 3] {
-    let mut acc = [T::cst(0.0); 3];
-    for j in ep.lo..=ep.hi {
-        let v = &ring[j % ring.len()];
-        acc[0] += v[0];
-        acc[1] += v[1];
-        acc[2] += v[2];
+/// The samples' step quaternions `exp(θ_k/2)` (paper eq. 2), made a block ahead of the
+/// attitude: they do not depend on it, so the sines and cosines of a block run back to
+/// back instead of each waiting on the attitude's chain of products (the same values).
+pub(crate) struct StepQuats<T> {
+    quats: Vec<Quat<T>>,
+    first: usize,
+}
+
+/// Samples per block of [`StepQuats`].
+const STEP_BLOCK: usize = 64;
+
+impl<T: Real> StepQuats<T> {
+    pub(crate) fn new() -> Self {
+        Self {
+            quats: Vec::with_capacity(STEP_BLOCK),
+            first: 0,
+        }
     }
-    acc
+
+    /// Sample `k`'s step quaternion at `q` (`k` counting up from 0 by one).
+    #[inline(always)]
+    pub(crate) fn at(&mut self, t: &Track, q: &[T; NQ], k: usize) -> &Quat<T> {
+        if k >= self.first + self.quats.len() {
+            self.first = k;
+            let end = (k + STEP_BLOCK).min(t.rot.len());
+            self.quats.clear();
+            self.quats.extend(
+                t.rot[k..end]
+                    .iter()
+                    .zip(&t.dt[k..end])
+                    .map(|(s, &dt)| Quat::exp_rotvec(step_rotation(q, s, dt).1)),
+            );
+        }
+        &self.quats[k - self.first]
+    }
+}
+
+/// The sums of the epoch windows open at a sample, oldest first: a window opens empty,
+/// every sample's direction is added into each open window, and the oldest closes with
+/// its sum. Each window is summed in sample order, as one sum over its samples would be
+/// (the same bits), but all open windows at once: no chain of additions as long as a
+/// window, and no ring of the samples' directions.
+pub(crate) struct OpenWindows<T> {
+    sums: std::collections::VecDeque<[T; 3]>,
+}
+
+impl<T: Real> OpenWindows<T> {
+    /// No window open; room for `capacity` at once without a reallocation.
+    pub(crate) fn new(capacity: usize) -> Self {
+        Self {
+            sums: std::collections::VecDeque::with_capacity(capacity.max(1)),
+        }
+    }
+
+    /// A window opens (after those open).
+    #[inline(always)]
+    pub(crate) fn open(&mut self) {
+        self.sums.push_back([T::cst(0.0); 3]);
+    }
+
+    /// A sample's direction `d` into every open window.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, d: &[T; 3]) {
+        let (a, b) = self.sums.as_mut_slices();
+        for acc in a.iter_mut().chain(b) {
+            acc[0] += d[0];
+            acc[1] += d[1];
+            acc[2] += d[2];
+        }
+    }
+
+    /// The oldest open window closes: its sum (zero if none was open).
+    #[inline(always)]
+    pub(crate) fn close(&mut self) -> [T; 3] {
+        self.sums.pop_front().unwrap_or([T::cst(0.0); 3])
+    }
 }
 
 /// One sample's compensated rotation (paper eq. 2): `u = ω_raw dt - b dt` (`s` the raw

@@ -95,32 +95,20 @@ impl Objective {
         })
     }
 
-    /// `f` of the paper's objective on the samples before `cut` and on those from `cut`
-    /// on, each alone, made of this objective's own track without a copy of its steps
-    /// ([`Track::split_parts`]), which get them back after `f`; `None` (and `f` not run)
-    /// for the pose objective, with the Earth rate, or when a part holds no epoch.
-    pub fn with_parts<R>(
-        &mut self,
-        cut: usize,
-        f: impl FnOnce(&Objective, &Objective) -> R,
-    ) -> Option<R> {
-        let Form::Gravity(t) = &mut self.form else {
+    /// The paper's objective on the samples before `cut` and on those from `cut` on, each
+    /// alone, sharing this objective's steps ([`Track::parts`]): this objective stays
+    /// whole, so that it can be fitted beside its parts. `None` (the pose objective, the
+    /// Earth rate, a part without an epoch) where it cannot be split.
+    pub fn parts(&self, cut: usize) -> Option<(Objective, Objective)> {
+        let Form::Gravity(t) = &self.form else {
             return None;
         };
-        let (head, tail) = t.split_parts(cut)?;
+        let (head, tail) = t.parts(cut)?;
         let wrap = |t: Track| Objective {
             form: Form::Gravity(t),
             name: self.name.clone(),
         };
-        let (head, tail) = (wrap(head), wrap(tail));
-        let r = f(&head, &tail);
-        let (Form::Gravity(h), Form::Gravity(tl)) = (head.form, tail.form) else {
-            unreachable!("both parts are eq. 5 tracks")
-        };
-        if let Form::Gravity(t) = &mut self.form {
-            t.rejoin(h, tl);
-        }
-        Some(r)
+        Some((wrap(head), wrap(tail)))
     }
 
     /// The faults found in the log, one line each (eq. 5 only; see [`faults`]).

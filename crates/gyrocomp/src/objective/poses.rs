@@ -698,8 +698,8 @@ impl TrackBuilder {
         let m = self.epochs.len();
         (
             Track {
-                rot: self.rot,
-                dt: self.dt,
+                rot: self.rot.into(),
+                dt: self.dt.into(),
                 epochs: self.epochs,
                 down_n: None,
                 filtered: false,

@@ -22,7 +22,7 @@
 //! dual numbers of [`super::exact`], which remain the reference this is tested against.
 
 use super::epochs::Track;
-use super::exact::{step_rotation, window_sum};
+use super::exact::{step_rotation, OpenWindows};
 use crate::attitude::{gravity_attitude, Quat};
 use crate::model::NQ;
 
@@ -122,8 +122,7 @@ impl Track {
         a: [f64; 2],
         mut visit: impl FnMut(usize, [f64; 3], &[[f64; N]; 3]),
     ) {
-        let width = self.window_width();
-        let mut ring = vec![[0.0f64; 3]; width];
+        let mut sums = OpenWindows::new(self.max_open);
         let zero = [[0.0f64; N]; 3];
         // ψ's sensitivity (3 × N) and the running sum of δg since the start
         let mut psi = zero;
@@ -155,15 +154,16 @@ impl Track {
                 None => (att.down_in_body(), [0.0, 0.0, 1.0]),
                 Some(v) => (att.to_body(v[k]), v[k]),
             };
-            ring[k % width] = d;
             // δg = Cᵀ (d × ψ), column by column, into the running sum
             while self.epochs.get(next_open).is_some_and(|e| e.lo == k) {
                 opened.push_back(cum);
+                sums.open();
                 next_open += 1;
             }
+            sums.add(&d);
             add_gravity_change(&mut cum, &c, &dn, &psi);
-            while let Some(ep) = self.epochs.get(done).filter(|e| e.hi == k) {
-                let sum = window_sum(&ring, ep);
+            while self.epochs.get(done).is_some_and(|e| e.hi == k) {
+                let sum = sums.close();
                 let start = opened.pop_front().unwrap_or(zero);
                 let deriv: [[f64; N]; 3] = core::array::from_fn(|i| {
                     core::array::from_fn(|col| cum[i][col] - start[i][col])

@@ -288,7 +288,7 @@ fn rms_deg(a: &[f64]) -> f64 {
 /// `t`), scored on the last third against the baselines. Returns what to write in place
 /// of the whole log's calibration (`None`: the calibration) and the check.
 fn held_out(
-    obj: &mut Objective,
+    obj: &Objective,
     t: (f64, f64),
     cut: usize,
     bias: Option<[f64; 3]>,
@@ -300,16 +300,18 @@ fn held_out(
     let baseline_name = Written::baseline(bias.is_some());
     // the fit on the head and the three models' epoch angles on the tail
     let scored = if t1 - cut_t >= MIN_CHECK_S {
-        obj.with_parts(cut, |head, tail| -> Result<_> {
-            let fit = fit(head, opts, bias, None)?;
-            let angles = |m: &ErrorModel| tail.angles(&m.to_q());
-            Ok((
-                angles(&fit.model),
-                angles(&ErrorModel::nominal()),
-                bias.map(|b| angles(&bias_model(b))),
-            ))
-        })
-        .transpose()?
+        obj.parts(cut)
+            .map(|(head, tail)| -> Result<_> {
+                let fit = fit(&head, opts, bias, None)?;
+                drop(head);
+                let angles = |m: &ErrorModel| tail.angles(&m.to_q());
+                Ok((
+                    angles(&fit.model),
+                    angles(&ErrorModel::nominal()),
+                    bias.map(|b| angles(&bias_model(b))),
+                ))
+            })
+            .transpose()?
     } else {
         None
     };
@@ -458,10 +460,8 @@ impl LagCheck<'_> {
     /// The fit of the timing `lag` on the first part from `start`, scored on the rest:
     /// the rest's epoch angles (its propagation restarts at its first epoch's reference).
     fn score(&self, lag: f64, start: &[f64; NQ]) -> Option<Vec<f64>> {
-        self.retimed(self.log, lag)?
-            .with_parts(self.cut, |head, tail| {
-                tail.angles(&lm_refine(head, start, &self.bounds, &self.lm).q)
-            })
+        let (head, tail) = self.retimed(self.log, lag)?.parts(self.cut)?;
+        Some(tail.angles(&lm_refine(&head, start, &self.bounds, &self.lm).q))
     }
 
     /// The timing the paired test `(m1, m0, se)` of the fitted lag `fit` (mean squared
@@ -593,13 +593,19 @@ pub fn gravity_calibration(
     retime_gyro(&mut owned, timing.lag_s);
     // the track is built from the prepared log's samples, which it takes over; the
     // check's parts are cut from the track
-    let mut obj = Objective::new_owned(owned, &opts.gravity)?;
-    let (replace, mut check) = if turned < NO_ROTATION_DEG {
-        still(turned, bias, t)
-    } else {
-        held_out(&mut obj, t, cut, bias, opts)?
-    };
-    let mut calibration = fit(&obj, opts, bias, observer)?;
+    let obj = Objective::new_owned(owned, &opts.gravity)?;
+    // the held-out check and the whole log's fit are independent: both at once
+    let (checked, whole) = rayon::join(
+        || {
+            if turned < NO_ROTATION_DEG {
+                Ok(still(turned, bias, t))
+            } else {
+                held_out(&obj, t, cut, bias, opts)
+            }
+        },
+        || fit(&obj, opts, bias, observer),
+    );
+    let ((replace, mut check), mut calibration) = (checked?, whole?);
     let mut warnings: Vec<String> = obj
         .warnings()
         .iter()
