@@ -9,8 +9,8 @@ Used for two things:
      / params.json `elapsed_s / evaluations / samples` measured in the same run.
 
 Usage: python3 crates/gyrocomp-report/benches/numba_reference.py LOG_DIR [--threads]
-With LOG_DIR a 5000-sample turntable log, it also runs `gyrocomp calibrate --method pso
---pop 50 --iters 500 --epoch-every 1 --accel-window 0` and prints the speed ratio.
+With LOG_DIR a 5000-sample turntable log, it also runs `gyrocomp bench --json` and prints
+the speed ratio to its end-to-end PSO 50 x 500 (every sample an epoch).
 (LOG_DIR from `gyrocomp simulate turntable --out LOG_DIR`; needs numpy and numba:
 `pip install numba`.)
 """
@@ -99,15 +99,20 @@ def main():
     numba_ns = el * 1e9 / (len(t) * len(qs))
     print(f"numba loop, {mode}: {numba_ns:.2f} ns per sample per candidate "
           f"({len(t)} samples x {len(qs)} candidates, {el * 1e3:.2f} ms per population)")
-    subprocess.run(["cargo", "run", "--release", "-q", "--", "calibrate", f"{d}/imu.csv", "--method", "pso",
-                    "--pop", "50", "--iters", "500", "--epoch-every", "1", "--accel-window", "0",
-                    "--out", f"{d}/pso_params.json"], capture_output=True, check=True)
-    cal = json.load(open(f"{d}/pso_params.json"))
-    ns = cal["elapsed_s"] / cal["evaluations"] / len(t) * 1e9
-    print(f"gyrocomp calibrate --method pso (50 x 500, every sample): {cal['elapsed_s']:.3f} s, "
-          f"{cal['evaluations']} evaluations, {ns:.3f} ns per sample per candidate: "
-          f"{numba_ns / ns:.1f} times the numba loop")
-
+    # gyrocomp's own pace in the same run: `gyrocomp bench`'s end-to-end PSO 50 x 500 on
+    # its built-in 5000-sample turntable log, every sample an epoch (the optimiser and
+    # the kernel alone: `calibrate` now runs LM first, stops a metaheuristic early and
+    # fits a held-out part too, so its elapsed_s / evaluations is no kernel's pace)
+    out = subprocess.run(["cargo", "run", "--release", "-q", "--", "bench", "--json"],
+                         capture_output=True, text=True, check=True)
+    bench = json.loads(out.stdout)
+    pso = next(e for e in bench["end_to_end"] if e["method"] == "pso")
+    ns = pso["elapsed_s"] / pso["evaluations"] / pso["samples"] * 1e9
+    m = bench["machine"]
+    print(f"gyrocomp bench, end-to-end pso {pso['pop']} x {pso['iters']} ({pso['samples']} samples, "
+          f"every sample; {m['brand']} {m['microarchitecture']}, {bench['instruction_set']}, "
+          f"{bench['threads']} threads): {pso['elapsed_s']:.3f} s, {pso['evaluations']} evaluations, "
+          f"{ns:.3f} ns per sample per candidate: {numba_ns / ns:.1f} times the numba loop")
 
 if __name__ == "__main__":
     main()

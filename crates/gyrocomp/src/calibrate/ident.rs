@@ -81,8 +81,12 @@ pub fn identifiability(
     // itself (3 rows an epoch) is never held
     let mut cols: Vec<usize> = (0..NQ).collect();
     cols.extend(active.iter().map(|&k| NQ + k));
-    let (r, qr) = obj.r_factor(q, att, &cols);
     let h = bounds.half_widths();
+    // the factor's pass and the jackknife's are independent: one on each core
+    let ((r, qr), jk) = rayon::join(
+        || obj.r_factor(q, att, &cols),
+        || jackknife_scaled(obj, q, att, &h, active),
+    );
     let mut rf = qr.r;
     for (c, mut col) in rf.column_iter_mut().enumerate() {
         col *= if c < NQ { h[c] } else { NUIS_SCALE };
@@ -96,7 +100,7 @@ pub fn identifiability(
     let tau = residual_correlation_time(obj, &r);
     let mut id = report(&r, &jq, &h, &names, se_limit, nuisance);
     id.inflate(tau);
-    if let Some(jk) = jackknife_scaled(obj, q, att, &h, active) {
+    if let Some(jk) = jk {
         id.widen(&jk, &h, JACKKNIFE_BLOCKS);
     }
     id
