@@ -116,7 +116,12 @@ impl<const N: usize> Mul for Dual<N> {
     // the product rule: d(uv) = u' v + u v' (the `+` is intended)
     #[allow(clippy::suspicious_arithmetic_impl)]
     fn mul(self, o: Self) -> Self {
-        let d = core::array::from_fn(|k| self.d[k] * o.v + self.v * o.d[k]);
+        // (loops, not `array::from_fn`, whose inner function the inliner may leave out
+        // of a long caller: every product then went through memory)
+        let mut d = [0.0; N];
+        for ((x, a), b) in d.iter_mut().zip(&self.d).zip(&o.d) {
+            *x = a * o.v + self.v * b;
+        }
         Self { v: self.v * o.v, d }
     }
 }
@@ -126,7 +131,10 @@ impl<const N: usize> Div for Dual<N> {
     fn div(self, o: Self) -> Self {
         let inv = 1.0 / o.v;
         let v = self.v / o.v;
-        let d = core::array::from_fn(|k| (self.d[k] - v * o.d[k]) * inv);
+        let mut d = [0.0; N];
+        for ((x, a), b) in d.iter_mut().zip(&self.d).zip(&o.d) {
+            *x = (a - v * b) * inv;
+        }
         Self { v, d }
     }
 }
@@ -201,11 +209,12 @@ impl<const N: usize> Real for Dual<N> {
     fn atan2(self, x: Self) -> Self {
         let v = self.v.atan2(x.v);
         let r2 = self.v * self.v + x.v * x.v;
-        let d = if r2 > 0.0 {
-            core::array::from_fn(|k| (x.v * self.d[k] - self.v * x.d[k]) / r2)
-        } else {
-            [0.0; N]
-        };
+        let mut d = [0.0; N];
+        if r2 > 0.0 {
+            for ((y, a), b) in d.iter_mut().zip(&self.d).zip(&x.d) {
+                *y = (x.v * a - self.v * b) / r2;
+            }
+        }
         Self { v, d }
     }
 }
