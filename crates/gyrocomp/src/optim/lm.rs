@@ -240,6 +240,18 @@ struct Iterate {
     mu: f64,
     /// The last iteration's first step was taken.
     first_taken: bool,
+    /// Whether each of the last four accepted steps was extended (bit 0 the latest).
+    extended: u8,
+}
+
+impl Iterate {
+    /// Whether the next first step is tried with its normal equations: where the last
+    /// first step was taken and fewer than two of the last four steps were extended (an
+    /// extended step's normal equations hold at a point LM leaves, and are made again at
+    /// the one it takes).
+    fn first_with_normals(&self) -> bool {
+        self.first_taken && (self.extended & 0b1111).count_ones() < 2
+    }
 }
 
 /// Further along an accepted `step` from `x` (to `k = 2, 4, 8` times it) while that keeps
@@ -287,7 +299,7 @@ fn take_step<P: LeastSquares + ?Sized>(
     for attempt in 0..30 {
         let (step, predicted) = basis.damped_step(it.mu);
         let xn: Vec<f64> = it.x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-        let (data, normal) = if attempt == 0 && it.first_taken {
+        let (data, normal) = if attempt == 0 && it.first_with_normals() {
             let n = problem.normal_equations(&xn);
             (half_sq(&n.r), Some(n))
         } else {
@@ -312,6 +324,7 @@ fn take_step<P: LeastSquares + ?Sized>(
             // the normal equations evaluated hold at xn only: where the step was not
             // extended (an extension is kept only at a strictly lower cost)
             let normal = normal.filter(|_| ck == cn);
+            it.extended = (it.extended << 1) | u8::from(ck != cn);
             it.x = xk;
             it.cost = ck;
             let shrink = if rho > 0.75 { 10.0 } else { 3.0 };
@@ -385,6 +398,7 @@ impl<P: LeastSquares + ?Sized> Solver<P> for Lm {
             cost,
             mu: -1.0,
             first_taken: false,
+            extended: 0,
         });
         state
     }
