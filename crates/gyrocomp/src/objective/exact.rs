@@ -350,6 +350,7 @@ pub(crate) struct StepQuats<T> {
 const STEP_BLOCK: usize = 64;
 
 impl<T: Real> StepQuats<T> {
+    /// None made yet (the first [`StepQuats::at`] makes the first block).
     pub(crate) fn new() -> Self {
         Self {
             quats: Vec::with_capacity(STEP_BLOCK),
