@@ -598,3 +598,43 @@ fn direction_standard_error(accel: &[[f64; 3]], e: usize, h: usize, count: usize
     let norm = (mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2]).sqrt();
     (var / count as f64).sqrt() / norm.max(1e-12)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests_support::wobble_log;
+    use super::*;
+
+    /// A split's parts share the whole track's steps (the same memory, no copy), hold the
+    /// epochs whose windows lie inside them (the tail's shifted to its own start, with the
+    /// whole's references), and leave the whole track as it was: its residuals, bit for
+    /// bit.
+    #[test]
+    fn parts_share_the_steps_and_leave_the_track_whole() {
+        let log = wobble_log(3000, 100.0);
+        let t = Track::build(&log, &ObjectiveOptions::default()).expect("track");
+        let q = crate::model::ErrorModel::nominal().to_q();
+        let before = t.residuals(&q, &[0.0; 5]);
+        let cut = 2000;
+        let (head, tail) = t.parts(cut).expect("a split");
+        let start = t.dt.len() - tail.dt.len();
+        assert_eq!(head.rot.len(), start);
+        assert!(std::ptr::eq(head.rot.as_ptr(), t.rot.as_ptr()));
+        assert!(std::ptr::eq(tail.rot.as_ptr(), t.rot[start..].as_ptr()));
+        assert!(std::ptr::eq(tail.dt.as_ptr(), t.dt[start..].as_ptr()));
+        assert!(head.epochs.iter().all(|e| e.hi < cut));
+        // (the tail starts at its first epoch's centre: windows opening before it are out)
+        let inside = |e: &Epoch| e.lo >= start && e.hi < t.dt.len();
+        let whole_tail: Vec<&Epoch> = t.epochs.iter().filter(|e| inside(e)).collect();
+        assert_eq!(tail.epochs.len(), whole_tail.len());
+        for (a, b) in tail.epochs.iter().zip(whole_tail) {
+            assert_eq!((a.lo + start, a.hi + start, a.g_ref), (b.lo, b.hi, b.g_ref));
+        }
+        assert!(!head.epochs.is_empty() && !tail.epochs.is_empty());
+        drop((head, tail));
+        let after = t.residuals(&q, &[0.0; 5]);
+        assert!(before
+            .iter()
+            .zip(&after)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+}
