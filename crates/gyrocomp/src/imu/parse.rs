@@ -631,9 +631,6 @@ impl<R: Read> Stream<R> {
             };
             let text = &rest[..end];
             let text = text.strip_suffix(b"\r").unwrap_or(text);
-            if !self.ws && memchr::memchr(b'\r', text).is_some() {
-                return Ok(None);
-            }
             self.pos += next;
             self.line += 1;
             match row_cells(text, self.ws, &mut cells) {
@@ -699,23 +696,17 @@ enum Line {
 }
 
 /// Split a line under a header into `cells` (blanks separate in a whitespace-separated
-/// file, whose `#` lines are comments; else commas).
+/// file, whose `#` lines are comments; else commas, a quote or a lone CR sending the file
+/// to the `csv` crate: [`comma_cells`]).
 fn row_cells<'a>(text: &'a [u8], ws: bool, cells: &mut Vec<&'a [u8]>) -> Line {
-    if ws {
-        let t = text.trim_ascii_start();
-        if t.is_empty() || t.starts_with(b"#") {
-            return Line::Skip;
-        }
-        split_words(text, cells);
-    } else {
-        split_cells(text, cells);
-        if cells.iter().all(|c| c.is_empty()) {
-            return Line::Skip;
-        }
-        if memchr::memchr(b'"', text).is_some() {
-            return Line::NeedsCsv;
-        }
+    if !ws {
+        return comma_cells(text, cells);
     }
+    let t = text.trim_ascii_start();
+    if t.is_empty() || t.starts_with(b"#") {
+        return Line::Skip;
+    }
+    split_words(text, cells);
     Line::Cells
 }
 
@@ -743,13 +734,7 @@ fn read_piece(text: &[u8], first_line: u64, ws: bool, rows: &mut Rows) -> Result
         let raw = &text[start..end];
         start = end + 1;
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
-        let kind = if ws {
-            row_cells(raw, ws, &mut cells)
-        } else {
-            // one scan for the commas, a quote and a lone CR
-            comma_cells(raw, &mut cells)
-        };
-        match kind {
+        match row_cells(raw, ws, &mut cells) {
             Line::Skip => {}
             Line::NeedsCsv => return Ok(false),
             Line::Cells => rows.push(&cells, line)?,
@@ -851,8 +836,8 @@ fn split_words<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) {
     );
 }
 
-/// [`row_cells`] of a comma-separated line in one scan, a lone CR inside it sent to
-/// the `csv` crate with a quote ([`Line::NeedsCsv`]).
+/// [`row_cells`] of a comma-separated line, in one scan for the commas, a quote and a
+/// lone CR (either sends the file to the `csv` crate: [`Line::NeedsCsv`]).
 fn comma_cells<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) -> Line {
     cells.clear();
     let mut start = 0;

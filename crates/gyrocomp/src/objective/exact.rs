@@ -3,7 +3,7 @@
 //! components of `G_m × ĝ_m` per epoch, whose norm is `sin θ_m`), its exact Jacobian
 //! (dual numbers) and the reference the fast path ([`super::kernel`]) is tested against.
 
-use super::epochs::Track;
+use super::epochs::{Epoch, Track};
 use super::options::Aggregate;
 use crate::attitude::{gravity_attitude, Quat};
 use crate::dual::{Dual, Real};
@@ -42,8 +42,7 @@ impl Track {
         mut visit: impl FnMut(usize, [T; 3]),
     ) {
         let zero = T::cst(0.0);
-        let mut sums = OpenWindows::new(self.max_open);
-        let (mut next_open, mut done) = (0usize, 0usize);
+        let mut sums: OpenWindows<T> = OpenWindows::new(self.max_open);
         let mut att = q0;
         let mut resets = self.resets.iter().peekable();
         let mut steps = StepQuats::new();
@@ -55,23 +54,13 @@ impl Track {
                 None => att.down_in_body(),
                 Some(v) => att.to_body([T::cst(v[k][0]), T::cst(v[k][1]), T::cst(v[k][2])]),
             };
-            // the windows that open at this sample (lo non-decreasing), the direction
-            // into every open one, then the windows that close here (hi non-decreasing)
-            while self.epochs.get(next_open).is_some_and(|e| e.lo == k) {
-                sums.open();
-                next_open += 1;
-            }
+            sums.open_at(&self.epochs, k, || ());
             sums.add(&d);
-            while self.epochs.get(done).is_some_and(|e| e.hi == k) {
-                visit(done, sums.close());
-                done += 1;
-            }
+            sums.close_at(&self.epochs, k, |m, sum, _| visit(m, sum));
             att = att.mul(steps.at(self, q, k));
         }
-        // a window past the last sample (not built so, but never silently dropped)
-        while done < self.epochs.len() {
-            visit(done, [zero; 3]);
-            done += 1;
+        for m in sums.unclosed(&self.epochs) {
+            visit(m, [zero; 3]);
         }
     }
 
@@ -376,27 +365,41 @@ impl<T: Real> StepQuats<T> {
     }
 }
 
-/// The sums of the epoch windows open at a sample, oldest first: a window opens empty,
-/// every sample's direction is added into each open window, and the oldest closes with
-/// its sum. Each window is summed in sample order, as one sum over its samples would be
-/// (the same bits), but all open windows at once: no chain of additions as long as a
-/// window, and no ring of the samples' directions.
-pub(crate) struct OpenWindows<T> {
+/// The epoch windows open at a sample, oldest first, walked through the samples in
+/// order (windows open and close in epoch order: `lo` and `hi` non-decreasing): each
+/// window opens empty with a mark of its opening (`X`: what the caller needs at its close,
+/// `()` for nothing), every sample's direction is added into each open window, and the
+/// windows closing at a sample are handed over with their sums and marks. Each window is
+/// summed in sample order, as one sum over its samples would be (the same bits), but all
+/// open windows at once: no chain of additions as long as a window, and no ring of the
+/// samples' directions.
+pub(crate) struct OpenWindows<T, X = ()> {
     sums: std::collections::VecDeque<[T; 3]>,
+    marks: std::collections::VecDeque<X>,
+    /// The next epoch to open, and the next to close.
+    next_open: usize,
+    done: usize,
 }
 
-impl<T: Real> OpenWindows<T> {
+impl<T: Real, X> OpenWindows<T, X> {
     /// No window open; room for `capacity` at once without a reallocation.
     pub(crate) fn new(capacity: usize) -> Self {
         Self {
             sums: std::collections::VecDeque::with_capacity(capacity.max(1)),
+            marks: std::collections::VecDeque::with_capacity(capacity.max(1)),
+            next_open: 0,
+            done: 0,
         }
     }
 
-    /// A window opens (after those open).
+    /// The windows of `epochs` that open at sample `k` open, each marked by `mark()`.
     #[inline(always)]
-    pub(crate) fn open(&mut self) {
-        self.sums.push_back([T::cst(0.0); 3]);
+    pub(crate) fn open_at(&mut self, epochs: &[Epoch], k: usize, mut mark: impl FnMut() -> X) {
+        while epochs.get(self.next_open).is_some_and(|e| e.lo == k) {
+            self.sums.push_back([T::cst(0.0); 3]);
+            self.marks.push_back(mark());
+            self.next_open += 1;
+        }
     }
 
     /// A sample's direction `d` into every open window.
@@ -410,10 +413,27 @@ impl<T: Real> OpenWindows<T> {
         }
     }
 
-    /// The oldest open window closes: its sum (zero if none was open).
+    /// The windows of `epochs` that close at sample `k`: `visit(m, sum, mark)` each, in
+    /// epoch order (a window closing unopened, which no track builds, sums to zero and
+    /// has no mark).
     #[inline(always)]
-    pub(crate) fn close(&mut self) -> [T; 3] {
-        self.sums.pop_front().unwrap_or([T::cst(0.0); 3])
+    pub(crate) fn close_at(
+        &mut self,
+        epochs: &[Epoch],
+        k: usize,
+        mut visit: impl FnMut(usize, [T; 3], Option<X>),
+    ) {
+        while epochs.get(self.done).is_some_and(|e| e.hi == k) {
+            let sum = self.sums.pop_front().unwrap_or([T::cst(0.0); 3]);
+            visit(self.done, sum, self.marks.pop_front());
+            self.done += 1;
+        }
+    }
+
+    /// The epochs of `epochs` whose windows never closed (past the last sample: not built
+    /// so, but never silently dropped).
+    pub(crate) fn unclosed(&self, epochs: &[Epoch]) -> std::ops::Range<usize> {
+        self.done..epochs.len()
     }
 }
 

@@ -455,11 +455,10 @@ impl PoseObjective {
         let tr = &self.transitions[i];
         let start = self.track.resets[i].g;
         let mut att = Quat::<T>::from_unit(&gravity_attitude(&start));
-        let (rot, dts) = (&self.track.rot[..], &self.track.dt[..]);
         for k in tr.local_start..tr.local_end {
-            let s = rot[k];
+            let s = self.track.rot[k];
             let f = self.force_dt[k];
-            let dt = dts[k];
+            let dt = self.track.dt[k];
             let u: [T; 3] = core::array::from_fn(|c| {
                 q[9 + c] * (-dt)
                     + s[c]

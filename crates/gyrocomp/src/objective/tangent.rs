@@ -122,14 +122,12 @@ impl Track {
         a: [f64; 2],
         mut visit: impl FnMut(usize, [f64; 3], &[[f64; N]; 3]),
     ) {
-        let mut sums = OpenWindows::new(self.max_open);
+        // the open windows' sums, each marked by the running sum of δg at its opening
+        let mut sums: OpenWindows<f64, [[f64; N]; 3]> = OpenWindows::new(self.max_open);
         let zero = [[0.0f64; N]; 3];
         // ψ's sensitivity (3 × N) and the running sum of δg since the start
         let mut psi = zero;
         let mut cum = zero;
-        // the running sums at the opening of the windows still open, in epoch order
-        let mut opened: std::collections::VecDeque<[[f64; N]; 3]> = Default::default();
-        let (mut next_open, mut done) = (0usize, 0usize);
         let mut att = self.perturbed_q0([a[0], a[1]]);
         let mut c = att.matrix();
         if N > NQ {
@@ -155,32 +153,24 @@ impl Track {
                 Some(v) => (att.to_body(v[k]), v[k]),
             };
             // δg = Cᵀ (d × ψ), column by column, into the running sum
-            while self.epochs.get(next_open).is_some_and(|e| e.lo == k) {
-                opened.push_back(cum);
-                sums.open();
-                next_open += 1;
-            }
+            sums.open_at(&self.epochs, k, || cum);
             sums.add(&d);
             add_gravity_change(&mut cum, &c, &dn, &psi);
-            while self.epochs.get(done).is_some_and(|e| e.hi == k) {
-                let sum = sums.close();
-                let start = opened.pop_front().unwrap_or(zero);
+            sums.close_at(&self.epochs, k, |m, sum, start| {
+                let start = start.unwrap_or(zero);
                 let deriv: [[f64; N]; 3] = core::array::from_fn(|i| {
                     core::array::from_fn(|col| cum[i][col] - start[i][col])
                 });
-                visit(done, sum, &deriv);
-                done += 1;
-            }
+                visit(m, sum, &deriv);
+            });
             let (u, th) = step_rotation(q, s, dt);
             let e = Quat::exp_rotvec(th);
             att = att.mul(&e);
             c = att.matrix();
             step_sensitivity(&mut psi, &times_right_jacobian(&c, &th, &e), &u, &p, dt);
         }
-        // a window past the last sample (not built so, but never silently dropped)
-        while done < self.epochs.len() {
-            visit(done, [0.0; 3], &zero);
-            done += 1;
+        for m in sums.unclosed(&self.epochs) {
+            visit(m, [0.0; 3], &zero);
         }
     }
 }

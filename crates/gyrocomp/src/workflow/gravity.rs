@@ -303,7 +303,6 @@ fn held_out(
         obj.parts(cut)
             .map(|(head, tail)| -> Result<_> {
                 let fit = fit(&head, opts, bias, None)?;
-                drop(head);
                 let angles = |m: &ErrorModel| tail.angles(&m.to_q());
                 Ok((
                     angles(&fit.model),
