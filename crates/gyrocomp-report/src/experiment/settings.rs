@@ -83,6 +83,7 @@ impl Settings {
             bounds: self.bounds,
             ident_threshold: self.ident_threshold,
             team: true,
+            start: None,
         }
     }
 

@@ -6,7 +6,7 @@
 //! the experiments' tables) goes through these two types.
 
 use super::pose_fit::lm_poses;
-use super::refine::{active_nuisance, lm_refine, LmOutcome, LmSettings};
+use super::refine::{active_nuisance, lm_refine, lm_refine_warm, LmOutcome, LmSettings, WarmStart};
 use super::scaled::{Bounds, GyroProblem};
 use crate::model::NQ;
 use crate::objective::{Objective, NG, NNUIS};
@@ -233,6 +233,8 @@ pub struct RunContext<'a, 'o> {
     pub seed: u64,
     /// Evaluate batches on a team of the pool's size.
     pub team: bool,
+    /// Where LM starts on the gravity objective (`None`: the box's centre).
+    pub start: Option<WarmStart>,
     /// Sees every metaheuristic iteration.
     pub observer: Option<&'o mut dyn Observer>,
 }
@@ -266,7 +268,7 @@ impl Method {
             Method::Pso(p) => Ok(meta_stage(run_meta(cx, Pso::new(p.check()?), None), cx)),
             Method::Moa(p) => Ok(meta_stage(run_meta(cx, Moa::new(p.check()?), None), cx)),
             Method::Imoa(s) => imoa_stage(s, cx),
-            Method::Lm(l) => Ok(lm_stage(cx.obj, &cx.bounds, l)),
+            Method::Lm(l) => Ok(lm_stage(cx.obj, &cx.bounds, cx.start.as_ref(), l)),
             Method::ImoaLm(s, l) => {
                 let imoa = imoa_stage(s, cx)?;
                 Ok(refine(cx.obj, &cx.bounds, imoa, l))
@@ -316,9 +318,13 @@ fn lm_objective(obj: &Objective, lm: &LmOutcome, exact: bool) -> f64 {
     }
 }
 
-/// LM from the box's centre; its history is the final point.
-fn lm_stage(obj: &Objective, bounds: &Bounds, l: &LmSettings) -> Stage {
-    let lm = lm_any(obj, &bounds.center, None, bounds, l);
+/// LM from the box's centre, or on the gravity objective from `start`; its history is
+/// the final point.
+fn lm_stage(obj: &Objective, bounds: &Bounds, start: Option<&WarmStart>, l: &LmSettings) -> Stage {
+    let lm = match (start, obj.poses()) {
+        (Some(s), None) => lm_refine_warm(obj, s, bounds, l),
+        _ => lm_any(obj, &bounds.center, None, bounds, l),
+    };
     let objective = lm_objective(obj, &lm, false);
     let iterations = lm.iterations as u64;
     Stage {

@@ -18,7 +18,10 @@ pub use ident::{
     identifiability, scaled_factor, spectrum, Identifiability, Spectrum, IDENT_SE_LIMIT,
 };
 pub use method::{ImoaReference, ImoaSettings, Method, MethodKind, MethodSet, RunContext, Stage};
-pub use refine::{active_nuisance, lm_refine, LmMode, LmOutcome, LmSettings, LM_REL_THRESHOLD};
+pub use refine::{
+    active_nuisance, lm_refine, lm_refine_warm, LmMode, LmOutcome, LmSettings, WarmStart,
+    LM_REL_THRESHOLD, WARM_DAMPING,
+};
 pub use scaled::{Bounds, GyroProblem};
 
 use crate::model::{ErrorModel, NQ};
@@ -61,6 +64,9 @@ pub struct CalibOptions {
     /// batch to rayon. Same results either way; turn it off when calibrations run side
     /// by side.
     pub team: bool,
+    /// Where LM starts on the gravity objective, when a fit of part of the same log is
+    /// at hand ([`WarmStart`]); `None` (the default): the box's centre, nuisance zero.
+    pub start: Option<WarmStart>,
 }
 
 impl Default for CalibOptions {
@@ -72,6 +78,7 @@ impl Default for CalibOptions {
             bounds: Bounds::default(),
             ident_threshold: IDENT_SE_LIMIT,
             team: true,
+            start: None,
         }
     }
 }
@@ -152,6 +159,7 @@ pub fn calibrate(
             budget: opts.budget,
             seed: opts.seed,
             team: opts.team,
+            start: opts.start,
             observer: observer.map(|o| o as &mut dyn Observer),
         };
         let stage = opts.method.run(&mut cx)?;

@@ -152,11 +152,45 @@ pub struct LmOutcome {
     pub history: Vec<f64>,
 }
 
+/// Where LM starts from a fit believed close (of a part of the same log): its estimate
+/// and nuisance values, with a light first damping (Madsen, Nielsen & Tingleff 2004,
+/// §3.2: `μ₀ = τ max (JᵀJ)_ii`, `τ = 1e-6` for a good start against `1e-3`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WarmStart {
+    /// The estimate.
+    pub q: [f64; NQ],
+    /// Its nuisance values (rad), as [`LmOutcome::att`].
+    pub nuisance: [f64; NNUIS],
+}
+
+/// LM's first damping relative to `JᵀJ`'s largest eigenvalue from a warm start.
+pub const WARM_DAMPING: f64 = 1e-6;
+
 /// Levenberg-Marquardt on the residual form from `q_start` within `bounds`' coordinates
 /// (see [`LmMode`]).
 pub fn lm_refine(
     obj: &Objective,
     q_start: &[f64; NQ],
+    bounds: &Bounds,
+    lm: &LmSettings,
+) -> LmOutcome {
+    lm_refine_at(obj, q_start, None, bounds, lm)
+}
+
+/// [`lm_refine`] from a [`WarmStart`]: its nuisance values too, and the light damping.
+pub fn lm_refine_warm(
+    obj: &Objective,
+    start: &WarmStart,
+    bounds: &Bounds,
+    lm: &LmSettings,
+) -> LmOutcome {
+    lm_refine_at(obj, &start.q, Some(&start.nuisance), bounds, lm)
+}
+
+fn lm_refine_at(
+    obj: &Objective,
+    q_start: &[f64; NQ],
+    warm: Option<&[f64; NNUIS]>,
     bounds: &Bounds,
     lm: &LmSettings,
 ) -> LmOutcome {
@@ -166,7 +200,11 @@ pub fn lm_refine(
         active: active_nuisance(lm),
     };
     let mut x0 = bounds.x_of(q_start);
-    x0.extend(vec![0.0; ls.active.len()]);
+    x0.extend(
+        ls.active
+            .iter()
+            .map(|&k| warm.map_or(0.0, |a| a[k] / NUIS_SCALE)),
+    );
     let regularisation = match lm.mode {
         LmMode::Subspace => Regularisation::Subspace {
             rel_threshold: LM_REL_THRESHOLD,
@@ -184,6 +222,13 @@ pub fn lm_refine(
         &x0,
         &LmOptions {
             regularisation,
+            // eq. 5's residuals are large where the accelerometer sees motion
+            secant: true,
+            initial_damping: if warm.is_some() {
+                WARM_DAMPING
+            } else {
+                LmOptions::default().initial_damping
+            },
             ..Default::default()
         },
     );

@@ -10,7 +10,10 @@
 //! is accepted when the cost falls; then `μ ← μ/10` where the gain ratio `ρ` (actual over
 //! predicted decrease) exceeds 3/4, else `μ ← μ/3`; a rejected step sets `μ ← 4μ` and
 //! retries. Where `ρ > 1.25` (large residuals: `JᵀJ` overstates the curvature) the step
-//! is doubled while that lowers the cost. The iterations stop when the undamped step
+//! is doubled while that lowers the cost. With [`LmOptions::secant`] the step uses
+//! `JᵀJ + S` instead, `S` a secant estimate of the curvature Gauss-Newton leaves out
+//! (NL2SOL's, `Secant`), in each iteration where that model predicted the last step's
+//! decrease better than `JᵀJ` did. The iterations stop when the undamped step
 //! could lower `χ²` by less than [`LmOptions::chi2_tol`] (the residuals' own variance as
 //! the unit), or on the relative-cost and step tolerances.
 
@@ -101,6 +104,13 @@ pub struct LmOptions {
     pub chi2_tol: f64,
     /// The regularisation.
     pub regularisation: Regularisation,
+    /// Step with `JᵀJ + S` where that predicted the last step better than `JᵀJ` alone,
+    /// `S` the secant estimate of the curvature Gauss-Newton leaves out (NL2SOL's
+    /// adaptive model): for large residuals, where Gauss-Newton converges slowly.
+    pub secant: bool,
+    /// The first damping `μ₀ = τ λ_max(JᵀJ)`: this `τ` (Marquardt's 1e-3 from an
+    /// arbitrary start; smaller where the start is believed close).
+    pub initial_damping: f64,
 }
 
 impl Default for LmOptions {
@@ -114,6 +124,8 @@ impl Default for LmOptions {
                 rel_threshold: 1e-3,
                 se_limit: None,
             },
+            secant: false,
+            initial_damping: 1e-3,
         }
     }
 }
@@ -181,6 +193,10 @@ struct StepBasis {
     lmax: f64,
     keep: Vec<usize>,
     proj: Vec<f64>,
+    /// VᵀSV in the kept basis (None: Gauss-Newton).
+    s_kept: Option<DMatrix<f64>>,
+    /// Step with the secant model (else Gauss-Newton; `s_kept` still scores both).
+    use_secant: bool,
 }
 
 impl StepBasis {
@@ -207,7 +223,41 @@ impl StepBasis {
             lmax,
             keep,
             proj,
+            s_kept: None,
+            use_secant: false,
         }
+    }
+
+    /// The basis with the secant curvature `sm` projected on the kept directions, stepping
+    /// with it where `use_secant`.
+    fn with_secant(mut self, sm: &DMatrix<f64>, use_secant: bool) -> Self {
+        let n = self.keep.len();
+        let v = DMatrix::from_fn(sm.nrows(), n, |a, j| {
+            self.eig.eigenvectors[(a, self.keep[j])]
+        });
+        self.s_kept = Some(v.transpose() * sm * &v);
+        self.use_secant = use_secant;
+        self
+    }
+
+    /// Whether the secant model predicted the decrease `actual` of `step` better than
+    /// Gauss-Newton did.
+    fn secant_predicted_better(&self, step: &DVector<f64>, actual: f64) -> bool {
+        let Some(sk) = &self.s_kept else {
+            return false;
+        };
+        let z = DVector::from_iterator(
+            self.keep.len(),
+            self.keep
+                .iter()
+                .map(|&i| self.eig.eigenvectors.column(i).dot(step)),
+        );
+        let mut gn = 0.0;
+        for (j, &i) in self.keep.iter().enumerate() {
+            gn -= self.proj[j] * z[j] + 0.5 * self.eig.eigenvalues[i] * z[j] * z[j];
+        }
+        let aug = gn - 0.5 * z.dot(&(sk * &z));
+        (aug - actual).abs() < (gn - actual).abs()
     }
 
     /// What the undamped step could still gain: `Σ ½ (v_iᵀ g)² / λ_i` over the kept
@@ -220,8 +270,35 @@ impl StepBasis {
             .sum()
     }
 
-    /// The step damped by `mu`, and the decrease the linear model predicts for it.
+    /// The step damped by `mu`, and the decrease the model predicts for it: Gauss-Newton's
+    /// in the eigenbasis, or with the secant term `(Λ + VᵀSV + μ I) z = -Vᵀg` solved by
+    /// Cholesky (a negative prediction where that is not positive definite at `mu`, or
+    /// predicts no decrease: the damping must rise).
     fn damped_step(&self, mu: f64) -> (DVector<f64>, f64) {
+        if let (Some(sk), true) = (&self.s_kept, self.use_secant) {
+            let n = self.keep.len();
+            let mut a = sk.clone();
+            for j in 0..n {
+                a[(j, j)] += self.eig.eigenvalues[self.keep[j]] + mu;
+            }
+            let g = DVector::from_column_slice(&self.proj);
+            if let Some(ch) = a.cholesky() {
+                let z = -ch.solve(&g);
+                let mut h = sk.clone();
+                for j in 0..n {
+                    h[(j, j)] += self.eig.eigenvalues[self.keep[j]];
+                }
+                let predicted = -g.dot(&z) - 0.5 * z.dot(&(&h * &z));
+                if predicted > 0.0 {
+                    let mut step = DVector::zeros(self.eig.eigenvalues.len());
+                    for (j, &i) in self.keep.iter().enumerate() {
+                        step += self.eig.eigenvectors.column(i) * z[j];
+                    }
+                    return (step, predicted);
+                }
+            }
+            return (DVector::zeros(self.eig.eigenvalues.len()), -1.0);
+        }
         let mut step = DVector::zeros(self.eig.eigenvalues.len());
         let mut predicted = 0.0;
         for (j, &i) in self.keep.iter().enumerate() {
@@ -233,6 +310,50 @@ impl StepBasis {
     }
 }
 
+/// The secant estimate `S` of the curvature Gauss-Newton leaves out, `Σ r_i ∇²r_i`
+/// (Dennis, Gay & Welsch 1981, NL2SOL): after each step `s = x₊ - x` with gradient change
+/// `y = J₊ᵀr₊ - Jᵀr`, `S` is sized down by `τ = min(1, |sᵀy#| / |sᵀSs|)` and given the
+/// symmetric rank-two update that makes `S₊ s = y#`, `y# = y - J₊ᵀJ₊ s` (the part of the
+/// gradient's change `JᵀJ` does not explain):
+/// `S₊ = S + (w yᵀ + y wᵀ)/(yᵀs) - (wᵀs) y yᵀ/(yᵀs)²`, `w = y# - S s`; skipped where
+/// `yᵀs ≤ 0`.
+///
+/// Invariant: `s` is symmetric `p × p`.
+struct Secant {
+    s: DMatrix<f64>,
+    /// The last estimate and its gradient `Jᵀr` (the data's).
+    prev: Option<(Vec<f64>, DVector<f64>)>,
+}
+
+impl Secant {
+    fn new(p: usize) -> Self {
+        Secant {
+            s: DMatrix::zeros(p, p),
+            prev: None,
+        }
+    }
+
+    /// Update for the step to `x`, whose normal equations are `normal`.
+    fn update(&mut self, x: &[f64], normal: &Normal) {
+        if let Some((xp, gp)) = &self.prev {
+            let step = DVector::from_iterator(x.len(), x.iter().zip(xp).map(|(a, b)| a - b));
+            let y = &normal.jtr - gp;
+            let y_sharp = &y - &normal.jtj * &step;
+            let ys = y.dot(&step);
+            if ys > 0.0 {
+                let sss = step.dot(&(&self.s * &step));
+                if sss != 0.0 {
+                    self.s *= (step.dot(&y_sharp).abs() / sss.abs()).min(1.0);
+                }
+                let w = &y_sharp - &self.s * &step;
+                self.s += (&w * y.transpose() + &y * w.transpose()) / ys
+                    - (&y * y.transpose()) * (w.dot(&step) / (ys * ys));
+            }
+        }
+        self.prev = Some((x.to_vec(), normal.jtr.clone()));
+    }
+}
+
 /// Where LM stands: the estimate, its cost and the damping (negative: not set yet).
 struct Iterate {
     x: Vec<f64>,
@@ -240,6 +361,8 @@ struct Iterate {
     mu: f64,
     /// The last iteration's first step was taken.
     first_taken: bool,
+    /// The secant model predicted the last step better than Gauss-Newton.
+    prefer_secant: bool,
     /// Whether each of the last four accepted steps was extended (bit 0 the latest).
     extended: u8,
 }
@@ -298,6 +421,11 @@ fn take_step<P: LeastSquares + ?Sized>(
     let reg = &opts.regularisation;
     for attempt in 0..30 {
         let (step, predicted) = basis.damped_step(it.mu);
+        // the secant model not positive definite at this damping: more damping
+        if predicted < 0.0 {
+            it.mu *= 4.0;
+            continue;
+        }
         let xn: Vec<f64> = it.x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
         let (data, normal) = if attempt == 0 && it.first_with_normals() {
             let n = problem.normal_equations(&xn);
@@ -323,6 +451,7 @@ fn take_step<P: LeastSquares + ?Sized>(
             };
             // the normal equations evaluated hold at xn only: where the step was not
             // extended (an extension is kept only at a strictly lower cost)
+            it.prefer_secant = basis.secant_predicted_better(&step, it.cost - cn);
             let normal = normal.filter(|_| ck == cn);
             it.extended = (it.extended << 1) | u8::from(ck != cn);
             it.x = xk;
@@ -351,6 +480,7 @@ pub struct Lm {
     it: Option<Iterate>,
     normal: Option<Normal>,
     converged: bool,
+    sec: Option<Secant>,
 }
 
 impl Lm {
@@ -363,6 +493,7 @@ impl Lm {
             it: None,
             normal: None,
             converged: false,
+            sec: None,
         }
     }
 
@@ -399,6 +530,7 @@ impl<P: LeastSquares + ?Sized> Solver<P> for Lm {
             mu: -1.0,
             first_taken: false,
             extended: 0,
+            prefer_secant: false,
         });
         state
     }
@@ -408,9 +540,14 @@ impl<P: LeastSquares + ?Sized> Solver<P> for Lm {
             panic!("Lm::next_iter before Lm::init");
         };
         let p = it.x.len();
-        let basis = StepBasis::new(normal, &it.x, &self.opts.regularisation);
+        let mut basis = StepBasis::new(normal, &it.x, &self.opts.regularisation);
+        if self.opts.secant {
+            let sec = self.sec.get_or_insert_with(|| Secant::new(p));
+            sec.update(&it.x, normal);
+            basis = basis.with_secant(&sec.s, it.prefer_secant);
+        }
         if it.mu < 0.0 {
-            it.mu = 1e-3 * basis.lmax.max(1e-300);
+            it.mu = self.opts.initial_damping * basis.lmax.max(1e-300);
         }
         // the statistical stop: what the undamped step could still gain, in χ²
         let gn_gain = basis.gn_gain();
@@ -513,6 +650,79 @@ mod tests {
             res.x[3].abs() < 0.42,
             "prior pulls the unseen direction home"
         );
+    }
+
+    /// Dennis & Schnabel's large-residual example (1983, Example 10.2.4):
+    /// `r_i = exp(t_i x) - y_i` at `(t, y) = (1, 2), (2, 4), (3, y₃)`; the further `y₃`
+    /// is below 8, the larger the residuals and the slower Gauss-Newton converges. With
+    /// the secant term LM reaches the same minimum, where `Σ r_i t_i exp(t_i x) = 0`
+    /// (found here by bisection, the independent reference), in fewer iterations.
+    #[test]
+    fn the_secant_model_converges_faster_on_large_residuals() {
+        struct Exp3(f64);
+        impl LeastSquares for Exp3 {
+            fn n_params(&self) -> usize {
+                1
+            }
+            fn residuals(&self, x: &[f64]) -> Vec<f64> {
+                [(1.0, 2.0), (2.0, 4.0), (3.0, self.0)]
+                    .iter()
+                    .map(|&(t, y)| (t * x[0]).exp() - y)
+                    .collect()
+            }
+            fn residuals_jacobian(&self, x: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+                let j = DMatrix::from_fn(3, 1, |i, _| {
+                    let t = (i + 1) as f64;
+                    t * (t * x[0]).exp()
+                });
+                (self.residuals(x), j)
+            }
+        }
+        for y3 in [-1.0, -4.0] {
+            let p = Exp3(y3);
+            // the gradient's zero, bracketed in [-2, 1] (it is negative at -2, positive at 1)
+            let grad = |x: f64| -> f64 {
+                let r = p.residuals(&[x]);
+                (0..3)
+                    .map(|i| {
+                        let t = (i + 1) as f64;
+                        r[i] * t * (t * x).exp()
+                    })
+                    .sum()
+            };
+            let (mut lo, mut hi) = (-2.0, 1.0);
+            assert!(grad(lo) < 0.0 && grad(hi) > 0.0);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if grad(mid) < 0.0 {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            let opts = |secant| LmOptions {
+                secant,
+                chi2_tol: 0.0,
+                ftol: 1e-15,
+                xtol: 1e-12,
+                max_iters: 200,
+                ..Default::default()
+            };
+            let gn = levenberg_marquardt(&p, &[1.0], &opts(false));
+            let sec = levenberg_marquardt(&p, &[1.0], &opts(true));
+            for r in [&gn, &sec] {
+                assert!(
+                    r.converged && (r.x[0] - lo).abs() < 1e-6,
+                    "y3 {y3}: {r:?} vs {lo}"
+                );
+            }
+            assert!(
+                sec.iterations < gn.iterations,
+                "y3 {y3}: secant {} iterations, Gauss-Newton {}",
+                sec.iterations,
+                gn.iterations
+            );
+        }
     }
 
     #[test]

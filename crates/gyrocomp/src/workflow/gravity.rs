@@ -13,7 +13,11 @@
 //! cannot show that a calibration helps: where it has static poses their bias is
 //! written, else the calibration with a warning.
 //!
-//! The method then runs on the whole log, which is what a written calibration holds. A
+//! The method then runs on the whole log, which is what a written calibration holds; where
+//! it runs LM first, that LM starts from the head's fit (a warm start: over a long log
+//! the propagation's drift puts the whole log's minimum far nearer the head's than the
+//! box's centre), so the two fits run one after the other; a global search as asked runs
+//! beside the check. A
 //! P that scales rotations by less than half or more than twice is no gyro's (the fit
 //! found a degenerate minimum): the baseline is written instead.
 
@@ -21,7 +25,7 @@ use super::options::{GlobalSearch, PipelineOptions};
 use super::prep::PreparedLog;
 use super::timing::{fit_lag, LagFit, TimingReport};
 use crate::calibrate::{
-    calibrate, lm_refine, Bounds, CalibOptions, Calibration, LmSettings, Method,
+    calibrate, lm_refine, Bounds, CalibOptions, Calibration, LmSettings, Method, WarmStart,
 };
 use crate::error::Result;
 use crate::imu::{median_step, retime_gyro, GyroLag, ImuLog};
@@ -238,19 +242,21 @@ fn lm_of(m: &Method) -> LmSettings {
     }
 }
 
-/// The eq. 5 fit of `obj` from `start` (the bias the static poses read, or none), in the
-/// box around it: with [`GlobalSearch::Auto`], LM from there first and the method's
+/// The eq. 5 fit of `obj` in the box around `bias` (the bias the static poses read, or
+/// none), its LM from there or from `warm` (a fit of the log's head): with [`GlobalSearch::Auto`], LM from there first and the method's
 /// global search only when LM stays above [`NEAR_FLOOR`] times the noise floor (the
 /// better of the two kept); with [`GlobalSearch::Always`], the method as asked.
 fn fit(
     obj: &Objective,
     opts: &PipelineOptions,
-    start: Option<[f64; 3]>,
+    bias: Option<[f64; 3]>,
+    warm: Option<WarmStart>,
     observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<Calibration> {
-    let centre = start.map_or_else(ErrorModel::nominal, bias_model).to_q();
+    let centre = bias.map_or_else(ErrorModel::nominal, bias_model).to_q();
     let calib = CalibOptions {
         bounds: opts.calib.bounds.around(centre),
+        start: warm,
         ..opts.calib.clone()
     };
     if opts.search == GlobalSearch::Always || matches!(calib.method, Method::Lm(_)) {
@@ -277,6 +283,11 @@ fn fit(
     )
 }
 
+/// Whether [`fit`] runs LM first (and so gains from a warm start).
+fn lm_first(opts: &PipelineOptions) -> bool {
+    opts.search != GlobalSearch::Always || matches!(opts.calib.method, Method::Lm(_))
+}
+
 /// The RMS of angles, deg.
 fn rms_deg(a: &[f64]) -> f64 {
     (a.iter().map(|x| x * x).sum::<f64>() / a.len().max(1) as f64)
@@ -284,16 +295,20 @@ fn rms_deg(a: &[f64]) -> f64 {
         .to_degrees()
 }
 
+/// What the held-out check found: what to write in place of the whole log's calibration
+/// (`None`: the calibration), the check, and the fit of the log's head (where one ran),
+/// from which the whole log's LM starts.
+type HeldOut = (Option<ErrorModel>, GravityCheck, Option<WarmStart>);
+
 /// The held-out check: the method on the first two thirds of the log of `obj` (its times
-/// `t`), scored on the last third against the baselines. Returns what to write in place
-/// of the whole log's calibration (`None`: the calibration) and the check.
+/// `t`), scored on the last third against the baselines.
 fn held_out(
     obj: &Objective,
     t: (f64, f64),
     cut: usize,
     bias: Option<[f64; 3]>,
     opts: &PipelineOptions,
-) -> Result<(Option<ErrorModel>, GravityCheck)> {
+) -> Result<HeldOut> {
     let (t0, t1) = t;
     let cut_t = t0 + (t1 - t0) * 2.0 / 3.0;
     let baseline = || bias.map_or_else(ErrorModel::nominal, bias_model);
@@ -302,9 +317,13 @@ fn held_out(
     let scored = if t1 - cut_t >= MIN_CHECK_S {
         obj.parts(cut)
             .map(|(head, tail)| -> Result<_> {
-                let fit = fit(&head, opts, bias, None)?;
+                let fit = fit(&head, opts, bias, None, None)?;
                 let angles = |m: &ErrorModel| tail.angles(&m.to_q());
                 Ok((
+                    WarmStart {
+                        q: fit.model.to_q(),
+                        nuisance: fit.nuisance,
+                    },
                     angles(&fit.model),
                     angles(&ErrorModel::nominal()),
                     bias.map(|b| angles(&bias_model(b))),
@@ -314,7 +333,7 @@ fn held_out(
     } else {
         None
     };
-    let Some((a_cal, a_nom, a_bias)) = scored else {
+    let Some((head, a_cal, a_nom, a_bias)) = scored else {
         let check = GravityCheck::unsplit(
             if bias.is_some() {
                 Written::BiasOnly
@@ -338,7 +357,7 @@ fn held_out(
                 )
             },
         );
-        return Ok((bias.map(bias_model), check));
+        return Ok((bias.map(bias_model), check, None));
     };
     // the baseline: the bias the static poses read (a direct measure, which eq. 5's
     // angles judge poorly: they never see a bias about gravity), else the raw gyro
@@ -368,7 +387,7 @@ fn held_out(
              the comparison's noise",
             cut_t - t0
         );
-        Ok((None, check))
+        Ok((None, check, Some(head)))
     } else {
         check.written = base_name;
         check.reason = format!(
@@ -378,7 +397,7 @@ fn held_out(
             cut_t - t0,
             (m_base + se).sqrt().to_degrees() - base_rms
         );
-        Ok((Some(base), check))
+        Ok((Some(base), check, Some(head)))
     }
 }
 
@@ -593,18 +612,27 @@ pub fn gravity_calibration(
     // the track is built from the prepared log's samples, which it takes over; the
     // check's parts are cut from the track
     let obj = Objective::new_owned(owned, &opts.gravity)?;
-    // the held-out check and the whole log's fit are independent: both at once
-    let (checked, whole) = rayon::join(
-        || {
-            if turned < NO_ROTATION_DEG {
-                Ok(still(turned, bias, t))
-            } else {
-                held_out(&obj, t, cut, bias, opts)
-            }
-        },
-        || fit(&obj, opts, bias, observer),
-    );
-    let ((replace, mut check), mut calibration) = (checked?, whole?);
+    let check = || {
+        if turned < NO_ROTATION_DEG {
+            let (m, c) = still(turned, bias, t);
+            Ok((m, c, None))
+        } else {
+            held_out(&obj, t, cut, bias, opts)
+        }
+    };
+    let (checked, whole) = if lm_first(opts) {
+        // continuation: the whole log's LM from the fit of its head, which the drift of
+        // a long log's propagation leaves far closer to the whole log's minimum than the
+        // box's centre is (fewer iterations, and a lower minimum where they differ)
+        let checked = check()?;
+        let whole = fit(&obj, opts, bias, checked.2, observer);
+        (checked, whole?)
+    } else {
+        // a global search as asked: the two fits are independent, both at once
+        let (checked, whole) = rayon::join(check, || fit(&obj, opts, bias, None, observer));
+        (checked?, whole?)
+    };
+    let ((replace, mut check, _), mut calibration) = (checked, whole);
     let mut warnings: Vec<String> = obj
         .warnings()
         .iter()

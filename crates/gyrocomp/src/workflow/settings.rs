@@ -353,6 +353,7 @@ impl OptimSettings {
             bounds: self.bounds(),
             ident_threshold: self.ident_threshold,
             team: !self.no_team,
+            start: None,
         }
     }
 
