@@ -18,6 +18,17 @@ pub const NNUIS: usize = 5;
 /// Derivative directions of the residual form: the 12 Q entries, then the nuisance ones.
 const ND: usize = NQ + NNUIS;
 
+/// Half of LM's 14 directions (Q and the initial attitude): what each of two threads
+/// carries in [`Track::normal_equations_of`] on a long log.
+const HALF: usize = 7;
+
+/// The shortest log whose normal equations are shared by two threads, samples (below,
+/// a thread's start is not worth its saving).
+pub(crate) const SPLIT_MIN_SAMPLES: usize = 20_000;
+
+/// Rows in each chunk the second thread sends.
+const SPLIT_CHUNK: usize = 4096;
+
 impl Track {
     /// Window sums of the propagated gravity direction, one per epoch, on the
     /// straightforward path: exact exponential map (libm sin/cos) per sample, from the
@@ -118,10 +129,18 @@ impl Track {
     /// [`Track::normal_equations`] with derivatives along the first `dirs` unknowns (of
     /// the 17) only; the other rows and columns are zero. What LM asks for when it
     /// estimates the initial attitude but not the reference offset (14 directions, 18 %
-    /// less arithmetic than 17).
+    /// less arithmetic than 17). With 14 directions on a log of at least
+    /// [`SPLIT_MIN_SAMPLES`] and a rayon pool of two threads or more, two threads share
+    /// the pass by its columns, with the same bits.
     pub fn normal_equations_of(&self, q: &[f64; NQ], n: &[f64; NNUIS], dirs: usize) -> Normal {
         let ncol = if dirs > NQ { ND } else { NQ };
         let used = dirs.clamp(1, ND); // at most ncol
+        if used == 2 * HALF
+            && self.rot.len() >= SPLIT_MIN_SAMPLES
+            && rayon::current_num_threads() > 1
+        {
+            return self.normal_equations_split(q, n);
+        }
         let mut r = Vec::with_capacity(3 * self.epochs.len());
         let mut ata = [[0.0f64; ND]; ND];
         let mut atr = [0.0f64; ND];
@@ -136,6 +155,84 @@ impl Track {
         });
         let jtj = DMatrix::from_fn(ncol, ncol, |a, b| ata[a.min(b)][a.max(b)]);
         let jtr = DVector::from_fn(ncol, |a, _| atr[a]);
+        Normal { r, jtj, jtr }
+    }
+
+    /// [`Track::normal_equations_of`] along 14 directions on two threads, each carrying
+    /// seven of them through the log (and the attitude itself): the calling thread
+    /// columns 0..7, a second one 7..14, which sends its rows in chunks for the products
+    /// across the two halves. Every element of `JᵀJ` and `Jᵀr` is summed in row order as
+    /// on one thread, from the same columns (each direction's arithmetic is its own), so
+    /// the result is the one thread's bit for bit; memory: a few chunks of rows.
+    fn normal_equations_split(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> Normal {
+        let mut r = Vec::with_capacity(3 * self.epochs.len());
+        let mut ata = [[0.0f64; ND]; ND];
+        let mut atr = [0.0f64; ND];
+        std::thread::scope(|scope| {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<[f64; HALF]>>(4);
+            let upper = scope.spawn(move || {
+                let mut ata = [[0.0f64; HALF]; HALF];
+                let mut atr = [0.0f64; HALF];
+                let mut chunk = Vec::with_capacity(SPLIT_CHUNK);
+                self.rows_with_of::<HALF, HALF>(q, n, |rv, row| {
+                    let d: [f64; HALF] = core::array::from_fn(|a| row[HALF + a]);
+                    for a in 0..HALF {
+                        atr[a] += d[a] * rv;
+                        for b in a..HALF {
+                            ata[a][b] += d[a] * d[b];
+                        }
+                    }
+                    chunk.push(d);
+                    if chunk.len() == SPLIT_CHUNK {
+                        let full = std::mem::replace(&mut chunk, Vec::with_capacity(SPLIT_CHUNK));
+                        // the receiver gone: the calling thread failed, and says so
+                        let _ = tx.send(full);
+                    }
+                });
+                if !chunk.is_empty() {
+                    let _ = tx.send(chunk);
+                }
+                (ata, atr)
+            });
+            let mut mine: Vec<[f64; HALF]> = Vec::with_capacity(SPLIT_CHUNK);
+            let across = |mine: &mut Vec<[f64; HALF]>, ata: &mut [[f64; ND]; ND]| {
+                let theirs = rx.recv().expect("the other half's rows, as many as these");
+                for (x, y) in mine.iter().zip(&theirs) {
+                    for a in 0..HALF {
+                        for b in 0..HALF {
+                            ata[a][HALF + b] += x[a] * y[b];
+                        }
+                    }
+                }
+                mine.clear();
+            };
+            self.rows_with_of::<HALF, 0>(q, n, |rv, row| {
+                r.push(rv);
+                let d: [f64; HALF] = core::array::from_fn(|a| row[a]);
+                for a in 0..HALF {
+                    atr[a] += d[a] * rv;
+                    for b in a..HALF {
+                        ata[a][b] += d[a] * d[b];
+                    }
+                }
+                mine.push(d);
+                if mine.len() == SPLIT_CHUNK {
+                    across(&mut mine, &mut ata);
+                }
+            });
+            if !mine.is_empty() {
+                across(&mut mine, &mut ata);
+            }
+            let (ub, ur) = upper.join().expect("the other half's thread");
+            for a in 0..HALF {
+                atr[HALF + a] = ur[a];
+                for b in a..HALF {
+                    ata[HALF + a][HALF + b] = ub[a][b];
+                }
+            }
+        });
+        let jtj = DMatrix::from_fn(ND, ND, |a, b| ata[a.min(b)][a.max(b)]);
+        let jtr = DVector::from_fn(ND, |a, _| atr[a]);
         Normal { r, jtj, jtr }
     }
 
@@ -197,12 +294,23 @@ impl Track {
         &self,
         q: &[f64; NQ],
         n: &[f64; NNUIS],
+        visit: impl FnMut(f64, &[f64; ND]),
+    ) {
+        self.rows_with_of::<N, 0>(q, n, visit)
+    }
+
+    /// [`Track::rows_with`] along the unknowns `LO..LO + N` only (the row's other
+    /// entries zero): those columns' bits.
+    pub(crate) fn rows_with_of<const N: usize, const LO: usize>(
+        &self,
+        q: &[f64; NQ],
+        n: &[f64; NNUIS],
         mut visit: impl FnMut(f64, &[f64; ND]),
     ) {
-        let nd = nuisance_duals::<N>(n);
-        self.for_each_epoch_tangent::<N>(q, [n[0], n[1]], |i, s, ds| {
+        let nd = nuisance_duals::<N, LO>(n);
+        self.for_each_epoch_tangent_of::<N, LO>(q, [n[0], n[1]], |i, s, ds| {
             let g: [Dual<N>; 3] = core::array::from_fn(|c| Dual { v: s[c], d: ds[c] });
-            self.epoch_rows(i, &nd, &g, &mut visit);
+            self.epoch_rows::<N, LO>(i, &nd, &g, &mut visit);
         });
     }
 
@@ -216,14 +324,17 @@ impl Track {
         mut visit: impl FnMut(f64, &[f64; ND]),
     ) {
         let qd: [Dual<N>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
-        let nd = nuisance_duals::<N>(n);
+        let nd = nuisance_duals::<N, 0>(n);
         let q0 = self.perturbed_q0([nd[0], nd[1]]);
-        self.for_each_epoch_sum(&qd, q0, |i, g| self.epoch_rows(i, &nd, &g, &mut visit));
+        self.for_each_epoch_sum(&qd, q0, |i, g| {
+            self.epoch_rows::<N, 0>(i, &nd, &g, &mut visit)
+        });
     }
 
     /// The three weighted residuals of epoch `i` from its window sum `g` (and the
-    /// nuisance unknowns `nd`), with their derivatives: `visit(r, ∂r)` each.
-    fn epoch_rows<const N: usize>(
+    /// nuisance unknowns `nd`), with their derivatives (along the unknowns `LO..LO + N`,
+    /// the row's other entries zero): `visit(r, ∂r)` each.
+    fn epoch_rows<const N: usize, const LO: usize>(
         &self,
         i: usize,
         nd: &[Dual<N>; NNUIS],
@@ -239,7 +350,7 @@ impl Track {
         let w = self.weights[i];
         for v in cross_unit_ref(&gr, g) {
             let mut row = [0.0; ND];
-            for (r, d) in row.iter_mut().zip(v.d) {
+            for (r, d) in row[LO..].iter_mut().zip(v.d) {
                 *r = d * w;
             }
             visit(v.v * w, &row);
@@ -456,13 +567,10 @@ pub(crate) fn step_rotation<T: Real>(q: &[T; NQ], s: &[f64; 3], dt: f64) -> ([T;
 
 /// The nuisance unknowns as dual numbers: variables along directions 12.. where those are
 /// among the `N` carried, constants beyond.
-fn nuisance_duals<const N: usize>(n: &[f64; NNUIS]) -> [Dual<N>; NNUIS] {
-    core::array::from_fn(|k| {
-        if NQ + k < N {
-            Dual::var(n[k], NQ + k)
-        } else {
-            Dual::cst(n[k])
-        }
+fn nuisance_duals<const N: usize, const LO: usize>(n: &[f64; NNUIS]) -> [Dual<N>; NNUIS] {
+    core::array::from_fn(|k| match (NQ + k).checked_sub(LO) {
+        Some(c) if c < N => Dual::var(n[k], c),
+        _ => Dual::cst(n[k]),
     })
 }
 

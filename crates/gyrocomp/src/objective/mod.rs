@@ -531,6 +531,45 @@ mod tests {
         assert_ne!(j(&log, Some(45.0)).to_bits(), without.1.to_bits());
     }
 
+    /// On a log long enough for two threads to share the 14 directions, the normal
+    /// equations are the one thread's bit for bit, and the 17-direction pass's (always on
+    /// one thread) on those columns, on windows and points.
+    #[test]
+    fn two_threads_give_one_threads_normal_equations() {
+        let log = wobble_log(exact::SPLIT_MIN_SAMPLES + 5000, 100.0);
+        let mut q = nominal();
+        q[2] = -0.02;
+        q[8] = 0.97;
+        q[11] = -1e-3;
+        let att = [2e-3, 1e-3, -3e-4, 2e-4, 1e-4];
+        let pool = |n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .expect("pool")
+        };
+        let bits = |n: &Normal| -> Vec<u64> {
+            let mut v: Vec<u64> = n.r.iter().map(|x| x.to_bits()).collect();
+            v.extend(n.jtr.iter().map(|x| x.to_bits()));
+            v.extend(n.jtj.iter().map(|x| x.to_bits()));
+            v
+        };
+        for opts in windows_and_points() {
+            let obj = Objective::new(&log, &opts).unwrap();
+            let one = pool(1).install(|| obj.normal_equations_of(&q, &att, 14));
+            let two = pool(2).install(|| obj.normal_equations_of(&q, &att, 14));
+            assert_eq!(bits(&one), bits(&two));
+            let all = obj.normal_equations(&q, &att, true);
+            assert_eq!(one.r, all.r);
+            for a in 0..14 {
+                assert_eq!(one.jtr[a].to_bits(), all.jtr[a].to_bits());
+                for b in 0..14 {
+                    assert_eq!(one.jtj[(a, b)].to_bits(), all.jtj[(a, b)].to_bits());
+                }
+            }
+        }
+    }
+
     #[test]
     fn normal_equations_equal_the_held_jacobians_products() {
         let log = wobble_log(1500, 100.0);

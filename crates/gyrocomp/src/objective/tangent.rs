@@ -22,7 +22,7 @@
 //! dual numbers of [`super::exact`], which remain the reference this is tested against.
 
 use super::epochs::Track;
-use super::exact::{step_rotation, OpenWindows};
+use super::exact::{step_rotation, OpenWindows, StepQuats};
 use crate::attitude::{gravity_attitude, Quat};
 use crate::model::NQ;
 
@@ -66,17 +66,17 @@ fn times_right_jacobian(c: &[[f64; 3]; 3], th: &[f64; 3], e: &Quat<f64>) -> [[f6
     })
 }
 
-/// `cum += δg = Cᵀ (d × ψ)` on the columns ψ can have (Q's and the initial attitude's):
-/// `δg = M ψ` with row i of `M = Cᵀ [d]×` being `c_i × d` (`c_i` column i of C), since
-/// `c_i · (d × ψ) = (c_i × d) · ψ`.
+/// `cum += δg = Cᵀ (d × ψ)` on the columns ψ can have (Q's and the initial attitude's;
+/// the arrays hold the columns `LO..LO + N`): `δg = M ψ` with row i of `M = Cᵀ [d]×`
+/// being `c_i × d` (`c_i` column i of C), since `c_i · (d × ψ) = (c_i × d) · ψ`.
 #[inline(always)]
-fn add_gravity_change<const N: usize>(
+fn add_gravity_change<const N: usize, const LO: usize>(
     cum: &mut [[f64; N]; 3],
     c: &[[f64; 3]; 3],
     dn: &[f64; 3],
     psi: &[[f64; N]; 3],
 ) {
-    let live = N.min(NQ + 2);
+    let live = N.min((NQ + 2).saturating_sub(LO));
     for (i, acc) in cum.iter_mut().enumerate() {
         let mi = cross(&[c[0][i], c[1][i], c[2][i]], dn);
         for (r, &w) in mi.iter().enumerate() {
@@ -88,9 +88,10 @@ fn add_gravity_change<const N: usize>(
 }
 
 /// One step of ψ's sensitivity: `ψ += C_{k+1} J_r(θ) δθ` with `cj = C_{k+1} J_r(θ)`,
-/// `∂θ_i/∂P_ij = u_j` (columns `3i + j`) and `∂θ/∂b = -dt P` (columns 9..12).
+/// `∂θ_i/∂P_ij = u_j` (columns `3i + j`) and `∂θ/∂b = -dt P` (columns 9..12), on the
+/// columns `LO..LO + N` that `psi` holds.
 #[inline(always)]
-fn step_sensitivity<const N: usize>(
+fn step_sensitivity<const N: usize, const LO: usize>(
     psi: &mut [[f64; N]; 3],
     cj: &[[f64; 3]; 3],
     u: &[f64; 3],
@@ -98,14 +99,19 @@ fn step_sensitivity<const N: usize>(
     dt: f64,
 ) {
     for (row, cr) in psi.iter_mut().zip(cj) {
-        for i in 0..3 {
-            for j in 0..3 {
-                row[3 * i + j] += cr[i] * u[j];
+        for (i, ci) in cr.iter().enumerate() {
+            for (j, uj) in u.iter().enumerate() {
+                if let Some(x) = (3 * i + j).checked_sub(LO).and_then(|c| row.get_mut(c)) {
+                    *x += ci * uj;
+                }
             }
         }
-        for j in 0..3 {
-            let ap = cr[0] * p[0][j] + cr[1] * p[1][j] + cr[2] * p[2][j];
-            row[9 + j] -= dt * ap;
+        let ap: [f64; 3] =
+            core::array::from_fn(|j| cr[0] * p[0][j] + cr[1] * p[1][j] + cr[2] * p[2][j]);
+        for (j, a) in ap.iter().enumerate() {
+            if let Some(x) = (9 + j).checked_sub(LO).and_then(|c| row.get_mut(c)) {
+                *x -= dt * a;
+            }
         }
     }
 }
@@ -120,6 +126,18 @@ impl Track {
         &self,
         q: &[f64; NQ],
         a: [f64; 2],
+        visit: impl FnMut(usize, [f64; 3], &[[f64; N]; 3]),
+    ) {
+        self.for_each_epoch_tangent_of::<N, 0>(q, a, visit)
+    }
+
+    /// [`Track::for_each_epoch_tangent`] along the unknowns `LO..LO + N` only: each
+    /// column's arithmetic is its own, so these are the same bits as those columns of
+    /// the whole (what lets two threads share one Jacobian by its columns).
+    pub fn for_each_epoch_tangent_of<const N: usize, const LO: usize>(
+        &self,
+        q: &[f64; NQ],
+        a: [f64; 2],
         mut visit: impl FnMut(usize, [f64; 3], &[[f64; N]; 3]),
     ) {
         // the open windows' sums, each marked by the running sum of δg at its opening
@@ -130,16 +148,19 @@ impl Track {
         let mut cum = zero;
         let mut att = self.perturbed_q0([a[0], a[1]]);
         let mut c = att.matrix();
-        if N > NQ {
+        if LO + N > NQ && LO < NQ + 2 {
             let a3 = [a[0], a[1], 0.0];
             let cj = times_right_jacobian(&c, &a3, &Quat::exp_rotvec(a3));
             for r in 0..3 {
-                for (k, col) in (NQ..N.min(NQ + 2)).enumerate() {
-                    psi[r][col] = cj[r][k];
+                for (k, col) in (NQ..NQ + 2).enumerate() {
+                    if let Some(x) = col.checked_sub(LO).and_then(|c| psi[r].get_mut(c)) {
+                        *x = cj[r][k];
+                    }
                 }
             }
         }
         let mut resets = self.resets.iter().peekable();
+        let mut steps = StepQuats::new();
         let p = [[q[0], q[1], q[2]], [q[3], q[4], q[5]], [q[6], q[7], q[8]]];
         for (k, (s, &dt)) in self.rot.iter().zip(&self.dt).enumerate() {
             if let Some(r) = resets.next_if(|r| r.sample == k) {
@@ -155,7 +176,7 @@ impl Track {
             // δg = Cᵀ (d × ψ), column by column, into the running sum
             sums.open_at(&self.epochs, k, || cum);
             sums.add(&d);
-            add_gravity_change(&mut cum, &c, &dn, &psi);
+            add_gravity_change::<N, LO>(&mut cum, &c, &dn, &psi);
             sums.close_at(&self.epochs, k, |m, sum, start| {
                 let start = start.unwrap_or(zero);
                 let deriv: [[f64; N]; 3] = core::array::from_fn(|i| {
@@ -164,10 +185,10 @@ impl Track {
                 visit(m, sum, &deriv);
             });
             let (u, th) = step_rotation(q, s, dt);
-            let e = Quat::exp_rotvec(th);
+            let e = *steps.at(self, q, k);
             att = att.mul(&e);
             c = att.matrix();
-            step_sensitivity(&mut psi, &times_right_jacobian(&c, &th, &e), &u, &p, dt);
+            step_sensitivity::<N, LO>(&mut psi, &times_right_jacobian(&c, &th, &e), &u, &p, dt);
         }
         for m in sums.unclosed(&self.epochs) {
             visit(m, [0.0; 3], &zero);
