@@ -29,6 +29,13 @@ pub(crate) const SPLIT_MIN_SAMPLES: usize = 20_000;
 /// Rows in each chunk the second thread sends.
 const SPLIT_CHUNK: usize = 4096;
 
+/// Where [`Track::epoch_sums_f64`] cuts a long log, as a fraction of its samples: the
+/// part after the cut costs its samples and the attitude's carry through the part before
+/// (the step quaternions' sines and cosines and their products: about 0.6 of a sample
+/// summed), so the two take about as long (on 1e6 samples 0.7 and 0.8 were best,
+/// 0.038 -> 0.031 s; 0.9 is slower than one thread).
+const SKIM_SPLIT: f64 = 0.75;
+
 impl Track {
     /// Window sums of the propagated gravity direction, one per epoch, on the
     /// straightforward path: exact exponential map (libm sin/cos) per sample, from the
@@ -50,34 +57,85 @@ impl Track {
         &self,
         q: &[T; NQ],
         q0: Quat<T>,
+        visit: impl FnMut(usize, [T; 3]),
+    ) {
+        self.for_each_epoch_sum_in(q, q0, 0..self.epochs.len(), visit)
+    }
+
+    /// [`Track::for_each_epoch_sum`] for the epochs `ms` only: the attitude is carried
+    /// from the first sample through the samples before their first window without
+    /// summing (the same chain of products, so the same bits), and the pass ends where
+    /// their last window closes.
+    fn for_each_epoch_sum_in<T: Real>(
+        &self,
+        q: &[T; NQ],
+        q0: Quat<T>,
+        ms: std::ops::Range<usize>,
         mut visit: impl FnMut(usize, [T; 3]),
     ) {
         let zero = T::cst(0.0);
+        let epochs = &self.epochs[ms.clone()];
+        let (Some(first), Some(last)) = (epochs.first(), epochs.last()) else {
+            return;
+        };
+        let end = if ms.end == self.epochs.len() {
+            self.rot.len()
+        } else {
+            (last.hi + 1).min(self.rot.len())
+        };
         let mut sums: OpenWindows<T> = OpenWindows::new(self.max_open);
         let mut att = q0;
         let mut resets = self.resets.iter().peekable();
         let mut steps = StepQuats::new();
-        for k in 0..self.rot.len() {
+        for k in 0..end {
             if let Some(r) = resets.next_if(|r| r.sample == k) {
                 att = Quat::from_unit(&gravity_attitude(&r.g));
             }
-            let d = match &self.down_n {
-                None => att.down_in_body(),
-                Some(v) => att.to_body([T::cst(v[k][0]), T::cst(v[k][1]), T::cst(v[k][2])]),
-            };
-            sums.open_at(&self.epochs, k, || ());
-            sums.add(&d);
-            sums.close_at(&self.epochs, k, |m, sum, _| visit(m, sum));
+            if k >= first.lo {
+                let d = match &self.down_n {
+                    None => att.down_in_body(),
+                    Some(v) => att.to_body([T::cst(v[k][0]), T::cst(v[k][1]), T::cst(v[k][2])]),
+                };
+                sums.open_at(epochs, k, || ());
+                sums.add(&d);
+                sums.close_at(epochs, k, |m, sum, _| visit(ms.start + m, sum));
+            }
             att = att.mul(steps.at(self, q, k));
         }
-        for m in sums.unclosed(&self.epochs) {
-            visit(m, [zero; 3]);
+        for m in sums.unclosed(epochs) {
+            visit(ms.start + m, [zero; 3]);
         }
+    }
+
+    /// [`Track::epoch_sums`] of the plain values, on a log of at least
+    /// [`SPLIT_MIN_SAMPLES`] and a rayon pool of two threads or more in two parts at
+    /// once: the epochs before [`SKIM_SPLIT`] of the log on one thread; the rest on
+    /// another, which first carries the attitude through the samples before them (no
+    /// window sums: the cheaper part). Every window is summed by one thread in sample
+    /// order from the same attitudes: the serial pass's bits.
+    pub fn epoch_sums_f64(&self, q: &[f64; NQ], q0: Quat<f64>) -> Vec<[f64; 3]> {
+        let ne = self.epochs.len();
+        if self.rot.len() < SPLIT_MIN_SAMPLES || ne < 2 || rayon::current_num_threads() < 2 {
+            return self.epoch_sums(q, q0);
+        }
+        let target = (self.rot.len() as f64 * SKIM_SPLIT) as usize;
+        let cut = self
+            .epochs
+            .partition_point(|e| e.lo < target)
+            .clamp(1, ne - 1);
+        let collect = |ms: std::ops::Range<usize>| {
+            let mut out = Vec::with_capacity(ms.len());
+            self.for_each_epoch_sum_in(q, q0, ms, |_, s| out.push(s));
+            out
+        };
+        let (mut head, tail) = rayon::join(|| collect(0..cut), || collect(cut..ne));
+        head.extend(tail);
+        head
     }
 
     /// Per-epoch angles θ_m (rad) of one candidate Q, on the straightforward path.
     pub fn angles(&self, q: &[f64; NQ]) -> Vec<f64> {
-        let sums = self.epoch_sums(q, Quat::from_unit(&self.q0));
+        let sums = self.epoch_sums_f64(q, Quat::from_unit(&self.q0));
         self.epochs
             .iter()
             .zip(sums.iter())
@@ -401,7 +459,7 @@ impl Track {
 
     /// Weighted residuals (3 per epoch) of one candidate with nuisance values `n`.
     pub fn residuals(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> Vec<f64> {
-        let sums = self.epoch_sums(q, self.perturbed_q0([n[0], n[1]]));
+        let sums = self.epoch_sums_f64(q, self.perturbed_q0([n[0], n[1]]));
         self.epochs
             .iter()
             .zip(sums.iter())
@@ -416,7 +474,7 @@ impl Track {
     /// J (rad) of one candidate with nuisance values `n` (straightforward path): the
     /// angles between the offset references `G_m + δ` and the propagated gravity.
     pub fn eval_with_nuisance(&self, q: &[f64; NQ], n: &[f64; NNUIS]) -> f64 {
-        let sums = self.epoch_sums(q, self.perturbed_q0([n[0], n[1]]));
+        let sums = self.epoch_sums_f64(q, self.perturbed_q0([n[0], n[1]]));
         let th: Vec<f64> = self
             .epochs
             .iter()

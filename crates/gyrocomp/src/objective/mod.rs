@@ -533,7 +533,8 @@ mod tests {
 
     /// On a log long enough for two threads to share the 14 directions, the normal
     /// equations are the one thread's bit for bit, and the 17-direction pass's (always on
-    /// one thread) on those columns, on windows and points.
+    /// one thread) on those columns, on windows and points; so are the residuals in two
+    /// parts at once.
     #[test]
     fn two_threads_give_one_threads_normal_equations() {
         let log = wobble_log(exact::SPLIT_MIN_SAMPLES + 5000, 100.0);
@@ -559,6 +560,13 @@ mod tests {
             let one = pool(1).install(|| obj.normal_equations_of(&q, &att, 14));
             let two = pool(2).install(|| obj.normal_equations_of(&q, &att, 14));
             assert_eq!(bits(&one), bits(&two));
+            // the residuals in two parts at once (the attitude carried through the first
+            // by the second part's thread) are the one thread's and the Jacobian pass's
+            let r2 = pool(2).install(|| obj.residuals(&q, &att));
+            let r1 = pool(1).install(|| obj.residuals(&q, &att));
+            let as_bits = |r: &[f64]| r.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(as_bits(&r2), as_bits(&r1));
+            assert_eq!(as_bits(&r2), as_bits(&one.r));
             let all = obj.normal_equations(&q, &att, true);
             assert_eq!(one.r, all.r);
             for a in 0..14 {
