@@ -153,8 +153,9 @@ pub struct LmOutcome {
 }
 
 /// Where LM starts from a fit believed close (of a part of the same log): its estimate
-/// and nuisance values, with a light first damping (Madsen, Nielsen & Tingleff 2004,
-/// §3.2: `μ₀ = τ max (JᵀJ)_ii`, `τ = 1e-6` for a good start against `1e-3`).
+/// and nuisance values, with a light first damping `μ₀ = τ λ_max` of the matrix LM steps
+/// with (`JᵀJ`, plus `w² I` with a prior), `τ = 1e-6` against `1e-3` (Madsen, Nielsen &
+/// Tingleff 2004, §3.2, give the same two values for `τ max (JᵀJ)_ii`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WarmStart {
     /// The estimate.

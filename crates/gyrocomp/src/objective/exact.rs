@@ -22,9 +22,10 @@ const ND: usize = NQ + NNUIS;
 /// carries in [`Track::normal_equations_of`] on a long log.
 const HALF: usize = 7;
 
-/// The shortest log whose normal equations are shared by two threads, samples (below,
-/// a thread's start is not worth its saving).
-pub(crate) const SPLIT_MIN_SAMPLES: usize = 20_000;
+/// The shortest log whose passes are shared by two threads, samples: long logs only, a
+/// single calibration's wait (the second thread is an OS thread beside rayon's, so
+/// calibrations run side by side on short logs do not crowd the cores with it).
+pub(crate) const SPLIT_MIN_SAMPLES: usize = 100_000;
 
 /// Rows in each chunk the second thread sends.
 const SPLIT_CHUNK: usize = 4096;
@@ -255,6 +256,7 @@ impl Track {
             let mut mine: Vec<[f64; HALF]> = Vec::with_capacity(SPLIT_CHUNK);
             let across = |mine: &mut Vec<[f64; HALF]>, ata: &mut [[f64; ND]; ND]| {
                 let theirs = rx.recv().expect("the other half's rows, as many as these");
+                debug_assert_eq!(mine.len(), theirs.len(), "chunks of the same rows");
                 for (x, y) in mine.iter().zip(&theirs) {
                     for a in 0..HALF {
                         for b in 0..HALF {

@@ -108,8 +108,9 @@ pub struct LmOptions {
     /// `S` the secant estimate of the curvature Gauss-Newton leaves out (NL2SOL's
     /// adaptive model): for large residuals, where Gauss-Newton converges slowly.
     pub secant: bool,
-    /// The first damping `μ₀ = τ λ_max(JᵀJ)`: this `τ` (Marquardt's 1e-3 from an
-    /// arbitrary start; smaller where the start is believed close).
+    /// The first damping `μ₀ = τ λ_max` of the matrix LM steps with (`JᵀJ`, plus `w² I`
+    /// with a prior): this `τ` (Marquardt's 1e-3 from an arbitrary start; smaller where
+    /// the start is believed close).
     pub initial_damping: f64,
 }
 
@@ -235,7 +236,8 @@ impl StepBasis {
         let v = DMatrix::from_fn(sm.nrows(), n, |a, j| {
             self.eig.eigenvectors[(a, self.keep[j])]
         });
-        self.s_kept = Some(v.transpose() * sm * &v);
+        let sk = v.transpose() * sm * &v;
+        self.s_kept = Some((&sk + sk.transpose()) * 0.5);
         self.use_secant = use_secant;
         self
     }
@@ -272,24 +274,21 @@ impl StepBasis {
 
     /// The step damped by `mu`, and the decrease the model predicts for it: Gauss-Newton's
     /// in the eigenbasis, or with the secant term `(Λ + VᵀSV + μ I) z = -Vᵀg` solved by
-    /// Cholesky (a negative prediction where that is not positive definite at `mu`, or
-    /// predicts no decrease: the damping must rise).
+    /// Cholesky (Gauss-Newton's where that is not positive definite at `mu` or predicts
+    /// no decrease).
     fn damped_step(&self, mu: f64) -> (DVector<f64>, f64) {
         if let (Some(sk), true) = (&self.s_kept, self.use_secant) {
-            let n = self.keep.len();
             let mut a = sk.clone();
-            for j in 0..n {
-                a[(j, j)] += self.eig.eigenvalues[self.keep[j]] + mu;
+            let mut h = sk.clone();
+            for (j, &i) in self.keep.iter().enumerate() {
+                h[(j, j)] += self.eig.eigenvalues[i];
+                a[(j, j)] += self.eig.eigenvalues[i] + mu;
             }
             let g = DVector::from_column_slice(&self.proj);
             if let Some(ch) = a.cholesky() {
                 let z = -ch.solve(&g);
-                let mut h = sk.clone();
-                for j in 0..n {
-                    h[(j, j)] += self.eig.eigenvalues[self.keep[j]];
-                }
                 let predicted = -g.dot(&z) - 0.5 * z.dot(&(&h * &z));
-                if predicted > 0.0 {
+                if predicted > 0.0 && predicted.is_finite() {
                     let mut step = DVector::zeros(self.eig.eigenvalues.len());
                     for (j, &i) in self.keep.iter().enumerate() {
                         step += self.eig.eigenvectors.column(i) * z[j];
@@ -297,7 +296,8 @@ impl StepBasis {
                     return (step, predicted);
                 }
             }
-            return (DVector::zeros(self.eig.eigenvalues.len()), -1.0);
+            // not positive definite at this damping, or no decrease predicted: the
+            // Gauss-Newton step below
         }
         let mut step = DVector::zeros(self.eig.eigenvalues.len());
         let mut predicted = 0.0;
@@ -311,12 +311,13 @@ impl StepBasis {
 }
 
 /// The secant estimate `S` of the curvature Gauss-Newton leaves out, `Σ r_i ∇²r_i`
-/// (Dennis, Gay & Welsch 1981, NL2SOL): after each step `s = x₊ - x` with gradient change
-/// `y = J₊ᵀr₊ - Jᵀr`, `S` is sized down by `τ = min(1, |sᵀy#| / |sᵀSs|)` and given the
-/// symmetric rank-two update that makes `S₊ s = y#`, `y# = y - J₊ᵀJ₊ s` (the part of the
-/// gradient's change `JᵀJ` does not explain):
+/// (after Dennis, Gay & Welsch 1981, NL2SOL): after each step `s = x₊ - x` with gradient
+/// change `y = J₊ᵀr₊ - Jᵀr`, `S` is sized down by `τ = min(1, |sᵀy#| / |sᵀSs|)` and given
+/// the symmetric rank-two update that makes `S₊ s = y#`, with `y# = y - J₊ᵀJ₊ s` (the
+/// part of the gradient's change `JᵀJ` does not explain; NL2SOL's `(J₊ - J)ᵀ r₊` needs
+/// the last Jacobian, which LM does not hold, and differs from it at second order):
 /// `S₊ = S + (w yᵀ + y wᵀ)/(yᵀs) - (wᵀs) y yᵀ/(yᵀs)²`, `w = y# - S s`; skipped where
-/// `yᵀs ≤ 0`.
+/// `yᵀs ≤ 1e-8 |y| |s|`, and `S` set to zero should it ever not be finite.
 ///
 /// Invariant: `s` is symmetric `p × p`.
 struct Secant {
@@ -340,7 +341,9 @@ impl Secant {
             let y = &normal.jtr - gp;
             let y_sharp = &y - &normal.jtj * &step;
             let ys = y.dot(&step);
-            if ys > 0.0 {
+            // (a step nearly orthogonal to the gradient's change says nothing of the
+            // curvature and would blow the update up)
+            if ys > 1e-8 * y.norm() * step.norm() {
                 let sss = step.dot(&(&self.s * &step));
                 if sss != 0.0 {
                     self.s *= (step.dot(&y_sharp).abs() / sss.abs()).min(1.0);
@@ -348,6 +351,9 @@ impl Secant {
                 let w = &y_sharp - &self.s * &step;
                 self.s += (&w * y.transpose() + &y * w.transpose()) / ys
                     - (&y * y.transpose()) * (w.dot(&step) / (ys * ys));
+                if !self.s.iter().all(|v| v.is_finite()) {
+                    self.s.fill(0.0);
+                }
             }
         }
         self.prev = Some((x.to_vec(), normal.jtr.clone()));
@@ -421,11 +427,6 @@ fn take_step<P: LeastSquares + ?Sized>(
     let reg = &opts.regularisation;
     for attempt in 0..30 {
         let (step, predicted) = basis.damped_step(it.mu);
-        // the secant model not positive definite at this damping: more damping
-        if predicted < 0.0 {
-            it.mu *= 4.0;
-            continue;
-        }
         let xn: Vec<f64> = it.x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
         let (data, normal) = if attempt == 0 && it.first_with_normals() {
             let n = problem.normal_equations(&xn);

@@ -243,9 +243,10 @@ fn lm_of(m: &Method) -> LmSettings {
 }
 
 /// The eq. 5 fit of `obj` in the box around `bias` (the bias the static poses read, or
-/// none), its LM from there or from `warm` (a fit of the log's head): with [`GlobalSearch::Auto`], LM from there first and the method's
-/// global search only when LM stays above [`NEAR_FLOOR`] times the noise floor (the
-/// better of the two kept); with [`GlobalSearch::Always`], the method as asked.
+/// none), LM starting at the box's centre or at `warm` (a fit of the log's head): with
+/// [`GlobalSearch::Auto`], LM first and the method's global search only when LM stays
+/// above [`NEAR_FLOOR`] times the noise floor (the better of the two kept); with
+/// [`GlobalSearch::Always`], the method as asked.
 fn fit(
     obj: &Objective,
     opts: &PipelineOptions,
@@ -283,6 +284,14 @@ fn fit(
     )
 }
 
+/// Whether a fit's model is finite and its P scales rotations within
+/// [`PLAUSIBLE_P_GAIN`] (a gyro's; outside, the fit found a degenerate minimum).
+fn plausible(m: &ErrorModel) -> bool {
+    let finite = m.to_q().iter().all(|v| v.is_finite());
+    let sv = m.p.singular_values();
+    finite && sv.min() >= PLAUSIBLE_P_GAIN.0 && sv.max() <= PLAUSIBLE_P_GAIN.1
+}
+
 /// Whether [`fit`] runs LM first (and so gains from a warm start).
 fn lm_first(opts: &PipelineOptions) -> bool {
     opts.search != GlobalSearch::Always || matches!(opts.calib.method, Method::Lm(_))
@@ -296,8 +305,8 @@ fn rms_deg(a: &[f64]) -> f64 {
 }
 
 /// What the held-out check found: what to write in place of the whole log's calibration
-/// (`None`: the calibration), the check, and the fit of the log's head (where one ran),
-/// from which the whole log's LM starts.
+/// (`None`: the calibration), the check, and the fit of the log's head (where one ran
+/// and is plausible), from which the whole log's LM starts.
 type HeldOut = (Option<ErrorModel>, GravityCheck, Option<WarmStart>);
 
 /// The held-out check: the method on the first two thirds of the log of `obj` (its times
@@ -320,10 +329,10 @@ fn held_out(
                 let fit = fit(&head, opts, bias, None, None)?;
                 let angles = |m: &ErrorModel| tail.angles(&m.to_q());
                 Ok((
-                    WarmStart {
+                    plausible(&fit.model).then_some(WarmStart {
                         q: fit.model.to_q(),
                         nuisance: fit.nuisance,
-                    },
+                    }),
                     angles(&fit.model),
                     angles(&ErrorModel::nominal()),
                     bias.map(|b| angles(&bias_model(b))),
@@ -387,7 +396,7 @@ fn held_out(
              the comparison's noise",
             cut_t - t0
         );
-        Ok((None, check, Some(head)))
+        Ok((None, check, head))
     } else {
         check.written = base_name;
         check.reason = format!(
@@ -397,7 +406,7 @@ fn held_out(
             cut_t - t0,
             (m_base + se).sqrt().to_degrees() - base_rms
         );
-        Ok((Some(base), check, Some(head)))
+        Ok((Some(base), check, head))
     }
 }
 
@@ -639,7 +648,7 @@ pub fn gravity_calibration(
         .map(|w| format!("objective: {w}"))
         .collect();
     let sv = calibration.model.p.singular_values();
-    let implausible = !(sv.min() >= PLAUSIBLE_P_GAIN.0 && sv.max() <= PLAUSIBLE_P_GAIN.1);
+    let implausible = !plausible(&calibration.model);
     let write = match replace {
         Some(m) => Some(m),
         None if implausible => {
