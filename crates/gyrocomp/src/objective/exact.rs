@@ -205,16 +205,9 @@ impl Track {
         let mut atr = [0.0f64; ND];
         self.for_each_row_in(q, n, used, |rv, row| {
             r.push(rv);
-            for a in 0..used {
-                atr[a] += row[a] * rv;
-                for b in a..used {
-                    ata[a][b] += row[a] * row[b];
-                }
-            }
+            add_row(&mut ata, &mut atr, &row[..used], rv);
         });
-        let jtj = DMatrix::from_fn(ncol, ncol, |a, b| ata[a.min(b)][a.max(b)]);
-        let jtr = DVector::from_fn(ncol, |a, _| atr[a]);
-        Normal { r, jtj, jtr }
+        symmetric_normal(r, &ata, &atr, ncol)
     }
 
     /// [`Track::normal_equations_of`] along 14 directions on two threads, each carrying
@@ -235,12 +228,7 @@ impl Track {
                 let mut chunk = Vec::with_capacity(SPLIT_CHUNK);
                 self.rows_with_of::<HALF, HALF>(q, n, |rv, row| {
                     let d: [f64; HALF] = core::array::from_fn(|a| row[HALF + a]);
-                    for a in 0..HALF {
-                        atr[a] += d[a] * rv;
-                        for b in a..HALF {
-                            ata[a][b] += d[a] * d[b];
-                        }
-                    }
+                    add_row(&mut ata, &mut atr, &d, rv);
                     chunk.push(d);
                     if chunk.len() == SPLIT_CHUNK {
                         let full = std::mem::replace(&mut chunk, Vec::with_capacity(SPLIT_CHUNK));
@@ -269,12 +257,7 @@ impl Track {
             self.rows_with_of::<HALF, 0>(q, n, |rv, row| {
                 r.push(rv);
                 let d: [f64; HALF] = core::array::from_fn(|a| row[a]);
-                for a in 0..HALF {
-                    atr[a] += d[a] * rv;
-                    for b in a..HALF {
-                        ata[a][b] += d[a] * d[b];
-                    }
-                }
+                add_row(&mut ata, &mut atr, &d, rv);
                 mine.push(d);
                 if mine.len() == SPLIT_CHUNK {
                     across(&mut mine, &mut ata);
@@ -291,9 +274,7 @@ impl Track {
                 }
             }
         });
-        let jtj = DMatrix::from_fn(ND, ND, |a, b| ata[a.min(b)][a.max(b)]);
-        let jtr = DVector::from_fn(ND, |a, _| atr[a]);
-        Normal { r, jtj, jtr }
+        symmetric_normal(r, &ata, &atr, ND)
     }
 
     /// The weighted residuals at `q`, `n` and the triangular factor of their Jacobian
@@ -623,6 +604,27 @@ pub(crate) fn step_rotation<T: Real>(q: &[T; NQ], s: &[f64; 3], dt: f64) -> ([T;
         q[6] * u[0] + q[7] * u[1] + q[8] * u[2],
     ];
     (u, th)
+}
+
+/// One Jacobian row `d` with residual `rv` into its normal equations: `atr += d rv`, and
+/// `ata += d dᵀ` on and above the diagonal (the first `d.len()` rows and columns), each
+/// element in turn, so that rows added in order sum every element in row order.
+#[inline(always)]
+fn add_row<const M: usize>(ata: &mut [[f64; M]], atr: &mut [f64], d: &[f64], rv: f64) {
+    for (a, &da) in d.iter().enumerate() {
+        atr[a] += da * rv;
+        for (x, &db) in ata[a][a..d.len()].iter_mut().zip(&d[a..]) {
+            *x += da * db;
+        }
+    }
+}
+
+/// The normal equations of `ncol` columns from the upper triangle `ata` and `atr`
+/// ([`add_row`]'s), `JᵀJ` mirrored below the diagonal.
+fn symmetric_normal(r: Vec<f64>, ata: &[[f64; ND]; ND], atr: &[f64; ND], ncol: usize) -> Normal {
+    let jtj = DMatrix::from_fn(ncol, ncol, |a, b| ata[a.min(b)][a.max(b)]);
+    let jtr = DVector::from_fn(ncol, |a, _| atr[a]);
+    Normal { r, jtj, jtr }
 }
 
 /// The nuisance unknowns as dual numbers: variables along directions 12.. where those are

@@ -647,11 +647,10 @@ pub fn gravity_calibration(
         .iter()
         .map(|w| format!("objective: {w}"))
         .collect();
-    let sv = calibration.model.p.singular_values();
-    let implausible = !plausible(&calibration.model);
     let write = match replace {
         Some(m) => Some(m),
-        None if implausible => {
+        None if !plausible(&calibration.model) => {
+            let sv = calibration.model.p.singular_values();
             warnings.push(format!(
                 "the fit's P scales rotations by {:.3} to {:.3}, outside any gyro's [{}, {}]: \
                  the log does not constrain it (saturated or missing rotations?); the \
