@@ -32,6 +32,12 @@ pub trait Real:
     fn cos(self) -> Self;
     /// Four-quadrant arctangent `atan2(self, x)`.
     fn atan2(self, x: Self) -> Self;
+    /// Whether the type carries derivatives (`false` for `f64`).
+    const CARRIES_DERIVATIVES: bool;
+    /// The quantity of value `v` whose derivative is `Σ_m grad[m] d(args[m])`: the chain
+    /// rule through a function whose value and gradient in `args` were computed apart
+    /// (a tangent-linear pass). For `f64`, `v`.
+    fn with_gradient(v: f64, grad: &[f64], args: &[Self]) -> Self;
 }
 
 impl Real for f64 {
@@ -58,6 +64,11 @@ impl Real for f64 {
     #[inline(always)]
     fn atan2(self, x: Self) -> Self {
         f64::atan2(self, x)
+    }
+    const CARRIES_DERIVATIVES: bool = false;
+    #[inline(always)]
+    fn with_gradient(v: f64, _grad: &[f64], _args: &[Self]) -> Self {
+        v
     }
 }
 
@@ -213,6 +224,17 @@ impl<const N: usize> Real for Dual<N> {
         if r2 > 0.0 {
             for ((y, a), b) in d.iter_mut().zip(&self.d).zip(&x.d) {
                 *y = (x.v * a - self.v * b) / r2;
+            }
+        }
+        Self { v, d }
+    }
+    const CARRIES_DERIVATIVES: bool = true;
+    #[inline(always)]
+    fn with_gradient(v: f64, grad: &[f64], args: &[Self]) -> Self {
+        let mut d = [0.0; N];
+        for (g, a) in grad.iter().zip(args) {
+            for (x, da) in d.iter_mut().zip(&a.d) {
+                *x += g * da;
             }
         }
         Self { v, d }

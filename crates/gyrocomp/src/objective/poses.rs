@@ -28,6 +28,7 @@
 
 use super::epochs::{Epoch, Reset, Track};
 use super::options::{Aggregate, ObjectiveError};
+use super::tangent::times_right_jacobian;
 use crate::attitude::gravity_attitude;
 use crate::attitude::{earth_rate_ned, Quat};
 use crate::dual::Real;
@@ -37,6 +38,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 /// Entries of the g-sensitivity matrix G (rad/s per g, row-major).
 pub const NG: usize = 9;
+
+/// The model unknowns a transition depends on: the 12 of Q, then the 9 of G.
+const NM: usize = NQ + NG;
 
 /// Factors (>= 1) that inflate each group's predicted σ to the scatter a fit leaves
 /// (a variance-component estimate): the noise floors of the poses are what the sensor's
@@ -450,28 +454,106 @@ impl PoseObjective {
     }
 
     /// The gravity direction carried through transition `i` (exact path; transition i
-    /// is the track's reset i and epoch i).
+    /// is the track's reset i and epoch i). Values as [`PoseObjective::carry_plain`]
+    /// computes them, bit for bit; with derivatives, those of the tangent-linear pass
+    /// ([`PoseObjective::carry_tangent`]) chained into `T`'s directions.
     fn carry<T: Real>(&self, q: &[T; NQ], g: &[T; NG], i: usize) -> [T; 3] {
+        if !T::CARRIES_DERIVATIVES {
+            return self.carry_plain(q, g, i);
+        }
+        let (end, jac) = self.carry_tangent(&q.map(|v| v.value()), &g.map(|v| v.value()), i);
+        let args: [T; NM] = core::array::from_fn(|m| if m < NQ { q[m] } else { g[m - NQ] });
+        core::array::from_fn(|c| T::with_gradient(end[c], &jac[c], &args))
+    }
+
+    /// [`PoseObjective::carry`] by the straightforward propagation in `T` (dual numbers
+    /// through every quaternion operation: the reference the tangent pass is tested
+    /// against).
+    fn carry_plain<T: Real>(&self, q: &[T; NQ], g: &[T; NG], i: usize) -> [T; 3] {
         let tr = &self.transitions[i];
         let start = self.track.resets[i].g;
         let mut att = Quat::<T>::from_unit(&gravity_attitude(&start));
         for k in tr.local_start..tr.local_end {
-            let s = self.track.rot[k];
-            let f = self.force_dt[k];
-            let dt = self.track.dt[k];
-            let u: [T; 3] = core::array::from_fn(|c| {
-                q[9 + c] * (-dt)
-                    + s[c]
-                    + -(g[3 * c] * f[0] + g[3 * c + 1] * f[1] + g[3 * c + 2] * f[2])
-            });
-            let th = [
-                q[0] * u[0] + q[1] * u[1] + q[2] * u[2],
-                q[3] * u[0] + q[4] * u[1] + q[5] * u[2],
-                q[6] * u[0] + q[7] * u[1] + q[8] * u[2],
-            ];
+            let (_, th) = self.step(q, g, k);
             att = att.mul(&Quat::exp_rotvec(th));
         }
         att.down_in_body()
+    }
+
+    /// Track sample `k`'s compensated increment before P, `u = ω_raw dt - b dt - G f dt`,
+    /// and its rotation vector `θ = P u` (rad).
+    #[inline(always)]
+    fn step<T: Real>(&self, q: &[T; NQ], g: &[T; NG], k: usize) -> ([T; 3], [T; 3]) {
+        let s = self.track.rot[k];
+        let f = self.force_dt[k];
+        let dt = self.track.dt[k];
+        let u: [T; 3] = core::array::from_fn(|c| {
+            q[9 + c] * (-dt) + s[c] + -(g[3 * c] * f[0] + g[3 * c + 1] * f[1] + g[3 * c + 2] * f[2])
+        });
+        let th = [
+            q[0] * u[0] + q[1] * u[1] + q[2] * u[2],
+            q[3] * u[0] + q[4] * u[1] + q[5] * u[2],
+            q[6] * u[0] + q[7] * u[1] + q[8] * u[2],
+        ];
+        (u, th)
+    }
+
+    /// The gravity direction `d` carried through transition `i` (the same bits as
+    /// [`PoseObjective::carry_plain`] on `f64`) and its derivatives `∂d/∂(Q, G)` (rows:
+    /// d's components; columns: the 12 of Q, then the 9 of G), by the tangent-linear
+    /// propagation of `objective::tangent`: the navigation-frame attitude error
+    /// `ψ = Σ_k C_k J_r(θ_k) δθ_k` (C_k after step k; ψ starts at 0, the start pose's
+    /// gravity being data), with `∂θ_i/∂P_ij = u_j`, `∂θ/∂b = -dt P` and
+    /// `∂θ/∂G_cj = -P e_c (f dt)_j`; then `δd = Cᵀ (e_z × ψ)`. Since P is constant along
+    /// the transition, ψ's b and G columns are sums of `C J_r` times dt and times `f dt`,
+    /// multiplied by P once at the end: about 90 multiply-adds a sample, against about
+    /// 1,500 for 21 dual directions.
+    fn carry_tangent(&self, q: &[f64; NQ], g: &[f64; NG], i: usize) -> ([f64; 3], [[f64; NM]; 3]) {
+        let tr = &self.transitions[i];
+        let mut att = Quat::<f64>::from_unit(&gravity_attitude(&self.track.resets[i].g));
+        // per row r of ψ: Σ (C J_r)[r][m] u_j at 3m + j, Σ (C J_r)[r][m] f_j at 3m + j,
+        // and Σ dt (C J_r)[r][m]
+        let mut by_u = [[0.0f64; 9]; 3];
+        let mut by_f = [[0.0f64; 9]; 3];
+        let mut by_dt = [[0.0f64; 3]; 3];
+        for k in tr.local_start..tr.local_end {
+            let (u, th) = self.step(q, g, k);
+            let e = Quat::exp_rotvec(th);
+            att = att.mul(&e);
+            let cj = times_right_jacobian(&att.matrix(), &th, &e);
+            let f = self.force_dt[k];
+            let dt = self.track.dt[k];
+            for r in 0..3 {
+                for m in 0..3 {
+                    let c = cj[r][m];
+                    for j in 0..3 {
+                        by_u[r][3 * m + j] += c * u[j];
+                        by_f[r][3 * m + j] += c * f[j];
+                    }
+                    by_dt[r][m] += dt * c;
+                }
+            }
+        }
+        let p = [[q[0], q[1], q[2]], [q[3], q[4], q[5]], [q[6], q[7], q[8]]];
+        let psi: [[f64; NM]; 3] = core::array::from_fn(|r| {
+            core::array::from_fn(|col| match col {
+                0..9 => by_u[r][col],
+                9..12 => {
+                    let c = col - 9;
+                    -(by_dt[r][0] * p[0][c] + by_dt[r][1] * p[1][c] + by_dt[r][2] * p[2][c])
+                }
+                _ => {
+                    let (c, j) = ((col - NQ) / 3, (col - NQ) % 3);
+                    -(by_f[r][j] * p[0][c] + by_f[r][3 + j] * p[1][c] + by_f[r][6 + j] * p[2][c])
+                }
+            })
+        });
+        // δd_i = (Cᵀ (e_z × ψ))_i = C[1][i] ψ_x - C[0][i] ψ_y
+        let c = att.matrix();
+        let jac = core::array::from_fn(|i| {
+            core::array::from_fn(|col| c[1][i] * psi[0][col] - c[0][i] * psi[1][col])
+        });
+        (att.down_in_body(), jac)
     }
 
     /// Each transition's angle θ_t (rad) under `q` and `g` (exact path).
@@ -840,6 +922,39 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_tangent_pass_gives_the_dual_numbers_derivatives() {
+        let (sim, log, poses) = session(0.05);
+        let po = PoseObjective::new(&log, &poses, &[], &PoseOptions::default()).unwrap();
+        // away from the truth, so that no term vanishes: 3 % off in P, 0.5 deg/s of bias
+        let mut q = sim.truth.model().to_q();
+        for (k, v) in q.iter_mut().enumerate() {
+            *v += if k < 9 { 0.03 } else { 0.009 } * (((k * 5) % 7) as f64 - 3.0) / 3.0;
+        }
+        let g = truth_g(&sim).map(|v| v + 2e-3);
+        let qd: [Dual<NM>; NQ] = core::array::from_fn(|k| Dual::var(q[k], k));
+        let gd: [Dual<NM>; NG] = core::array::from_fn(|k| Dual::var(g[k], NQ + k));
+        let mut largest = 0.0f64;
+        for i in 0..po.transitions.len() {
+            let reference = po.carry_plain(&qd, &gd, i);
+            let (end, jac) = po.carry_tangent(&q, &g, i);
+            for c in 0..3 {
+                assert_eq!(end[c].to_bits(), reference[c].v.to_bits());
+                for col in 0..NM {
+                    let (a, b) = (jac[c][col], reference[c].d[col]);
+                    largest = largest.max(b.abs());
+                    // derivatives of a unit vector by rates of order one over a few
+                    // seconds: order one; the two differ by their roundings alone
+                    assert!(
+                        (a - b).abs() <= 1e-12,
+                        "transition {i}, d{c}/d{col}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+        assert!(largest > 0.1, "{largest}");
     }
 
     #[test]

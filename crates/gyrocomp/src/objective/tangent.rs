@@ -41,7 +41,11 @@ fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
 /// (`1 - cos φ = 2 sin²(φ/2)`, `sin φ = 2 sin(φ/2) cos(φ/2)`), no sine or cosine of
 /// their own; a series below φ = 0.01, where `φ - sin φ` would cancel.
 #[inline(always)]
-fn times_right_jacobian(c: &[[f64; 3]; 3], th: &[f64; 3], e: &Quat<f64>) -> [[f64; 3]; 3] {
+pub(crate) fn times_right_jacobian(
+    c: &[[f64; 3]; 3],
+    th: &[f64; 3],
+    e: &Quat<f64>,
+) -> [[f64; 3]; 3] {
     let phi2 = th[0] * th[0] + th[1] * th[1] + th[2] * th[2];
     let (alpha, beta) = if phi2 < 1e-4 {
         // series to φ⁴: error below φ⁶/40320 relative

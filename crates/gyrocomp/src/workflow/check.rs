@@ -42,6 +42,7 @@ use crate::calibrate::pose_fit::{
 };
 use crate::calibrate::{Bounds, LmMode};
 use crate::objective::{rebias, Inflation, PoseObjective, NG};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Blocks of the single-log cross-validation.
@@ -218,10 +219,9 @@ fn folds(
     forward: bool,
 ) -> Held {
     let (blocks, k) = time_blocks(po);
-    let mut held = Held::default();
-    for b in (forward as usize)..k {
-        let fold = Fold {
-            held: blocks
+    let folds: Vec<(usize, Fold)> = ((forward as usize)..k)
+        .map(|b| {
+            let held = blocks
                 .iter()
                 .map(|&x| {
                     if forward {
@@ -230,30 +230,37 @@ fn folds(
                         x == b
                     }
                 })
-                .collect(),
-        };
-        let scored = |i: usize| blocks[i] == b;
-        if fold.held.iter().all(|h| *h) {
-            continue;
-        }
-        // the fold's biases from its own poses (the held-out ones unseen)
-        let mut st = start.clone();
-        let kept: Vec<_> = po
-            .poses
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| !fold.holds_out(po.transitions.len() + i))
-            .map(|(_, p)| *p)
-            .collect();
-        if let Some(b0) = rebias(&kept, &st.p, &st.g) {
-            st.biases[0] = b0;
-        }
-        let control = FitControl {
-            fold: Some(fold.clone()),
-            inflation: Some(vec![s]),
-        };
-        let m = fit_with(&[po], family, &st, bounds, LmMode::Subspace, &control).model;
-        held.add(po, &m.q(0), &m.g, b, &scored);
+                .collect();
+            (b, Fold { held })
+        })
+        .filter(|(_, fold)| !fold.held.iter().all(|h| *h))
+        .collect();
+    // the folds' fits are independent: on every core at once, scored in fold order
+    let models: Vec<SessionModels> = folds
+        .par_iter()
+        .map(|(_, fold)| {
+            // the fold's biases from its own poses (the held-out ones unseen)
+            let mut st = start.clone();
+            let kept: Vec<_> = po
+                .poses
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| !fold.holds_out(po.transitions.len() + i))
+                .map(|(_, p)| *p)
+                .collect();
+            if let Some(b0) = rebias(&kept, &st.p, &st.g) {
+                st.biases[0] = b0;
+            }
+            let control = FitControl {
+                fold: Some(fold.clone()),
+                inflation: Some(vec![s]),
+            };
+            fit_with(&[po], family, &st, bounds, LmMode::Subspace, &control).model
+        })
+        .collect();
+    let mut held = Held::default();
+    for ((b, _), m) in folds.iter().zip(&models) {
+        held.add(po, &m.q(0), &m.g, *b, &|i: usize| blocks[i] == *b);
     }
     held
 }
@@ -266,19 +273,26 @@ fn sessions(
     bounds: &Bounds,
     s: &[Inflation],
 ) -> Held {
-    let mut held = Held::default();
     let others = |h: usize| (0..objs.len()).filter(move |&i| i != h);
-    for (h, po) in objs.iter().enumerate() {
-        let train: Vec<&PoseObjective> = others(h).map(|i| objs[i]).collect();
-        let st = SessionModels {
-            biases: others(h).map(|i| start.biases[i]).collect(),
-            ..start.clone()
-        };
-        let control = FitControl {
-            fold: None,
-            inflation: Some(others(h).map(|i| s[i]).collect()),
-        };
-        let m = fit_with(&train, family, &st, bounds, LmMode::Subspace, &control).model;
+    // each log's fit to the others is independent: on every core at once, scored in
+    // log order
+    let models: Vec<SessionModels> = (0..objs.len())
+        .into_par_iter()
+        .map(|h| {
+            let train: Vec<&PoseObjective> = others(h).map(|i| objs[i]).collect();
+            let st = SessionModels {
+                biases: others(h).map(|i| start.biases[i]).collect(),
+                ..start.clone()
+            };
+            let control = FitControl {
+                fold: None,
+                inflation: Some(others(h).map(|i| s[i]).collect()),
+            };
+            fit_with(&train, family, &st, bounds, LmMode::Subspace, &control).model
+        })
+        .collect();
+    let mut held = Held::default();
+    for ((h, po), m) in objs.iter().enumerate().zip(models) {
         let b = if family == Family::Nominal {
             [0.0; 3]
         } else {
