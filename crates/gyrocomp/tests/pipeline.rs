@@ -230,3 +230,33 @@ fn a_log_without_static_poses_gets_eq5_and_says_so() {
     );
     assert!(r.poses.is_none());
 }
+
+#[test]
+fn eq5_on_hand_held_logs_skips_the_search_where_other_starts_find_no_other_minimum() {
+    // a hand-held log's motion, which the accelerometer reads as tilt, leaves eq. 5 far
+    // above its noise floor under any model: LM from the probe starts ends no lower than
+    // LM from the centre, so the global search (IMOA, some 120,000 evaluations of
+    // 12,000 samples) is skipped; what is written is LM's
+    for seed in [1, 2] {
+        let p = HandheldParams {
+            poses: 12,
+            ..Default::default()
+        };
+        let sim = simulate(&p, seed).unwrap();
+        let o = PipelineOptions {
+            objective: gyrocomp::workflow::ObjectiveChoice::Gravity,
+            ..Default::default()
+        };
+        let r = calibrate_logs(std::slice::from_ref(&sim.log), &o).unwrap();
+        assert_eq!(r.objective, ObjectiveKind::Gravity);
+        let c = &r.calibration;
+        assert_eq!(c.method, gyrocomp::calibrate::MethodKind::Lm, "seed {seed}");
+        // LM from the centre and from four probes: a few hundred at most
+        assert!(
+            c.evaluations < 2_000,
+            "seed {seed}: {} evaluations",
+            c.evaluations
+        );
+        assert!(c.objective.is_finite());
+    }
+}

@@ -942,8 +942,7 @@ mod tests {
             let (end, jac) = po.carry_tangent(&q, &g, i);
             for c in 0..3 {
                 assert_eq!(end[c].to_bits(), reference[c].v.to_bits());
-                for col in 0..NM {
-                    let (a, b) = (jac[c][col], reference[c].d[col]);
+                for (col, (&a, &b)) in jac[c].iter().zip(&reference[c].d).enumerate() {
                     largest = largest.max(b.abs());
                     // derivatives of a unit vector by rates of order one over a few
                     // seconds: order one; the two differ by their roundings alone

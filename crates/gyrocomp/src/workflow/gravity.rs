@@ -274,6 +274,26 @@ fn fit(
     if lm.objective.is_finite() && lm.objective <= NEAR_FLOOR * noise_floor(obj) {
         return Ok(lm);
     }
+    // far above the floor: a minimum LM missed, or residuals eq. 5 cannot explain (motion
+    // the accelerometer reads as tilt). LM from other starts spread over the box tells
+    // which, at a few LM runs' cost: the search runs only where one of them ends lower
+    let probe = probe_starts(obj, &calib, &lm_of(&calib.method), lm.objective);
+    let mut lm = match probe.best {
+        Some(start) if probe.best_f < lm.objective || !lm.objective.is_finite() => calibrate(
+            obj,
+            &CalibOptions {
+                method: Method::Lm(lm_of(&calib.method)),
+                start: Some(start),
+                ..calib.clone()
+            },
+            None,
+        )?,
+        _ => lm,
+    };
+    lm.evaluations += probe.evaluations;
+    if !probe.lower {
+        return Ok(lm);
+    }
     let g = calibrate(obj, &calib, observer)?;
     Ok(
         if g.objective <= lm.objective || !lm.objective.is_finite() {
@@ -282,6 +302,80 @@ fn fit(
             lm
         },
     )
+}
+
+/// Starts of the probe LM runs: [`PROBES`] points of the box, `±PROBE_SPREAD` of its
+/// half-widths at most.
+pub const PROBES: usize = 4;
+
+/// How far into the box the probe starts reach, in half-widths.
+pub const PROBE_SPREAD: f64 = 0.6;
+
+/// A probe LM that ends below LM from the centre by more than this fraction of its J has
+/// found another minimum (1 % of an RMS angle: far beyond LM's own convergence).
+pub const PROBE_LOWER: f64 = 0.01;
+
+/// What LM from the probe starts found.
+struct Probe {
+    /// The lowest end, as a start for LM (its estimate and nuisance values).
+    best: Option<WarmStart>,
+    /// Its J, rad.
+    best_f: f64,
+    /// Whether it is below LM from the centre by more than [`PROBE_LOWER`].
+    lower: bool,
+    /// Residual evaluations of all the probes.
+    evaluations: u64,
+}
+
+/// The k-th coordinate of point `i` of the Halton sequence in base `b` (in [0, 1)).
+fn halton(mut i: usize, b: usize) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while i > 0 {
+        f /= b as f64;
+        r += f * (i % b) as f64;
+        i /= b;
+    }
+    r
+}
+
+/// LM from [`PROBES`] starts of a Halton sequence over the box (`±PROBE_SPREAD` of the
+/// half-widths around the centre; the same points on every run), all at once on the
+/// pool, against `centre_f`, the J of LM from the centre (rad).
+fn probe_starts(obj: &Objective, calib: &CalibOptions, lm: &LmSettings, centre_f: f64) -> Probe {
+    use rayon::prelude::*;
+    const PRIMES: [usize; NQ] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37];
+    let ends: Vec<(f64, WarmStart, u64)> = (1..=PROBES)
+        .into_par_iter()
+        .map(|i| {
+            let x: Vec<f64> = PRIMES
+                .iter()
+                .map(|&b| PROBE_SPREAD * (2.0 * halton(i, b) - 1.0))
+                .collect();
+            let r = lm_refine(obj, &calib.bounds.q_of(&x), &calib.bounds, lm);
+            let f = obj.eval_with_nuisance(&r.q, &r.att);
+            let start = WarmStart {
+                q: r.q,
+                nuisance: r.att,
+            };
+            (
+                if f.is_finite() { f } else { f64::INFINITY },
+                start,
+                r.evaluations,
+            )
+        })
+        .collect();
+    let evaluations = ends.iter().map(|e| e.2).sum();
+    let best = ends
+        .iter()
+        .filter(|e| e.0.is_finite() && plausible(&ErrorModel::from_q(&e.1.q)))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    Probe {
+        best: best.map(|e| e.1),
+        best_f: best.map_or(f64::INFINITY, |e| e.0),
+        // (a centre that ended non-finite counts as beaten)
+        lower: best.is_some_and(|e| !centre_f.is_finite() || e.0 < centre_f * (1.0 - PROBE_LOWER)),
+        evaluations,
+    }
 }
 
 /// Whether a fit's model is finite and its P scales rotations within
@@ -674,4 +768,19 @@ pub fn gravity_calibration(
         warnings.push(check.reason.clone());
     }
     Ok((calibration, check, warnings, timing))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::halton;
+
+    #[test]
+    fn the_halton_points_are_the_radical_inverses() {
+        // base 2: 1/2, 1/4, 3/4, 1/8; base 3: 1/3, 2/3, 1/9
+        let two: Vec<f64> = (1..=4).map(|i| halton(i, 2)).collect();
+        assert_eq!(two, [0.5, 0.25, 0.75, 0.125]);
+        for (i, want) in [(1, 1.0 / 3.0), (2, 2.0 / 3.0), (3, 1.0 / 9.0)] {
+            assert!((halton(i, 3) - want).abs() < 1e-15);
+        }
+    }
 }
