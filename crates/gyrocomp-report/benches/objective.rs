@@ -1,5 +1,7 @@
 //! Criterion benchmarks: one objective evaluation of 50 candidates on the 5000-sample
-//! turntable log; PSO, MOA and IMOA at 50 x 500 on it; LM on the 40 s multi-axis log.
+//! turntable log; PSO, MOA and IMOA at 50 x 500 on it; LM on the 40 s multi-axis log;
+//! one of LM's passes on a 2000 s drilling log (200,001 samples, both cores): the
+//! residuals of a trial point, and the normal equations of the 14 directions LM steps in.
 //! Run with `cargo bench` (results in target/criterion).
 //!
 //! The benchmarks run on a worker of a rayon pool (the bench thread joins it), as every
@@ -7,8 +9,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gyrocomp::calibrate::{calibrate, CalibOptions, ImoaReference, MethodKind, MethodSet};
+use gyrocomp::model::{ErrorModel, NQ};
+use gyrocomp::objective::NNUIS;
 use gyrocomp::objective::{Objective, ObjectiveOptions};
-use gyrocomp::sim::{multiaxis, turntable};
+use gyrocomp::sim::{drilling, multiaxis, turntable};
 use gyrocomp_report::experiment::bench::population;
 use std::hint::black_box;
 use std::sync::OnceLock;
@@ -105,5 +109,30 @@ fn lm(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, objective, optimisers, lm);
+fn lm_passes(c: &mut Criterion) {
+    join_pool();
+    let log = drilling::simulate(
+        &drilling::DrillingParams {
+            duration_s: 2000.0,
+            ..Default::default()
+        },
+        5,
+    )
+    .expect("drilling")
+    .log;
+    let obj = Objective::new(&log, &ObjectiveOptions::default()).expect("objective");
+    let q = ErrorModel::nominal().to_q();
+    let nuisance = [0.0; NNUIS];
+    let mut g = c.benchmark_group("lm_pass_drilling_200k_samples");
+    g.sample_size(20);
+    g.bench_function("residuals", |b| {
+        b.iter(|| obj.residuals(black_box(&q), &nuisance))
+    });
+    g.bench_function("normal_equations_14_directions", |b| {
+        b.iter(|| obj.normal_equations_of(black_box(&q), &nuisance, NQ + 2))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, objective, optimisers, lm, lm_passes);
 criterion_main!(benches);

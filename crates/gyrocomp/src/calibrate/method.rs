@@ -6,7 +6,9 @@
 //! the experiments' tables) goes through these two types.
 
 use super::pose_fit::lm_poses;
-use super::refine::{active_nuisance, lm_refine, lm_refine_warm, LmOutcome, LmSettings, WarmStart};
+use super::refine::{
+    active_nuisance, lm_refine, lm_refine_warm, LmOutcome, LmSettings, LmStop, WarmStart,
+};
 use super::scaled::{Bounds, GyroProblem};
 use crate::model::NQ;
 use crate::objective::{Objective, NG, NNUIS};
@@ -240,6 +242,18 @@ pub struct RunContext<'a, 'o> {
 }
 
 impl Method {
+    /// The same method with its LM settings (of LM itself, of IMOA's reference, or of
+    /// IMOA+LM's polish) stopping at `stop`.
+    pub fn with_lm_stop(self, stop: LmStop) -> Method {
+        let mut m = self;
+        match &mut m {
+            Method::Lm(l) | Method::ImoaLm(_, l) => l.stop = stop,
+            Method::Imoa(s) => s.lm.stop = stop,
+            Method::Pso(_) | Method::Moa(_) => {}
+        }
+        m
+    }
+
     /// Which method this is.
     pub fn kind(&self) -> MethodKind {
         match self {

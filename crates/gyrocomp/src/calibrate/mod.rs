@@ -19,7 +19,7 @@ pub use ident::{
 };
 pub use method::{ImoaReference, ImoaSettings, Method, MethodKind, MethodSet, RunContext, Stage};
 pub use refine::{
-    active_nuisance, lm_refine, lm_refine_warm, LmMode, LmOutcome, LmSettings, WarmStart,
+    active_nuisance, lm_refine, lm_refine_warm, LmMode, LmOutcome, LmSettings, LmStop, WarmStart,
     LM_REL_THRESHOLD, WARM_DAMPING,
 };
 pub use scaled::{Bounds, GyroProblem};

@@ -27,6 +27,31 @@ crate::choice::choices!(LmMode {
     Prior => "prior", "damp toward the nominal model with a small prior";
 });
 
+/// How close to the linearised minimum LM goes before it stops (the statistical stop,
+/// [`LmOptions::chi2_tol`]: the χ² the undamped step could still gain).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LmStop {
+    /// A gain below 1e-4: the estimate within about 0.01 standard errors, for a fit that
+    /// is reported (default).
+    #[default]
+    Estimate,
+    /// A gain below one unit of χ²: within about one standard error, for a fit that is
+    /// only scored on data it did not see (the held-out check's fit of a log's head):
+    /// the data place the minimum no closer than that, and going closer moves a score
+    /// over m residuals by a relative 1/m or so, far below what the comparison resolves.
+    Scored,
+}
+
+impl LmStop {
+    /// The stop's χ² gain.
+    pub fn chi2_tol(self) -> f64 {
+        match self {
+            LmStop::Estimate => 1e-4,
+            LmStop::Scored => 1.0,
+        }
+    }
+}
+
 /// LM's settings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct LmSettings {
@@ -41,6 +66,9 @@ pub struct LmSettings {
     pub reference_offset: bool,
     /// Also fit the gyro's g-sensitivity G (the pose objective only).
     pub g_sensitivity: bool,
+    /// Where it stops (the eq. 5 objective; the pose fit has its own rule).
+    #[serde(skip)]
+    pub stop: LmStop,
 }
 
 impl Default for LmSettings {
@@ -50,6 +78,7 @@ impl Default for LmSettings {
             attitude: true,
             reference_offset: false,
             g_sensitivity: false,
+            stop: LmStop::Estimate,
         }
     }
 }
@@ -225,6 +254,7 @@ fn lm_refine_at(
             regularisation,
             // eq. 5's residuals are large where the accelerometer sees motion
             secant: true,
+            chi2_tol: lm.stop.chi2_tol(),
             initial_damping: if warm.is_some() {
                 WARM_DAMPING
             } else {

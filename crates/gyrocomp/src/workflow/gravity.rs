@@ -25,7 +25,7 @@ use super::options::{GlobalSearch, PipelineOptions};
 use super::prep::PreparedLog;
 use super::timing::{fit_lag, LagFit, TimingReport};
 use crate::calibrate::{
-    calibrate, lm_refine, Bounds, CalibOptions, Calibration, LmSettings, Method, WarmStart,
+    calibrate, lm_refine, Bounds, CalibOptions, Calibration, LmSettings, LmStop, Method, WarmStart,
 };
 use crate::error::Result;
 use crate::imu::{median_step, retime_gyro, GyroLag, ImuLog};
@@ -246,20 +246,22 @@ fn lm_of(m: &Method) -> LmSettings {
 /// none), LM starting at the box's centre or at `warm` (a fit of the log's head): with
 /// [`GlobalSearch::Auto`], LM first and the method's global search only when LM stays
 /// above [`NEAR_FLOOR`] times the noise floor (the better of the two kept); with
-/// [`GlobalSearch::Always`], the method as asked.
+/// [`GlobalSearch::Always`], the method as asked. Every LM run stops at `stop`.
 fn fit(
     obj: &Objective,
     opts: &PipelineOptions,
     bias: Option<[f64; 3]>,
-    warm: Option<WarmStart>,
+    (warm, stop): (Option<WarmStart>, LmStop),
     observer: Option<&mut (dyn Observer + Send)>,
 ) -> Result<Calibration> {
     let centre = bias.map_or_else(ErrorModel::nominal, bias_model).to_q();
     let calib = CalibOptions {
         bounds: opts.calib.bounds.around(centre),
         start: warm,
+        method: opts.calib.method.with_lm_stop(stop),
         ..opts.calib.clone()
     };
+    let lm_of = |m: &Method| LmSettings { stop, ..lm_of(m) };
     if opts.search == GlobalSearch::Always || matches!(calib.method, Method::Lm(_)) {
         return Ok(calibrate(obj, &calib, observer)?);
     }
@@ -420,7 +422,8 @@ fn held_out(
     let scored = if t1 - cut_t >= MIN_CHECK_S {
         obj.parts(cut)
             .map(|(head, tail)| -> Result<_> {
-                let fit = fit(&head, opts, bias, None, None)?;
+                // scored on the tail, not reported: LM stops within a standard error
+                let fit = fit(&head, opts, bias, (None, LmStop::Scored), None)?;
                 let angles = |m: &ErrorModel| tail.angles(&m.to_q());
                 Ok((
                     plausible(&fit.model).then_some(WarmStart {
@@ -728,11 +731,13 @@ pub fn gravity_calibration(
         // a long log's propagation leaves far closer to the whole log's minimum than the
         // box's centre is (fewer iterations, and a lower minimum where they differ)
         let checked = check()?;
-        let whole = fit(&obj, opts, bias, checked.2, observer);
+        let whole = fit(&obj, opts, bias, (checked.2, LmStop::Estimate), observer);
         (checked, whole?)
     } else {
         // a global search as asked: the two fits are independent, both at once
-        let (checked, whole) = rayon::join(check, || fit(&obj, opts, bias, None, observer));
+        let (checked, whole) = rayon::join(check, || {
+            fit(&obj, opts, bias, (None, LmStop::Estimate), observer)
+        });
         (checked?, whole?)
     };
     let ((replace, mut check, _), mut calibration) = (checked, whole);
