@@ -28,29 +28,25 @@ pub struct Quat<T> {
     pub z: T,
 }
 
-/// Below this φ² (|θ| < 0.2 rad) [`Quat::exp_rotvec`] takes the series, not libm's sine
-/// and cosine.
-const SERIES_PHI2: f64 = 0.04;
+/// The largest φ² = |θ|² (|θ| = 0.2 rad) the half-angle series [`HALF_COS_C`] and
+/// [`HALF_SINC_C`] serve to under an ulp.
+pub(crate) const HALF_ANGLE_MAX_PHI2: f64 = 0.04;
 
-/// cos(φ/2) = Σ (-1)ᵏ xᵏ / (4ᵏ (2k)!), x = φ².
-const COS_SERIES: [f64; 6] = [
-    1.0,
-    -1.0 / 8.0,
-    1.0 / 384.0,
-    -1.0 / 46_080.0,
-    1.0 / 10_321_920.0,
-    -1.0 / 3_715_891_200.0,
-];
+/// `cos h = Σ (-u)^k / (2k)!` in `u = h²` to `u⁴`, highest power first: with
+/// `h = φ/2`, `u ≤ 0.01` below [`HALF_ANGLE_MAX_PHI2`], and the series alternating with
+/// falling terms, the truncation error is below `u⁵/10! < 3e-17`, under one ulp.
+pub(crate) const HALF_COS_C: [f64; 5] = [1.0 / 40320.0, -1.0 / 720.0, 1.0 / 24.0, -0.5, 1.0];
 
-/// sin(φ/2)/φ = ½ Σ (-1)ᵏ xᵏ / (4ᵏ (2k+1)!), x = φ².
-const SIN_SERIES: [f64; 6] = [
-    0.5,
-    -1.0 / 48.0,
-    1.0 / 3_840.0,
-    -1.0 / 645_120.0,
-    1.0 / 185_794_560.0,
-    -1.0 / 81_749_606_400.0,
-];
+/// `sin h / h = Σ (-u)^k / (2k+1)!` in `u = h²` to `u⁴`, highest power first
+/// (truncation below `u⁵/11! < 3e-18`).
+pub(crate) const HALF_SINC_C: [f64; 5] =
+    [1.0 / 362_880.0, -1.0 / 5040.0, 1.0 / 120.0, -1.0 / 6.0, 1.0];
+
+/// The polynomial with coefficients `c` (highest power first) at `x`, by Horner's rule.
+#[inline(always)]
+fn horner<T: Real, const N: usize>(x: T, c: &[f64; N]) -> T {
+    c[1..].iter().fold(T::cst(c[0]), |p, &k| p * x + k)
+}
 
 impl<T: Real> Quat<T> {
     /// The quaternion of a nalgebra unit quaternion, as constants.
@@ -76,32 +72,17 @@ impl<T: Real> Quat<T> {
 
     /// The exact rotation increment `exp(θ/2) = (cos(|θ|/2), sin(|θ|/2) θ/|θ|)` of a
     /// rotation vector θ (rad). Below |θ| = 0.2 rad (every step of a gyro sampled at
-    /// 100 Hz below 1,100 deg/s) the Taylor series in φ² = |θ|², to φ⁴ below 1e-4 (exact
-    /// at 0) and to φ¹⁰ above; the series costs a third of libm's sine and cosine, which
-    /// took a quarter of a residual pass over a drilling log.
+    /// 100 Hz below 1,100 deg/s) the half angle's Taylor series ([`HALF_COS_C`],
+    /// [`HALF_SINC_C`], the fast kernel's too), which costs a third of libm's sine and
+    /// cosine, which took a quarter of a residual pass over a drilling log.
     #[inline(always)]
     pub fn exp_rotvec(th: [T; 3]) -> Self {
         let phi2 = th[0] * th[0] + th[1] * th[1] + th[2] * th[2];
-        let (c, s) = if phi2.value() < 1e-8 {
-            // cos(φ/2) = 1 - φ²/8 + φ⁴/384, sin(φ/2)/φ = 1/2 - φ²/48 + φ⁴/3840; error < 1e-22
-            let c = T::cst(1.0) + phi2 * (-1.0 / 8.0) + phi2 * phi2 * (1.0 / 384.0);
-            let s = T::cst(0.5) + phi2 * (-1.0 / 48.0) + phi2 * phi2 * (1.0 / 3840.0);
-            (c, s)
-        } else if phi2.value() < SERIES_PHI2 {
-            // the same series to x⁵ (x = φ²), by Horner: the first term left out is below
-            // 2.1e-21 at x = 0.04
-            let x = phi2;
-            let c = T::cst(1.0)
-                + x * (T::cst(COS_SERIES[1])
-                    + x * (T::cst(COS_SERIES[2])
-                        + x * (T::cst(COS_SERIES[3])
-                            + x * (T::cst(COS_SERIES[4]) + x * COS_SERIES[5]))));
-            let s = T::cst(0.5)
-                + x * (T::cst(SIN_SERIES[1])
-                    + x * (T::cst(SIN_SERIES[2])
-                        + x * (T::cst(SIN_SERIES[3])
-                            + x * (T::cst(SIN_SERIES[4]) + x * SIN_SERIES[5]))));
-            (c, s)
+        let (c, s) = if phi2.value() < HALF_ANGLE_MAX_PHI2 {
+            // the half angle's Taylor series in u = φ²/4 (under an ulp; exact at 0, and
+            // the dual numbers' derivatives with it)
+            let u = phi2 * 0.25;
+            (horner(u, &HALF_COS_C), horner(u, &HALF_SINC_C) * 0.5)
         } else {
             let phi = phi2.sqrt();
             let h = phi * 0.5;
@@ -394,13 +375,13 @@ pub fn dcm(q: &UnitQuaternion<f64>) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dual::Dual;
     use std::f64::consts::PI;
 
     /// The series of `exp_rotvec` against the closed form through libm (itself within an
     /// ulp): within 2 ulp of w (≈ 1) and of the vector part's |θ|/2, from 1e-5 to 0.3
-    /// rad and on both sides of each switch. A wrong coefficient up to x⁴ moves the
-    /// result by 1e-13 or more at 0.2 rad; x⁵'s term (3e-17 there) is below an ulp of w
-    /// and is kept only to leave no truncation error at all.
+    /// rad and on both sides of the switch at 0.2 rad. Every term counts there: the
+    /// smallest, u⁴/8! at u = 0.01, is 2.5e-13, a thousand ulps of w.
     #[test]
     fn the_small_angle_series_is_the_closed_form_to_rounding() {
         // the closed form through libm, as the branch above 0.2 rad computes it
@@ -412,7 +393,8 @@ mod tests {
         let dir = [0.48, -0.6, 0.64]; // a unit vector
         let mut worst = (0.0_f64, 0.0_f64);
         for k in 0..=4000 {
-            // |θ| from 1e-5 to 0.3 rad, log-spaced, and the switches from either side
+            // |θ| from 1e-5 to 0.3 rad, log-spaced, the switch at 0.2 rad from either
+            // side, and 1e-4, where an earlier, shorter series ended
             let phi = 1e-5 * (0.3e5_f64).powf(k as f64 / 4000.0);
             for phi in [
                 phi,
@@ -437,6 +419,14 @@ mod tests {
         assert!(
             worst.0 <= 2.0 && worst.1 <= 2.0,
             "ulps from the closed form: {worst:?}"
+        );
+        // at 0 the identity, and the derivative ∂(x, y, z)/∂θ = I/2, exactly
+        let zero: [Dual<3>; 3] = core::array::from_fn(|k| Dual::var(0.0, k));
+        let e = Quat::exp_rotvec(zero);
+        assert_eq!((e.w.v, e.x.v, e.y.v, e.z.v), (1.0, 0.0, 0.0, 0.0));
+        assert_eq!(
+            (e.x.d, e.y.d, e.z.d, e.w.d),
+            ([0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5], [0.0; 3])
         );
     }
 

@@ -598,12 +598,18 @@ pub(crate) fn step_rotation<T: Real>(q: &[T; NQ], s: &[f64; 3], dt: f64) -> ([T;
         q[10] * (-dt) + s[1],
         q[11] * (-dt) + s[2],
     ];
-    let th = [
+    (u, p_times(q, &u))
+}
+
+/// `θ = P u`, P the first nine entries of Q (row-major): a compensated increment's
+/// rotation vector.
+#[inline(always)]
+pub(crate) fn p_times<T: Real>(q: &[T; NQ], u: &[T; 3]) -> [T; 3] {
+    [
         q[0] * u[0] + q[1] * u[1] + q[2] * u[2],
         q[3] * u[0] + q[4] * u[1] + q[5] * u[2],
         q[6] * u[0] + q[7] * u[1] + q[8] * u[2],
-    ];
-    (u, th)
+    ]
 }
 
 /// One Jacobian row `d` with residual `rv` into its normal equations: `atr += d rv`, and

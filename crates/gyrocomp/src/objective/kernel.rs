@@ -26,11 +26,14 @@
 use super::epochs::{Epoch, Track};
 use super::options::Aggregate;
 use super::simd::{Lanes, Pair, Portable};
+use crate::attitude::{HALF_ANGLE_MAX_PHI2, HALF_COS_C, HALF_SINC_C};
 use crate::model::NQ;
 use rayon::prelude::*;
 
 /// Largest `φ²` (rad²) the series serve: `φ ≤ 0.2` rad per sample (1146 deg/s at 100 Hz).
 pub const SERIES_MAX_PHI2: f64 = 0.04;
+// the half-angle series serve that far (the near-minimax fits were made for it)
+const _: () = assert!(SERIES_MAX_PHI2 <= HALF_ANGLE_MAX_PHI2);
 
 /// Candidates per wide chunk: two 8-lane registers side by side ([`Pair`]), two
 /// independent dependency chains for the out-of-order core.
@@ -642,12 +645,6 @@ const VERSC_C: [f64; 5] = [
     0.5,
 ];
 
-/// `cos h = Σ (-u)^k / (2k)!` in `u = h²` to `u⁴`, highest power first.
-const COS_C: [f64; 5] = [1.0 / 40320.0, -1.0 / 720.0, 1.0 / 24.0, -0.5, 1.0];
-
-/// `sin h / h = Σ (-u)^k / (2k+1)!` in `u = h²` to `u⁴`, highest power first.
-const SINH_C: [f64; 5] = [1.0 / 362_880.0, -1.0 / 5040.0, 1.0 / 120.0, -1.0 / 6.0, 1.0];
-
 /// `(sin φ / φ, (1 - cos φ) / φ²)` per lane from `φ² ≤ 0.04` by near-minimax
 /// polynomials ([`SINC_C`], [`VERSC_C`]) whose fit errors are under 1/20 ulp.
 #[inline(always)]
@@ -672,12 +669,16 @@ fn rodrigues_libm(phi2: f64) -> (f64, f64) {
 }
 
 /// `(cos(φ/2), sin(φ/2)/φ)` per lane from `φ² ≤ 0.04` by Taylor series in
-/// `u = φ²/4 ≤ 0.01` ([`COS_C`], [`SINH_C`]); alternating with decreasing terms, the
-/// truncation errors are below `u⁵/10! < 3e-17` and `u⁵/11! < 3e-18`, under one ulp.
+/// `u = φ²/4 ≤ 0.01` (the exact path's, [`HALF_COS_C`], [`HALF_SINC_C`]); alternating
+/// with decreasing terms, the truncation errors are below `u⁵/10! < 3e-17` and
+/// `u⁵/11! < 3e-18`, under one ulp.
 #[inline(always)]
 fn half_angle_lanes<V: Lanes>(phi2: V) -> (V, V) {
     let u = V::splat(0.25).mul(phi2);
-    (horner(u, &COS_C), V::splat(0.5).mul(horner(u, &SINH_C)))
+    (
+        horner(u, &HALF_COS_C),
+        V::splat(0.5).mul(horner(u, &HALF_SINC_C)),
+    )
 }
 
 /// `(cos(φ/2), sin(φ/2)/φ)` from `φ² ≤ 0.04` by Taylor series in `u = φ²/4` (error

@@ -27,6 +27,7 @@
 //! angles over the mean transition duration τ, and the turn errors `e_j`.
 
 use super::epochs::{Epoch, Reset, Track};
+use super::exact::p_times;
 use super::options::{Aggregate, ObjectiveError};
 use super::tangent::times_right_jacobian;
 use crate::attitude::gravity_attitude;
@@ -490,12 +491,7 @@ impl PoseObjective {
         let u: [T; 3] = core::array::from_fn(|c| {
             q[9 + c] * (-dt) + s[c] + -(g[3 * c] * f[0] + g[3 * c + 1] * f[1] + g[3 * c + 2] * f[2])
         });
-        let th = [
-            q[0] * u[0] + q[1] * u[1] + q[2] * u[2],
-            q[3] * u[0] + q[4] * u[1] + q[5] * u[2],
-            q[6] * u[0] + q[7] * u[1] + q[8] * u[2],
-        ];
-        (u, th)
+        (u, p_times(q, &u))
     }
 
     /// The gravity direction `d` carried through transition `i` (the same bits as

@@ -261,14 +261,18 @@ fn fit(
         method: opts.calib.method.with_lm_stop(stop),
         ..opts.calib.clone()
     };
-    let lm_of = |m: &Method| LmSettings { stop, ..lm_of(m) };
+    // LM's settings with the stop (a metaheuristic's defaults carry none of their own)
+    let lm_settings = LmSettings {
+        stop,
+        ..lm_of(&calib.method)
+    };
     if opts.search == GlobalSearch::Always || matches!(calib.method, Method::Lm(_)) {
         return Ok(calibrate(obj, &calib, observer)?);
     }
     let lm = calibrate(
         obj,
         &CalibOptions {
-            method: Method::Lm(lm_of(&calib.method)),
+            method: Method::Lm(lm_settings),
             ..calib.clone()
         },
         None,
@@ -279,12 +283,12 @@ fn fit(
     // far above the floor: a minimum LM missed, or residuals eq. 5 cannot explain (motion
     // the accelerometer reads as tilt). LM from other starts spread over the box tells
     // which, at a few LM runs' cost: the search runs only where one of them ends lower
-    let probe = probe_starts(obj, &calib, &lm_of(&calib.method), lm.objective);
+    let probe = probe_starts(obj, &calib, &lm_settings, lm.objective);
     let mut lm = match probe.best {
         Some(start) if probe.best_f < lm.objective || !lm.objective.is_finite() => calibrate(
             obj,
             &CalibOptions {
-                method: Method::Lm(lm_of(&calib.method)),
+                method: Method::Lm(lm_settings),
                 start: Some(start),
                 ..calib.clone()
             },
