@@ -2,10 +2,11 @@
 //!
 //! The parts, each importing only those listed before it: `log` ([`ImuLog`]), `options`
 //! ([`ReadOptions`]), `error` ([`ImuError`]), `columns` (header names, aliases and unit
-//! suffixes), `validate` (whole-log checks: enough samples, gravity, gyro range), `parse`
-//! (the header, the time source and the rows, each cell checked), `shortest` (a value's
-//! shortest round-trip text, as `{:?}` writes it, at ryu's speed), `write` (the canonical
-//! CSV, written atomically), `arrays` (a log from numbers in memory, through `parse`'s row
+//! suffixes), `validate` (whole-log checks: enough samples, gravity, gyro range), `memory`
+//! (large vectors on huge pages where the kernel offers them), `parse` (the header, the
+//! time source and the rows, each cell checked), `shortest` (a value's shortest
+//! round-trip text, as `{:?}` writes it, at ryu's speed), `write` (the canonical CSV,
+//! written atomically), `arrays` (a log from numbers in memory, through `parse`'s row
 //! checks).
 //!
 //! Every error names the file, and for content the line (1-based, the header is line 1)
@@ -15,6 +16,7 @@ mod arrays;
 mod columns;
 mod error;
 mod log;
+mod memory;
 mod options;
 mod parse;
 mod shortest;

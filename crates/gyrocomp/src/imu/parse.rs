@@ -13,7 +13,9 @@
 //! **Two paths, one result.** A file is streamed in blocks of [`BLOCK`] bytes and its
 //! lines split by hand (`,` between fields, `\n` or `\r\n` between rows): the file is
 //! never held whole, and the log is the only thing that grows with it (56 bytes a sample
-//! without magnetometer and temperature). Only the CSV that needs a real CSV parser falls
+//! without magnetometer and temperature). A block's lines are shared out among the
+//! threads in pieces while one of them reads the next block; a line of plain numbers is
+//! parsed in one pass ([`plain_row`]), any other split into cells first. Only the CSV that needs a real CSV parser falls
 //! back to the `csv` crate over the whole file: a quote `"` in a data row, or a lone `\r`
 //! line end. Both paths feed the same row checks ([`Rows`]), so they accept and reject the
 //! same comma-separated files with the same messages (a test holds them to it on mutated
@@ -29,14 +31,20 @@ use super::columns::{accepted_list, parse_header, Col, Layout, Role};
 use super::error::ImuError;
 use super::log::ImuLog;
 use super::log::MIN_SAMPLES;
+use super::memory::prefer_huge_pages;
 use super::options::Plausibility;
 use super::options::ReadOptions;
 use super::validate::{validate, validate_tallied, GyroPeak, NormTally, GYRO_LIMIT_RAD_S};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-/// Bytes read from a file at a time by the streaming path.
-pub const BLOCK: usize = 1 << 20;
+/// Bytes read from a file at a time by the streaming path (the first blocks are smaller:
+/// [`FIRST_BLOCK`]).
+pub const BLOCK: usize = 8 << 20;
+
+/// The first block's bytes; each later block doubles up to the block size, so the threads
+/// start on the rows early and the next block is read while they work ([`Stream::bulk`]).
+const FIRST_BLOCK: usize = 1 << 20;
 
 /// Read and validate a log from a CSV file.
 pub fn read_csv(path: &Path, opts: &ReadOptions) -> Result<ImuLog, ImuError> {
@@ -348,6 +356,27 @@ pub(super) struct RowColumns {
 }
 
 impl RowColumns {
+    /// The cells a row is read from, as a bit per field index (bit k: field k), or `None`
+    /// when a field past the 64th is read (rows then always take [`comma_cells`]).
+    fn read_mask(&self) -> Option<u64> {
+        let time = match &self.time {
+            TimeSource::Seconds(c) | TimeSource::Index(c, _) => Some(c),
+            TimeSource::Row(_) => None,
+        };
+        let cols = time
+            .into_iter()
+            .chain(&self.gyro)
+            .chain(&self.accel)
+            .chain(self.mag.iter().flatten())
+            .chain(&self.temp)
+            .chain(&self.depth);
+        let mut mask = 0u64;
+        for c in cols {
+            mask |= 1u64.checked_shl(u32::try_from(c.idx).ok()?)?;
+        }
+        Some(mask)
+    }
+
     pub(super) fn new(layout: &Layout, file: &str, opts: &ReadOptions) -> Result<Self, ImuError> {
         Ok(RowColumns {
             time: time_source(layout, file, opts)?,
@@ -454,7 +483,7 @@ fn read_bytes(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<ImuLog, Im
 /// The streaming path (module docs): `Ok(None)` when the file needs the `csv` crate.
 /// `size` (bytes, 0 if unknown) sizes the log once, from the first block's line length.
 fn read_stream(
-    src: impl Read,
+    src: impl Read + Send,
     size: u64,
     file: &str,
     opts: &ReadOptions,
@@ -494,17 +523,66 @@ struct Stream<R> {
     /// Buffer offset up to which lines are read one by one (a stretch the parallel path
     /// handed back: [`Stream::bulk`]).
     serial_to: usize,
+    /// The next block, read while the parallel path read the lines before it.
+    ahead: Option<Ahead>,
+    /// A buffer to read the next block into (the last one's, emptied).
+    spare: Vec<u8>,
+    /// Emptied logs of the parallel path's pieces, their capacity kept for the next block.
+    piece_logs: Vec<ImuLog>,
+    /// Blocks read so far.
+    blocks: u32,
+    /// The mean length of the lines in the block after the header, bytes (48 until then).
+    line_bytes: f64,
 }
 
-impl<R: Read> Stream<R> {
+/// A block read ahead ([`Stream::bulk`]): the buffer's unfinished last line (from buffer
+/// offset `from` on) and the block after it, and whether the file ended there (or the
+/// error its reading met, reported where the serial reader would have met it).
+struct Ahead {
+    from: usize,
+    tail: usize,
+    bytes: Vec<u8>,
+    eof: std::io::Result<bool>,
+}
+
+/// An empty buffer for a block of a file of `size` bytes (0: unknown) and the line
+/// before it: the block's bytes (or the file's, if fewer) and a little more, on huge pages
+/// where large ([`prefer_huge_pages`]).
+fn block_buffer(size: u64, block: usize) -> Vec<u8> {
+    let bytes = match usize::try_from(size) {
+        Ok(n) if n > 0 => n.min(block),
+        _ => block,
+    };
+    let mut b = Vec::with_capacity(bytes + (64 << 10));
+    prefer_huge_pages(&mut b);
+    b
+}
+
+/// The size of the next block to read after `blocks` blocks (counted here):
+/// [`FIRST_BLOCK`], doubling up to `block`.
+fn next_block(block: usize, blocks: &mut u32) -> usize {
+    let ramp = FIRST_BLOCK.checked_shl(*blocks).unwrap_or(usize::MAX);
+    *blocks = blocks.saturating_add(1);
+    block.min(ramp)
+}
+
+/// Append at most `block` bytes of `src` to `buf`: whether the source ended.
+fn fill(src: &mut impl Read, buf: &mut Vec<u8>, block: usize) -> std::io::Result<bool> {
+    buf.reserve(block);
+    let got = src.by_ref().take(block as u64).read_to_end(buf)?;
+    Ok(got < block)
+}
+
+impl<R: Read + Send> Stream<R> {
     fn new(src: R, size: u64, file: &str, opts: &ReadOptions, block: usize) -> Self {
+        let block = block.max(1);
         Stream {
             src,
             size,
             file: file.to_string(),
             opts: *opts,
-            block: block.max(1),
-            buf: Vec::new(),
+            block,
+            buf: block_buffer(size, block),
             pos: 0,
             line: 0,
             eof: false,
@@ -513,6 +591,11 @@ impl<R: Read> Stream<R> {
             first_err: None,
             state: None,
             serial_to: 0,
+            ahead: None,
+            spare: Vec::new(),
+            piece_logs: Vec::new(),
+            blocks: 0,
+            line_bytes: 48.0,
         }
     }
 
@@ -544,30 +627,32 @@ impl<R: Read> Stream<R> {
         }
     }
 
-    /// Keep the unprocessed tail, read one more block (and settle the byte-order mark).
+    /// Keep the unprocessed tail, read one more block (or take the one read ahead), and
+    /// settle the byte-order mark.
     fn read_block(&mut self) -> Result<(), ImuError> {
         let io = |e: std::io::Error| ImuError::Io {
             path: PathBuf::from(&self.file),
             msg: format!("cannot read: {e}"),
         };
-        self.buf.drain(..self.pos);
         self.serial_to = self.serial_to.saturating_sub(self.pos);
-        self.pos = 0;
-        let have = self.buf.len();
-        self.buf.resize(have + self.block, 0);
-        let mut got = 0;
-        while have + got < self.buf.len() {
-            match self.src.read(&mut self.buf[have + got..]) {
-                Ok(0) => {
-                    self.eof = true;
-                    break;
-                }
-                Ok(n) => got += n,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(io(e)),
+        if let Some(a) = self.ahead.take() {
+            // (the block starts with the unfinished line: where nothing else is left,
+            // it is the new buffer as it is)
+            self.eof = a.eof.map_err(io)?;
+            if self.pos == a.from {
+                self.spare = std::mem::replace(&mut self.buf, a.bytes);
+            } else {
+                self.buf.drain(..self.pos);
+                self.buf.extend_from_slice(&a.bytes[a.tail..]);
+                self.spare = a.bytes;
             }
+            self.pos = 0;
+            return Ok(());
         }
-        self.buf.truncate(have + got);
+        self.buf.drain(..self.pos);
+        self.pos = 0;
+        let block = next_block(self.block, &mut self.blocks);
+        self.eof = fill(&mut self.src, &mut self.buf, block).map_err(io)?;
         if self.first && (self.buf.len() >= 3 || self.eof) {
             self.first = false;
             if self.buf.starts_with(b"\xEF\xBB\xBF") {
@@ -633,6 +718,12 @@ impl<R: Read> Stream<R> {
             let text = text.strip_suffix(b"\r").unwrap_or(text);
             self.pos += next;
             self.line += 1;
+            if let Some((_, r)) = self.state.as_mut().filter(|_| !unterminated) {
+                match r.push_line(text, self.ws, &mut cells, self.line)? {
+                    Line::NeedsCsv => return Ok(None),
+                    Line::Skip | Line::Cells => continue,
+                }
+            }
             match row_cells(text, self.ws, &mut cells) {
                 Line::Skip => continue,
                 Line::NeedsCsv => return Ok(None),
@@ -677,6 +768,9 @@ impl<R: Read> Stream<R> {
                         0
                     };
                     let guess = guess.min(target);
+                    if n > 0 {
+                        self.line_bytes = tail.len() as f64 / n as f64;
+                    }
                     let rows = Rows::new(cols, &self.file, headers.len(), self.opts.limits, guess);
                     self.state = Some((layout, rows));
                 }
@@ -724,6 +818,25 @@ enum Bulk {
 /// The smallest piece of a buffer a thread is given, bytes.
 const PIECE_MIN: usize = 128 << 10;
 
+/// The pieces of a buffer [`Stream::bulk`] makes for each worker thread.
+const PIECES_PER_THREAD: usize = 2;
+
+/// The offsets at which `region` (complete lines) is cut into at most `pieces` pieces: 0,
+/// the line end after each equal share, and the region's end (increasing).
+fn piece_bounds(region: &[u8], pieces: usize) -> Vec<usize> {
+    let mut bounds = vec![0usize];
+    for k in 1..pieces {
+        let at = (region.len() * k / pieces).max(*bounds.last().unwrap_or(&0));
+        match memchr::memchr(b'\n', &region[at..]) {
+            Some(j) if at + j + 1 < region.len() => bounds.push(at + j + 1),
+            _ => break,
+        }
+    }
+    bounds.push(region.len());
+    bounds.dedup();
+    bounds
+}
+
 /// The rows of the complete lines `text` (each ending in `\n`), the first on file line
 /// `first_line`, into `rows`: `Ok(false)` when a line needs the `csv` crate (a quote, a
 /// lone CR); the lines before it are read.
@@ -734,22 +847,21 @@ fn read_piece(text: &[u8], first_line: u64, ws: bool, rows: &mut Rows) -> Result
         let raw = &text[start..end];
         start = end + 1;
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
-        match row_cells(raw, ws, &mut cells) {
-            Line::Skip => {}
-            Line::NeedsCsv => return Ok(false),
-            Line::Cells => rows.push(&cells, line)?,
+        if let Line::NeedsCsv = rows.push_line(raw, ws, &mut cells, line)? {
+            return Ok(false);
         }
     }
     Ok(true)
 }
 
-impl<R: Read> Stream<R> {
+impl<R: Read + Send> Stream<R> {
     /// The buffer's complete lines under a header, shared out among the worker threads
     /// in pieces split at line ends, each piece read into rows of its own and appended in
-    /// file order. Every row is checked as one by one; where a piece ends in an error (or
-    /// its first row does not follow the piece before in time), the pieces before it are
-    /// kept and it is read again one by one, so the error is the one the serial reader
-    /// gives, at the same line. Same rows, same errors, any number of threads.
+    /// file order, while one of the threads reads the next block ([`Ahead`]). Every row is
+    /// checked as one by one; where a piece ends in an error (or its first row does not
+    /// follow the piece before in time), the pieces before it are kept and it is read again
+    /// one by one, so the error is the one the serial reader gives, at the same line. Same
+    /// rows, same errors, any number of threads.
     fn bulk(&mut self, target: usize) -> Result<Bulk, ImuError> {
         let Some((_, rows)) = self.state.as_mut() else {
             return Ok(Bulk::Serial);
@@ -759,70 +871,104 @@ impl<R: Read> Stream<R> {
             return Ok(Bulk::Serial);
         };
         let region = &data[..=last];
+        // (a few pieces a thread: the one that reads the next block takes fewer)
         let threads = rayon::current_num_threads();
-        let pieces = (region.len() / PIECE_MIN).min(threads);
+        let pieces = (region.len() / PIECE_MIN).min(PIECES_PER_THREAD * threads);
         let numbered = matches!(rows.cols.time, TimeSource::Row(_));
         if pieces < 2 || numbered {
             return Ok(Bulk::Serial);
         }
-        // pieces split at the line end after each equal share
-        let mut bounds = vec![0usize];
-        for k in 1..pieces {
-            let at = (region.len() * k / pieces).max(*bounds.last().unwrap_or(&0));
-            match memchr::memchr(b'\n', &region[at..]) {
-                Some(j) if at + j + 1 < region.len() => bounds.push(at + j + 1),
-                _ => break,
-            }
-        }
-        bounds.push(region.len());
-        bounds.dedup();
-        // each piece's first file line, and past the last the line after the region
-        let mut first_lines = vec![self.line + 1];
-        for w in bounds.windows(2) {
-            let n = memchr::memchr_iter(b'\n', &region[w[0]..w[1]]).count() as u64;
-            first_lines.push(first_lines.last().copied().unwrap_or(0) + n);
-        }
-        let lines = first_lines[first_lines.len() - 1] - first_lines[0];
-        // (a target below the region's lines: the serial reader stops exactly there)
-        if ((target - rows.log.len()) as u64) < lines {
+        let bounds = piece_bounds(region, pieces);
+        // (a target below the region's lines: the serial reader stops exactly there; a
+        // line has a byte at least)
+        let wanted = target - rows.log.len();
+        if wanted < region.len() && wanted < memchr::memchr_iter(b'\n', region).count() {
             return Ok(Bulk::Serial);
         }
         let ws = self.ws;
-        let per = region.len() / pieces.max(1);
-        let mut rest: Vec<(Rows, Result<bool, ImuError>)> = (1..bounds.len() - 1)
-            .map(|_| (rows.fresh(per / 48 + 16), Ok(true)))
+        // (a piece's rows are sized for a piece of the largest block, so that their
+        // vectors serve every later block: [`Stream::piece_logs`])
+        let largest = match usize::try_from(self.size) {
+            Ok(n) if n > 0 => n.min(self.block),
+            _ => self.block,
+        };
+        let per = (region.len() / pieces).max(largest / pieces);
+        let capacity = (per as f64 / self.line_bytes.max(1.0) * 1.05) as usize + 16;
+        // (the pieces after the first number their lines from 1 and count them, and are
+        // moved to their file lines after: [`Rows::shift_lines`])
+        let mut rest: Vec<(Rows, Result<bool, ImuError>, u64)> = (1..bounds.len() - 1)
+            .map(|_| {
+                let log = self.piece_logs.pop().unwrap_or_default();
+                (rows.fresh(log, capacity), Ok(true), 0)
+            })
             .collect();
-        let (head, _) = rayon::join(
-            || read_piece(&region[..bounds[1]], first_lines[0], ws, rows),
+        let first_line = self.line + 1;
+        // the next block, after the unfinished last line, read meanwhile
+        let from = self.pos + last + 1;
+        let mut next = (!self.eof && self.ahead.is_none()).then(|| {
+            let mut b = std::mem::take(&mut self.spare);
+            if b.capacity() == 0 {
+                b = block_buffer(self.size, self.block);
+            }
+            b.clear();
+            b.extend_from_slice(&data[last + 1..]);
+            b
+        });
+        let block = next_block(self.block, &mut self.blocks);
+        let src = &mut self.src;
+        let head_text = &region[..bounds[1]];
+        let ((head, head_lines), eof) = rayon::join(
             || {
-                use rayon::prelude::*;
-                rest.par_iter_mut().enumerate().for_each(|(i, (r, out))| {
-                    *out = read_piece(
-                        &region[bounds[i + 1]..bounds[i + 2]],
-                        first_lines[i + 1],
-                        ws,
-                        r,
-                    );
-                });
+                rayon::join(
+                    || read_piece(head_text, first_line, ws, rows),
+                    || {
+                        use rayon::prelude::*;
+                        rest.par_iter_mut()
+                            .enumerate()
+                            .for_each(|(i, (r, out, lines))| {
+                                let text = &region[bounds[i + 1]..bounds[i + 2]];
+                                *lines = memchr::memchr_iter(b'\n', text).count() as u64;
+                                *out = read_piece(text, 1, ws, r);
+                            });
+                        memchr::memchr_iter(b'\n', head_text).count() as u64
+                    },
+                )
             },
+            || next.as_mut().map(|b| fill(src, b, block)),
         );
+        if let (Some(bytes), Some(eof)) = (next, eof) {
+            self.ahead = Some(Ahead {
+                from,
+                tail: data.len() - (last + 1),
+                bytes,
+                eof,
+            });
+        }
         // the first piece is the serial reader's own
         if !head? {
             return Ok(Bulk::NeedsCsv);
         }
         let mut done = bounds[1];
-        for (i, (piece, out)) in rest.into_iter().enumerate() {
-            if !matches!(out, Ok(true)) || !rows.follows(&piece) {
+        let mut lines = head_lines;
+        let mut kept = true;
+        for (i, (mut piece, out, n)) in rest.into_iter().enumerate() {
+            if kept && (!matches!(out, Ok(true)) || !rows.follows(&piece)) {
                 self.pos += done;
-                self.line += first_lines[i + 1] - first_lines[0];
                 self.serial_to = self.pos + (region.len() - done);
-                return Ok(Bulk::Read);
+                kept = false;
             }
-            rows.append(piece);
-            done = bounds[i + 2];
+            if kept {
+                piece.shift_lines(first_line + lines - 1);
+                rows.append(&piece);
+                done = bounds[i + 2];
+                lines += n;
+            }
+            self.piece_logs.push(piece.into_emptied_log());
         }
-        self.pos += region.len();
         self.line += lines;
+        if kept {
+            self.pos += region.len();
+        }
         Ok(Bulk::Read)
     }
 }
@@ -855,6 +1001,67 @@ fn comma_cells<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) -> Line {
     Line::Cells
 }
 
+/// The most fields a row read by [`plain_row`] may have.
+const PLAIN_FIELDS: usize = 64;
+
+/// A comma-separated line of exactly `expected` fields (`expected <= PLAIN_FIELDS`) whose
+/// fields in `read` (bit k: field k) are plain finite numbers, blanks and tabs around
+/// them, parsed in one pass over the line into `values` (the other fields skipped, their
+/// slots left as they were): the last field, trimmed, or `None` for any other line (a
+/// quote, a CR, a field that is not such a number, too many or too few fields), which
+/// [`comma_cells`] and [`parse_cell`] then read. Where it returns a line, those give the
+/// same numbers: a field is read by `fast_float2::parse_partial`, which is what
+/// `fast_float2::parse` does on the whole trimmed field, and only a blank or a comma may
+/// follow what it read.
+#[inline]
+fn plain_row<'a>(
+    text: &'a [u8],
+    read: u64,
+    expected: usize,
+    values: &mut [f64; PLAIN_FIELDS],
+) -> Option<&'a [u8]> {
+    let blank = |b: u8| b == b' ' || b == b'\t';
+    let n = text.len();
+    let mut p = 0;
+    let mut k = 0;
+    loop {
+        while p < n && blank(text[p]) {
+            p += 1;
+        }
+        let start = p;
+        if k >= expected {
+            return None;
+        }
+        if read >> k & 1 == 1 {
+            let (v, used) = fast_float2::parse_partial::<f64, _>(&text[p..]).ok()?;
+            if !v.is_finite() {
+                return None;
+            }
+            values[k] = v;
+            p += used;
+        } else {
+            while p < n && text[p] != b',' {
+                if matches!(text[p], b'"' | b'\r') {
+                    return None;
+                }
+                p += 1;
+            }
+        }
+        let end = p;
+        while p < n && blank(text[p]) {
+            p += 1;
+        }
+        k += 1;
+        if p == n {
+            return (k == expected).then(|| text[start..end].trim_ascii());
+        }
+        if text[p] != b',' {
+            return None;
+        }
+        p += 1;
+    }
+}
+
 /// Split a line at `,` into trimmed cells.
 fn split_cells<'a>(text: &'a [u8], cells: &mut Vec<&'a [u8]>) {
     cells.clear();
@@ -880,6 +1087,9 @@ pub(super) struct Rows {
     /// The decimals of the last cell of every text row so far, while they agree
     /// ([`Rows::check_last_line`]).
     tail_decimals: TailDecimals,
+    /// The fields a row is read from when [`plain_row`] may read it ([`RowColumns::read_mask`],
+    /// and at most [`PLAIN_FIELDS`] fields).
+    plain: Option<u64>,
 }
 
 /// The number of decimals in the last cell of the text rows read so far.
@@ -918,7 +1128,8 @@ impl Rows {
         capacity: usize,
     ) -> Self {
         let capacity = capacity.min(1 << 31);
-        let log = ImuLog {
+        let plain = cols.read_mask().filter(|_| expected <= PLAIN_FIELDS);
+        let mut log = ImuLog {
             t: Vec::with_capacity(capacity),
             gyro: Vec::with_capacity(capacity),
             accel: Vec::with_capacity(capacity),
@@ -927,6 +1138,18 @@ impl Rows {
             md: cols.depth.as_ref().map(|_| Vec::with_capacity(capacity)),
             source: None,
         };
+        prefer_huge_pages(&mut log.t);
+        prefer_huge_pages(&mut log.gyro);
+        prefer_huge_pages(&mut log.accel);
+        if let Some(v) = log.mag.as_mut() {
+            prefer_huge_pages(v);
+        }
+        if let Some(v) = log.temp_c.as_mut() {
+            prefer_huge_pages(v);
+        }
+        if let Some(v) = log.md.as_mut() {
+            prefer_huge_pages(v);
+        }
         Rows {
             cols,
             file: file.to_string(),
@@ -938,19 +1161,52 @@ impl Rows {
             before: 0,
             peak: None,
             tail_decimals: TailDecimals::Unseen,
+            plain,
         }
     }
 
     /// Empty rows under the same columns and checks, for a piece of the file read beside
-    /// these ([`Stream::bulk`]; not for rows numbered by their index).
-    fn fresh(&self, capacity: usize) -> Rows {
-        Rows::new(
-            self.cols.clone(),
-            &self.file,
-            self.expected,
-            self.limits,
-            capacity,
-        )
+    /// these ([`Stream::bulk`]; not for rows numbered by their index), in `log`'s vectors
+    /// (emptied: [`Rows::into_emptied_log`]) where they hold `capacity` samples already.
+    fn fresh(&self, log: ImuLog, capacity: usize) -> Rows {
+        let mut rows = Rows::new(self.cols.clone(), &self.file, self.expected, self.limits, 0);
+        let shape = |a: bool, b: bool| a == b;
+        if log.t.capacity() >= capacity
+            && shape(log.mag.is_some(), rows.log.mag.is_some())
+            && shape(log.temp_c.is_some(), rows.log.temp_c.is_some())
+            && shape(log.md.is_some(), rows.log.md.is_some())
+        {
+            rows.log = log;
+        } else {
+            rows.log.t.reserve(capacity);
+            rows.log.gyro.reserve(capacity);
+            rows.log.accel.reserve(capacity);
+            for v in [rows.log.temp_c.as_mut(), rows.log.md.as_mut()]
+                .into_iter()
+                .flatten()
+            {
+                v.reserve(capacity);
+            }
+            if let Some(m) = rows.log.mag.as_mut() {
+                m.reserve(capacity);
+            }
+        }
+        rows
+    }
+
+    /// Move these rows to file lines `by` later (the line the gyro's peak is reported at:
+    /// the only line rows keep).
+    fn shift_lines(&mut self, by: u64) {
+        if let Some(p) = self.peak.as_mut() {
+            p.line += by;
+        }
+    }
+
+    /// These rows' log, emptied, its vectors' capacity kept (for [`Rows::fresh`]).
+    fn into_emptied_log(self) -> ImuLog {
+        let mut log = self.log;
+        log.clear();
+        log
     }
 
     /// Whether the first row of `next` (the next piece of the file) follows these rows'
@@ -966,7 +1222,7 @@ impl Rows {
 
     /// Append the rows of the next piece of the file (which [`Rows::follows`] these): as if
     /// they had been pushed here one by one.
-    fn append(&mut self, next: Rows) {
+    fn append(&mut self, next: &Rows) {
         if next.log.is_empty() {
             return;
         }
@@ -1007,18 +1263,49 @@ impl Rows {
                 found: cells.len(),
             });
         }
+        if let Some(last) = cells.last() {
+            self.see_last_cell(last);
+        }
+        self.push_row(cells, line)
+    }
+
+    /// Note the decimals of a text row's last cell ([`TailDecimals`]).
+    #[inline]
+    fn see_last_cell(&mut self, last: &[u8]) {
         // (varying once is varying for good: the cell is not looked at again)
-        if let Some(last) = cells
-            .last()
-            .filter(|_| self.tail_decimals != TailDecimals::Varying)
-        {
+        if self.tail_decimals != TailDecimals::Varying {
             self.tail_decimals = match (self.tail_decimals, decimals(last)) {
                 (TailDecimals::Unseen, Some(d)) => TailDecimals::Fixed(d),
                 (TailDecimals::Fixed(e), Some(d)) if d == e => TailDecimals::Fixed(e),
                 _ => TailDecimals::Varying,
             };
         }
-        self.push_row(cells, line)
+    }
+
+    /// One line under the header at file line `line` (its line end removed): a row of
+    /// plain numbers in one pass ([`plain_row`]), any other line split into `cells` first
+    /// ([`row_cells`]) and its cells parsed one by one. Same rows, same errors.
+    #[inline]
+    fn push_line<'a>(
+        &mut self,
+        text: &'a [u8],
+        ws: bool,
+        cells: &mut Vec<&'a [u8]>,
+        line: u64,
+    ) -> Result<Line, ImuError> {
+        if let Some(read) = self.plain.filter(|_| !ws) {
+            let mut values = [0.0; PLAIN_FIELDS];
+            if let Some(last) = plain_row(text, read, self.expected, &mut values) {
+                self.see_last_cell(last);
+                self.push_row(&values[..self.expected], line)?;
+                return Ok(Line::Cells);
+            }
+        }
+        let kind = row_cells(text, ws, cells);
+        if matches!(kind, Line::Cells) {
+            self.push(cells, line)?;
+        }
+        Ok(kind)
     }
 
     /// The last line of a file that does not end in a newline, before it is pushed: a
@@ -1444,4 +1731,45 @@ pub(super) fn parse_cell_both_for_tests(cell: &[u8]) -> [Result<f64, ImuError>; 
         parse_cell(cell, "f", 1, "gx"),
         parse_cell_slow(cell, "f", 1, "gx"),
     ]
+}
+
+/// A row's numbers read (fields in `read`, others 0) and its last field: by
+/// [`plain_row`], and by [`comma_cells`] and [`parse_cell`] (`None` where either does not
+/// give a row of `expected` fields whose read fields are finite numbers), for the
+/// module's tests.
+#[cfg(test)]
+pub(super) type ReadRow = Option<(Vec<f64>, Vec<u8>)>;
+
+/// [`ReadRow`] by both ways, for the module's tests.
+#[cfg(test)]
+pub(super) fn plain_row_both_for_tests(line: &[u8], read: u64, expected: usize) -> [ReadRow; 2] {
+    let mut values = [0.0; PLAIN_FIELDS];
+    let plain = plain_row(line, read, expected, &mut values)
+        .map(|last| (values[..expected].to_vec(), last.to_vec()));
+    let mut cells = Vec::new();
+    let general = match comma_cells(line, &mut cells) {
+        Line::Cells if cells.len() == expected => (0..expected)
+            .map(|k| {
+                if read >> k & 1 == 1 {
+                    parse_cell(cells[k], "f", 1, "c").ok()
+                } else {
+                    Some(0.0)
+                }
+            })
+            .collect::<Option<Vec<f64>>>()
+            .map(|v| (v, cells[expected - 1].to_vec())),
+        _ => None,
+    };
+    [plain, general]
+}
+
+/// The streaming path over `src` (of `size` bytes) in blocks of `block`, for the module's
+/// tests.
+#[cfg(test)]
+pub(super) fn read_stream_for_tests(
+    src: impl Read + Send,
+    size: u64,
+    block: usize,
+) -> Result<Option<ImuLog>, ImuError> {
+    read_stream(src, size, "f.csv", &ReadOptions::default(), block)
 }

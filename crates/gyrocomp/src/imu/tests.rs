@@ -971,3 +971,159 @@ fn the_fast_cell_parser_is_std_s() {
         "{numbers}"
     );
 }
+
+/// A row of plain numbers read in one pass (the streaming path's fast way) gives the
+/// numbers, bit for bit, and the last field the cells read one by one give: on random
+/// lines of numbers (shortest, fixed, exponent), blanks, tabs and form feeds around them,
+/// empty and odd fields (quotes, CRs, words, `nan`, `1e400`, `+.5`), a field more or
+/// less, with random fields read and not. Where the one-pass way declines a line, the
+/// line is read the other way, so only its answers are held to it; it must take most of
+/// the plain lines, though.
+#[test]
+fn plain_rows_read_what_the_cells_read() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let odd = [
+        "", " ", "abc", "\"1\"", "1\r2", "nan", "-inf", "1e400", "+.5", "5.", ".", "-", "1e",
+        "1_0", "0x1", "1.5.2", "ü",
+    ];
+    let pads = ["", "", "", " ", "  ", "\t", "\x0c"];
+    let (mut taken, mut plain_lines, mut lines) = (0, 0, 0);
+    for _ in 0..20_000 {
+        let expected: usize = rng.gen_range(1..12);
+        let fields = match rng.gen_range(0..10) {
+            0 => expected + 1,
+            1 => expected.saturating_sub(1).max(1),
+            _ => expected,
+        };
+        let mut plain = true;
+        let cells: Vec<String> = (0..fields)
+            .map(|_| {
+                let v = rng.gen_range(-1.0f64..1.0) * 10f64.powi(rng.gen_range(-8..6));
+                let body = match rng.gen_range(0..12) {
+                    0..=4 => format!("{v}"),
+                    5..=7 => format!("{v:.6}"),
+                    8 => format!("{v:e}"),
+                    9 => format!("{}", rng.gen_range(-1000..1000)),
+                    _ => {
+                        plain = false;
+                        odd[rng.gen_range(0..odd.len())].to_string()
+                    }
+                };
+                let (a, b) = (
+                    pads[rng.gen_range(0..pads.len())],
+                    pads[rng.gen_range(0..pads.len())],
+                );
+                plain &= !a.contains('\x0c') && !b.contains('\x0c');
+                format!("{a}{body}{b}")
+            })
+            .collect();
+        let line = cells.join(",");
+        let read: u64 = rng.gen::<u64>() & ((1u64 << expected) - 1) | 1;
+        let [fast, general] =
+            super::parse::plain_row_both_for_tests(line.as_bytes(), read, expected);
+        lines += 1;
+        if let Some((v, last)) = &fast {
+            let (w, glast) = general
+                .as_ref()
+                .unwrap_or_else(|| panic!("{line:?}: {fast:?}, the cells give none"));
+            let bits = |x: &[f64]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(v), bits(w), "{line:?}");
+            assert_eq!(last, glast, "{line:?}");
+            taken += 1;
+        }
+        if plain && fields == expected {
+            plain_lines += 1;
+        }
+    }
+    // (the plain lines with every field a number and no form feed: those it must take)
+    assert!(
+        taken >= plain_lines * 9 / 10 && taken < lines,
+        "{taken} of {plain_lines} plain, {lines} lines"
+    );
+}
+
+/// `good_text(n)`'s rows with a column the reader does not read (a logger's status word)
+/// between the gyro and the accelerometer.
+fn with_status_column(n: usize) -> String {
+    let mut out = String::new();
+    for (k, line) in good_text(n).lines().enumerate() {
+        let (gyro, accel) = line.split_at(line.match_indices(',').nth(3).map_or(0, |(i, _)| i));
+        let word = if k == 0 {
+            "status"
+        } else {
+            ["ok", "warm up", "OK 2", ""][k % 4]
+        };
+        let _ = writeln!(out, "{gyro},{word}{accel}");
+    }
+    out
+}
+
+/// On every pool size, the streaming reader (its pieces read beside each other, the next
+/// block read meanwhile) gives the serial reader's log and the csv crate's, also with a
+/// column it skips; and a read error in a block read ahead is the serial reader's error.
+#[test]
+fn the_read_ahead_reader_reads_what_the_serial_one_reads() {
+    use std::io::Read;
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("pool")
+    };
+    let pools = [pool(1), pool(2), pool(3)];
+    for text in [good_text(60_000), with_status_column(60_000)] {
+        let csv = read_csv_str_by_csv_crate(&text, "f.csv", &opts()).expect("reads");
+        for p in &pools {
+            for block in [300 << 10, 1 << 20, 8 << 20] {
+                let mut log = p
+                    .install(|| {
+                        super::parse::read_stream_for_tests(
+                            text.as_bytes(),
+                            text.len() as u64,
+                            block,
+                        )
+                    })
+                    .expect("reads")
+                    .expect("no quotes");
+                log.source.clone_from(&csv.source);
+                assert!(log == csv, "block {block}");
+            }
+        }
+    }
+    /// The text, until the disk goes away at byte `fail_at`.
+    struct Failing<'a> {
+        text: &'a [u8],
+        pos: usize,
+        fail_at: usize,
+    }
+    impl Read for Failing<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            if self.pos >= self.fail_at {
+                return Err(std::io::Error::other("the disk went away"));
+            }
+            let n = buf.len().min(self.fail_at - self.pos);
+            buf[..n].copy_from_slice(&self.text[self.pos..self.pos + n]);
+            self.pos += n;
+            Ok(n)
+        }
+    }
+    let text = good_text(60_000);
+    for fail_at in [text.len() / 3, text.len() * 2 / 3, text.len() - 10] {
+        for p in &pools {
+            let src = Failing {
+                text: text.as_bytes(),
+                pos: 0,
+                fail_at,
+            };
+            let e = p
+                .install(|| super::parse::read_stream_for_tests(src, text.len() as u64, 1 << 20))
+                .expect_err("the read fails");
+            assert_eq!(
+                e.to_string(),
+                "f.csv: cannot read: the disk went away",
+                "at {fail_at}"
+            );
+        }
+    }
+}

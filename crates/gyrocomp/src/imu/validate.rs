@@ -68,6 +68,16 @@ fn check_accel_norm(
     file: &str,
     opts: &ReadOptions,
 ) -> Result<(), ImuError> {
+    // the median lies in [0.5 g, 2 g] when fewer than half the norms lie below (above)
+    // it: the middle one or two are then in range. Only otherwise is it computed.
+    let (lo, hi) = ACCEL_NORM_RANGE;
+    let (below, above) = log.accel.iter().map(norm).fold((0, 0), |(b, a), v| {
+        (b + usize::from(v < lo), a + usize::from(v > hi))
+    });
+    let half = log.len() / 2;
+    if below < half && above < half {
+        return Ok(());
+    }
     let norms: Vec<f64> = log.accel.iter().map(norm).collect();
     accel_median_verdict(median(norms), layout, file, opts)
 }
@@ -76,6 +86,9 @@ fn norm(a: &[f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
+/// The range a log's median accelerometer norm must lie in, m/s² (0.5 g to 2 g).
+const ACCEL_NORM_RANGE: (f64, f64) = (0.5 * G0, 2.0 * G0);
+
 /// The error for a median accelerometer norm `med` outside [0.5 g, 2 g], with a hint.
 fn accel_median_verdict(
     med: f64,
@@ -83,7 +96,7 @@ fn accel_median_verdict(
     file: &str,
     opts: &ReadOptions,
 ) -> Result<(), ImuError> {
-    let (lo, hi) = (0.5 * G0, 2.0 * G0);
+    let (lo, hi) = ACCEL_NORM_RANGE;
     if (lo..=hi).contains(&med) {
         return Ok(());
     }
@@ -146,8 +159,8 @@ impl NormTally {
         for a in accel {
             let v = norm(a);
             self.n += 1;
-            self.below += u64::from(v < 0.5 * G0);
-            self.above += u64::from(v > 2.0 * G0);
+            self.below += u64::from(v < ACCEL_NORM_RANGE.0);
+            self.above += u64::from(v > ACCEL_NORM_RANGE.1);
             let x = ((v / G0).log2() + OCTAVES as f64) * PER_OCTAVE;
             let b = if x.is_nan() || x < 0.0 {
                 0
