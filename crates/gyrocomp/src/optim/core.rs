@@ -301,7 +301,7 @@ pub trait Solver<P: ?Sized> {
 }
 
 /// When to stop. Checked after initialisation and after every iteration (never inside
-/// one), in the order target, evaluations, time, iterations.
+/// one), in the order target, evaluations, time, stall, iterations.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Termination {
     /// Iteration budget T (also the horizon of the step/inertia schedules).
@@ -314,6 +314,21 @@ pub struct Termination {
     pub target: Option<f64>,
     /// Stop once this much wall-clock time has elapsed (not reproducible, by nature).
     pub max_time: Option<Duration>,
+    /// Stop once the best value has stopped improving ([`Stall`]).
+    #[serde(default)]
+    pub stall: Option<Stall>,
+}
+
+/// A run has stalled when its best value fell by no more than `by` over the last `iters`
+/// iterations: `f*(t - iters) - f*(t) <= by` (the caller says what is too little to
+/// matter, e.g. a fraction of the noise floor the data predict; with `by = 0`, no gain at
+/// all).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stall {
+    /// The window, iterations (at least 1).
+    pub iters: u64,
+    /// The decrease of the best value over the window that is too little to go on (>= 0).
+    pub by: f64,
 }
 
 impl Termination {
@@ -324,6 +339,7 @@ impl Termination {
             max_evals: None,
             target: None,
             max_time: None,
+            stall: None,
         }
     }
 
@@ -345,6 +361,15 @@ impl Termination {
         self
     }
 
+    /// Add a stall stop: the best value fell by no more than `by` over `iters` iterations.
+    pub fn with_stall(mut self, iters: u64, by: f64) -> Self {
+        self.stall = Some(Stall {
+            iters: iters.max(1),
+            by: by.max(0.0),
+        });
+        self
+    }
+
     /// The reason to stop now, if any.
     fn check(&self, state: &State, elapsed: Duration) -> Option<StopReason> {
         if self.target.is_some_and(|t| state.best_f <= t) {
@@ -353,12 +378,31 @@ impl Termination {
             Some(StopReason::MaxEvals)
         } else if self.max_time.is_some_and(|m| elapsed >= m) {
             Some(StopReason::MaxTime)
+        } else if self.stall.is_some_and(|s| stalled(&s, state)) {
+            Some(StopReason::Stalled)
         } else if state.iter >= self.max_iters {
             Some(StopReason::MaxIters)
         } else {
             None
         }
     }
+}
+
+/// Whether `state`'s best value fell by no more than `s.by` over the last `s.iters`
+/// iterations of its history (never before that many iterations have run; never while
+/// the best is not finite).
+fn stalled(s: &Stall, state: &State) -> bool {
+    let n = state.history.len();
+    let Some(then) = usize::try_from(s.iters)
+        .ok()
+        .and_then(|w| n.checked_sub(w + 1))
+        .map(|k| state.history[k].best_f)
+    else {
+        return false;
+    };
+    // (infinite then and finite now: a gain without bound; NaN from two infinities: no
+    // stall)
+    then - state.best_f <= s.by
 }
 
 impl Default for Termination {
@@ -386,6 +430,8 @@ pub enum StopReason {
     Target,
     /// The time limit was reached.
     MaxTime,
+    /// The best value stopped improving ([`Stall`]).
+    Stalled,
 }
 
 /// The outcome of a run.
@@ -534,5 +580,50 @@ mod tests {
             Some(StopReason::MaxTime)
         );
         assert_eq!(Termination::default().max_iters, 500);
+        assert_eq!(Termination::default().stall, None);
+    }
+
+    /// A solver whose best value after iteration t is `curve(t)`.
+    struct Curve(fn(u64) -> f64);
+    impl Solver<Line> for Curve {
+        fn name(&self) -> &'static str {
+            "curve"
+        }
+        fn init(&mut self, _: &Counted<Line>, max_iters: u64, _: &mut ChaCha8Rng) -> State {
+            State::new(vec![vec![0.0]], vec![(self.0)(0)], max_iters)
+        }
+        fn next_iter(&mut self, _: &Counted<Line>, mut s: State, _: &mut ChaCha8Rng) -> State {
+            s.fitness[0] = (self.0)(s.iter);
+            s.update_best();
+            s
+        }
+    }
+
+    /// The stall stop ends a run the window after its best stops falling by the
+    /// threshold, and never one that keeps falling by more: checked against the
+    /// iteration it must stop at, worked out by hand for each curve.
+    #[test]
+    fn a_stalled_run_stops_a_window_after_its_last_real_gain() {
+        let stall = |curve: fn(u64) -> f64| {
+            let t = Termination::iters(1000).with_stall(10, 0.1);
+            run(Curve(curve), &Line, t, 0, None)
+        };
+        // falls by 1 an iteration until t = 30, then flat: stops at t = 40 (f*(30) - f*(40) = 0)
+        let r = stall(|t| -(t.min(30) as f64));
+        assert_eq!((r.stop_reason, r.iterations), (StopReason::Stalled, 40));
+        // falls by 0.011 an iteration: 0.11 a window, never stalls
+        let r = stall(|t| -0.011 * t as f64);
+        assert_eq!((r.stop_reason, r.iterations), (StopReason::MaxIters, 1000));
+        // falls by 0.009 an iteration: 0.09 a window, stalls at the first full window
+        let r = stall(|t| -0.009 * t as f64);
+        assert_eq!((r.stop_reason, r.iterations), (StopReason::Stalled, 10));
+        // infinite until t = 5 (every candidate outside the domain), then finite and flat
+        let r = stall(|t| if t < 5 { f64::INFINITY } else { 1.0 });
+        assert_eq!((r.stop_reason, r.iterations), (StopReason::Stalled, 15));
+        // a window of 0 is a window of 1; a negative threshold is 0 (stalls when flat)
+        let t = Termination::iters(100).with_stall(0, -1.0);
+        assert_eq!(t.stall, Some(Stall { iters: 1, by: 0.0 }));
+        let r = run(Curve(|t| -(t.min(3) as f64)), &Line, t, 0, None);
+        assert_eq!((r.stop_reason, r.iterations), (StopReason::Stalled, 4));
     }
 }

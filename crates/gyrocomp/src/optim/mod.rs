@@ -25,8 +25,8 @@ pub mod testfns;
 mod validation;
 
 pub use self::core::{
-    run, Counted, HistoryPoint, Observer, OptimResult, ParamError, Solver, State, StopReason,
-    Termination,
+    run, Counted, HistoryPoint, Observer, OptimResult, ParamError, Solver, Stall, State,
+    StopReason, Termination,
 };
 pub use imoa::{Eq6Form, Imoa, ImoaParams, ValidImoaParams};
 pub use lm::Lm;

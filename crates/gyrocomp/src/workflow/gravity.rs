@@ -300,6 +300,15 @@ fn fit(
     if !probe.lower {
         return Ok(lm);
     }
+    // the search ends where its best stops falling by a part of the noise floor: less
+    // than the data can tell apart, and LM finishes from its best anyway
+    let floor = noise_floor(obj);
+    let calib = CalibOptions {
+        budget: calib
+            .budget
+            .with_stall(STALL_ITERS, STALL_FRACTION * floor.max(0.0)),
+        ..calib
+    };
     let g = calibrate(obj, &calib, observer)?;
     Ok(
         if g.objective <= lm.objective || !lm.objective.is_finite() {
@@ -309,6 +318,13 @@ fn fit(
         },
     )
 }
+
+/// The global search's stall window, iterations ([`crate::optim::Stall`]).
+pub const STALL_ITERS: u64 = 50;
+
+/// The fall of the global search's best over [`STALL_ITERS`] iterations that is too
+/// little to go on, as a fraction of the noise floor ([`noise_floor`]).
+pub const STALL_FRACTION: f64 = 0.01;
 
 /// Starts of the probe LM runs: [`PROBES`] points of the box, `±PROBE_SPREAD` of its
 /// half-widths at most.

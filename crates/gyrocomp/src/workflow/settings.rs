@@ -323,6 +323,7 @@ impl OptimSettings {
             max_evals: self.max_evals,
             target: self.target_deg.map(f64::to_radians),
             max_time: Some(std::time::Duration::from_secs_f64(self.time_limit_s())),
+            stall: None,
         }
     }
 
