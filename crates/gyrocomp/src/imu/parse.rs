@@ -549,13 +549,18 @@ struct Ahead {
 /// before it: the block's bytes (or the file's, if fewer) and a little more, on huge pages
 /// where large ([`prefer_huge_pages`]).
 fn block_buffer(size: u64, block: usize) -> Vec<u8> {
-    let bytes = match usize::try_from(size) {
-        Ok(n) if n > 0 => n.min(block),
-        _ => block,
-    };
-    let mut b = Vec::with_capacity(bytes + (64 << 10));
+    let mut b = Vec::with_capacity(largest_block(size, block) + (64 << 10));
     prefer_huge_pages(&mut b);
     b
+}
+
+/// The largest block a file of `size` bytes (0: unknown) is read in, with blocks of
+/// `block` bytes: the smaller of the two.
+fn largest_block(size: u64, block: usize) -> usize {
+    match usize::try_from(size) {
+        Ok(n) if n > 0 => n.min(block),
+        _ => block,
+    }
 }
 
 /// The size of the next block to read after `blocks` blocks (counted here):
@@ -730,10 +735,9 @@ impl<R: Read + Send> Stream<R> {
                 Line::Cells => {}
             }
             match self.state.as_mut() {
+                // (under a header only the file's unterminated last line comes here)
                 Some((_, r)) => {
-                    if unterminated {
-                        r.check_last_line(&cells, self.line)?;
-                    }
+                    r.check_last_line(&cells, self.line)?;
                     r.push(&cells, self.line)?
                 }
                 None => {
@@ -888,10 +892,7 @@ impl<R: Read + Send> Stream<R> {
         let ws = self.ws;
         // (a piece's rows are sized for a piece of the largest block, so that their
         // vectors serve every later block: [`Stream::piece_logs`])
-        let largest = match usize::try_from(self.size) {
-            Ok(n) if n > 0 => n.min(self.block),
-            _ => self.block,
-        };
+        let largest = largest_block(self.size, self.block);
         let per = (region.len() / pieces).max(largest / pieces);
         let capacity = (per as f64 / self.line_bytes.max(1.0) * 1.05) as usize + 16;
         // (the pieces after the first number their lines from 1 and count them, and are
@@ -914,7 +915,10 @@ impl<R: Read + Send> Stream<R> {
             b.extend_from_slice(&data[last + 1..]);
             b
         });
-        let block = next_block(self.block, &mut self.blocks);
+        let block = match next {
+            Some(_) => next_block(self.block, &mut self.blocks),
+            None => 0,
+        };
         let src = &mut self.src;
         let head_text = &region[..bounds[1]];
         let ((head, head_lines), eof) = rayon::join(
@@ -1169,27 +1173,20 @@ impl Rows {
     /// these ([`Stream::bulk`]; not for rows numbered by their index), in `log`'s vectors
     /// (emptied: [`Rows::into_emptied_log`]) where they hold `capacity` samples already.
     fn fresh(&self, log: ImuLog, capacity: usize) -> Rows {
-        let mut rows = Rows::new(self.cols.clone(), &self.file, self.expected, self.limits, 0);
-        let shape = |a: bool, b: bool| a == b;
-        if log.t.capacity() >= capacity
-            && shape(log.mag.is_some(), rows.log.mag.is_some())
-            && shape(log.temp_c.is_some(), rows.log.temp_c.is_some())
-            && shape(log.md.is_some(), rows.log.md.is_some())
-        {
+        let fits = log.t.capacity() >= capacity
+            && log.mag.is_some() == self.log.mag.is_some()
+            && log.temp_c.is_some() == self.log.temp_c.is_some()
+            && log.md.is_some() == self.log.md.is_some();
+        let cols = self.cols.clone();
+        let mut rows = Rows::new(
+            cols,
+            &self.file,
+            self.expected,
+            self.limits,
+            if fits { 0 } else { capacity },
+        );
+        if fits {
             rows.log = log;
-        } else {
-            rows.log.t.reserve(capacity);
-            rows.log.gyro.reserve(capacity);
-            rows.log.accel.reserve(capacity);
-            for v in [rows.log.temp_c.as_mut(), rows.log.md.as_mut()]
-                .into_iter()
-                .flatten()
-            {
-                v.reserve(capacity);
-            }
-            if let Some(m) = rows.log.mag.as_mut() {
-                m.reserve(capacity);
-            }
         }
         rows
     }

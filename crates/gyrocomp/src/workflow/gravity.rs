@@ -302,11 +302,10 @@ fn fit(
     }
     // the search ends where its best stops falling by a part of the noise floor: less
     // than the data can tell apart, and LM finishes from its best anyway
-    let floor = noise_floor(obj);
     let calib = CalibOptions {
         budget: calib
             .budget
-            .with_stall(STALL_ITERS, STALL_FRACTION * floor.max(0.0)),
+            .with_stall(STALL_ITERS, STALL_FRACTION * noise_floor(obj)),
         ..calib
     };
     let g = calibrate(obj, &calib, observer)?;
